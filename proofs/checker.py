@@ -1,0 +1,82 @@
+"""Check a formula, given in LaTeX, against a derived quantity.
+
+>>> from proofs.registry import load_all
+>>> load_all()
+>>> check("theorem1.hyperbolic.l", r"\\frac{2\\epsilon}{1+\\epsilon^2}").verdict
+'holds'
+>>> check("theorem1.hyperbolic.l", r"\\frac{2\\epsilon}{1-\\epsilon^2}").verdict
+'fails'
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import sympy as sp
+
+from .engine import Verdict, decide
+from .latex import LatexError, expand_pair, has_index, parse
+from .registry import QUANTITIES, Quantity
+
+
+class CheckError(ValueError):
+    """Bad input to ``check``: unknown quantity, unreadable LaTeX, unknown symbols, wrong shape."""
+
+
+def _shape(v: Any) -> tuple[int, ...]:
+    if isinstance(v, sp.MatrixBase):
+        return v.shape
+    if isinstance(v, tuple | list):
+        return (len(v),)
+    return ()
+
+
+def _as_value(c: Any, like: Any) -> Any:
+    """Bring a parsed candidate to the form of the derived value (tuple -> column Matrix)."""
+    if isinstance(like, sp.MatrixBase) and isinstance(c, tuple):
+        c = sp.Matrix(c)
+    if isinstance(like, sp.MatrixBase) and isinstance(c, sp.MatrixBase) and c.shape != like.shape:
+        if c.T.shape == like.shape and 1 in c.shape:
+            c = c.T
+        else:
+            raise CheckError(f"shape {c.shape} does not match the quantity's shape {like.shape}")
+    if not isinstance(like, sp.MatrixBase) and _shape(c) != ():
+        raise CheckError(f"expected a single expression, got {c}")
+    return c
+
+
+def candidate_for(q: Quantity, tex: str) -> Any:
+    try:
+        c = parse(tex)
+    except LatexError as exc:
+        raise CheckError(str(exc)) from None
+    if q.relation == "same_pair":
+        if not has_index(c):
+            raise CheckError(f"{q.name} is a pair: write it with (-1)^i (i = 1, 2)")
+        c1, c2 = expand_pair(c)
+        return _as_value(c1, q.value[0]), _as_value(c2, q.value[1])
+    if has_index(c):
+        raise CheckError(f"{q.name} is not a pair, but the formula uses the index i")
+    return _as_value(c, q.value)
+
+
+def _free(v: Any) -> set[sp.Symbol]:
+    if isinstance(v, tuple | list):
+        return set().union(*[_free(e) for e in v]) if v else set()
+    return set(sp.sympify(v).free_symbols)
+
+
+def check(name: str, tex: str, *, budget: float = 30.0) -> Verdict:
+    """Verdict of the formula ``tex`` against the derived quantity ``name``."""
+    if name not in QUANTITIES:
+        close = [k for k in QUANTITIES if name.split(".")[0] in k][:8]
+        raise CheckError(f"unknown quantity {name!r}" + (f"; did you mean one of {close}?" if close else ""))
+    q = QUANTITIES[name]
+    cand = candidate_for(q, tex)
+    known = set(q.domain.order)
+    extra = _free(cand) - known
+    if extra:
+        names = ", ".join(sorted(str(s) for s in extra))
+        allowed = ", ".join(str(s) for s in q.domain.order)
+        raise CheckError(f"symbols {names} are not known to {name} (it accepts: {allowed})")
+    return decide(q.relation, q.value, cand, q.domain, convention=q.convention, budget=budget)

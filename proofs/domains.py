@@ -1,0 +1,133 @@
+"""Admissible domains: which values the paper's symbols may take, with exact rational samplers.
+
+Samplers return rational points that satisfy the side relations *exactly* (Pythagorean triples,
+rational points on the unit sphere), and they are chosen so that the usual square roots
+(``sqrt(x^2+y^2)``, ``sqrt(n_x^2+n_y^2)``, ``sqrt(1-l^2)``) are rational too: a counterexample is then
+a statement about rational numbers that anyone can re-check by hand.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import sympy as sp
+
+from . import symbols as S
+from .engine import Domain, Point
+
+R = sp.Rational
+
+
+def _q(rng: random.Random, lo: float, hi: float, den: int = 37) -> sp.Rational:
+    """A random rational strictly inside (lo, hi)."""
+    while True:
+        d = rng.randint(2, den)
+        n = rng.randint(int(lo * d) - 1, int(hi * d) + 1)
+        v = R(n, d)
+        if lo < v < hi:
+            return v
+
+
+def _sign(rng: random.Random) -> int:
+    return rng.choice((-1, 1))
+
+
+@dataclass(frozen=True)
+class Factor:
+    """A group of symbols sampled together."""
+
+    symbols: tuple[sp.Symbol, ...]
+    sample: Callable[[random.Random], Point]
+    description: str
+    relations: tuple[sp.Expr, ...] = ()
+    radicals: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
+
+
+def _plane(rng: random.Random) -> Point:
+    a, b = rng.randint(1, 9), rng.randint(0, 9)
+    k = _q(rng, 0.05, 3)
+    return {S.x: _sign(rng) * k * (a * a - b * b), S.y: _sign(rng) * k * 2 * a * b}
+
+
+def _space(rng: random.Random) -> Point:
+    a, b = _q(rng, -3, 3), _q(rng, -3, 3)
+    k = _q(rng, 0.05, 3)
+    return {S.x: k * 2 * a, S.y: k * 2 * b, S.z: k * (a * a + b * b - 1)}
+
+
+def _unit(rng: random.Random, sx: sp.Symbol, sy: sp.Symbol, sz: sp.Symbol) -> Point:
+    # n = (rho cos phi, rho sin phi, cos theta) with rational cos/sin of both angles.
+    u, v = _q(rng, 0, 1), _q(rng, 0, 1)
+    rho, cz = 2 * v / (1 + v * v), (1 - v * v) / (1 + v * v)
+    c, s = (1 - u * u) / (1 + u * u), 2 * u / (1 + u * u)
+    return {sx: _sign(rng) * rho * c, sy: _sign(rng) * rho * s, sz: _sign(rng) * cz}
+
+
+s_xy = sp.Symbol("s", nonnegative=True)  # sqrt(x^2 + y^2)
+r_xyz = sp.Symbol("r", nonnegative=True)  # sqrt(x^2 + y^2 + z^2)
+
+PLANE = Factor((S.x, S.y), _plane, "(x, y) != 0", radicals=((s_xy, S.x**2 + S.y**2),))
+SPACE = Factor((S.x, S.y, S.z), _space, "(x, y, z) != 0", radicals=((r_xyz, S.x**2 + S.y**2 + S.z**2),))
+HOMOG_W = Factor((S.w,), lambda rng: {S.w: _q(rng, -3, 3)}, "w real")
+UNIT_N = Factor(
+    (S.nz, S.nx, S.ny),
+    lambda rng: _unit(rng, S.nx, S.ny, S.nz),
+    "n_x^2 + n_y^2 + n_z^2 = 1",
+    relations=(S.nx**2 + S.ny**2 + S.nz**2 - 1,),
+)
+UNIT_M = Factor(
+    (S.mz, S.mx, S.my),
+    lambda rng: _unit(rng, S.mx, S.my, S.mz),
+    "m_x^2 + m_y^2 + m_z^2 = 1",
+    relations=(S.mx**2 + S.my**2 + S.mz**2 - 1,),
+)
+ECC_ELLIPTIC = Factor((S.eps,), lambda rng: {S.eps: _q(rng, 0, 1)}, "0 < epsilon < 1")
+ECC_HYPERBOLIC = Factor((S.eps,), lambda rng: {S.eps: _q(rng, 1, 6)}, "epsilon > 1")
+ECC_CONIC = Factor(
+    (S.eps,),
+    lambda rng: {S.eps: rng.choice((_q(rng, 0, 1), _q(rng, 1, 6)))},
+    "epsilon > 0, epsilon != 1",
+)
+LAMBDA = Factor((S.lam,), lambda rng: {S.lam: _q(rng, 0, 5)}, "lambda > 0")
+MU = Factor((S.mu,), lambda rng: {S.mu: _q(rng, -4, 4)}, "mu real")
+MIRROR_P = Factor((S.p,), lambda rng: {S.p: _q(rng, 0, 4)}, "p > 0")
+FOCAL = Factor((S.f,), lambda rng: {S.f: _q(rng, 0, 5)}, "f > 0")
+
+
+def _lm(rng: random.Random) -> Point:
+    t = _q(rng, 0, 1)
+    return {S.l: 2 * t / (1 + t * t), S.m: _q(rng, -3, 4)}
+
+
+SPHERE_LM = Factor((S.l, S.m), _lm, "0 < l < 1, m real")
+SPHERE_L1 = Factor((S.m,), lambda rng: {S.m: _q(rng, -3, 4)}, "m real")
+
+
+def domain(name: str, *factors: Factor, fixed: Point | None = None) -> Domain:
+    """Combine factors into a :class:`Domain` (``fixed`` pins symbols to exact values)."""
+    order: list[sp.Symbol] = []
+    rels: list[sp.Expr] = []
+    rads: list[tuple[sp.Symbol, sp.Expr]] = []
+    desc: list[str] = []
+    for fa in factors:
+        order += list(fa.symbols)
+        rels += list(fa.relations)
+        rads += list(fa.radicals)
+        desc.append(fa.description)
+    fixed = dict(fixed or {})
+    for k, v in fixed.items():
+        desc.append(f"{k} = {v}")
+
+    def sample(rng: random.Random) -> Point:
+        pt: Point = {}
+        for fa in factors:
+            pt.update(fa.sample(rng))
+        pt.update(fixed)
+        return pt
+
+    return Domain(name, tuple(order), tuple(rels), sample, "; ".join(desc), tuple(rads))
+
+
+PLANE_POINT = domain("plane point", PLANE)

@@ -1,0 +1,621 @@
+"""The proof engine: exact verdicts with certificates.
+
+A *relation* between a derived object and a candidate (a printed formula, or a second derivation) is
+reduced to a finite list of scalar *residuals* that vanish exactly when the relation holds:
+
+* ``equal``: the entry-wise differences;
+* ``proportional`` (homogeneous coordinates, conics): all 2x2 minors of the two coefficient vectors,
+  plus a check that neither vector vanishes identically;
+* ``same_pair`` (an unordered pair of projective points): ``proportional`` for one labelling or the other.
+
+Each residual is a rational function in the domain's symbols and in square roots of them. The engine
+replaces every square root (and absolute value) by an auxiliary symbol ``a`` with the polynomial side
+relation ``a^2 D - N = 0`` (for ``sqrt(N/D)``), adds the domain's own side relations (``|n| = 1``, ...),
+and decides:
+
+``holds``
+    every residual numerator reduces to zero modulo a Groebner basis of the side relations. The
+    certificate is the list of cofactors: ``numerator = sum_i q_i g_i`` is re-checked by plain expansion
+    (:func:`recheck`). Such a proof holds for *both* signs of every square root, which is stronger than the
+    claim (the principal branch).
+``fails``
+    an exact admissible point (rational coordinates satisfying the side relations) at which a residual is
+    a non-zero exact number. Re-checked by substituting the point into the original expressions.
+``unproven``
+    neither was found within the budget.
+
+Every ``holds`` is also spot-checked at 50 significant digits at random admissible points (a second
+witness, never the proof).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import random
+import signal
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import mpmath
+import sympy as sp
+
+Point = dict[sp.Symbol, sp.Rational]
+
+#: Exit states of a verdict.
+HOLDS, FAILS, UNPROVEN = "holds", "fails", "unproven"
+
+
+class Unsupported(Exception):
+    """The expression has a form the engine does not reduce (e.g. a cube root, a symbolic exponent)."""
+
+
+class Budget(Exception):
+    """The proof search ran out of time."""
+
+
+@contextlib.contextmanager
+def time_budget(seconds: float | None) -> Iterator[None]:
+    """Raise :class:`Budget` if the block runs longer than ``seconds`` (main thread only)."""
+    if not seconds or signal.getsignal(signal.SIGALRM) not in (signal.SIG_DFL, None, signal.default_int_handler):
+        yield
+        return
+
+    def _raise(signum: int, frame: Any) -> None:
+        raise Budget(f"over the budget of {seconds} s")
+
+    try:
+        old = signal.signal(signal.SIGALRM, _raise)
+    except ValueError:  # not in the main thread
+        yield
+        return
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+# --------------------------------------------------------------------------------------------------
+# Domains
+# --------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Domain:
+    """Where a claim lives: its symbols, their polynomial side relations, and admissible exact points.
+
+    ``order`` lists the symbols from greatest to smallest in the lexicographic order used for the
+    Groebner basis; a constrained symbol (``n_z`` for ``|n| = 1``) should come first so that its square
+    is the leading term of the relation. ``sample(rng)`` returns an exact rational admissible point: it
+    satisfies the relations and the inequalities in ``description``.
+    """
+
+    name: str
+    order: tuple[sp.Symbol, ...]
+    relations: tuple[sp.Expr, ...]
+    sample: Callable[[random.Random], Point]
+    description: str
+    radicals: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
+
+    def check_point(self, point: Point) -> None:
+        """Raise ``ValueError`` unless ``point`` satisfies the side relations exactly."""
+        for g in self.relations:
+            if sp.simplify(g.xreplace(point)) != 0:
+                raise ValueError(f"sample point {point} violates side relation {g} = 0")
+
+
+# --------------------------------------------------------------------------------------------------
+# Square roots and absolute values become auxiliary symbols with polynomial relations
+# --------------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Aux:
+    symbol: sp.Symbol
+    radicand: sp.Expr  # the value is sqrt(radicand), principal branch, >= 0
+    relation: sp.Expr  # polynomial: symbol^2 * den - num
+
+
+def _has_radical(e: sp.Expr) -> bool:
+    return any(
+        (isinstance(a, sp.Pow) and a.exp.is_Rational and a.exp.q != 1) or isinstance(a, sp.Abs)
+        for a in sp.preorder_traversal(e)
+    )
+
+
+class Algebraiser:
+    """Rewrite expressions with radicals into rational functions of base and auxiliary symbols."""
+
+    def __init__(self, domain: Domain):
+        self.domain = domain
+        self.aux: list[Aux] = []
+        self._cache: dict[sp.Expr, sp.Expr] = {}
+        for sym, radicand in domain.radicals:
+            self._new_aux(radicand, sym)
+
+    # normal form of a polynomial modulo the domain's own relations
+    def _nf(self, e: sp.Expr) -> sp.Expr:
+        e = sp.expand(e)
+        if not self.domain.relations or e == 0:
+            return e
+        gens = self._gens(e)
+        _, r = sp.reduced(e, list(self.domain.relations), *gens, order="lex")
+        return sp.expand(r)
+
+    def _gens(self, *es: sp.Expr) -> list[sp.Symbol]:
+        syms: set[sp.Symbol] = set()
+        for e in es:
+            syms |= e.free_symbols
+        for g in self.domain.relations:
+            syms |= g.free_symbols
+        aux = [a.symbol for a in reversed(self.aux) if a.symbol in syms]
+        base = [s for s in self.domain.order if s in syms]
+        rest = sorted(syms - set(aux) - set(base), key=lambda s: s.name)
+        return aux + base + rest
+
+    def _new_aux(self, radicand: sp.Expr, sym: sp.Symbol | None = None) -> sp.Symbol:
+        num, den = sp.fraction(sp.together(radicand))
+        if sym is None:
+            sym = sp.Symbol(f"sqrt{len(self.aux) + 1}", nonnegative=True)
+        rel = sp.expand(sym**2 * den - num)
+        self.aux.append(Aux(sym, radicand, rel))
+        return sym
+
+    def sqrt(self, radicand: sp.Expr) -> sp.Expr:
+        """sqrt(radicand) as c * aux, reusing an auxiliary symbol when the radicands agree up to a square."""
+        num, den = sp.fraction(sp.together(radicand))
+        for a in self.aux:
+            anum, aden = sp.fraction(sp.together(a.radicand))
+            top, bot = self._nf(num * aden), self._nf(den * anum)
+            if bot == 0:
+                continue
+            ratio = sp.cancel(top / bot)
+            if ratio == 0:
+                return sp.S.Zero
+            root = sp.sqrt(sp.factor(ratio))
+            # sympy only drops the root when it knows the sign: then the rewrite is exact.
+            if not _has_radical(root) and not root.has(sp.I):
+                return root * a.symbol
+        nfr = sp.cancel(self._nf(num) / self._nf(den))
+        root = sp.sqrt(sp.factor(nfr))
+        if not _has_radical(root):
+            return root
+        return self._new_aux(nfr)
+
+    def rewrite(self, e: sp.Expr) -> sp.Expr:
+        """Bottom-up replacement of radicals and absolute values by auxiliary symbols."""
+        if e in self._cache:
+            return self._cache[e]
+        if e.is_Atom:
+            out = e
+        else:
+            args = [self.rewrite(a) for a in e.args]
+            if isinstance(e, sp.Pow) and e.exp.is_Rational and e.exp.q != 1:
+                if e.exp.q != 2:
+                    raise Unsupported(f"root of order {e.exp.q} in {e}")
+                out = self.sqrt(args[0]) ** e.exp.p
+            elif isinstance(e, sp.Pow) and not e.exp.is_Integer:
+                raise Unsupported(f"non-integer power {e}")
+            elif isinstance(e, sp.Abs):
+                arg = args[0]
+                if arg.is_nonnegative:
+                    out = arg
+                elif arg.is_nonpositive:
+                    out = -arg
+                else:
+                    out = self.sqrt(arg**2)
+            elif isinstance(e, sp.Piecewise | sp.Function) and not isinstance(e, sp.Abs):
+                raise Unsupported(f"function {e.func} in {e}")
+            else:
+                out = e.func(*args)
+        self._cache[e] = out
+        return out
+
+    def relations(self) -> list[sp.Expr]:
+        return [a.relation for a in self.aux] + list(self.domain.relations)
+
+
+# --------------------------------------------------------------------------------------------------
+# Certificates and verdicts
+# --------------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Certificate:
+    """What makes a verdict re-checkable.
+
+    ``kind`` is ``ideal-reduction`` (``data``: numerators, Groebner basis, cofactors, aux definitions),
+    ``counterexample`` (``data``: the point and the two sides' exact values there) or ``none``.
+    """
+
+    kind: str
+    detail: str
+    data: dict[str, Any] = field(default_factory=dict)
+
+    def as_json(self) -> dict[str, Any]:
+        return {"kind": self.kind, "detail": self.detail}
+
+
+@dataclass
+class Verdict:
+    verdict: str
+    certificate: Certificate
+    relation: str
+    convention: str | None = None
+    labelling: str | None = None
+    witness: str | None = None
+    seconds: float = 0.0
+
+    @property
+    def holds(self) -> bool:
+        return self.verdict == HOLDS
+
+
+def _fmt_point(point: Point) -> str:
+    return ", ".join(f"{k} = {v}" for k, v in sorted(point.items(), key=lambda kv: kv[0].name))
+
+
+# --------------------------------------------------------------------------------------------------
+# Relations -> residuals
+# --------------------------------------------------------------------------------------------------
+
+
+def _flat(v: Any) -> list[sp.Expr]:
+    if isinstance(v, sp.MatrixBase):
+        return [sp.sympify(e) for e in v]
+    if isinstance(v, list | tuple):
+        out: list[sp.Expr] = []
+        for e in v:
+            out += _flat(e)
+        return out
+    return [sp.sympify(v)]
+
+
+def residuals(relation: str, a: Any, b: Any) -> list[sp.Expr]:
+    """The scalar expressions that all vanish iff ``relation`` holds between ``a`` and ``b``."""
+    u, v = _flat(a), _flat(b)
+    if len(u) != len(v):
+        raise ValueError(f"shapes differ: {len(u)} entries against {len(v)}")
+    if relation == "equal":
+        return [ui - vi for ui, vi in zip(u, v, strict=True)]
+    if relation == "proportional":
+        return [u[i] * v[j] - u[j] * v[i] for i in range(len(u)) for j in range(i + 1, len(u))]
+    raise ValueError(f"unknown relation {relation!r}")
+
+
+# --------------------------------------------------------------------------------------------------
+# Deciding
+# --------------------------------------------------------------------------------------------------
+
+
+def _ideal_reduction(domain: Domain, exprs: Sequence[sp.Expr]) -> Certificate | None:
+    """Certificate that every expression vanishes modulo the side relations, or None."""
+    alg = Algebraiser(domain)
+    rewritten = [alg.rewrite(e) for e in exprs]
+    nums: list[sp.Expr] = []
+    for r in rewritten:
+        num, den = sp.fraction(sp.together(r))
+        nums.append(sp.expand(num))
+    rels = alg.relations()
+    gens = alg._gens(*nums, *rels)
+    polys = [sp.Poly(g, *gens) for g in rels]
+    leading = [p.monoms(order="lex")[0] for p in polys if not p.is_zero]
+    coprime = all(
+        not any(a and b for a, b in zip(m1, m2, strict=True))
+        for i, m1 in enumerate(leading)
+        for m2 in leading[i + 1 :]
+    )
+    basis = rels if coprime else list(sp.groebner(rels, *gens, order="lex").exprs) if rels else []
+    cofactors: list[list[sp.Expr]] = []
+    for n in nums:
+        if n == 0:
+            cofactors.append([sp.S.Zero] * len(basis))
+            continue
+        if not basis:
+            return None
+        q, r = sp.reduced(n, basis, *gens, order="lex")
+        if sp.expand(r) != 0:
+            return None
+        cofactors.append(list(q))
+    # A residual whose denominator vanishes on the whole domain would make the proof empty.
+    for r in rewritten:
+        _, den = sp.fraction(sp.together(r))
+        if basis and sp.expand(sp.reduced(sp.expand(den), basis, *gens, order="lex")[1]) == 0:
+            return None
+    names = ", ".join(f"{a.symbol} = sqrt({a.radicand})" for a in alg.aux)
+    side = "; ".join(f"{g} = 0" for g in rels) or "none"
+    detail = (
+        f"{len(nums)} residual numerator(s) reduce to 0 modulo the side relations [{side}]"
+        + (f" with {names}" if names else "")
+        + ("" if coprime else " (Groebner basis computed)")
+    )
+    return Certificate(
+        "ideal-reduction",
+        detail,
+        {
+            "residuals": list(exprs),
+            "rewritten": rewritten,
+            "numerators": nums,
+            "relations": rels,
+            "basis": basis,
+            "cofactors": cofactors,
+            "aux": [(a.symbol, a.radicand) for a in alg.aux],
+            "domain_relations": list(domain.relations),
+            "groebner": not coprime,
+        },
+    )
+
+
+def exact_zero(value: sp.Expr) -> bool | None:
+    """Decide exactly whether an algebraic number is zero (None: not decided)."""
+    value = sp.nsimplify(value) if value.is_Float else value
+    if value.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+        return None
+    if value.is_Rational:
+        return value == 0
+    if not value.is_number or value.free_symbols:
+        return None
+    try:
+        with time_budget(5):
+            X = sp.Dummy("X")
+            return sp.minimal_polynomial(value, X) == X
+    except (Budget, NotImplementedError, sp.PolynomialError, ValueError):
+        return None
+
+
+def evaluate(e: sp.Expr, point: Point) -> sp.Expr:
+    """Exact value of ``e`` at a rational point (square roots stay exact algebraic numbers)."""
+    return sp.radsimp(sp.sympify(e).xreplace(point))
+
+
+def _counterexample(
+    domain: Domain,
+    a: Any,
+    b: Any,
+    res_fn: Callable[[Point], list[sp.Expr]],
+    rng: random.Random,
+    tries: int,
+    relation: str,
+) -> Certificate | None:
+    for _ in range(tries):
+        point = domain.sample(rng)
+        try:
+            vals = res_fn(point)
+        except (ZeroDivisionError, ValueError, TypeError):
+            continue
+        decided = [exact_zero(v) for v in vals]
+        if any(d is None for d in decided):
+            continue
+        if not all(decided):
+            k = decided.index(False)
+            av, bv = [evaluate(e, point) for e in _flat(a)], [evaluate(e, point) for e in _flat(b)]
+            if any(v.has(sp.zoo, sp.nan) for v in av + bv):
+                continue
+            return Certificate(
+                "counterexample",
+                f"at the admissible point {_fmt_point(point)}: derived {_short(av)}, candidate {_short(bv)} "
+                f"(residual {k} = {sp.nsimplify(vals[k])})",
+                {"point": point, "derived": av, "candidate": bv, "relation": relation, "a": a, "b": b},
+            )
+    return None
+
+
+def _short(vals: list[sp.Expr]) -> str:
+    s = [str(v) for v in vals]
+    return s[0] if len(s) == 1 else "(" + ", ".join(s) + ")"
+
+
+def spot_check(domain: Domain, exprs: Sequence[sp.Expr], rng: random.Random, n: int = 3) -> str:
+    """Second witness: the residuals at ``n`` random admissible points, at 50 significant digits."""
+    worst = mpmath.mpf(0)
+    done = 0
+    syms = sorted(set().union(*[e.free_symbols for e in exprs]) if exprs else set(), key=lambda s: s.name)
+    fns = [sp.lambdify(syms, e, modules="mpmath") for e in exprs]
+    with mpmath.workdps(50):
+        for _ in range(4 * n):
+            if done == n:
+                break
+            point = domain.sample(rng)
+            args = [mpmath.mpf(point[s].p) / point[s].q if s in point else None for s in syms]
+            if any(v is None for v in args):
+                raise ValueError(f"sample point lacks {[s for s, v in zip(syms, args, strict=True) if v is None]}")
+            try:
+                vals = [abs(fn(*args)) for fn in fns]
+            except ZeroDivisionError:
+                continue
+            worst = max([worst, *vals])
+            done += 1
+    if done == 0:
+        return "spot check: no admissible point with finite values"
+    return f"spot check at {done} random points, 50 digits: max |residual| = {mpmath.nstr(worst, 3)}"
+
+
+def decide(
+    relation: str,
+    derived: Any,
+    candidate: Any,
+    domain: Domain,
+    *,
+    convention: str | None = None,
+    budget: float | None = 30.0,
+    seed: int = 2001,
+    tries: int = 12,
+) -> Verdict:
+    """Decide ``relation`` between ``derived`` and ``candidate`` on ``domain``.
+
+    ``relation`` is ``equal``, ``proportional`` or ``same_pair``; for ``same_pair`` both arguments are
+    pairs ``(P1, P2)`` of homogeneous points, compared as unordered pairs up to scale.
+
+    >>> from proofs.domains import PLANE_POINT
+    >>> from proofs.symbols import x, y
+    >>> decide("equal", (x + y) ** 2, x**2 + 2 * x * y + y**2, PLANE_POINT).verdict
+    'holds'
+    >>> decide("equal", (x + y) ** 2, x**2 + y**2, PLANE_POINT).verdict
+    'fails'
+    """
+    t0 = time.perf_counter()
+    rng = random.Random(seed)
+    if relation == "same_pair":
+        verdict = _decide_pair(derived, candidate, domain, budget=budget, rng=rng, tries=tries)
+    else:
+        verdict = _decide_plain(relation, derived, candidate, domain, budget=budget, rng=rng, tries=tries)
+    verdict.convention = convention
+    verdict.seconds = time.perf_counter() - t0
+    return verdict
+
+
+def _nondegenerate(domain: Domain, vec: Any, rng: random.Random) -> bool:
+    """True if the homogeneous vector is non-zero at some exact admissible point."""
+    for _ in range(6):
+        point = domain.sample(rng)
+        vals = [exact_zero(evaluate(e, point)) for e in _flat(vec)]
+        if any(v is False for v in vals):
+            return True
+    return False
+
+
+def _decide_plain(
+    relation: str, a: Any, b: Any, domain: Domain, *, budget: float | None, rng: random.Random, tries: int
+) -> Verdict:
+    res = residuals(relation, a, b)
+    if relation == "proportional":
+        for side, name in ((a, "derived"), (b, "candidate")):
+            if not _nondegenerate(domain, side, rng):
+                return Verdict(
+                    UNPROVEN,
+                    Certificate("none", f"the {name} vector vanishes at every sampled point"),
+                    relation,
+                )
+    cert: Certificate | None = None
+    note = ""
+    try:
+        with time_budget(budget):
+            cert = _ideal_reduction(domain, res)
+    except Budget as exc:
+        note = f"ideal reduction stopped: {exc}"
+    except Unsupported as exc:
+        note = f"ideal reduction not applicable: {exc}"
+    if cert is not None:
+        return Verdict(HOLDS, cert, relation, witness=spot_check(domain, res, rng))
+
+    def res_at(point: Point) -> list[sp.Expr]:
+        return [evaluate(e, point) for e in residuals(relation, _at(a, point), _at(b, point))]
+
+    ce = _counterexample(domain, a, b, res_at, rng, tries, relation)
+    if ce is not None:
+        return Verdict(FAILS, ce, relation)
+    detail = "no reduction to zero and no exact counterexample found" + (f"; {note}" if note else "")
+    return Verdict(UNPROVEN, Certificate("none", detail), relation, witness=spot_check(domain, res, rng))
+
+
+def _at(v: Any, point: Point) -> Any:
+    if isinstance(v, list | tuple):
+        return type(v)(_at(e, point) for e in v)
+    if isinstance(v, sp.MatrixBase):
+        return v.xreplace(point)
+    return sp.sympify(v).xreplace(point)
+
+
+def _decide_pair(
+    a: Any, b: Any, domain: Domain, *, budget: float | None, rng: random.Random, tries: int
+) -> Verdict:
+    (p1, p2), (q1, q2) = a, b
+    attempts = []
+    for label, (r1, r2) in (("as labelled", (q1, q2)), ("labels swapped", (q2, q1))):
+        v1 = _decide_plain("proportional", p1, r1, domain, budget=budget, rng=rng, tries=0)
+        v2 = _decide_plain("proportional", p2, r2, domain, budget=budget, rng=rng, tries=0)
+        if v1.holds and v2.holds:
+            cert = Certificate(
+                "ideal-reduction",
+                f"pair equal {label}: first point: {v1.certificate.detail}; second point: {v2.certificate.detail}",
+                {"parts": [v1.certificate, v2.certificate], "labelling": label},
+            )
+            return Verdict(HOLDS, cert, "same_pair", labelling=label, witness=v1.witness)
+        attempts.append((label, v1, v2))
+
+    def pair_res(point: Point) -> list[sp.Expr]:
+        # non-zero iff neither labelling matches at this point
+        P1, P2, Q1, Q2 = (_at(v, point) for v in (p1, p2, q1, q2))
+        direct = [evaluate(e, point) for e in residuals("proportional", P1, Q1) + residuals("proportional", P2, Q2)]
+        swap = [evaluate(e, point) for e in residuals("proportional", P1, Q2) + residuals("proportional", P2, Q1)]
+        dz = [exact_zero(e) for e in direct]
+        sz = [exact_zero(e) for e in swap]
+        if any(d is None for d in dz + sz):
+            raise ValueError("undecided")
+        if all(dz) or all(sz):
+            return [sp.S.Zero]
+        return [sp.S.One]
+
+    ce = _counterexample(domain, [p1, p2], [q1, q2], pair_res, rng, tries, "same_pair")
+    if ce is not None:
+        ce.detail = "neither labelling matches " + ce.detail
+        return Verdict(FAILS, ce, "same_pair")
+    return Verdict(UNPROVEN, Certificate("none", "neither labelling reduces to zero; no counterexample"), "same_pair")
+
+
+# --------------------------------------------------------------------------------------------------
+# Independent re-check of certificates
+# --------------------------------------------------------------------------------------------------
+
+
+def recheck(cert: Certificate, domain: Domain | None = None) -> bool:
+    """Re-verify a certificate by elementary means (expansion and exact substitution only).
+
+    * ideal-reduction: each aux relation vanishes when the aux symbol is replaced by its square root;
+      the rewritten residual equals the original when aux symbols are replaced back (checked exactly at
+      random rational points); and ``numerator == sum(q_i * g_i)`` expands to zero.
+    * counterexample: the point satisfies the domain's relations, and the two sides differ there.
+    """
+    if cert.kind == "ideal-reduction" and "parts" in cert.data:
+        return all(recheck(c, domain) for c in cert.data["parts"])
+    if cert.kind == "ideal-reduction":
+        d = cert.data
+        for sym, radicand in d["aux"]:
+            rel = next(g for g in d["relations"] if g.has(sym))
+            if sp.expand(sp.together(rel.xreplace({sym: sp.sqrt(radicand)}))) != 0:
+                return False
+        if d["groebner"]:
+            G = sp.groebner(d["relations"], *sorted(set().union(*[g.free_symbols for g in d["relations"]]),
+                                                     key=str), order="lex")
+            if not all(G.contains(g) for g in d["basis"]):
+                return False
+        elif [sp.expand(g) for g in d["basis"]] != [sp.expand(g) for g in d["relations"]]:
+            return False
+        for num, qs in zip(d["numerators"], d["cofactors"], strict=True):
+            if sp.expand(num - sum(q * g for q, g in zip(qs, d["basis"], strict=False))) != 0:
+                return False
+        for orig, rew, num in zip(d["residuals"], d["rewritten"], d["numerators"], strict=True):
+            n2, _ = sp.fraction(sp.together(rew))
+            if sp.expand(n2 - num) != 0:
+                return False
+            back = rew.xreplace({s: sp.sqrt(r) for s, r in d["aux"]})
+            if domain is not None:
+                rng = random.Random(7)
+                for _ in range(2):
+                    pt = domain.sample(rng)
+                    diff = evaluate(back - orig, pt)
+                    z = exact_zero(diff)
+                    if z is False:
+                        return False
+        return True
+    if cert.kind == "counterexample":
+        d = cert.data
+        point = d["point"]
+        if domain is not None:
+            for g in domain.relations:
+                if sp.expand(g.xreplace(point)) != 0:
+                    return False
+        a, b = _at(d["a"], point), _at(d["b"], point)
+        if d["relation"] == "same_pair":
+            (p1, p2), (q1, q2) = a, b
+            for r1, r2 in ((q1, q2), (q2, q1)):
+                res = residuals("proportional", p1, r1) + residuals("proportional", p2, r2)
+                if all(exact_zero(evaluate(e, {})) is not False for e in res):
+                    return False
+            return True
+        res = residuals(d["relation"], a, b)
+        return any(exact_zero(evaluate(e, {})) is False for e in res)
+    return False

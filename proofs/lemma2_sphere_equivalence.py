@@ -1,0 +1,291 @@
+"""Lemma 2 (Section 3): every catadioptric projection is a projection through the unit circle/sphere.
+
+Construction (never the paper's answers):
+
+Step 1. The mirror conic c is defined by its focus F1 = origin, eccentricity epsilon and semi-latus
+rectum lambda through the focus-directrix property |X| = epsilon*y + lambda. Its second focus is found
+by solving the focus condition (the isotropic lines through a focus are tangent to c), its latus rectum
+by intersecting c with the line through F1 perpendicular to the axis. A point P = (x, y, w) is
+projected by q(c, F1, F2, l): the line F1 v P meets c in R_i = F1 + theta_i P, and R_i is projected
+from F2 to the image line l = [0, 1, -mu] (Eq. (1)).
+
+Step 2. The same with c' the unit circle about F1, the point B = (0, l, 1) and the line [0, 1, -m]
+(Eq. (2)).
+
+Step 3. The l and m for which the two pairs coincide are *solved for* from the vanishing of the
+cross-ratio minors as polynomials in x, y, s = sqrt(x^2 + y^2): a linear system in l, m.
+
+The 3D extension repeats the construction with the quadric of revolution |X| = epsilon*z + lambda and
+the unit sphere, and the spherical projection s_{l,m} is built as the paper defines it, with the
+image plane [0, 0, 1, m] (z = -m; "note that we have changed the sign of m").
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from . import symbols as S
+from .domains import ECC_CONIC, HOMOG_W, LAMBDA, MU, PLANE, SPACE, SPHERE_LM, domain
+from .geometry import drop_axis, quadratic_projection, vec
+from .registry import claim, quantity
+
+x, y, z, w = S.x, S.y, S.z, S.w
+eps, lam, mu, l, m = S.eps, S.lam, S.mu, S.l, S.m
+
+D_PARAM = domain("mirror parameters", ECC_CONIC, LAMBDA, MU)
+D_2D = domain("plane point, mirror", PLANE, HOMOG_W, ECC_CONIC, LAMBDA, MU)
+D_2D_SPHERE = domain("plane point, sphere model", PLANE, HOMOG_W, SPHERE_LM)
+D_3D = domain("space point, mirror", SPACE, ECC_CONIC, LAMBDA, MU)
+D_3D_SPHERE = domain("space point, sphere model", SPACE, SPHERE_LM)
+
+F1 = vec(0, 0, 1)
+P = vec(x, y, w)
+SIGN_M = "s_{l,m} uses the image plane [0,0,1,m] (z = -m): its m is minus Lemma 2's m (Section 3)"
+
+
+def quadratic_form(expr: sp.Expr, coords: list[sp.Symbol]) -> sp.Matrix:
+    """Symmetric matrix of a homogeneous quadratic polynomial in ``coords``."""
+    return sp.hessian(sp.expand(expr), coords) / 2
+
+
+# -- Step 1 -------------------------------------------------------------------------------------
+
+
+@quantity("lemma2.conic", "Sec. 3, Step 1", "mirror conic Q_{eps,lambda} from |X| = eps y + lambda", "proportional",
+          D_PARAM)
+def conic_2d() -> sp.Matrix:
+    # |X|^2 = (eps*y + lam*w)^2, homogenised with w.
+    return quadratic_form(x**2 + y**2 - (eps * y + lam * w) ** 2, [x, y, w])
+
+
+def foci_on_axis(Q: sp.Matrix) -> list[sp.Matrix]:
+    """Points (0, v, 1) on the axis that are foci: the isotropic line through them is tangent to Q."""
+    v = sp.Symbol("v")
+    line = vec(0, v, 1).cross(vec(1, sp.I, 0))
+    cond = sp.expand((line.T * Q.adjugate() * line)[0])
+    re, im = sp.expand(sp.re(cond)), sp.expand(sp.im(cond))
+    roots = sp.solve([re, im], v, dict=True) if im != 0 else sp.solve(re, v, dict=True)
+    vals = list(dict.fromkeys(sp.factor(r[v]) for r in roots))  # the conditions repeat each root
+    return [vec(0, val, 1) for val in vals]
+
+
+@quantity("lemma2.foci", "Sec. 3, Step 1", "foci F1, F2 of Q_{eps,lambda} on its axis", "same_pair", D_PARAM)
+def foci_2d() -> tuple[sp.Matrix, sp.Matrix]:
+    fs = foci_on_axis(conic_2d())
+    if len(fs) != 2:
+        raise AssertionError(f"expected two finite foci on the axis, got {fs}")
+    fs.sort(key=lambda F: F[1] != 0)  # F1 = origin first
+    return fs[0], fs[1]
+
+
+@quantity("lemma2.F2", "Sec. 3, Step 1", "second focus F2 of Q_{eps,lambda}", "proportional", D_PARAM)
+def second_focus_2d() -> sp.Matrix:
+    return foci_2d()[1]
+
+
+@quantity("lemma2.latus_rectum", "Sec. 3, Step 1", "latus rectum of Q_{eps,lambda} (chord through F1 perpendicular "
+          "to the axis)", "equal", D_PARAM)
+def latus_rectum_2d() -> sp.Expr:
+    xs = sp.solve((vec(x, 0, 1).T * conic_2d() * vec(x, 0, 1))[0], x)
+    return sp.factor(abs(xs[0] - xs[1]))
+
+
+def _projection_2d() -> tuple[tuple[sp.Matrix, sp.Matrix], tuple[sp.Matrix, sp.Matrix]]:
+    return quadratic_projection(conic_2d(), F1, second_focus_2d(), vec(0, 1, -mu), P)
+
+
+@quantity("lemma2.theta", "Sec. 3, Step 1", "roots theta_i with R_i = F1 + theta_i P on the conic", "same_pair", D_2D)
+def theta_2d() -> tuple[sp.Expr, sp.Expr]:
+    (R1, R2), _ = _projection_2d()
+    return sp.factor(R1[0] / x), sp.factor(R2[0] / x)
+
+
+@quantity("lemma2.R", "Sec. 3, Step 1", "the points R_i of (P v F1) ^ c", "same_pair", D_2D)
+def mirror_points_2d() -> tuple[sp.Matrix, sp.Matrix]:
+    (R1, R2), _ = _projection_2d()
+    return R1.applyfunc(sp.factor), R2.applyfunc(sp.factor)
+
+
+@quantity("lemma2.T", "Sec. 3, Step 1", "matrix T projecting R (row vector) from F2 to line coordinates on l",
+          "proportional", D_PARAM)
+def projection_matrix_2d() -> sp.Matrix:
+    from .geometry import point_on_hyperplane
+
+    Rs = sp.Matrix(sp.symbols("R_x R_y R_w"))
+    img = drop_axis(point_on_hyperplane(second_focus_2d(), Rs, vec(0, 1, -mu)), 1)
+    return img.jacobian(Rs).T  # rows: R components; columns: image (X, W)
+
+
+@quantity("lemma2.eq1", "Sec. 3, Eq. (1)", "the image pair Q_i of q(c, F1, F2, l) in coordinates (X, W) on l",
+          "same_pair", D_2D)
+def catadioptric_images_2d() -> tuple[sp.Matrix, sp.Matrix]:
+    _, (Q1, Q2) = _projection_2d()
+    return drop_axis(Q1, 1), drop_axis(Q2, 1)
+
+
+# -- Step 2 ------------------------------------------------------------------------------------------
+
+
+UNIT_CIRCLE = sp.diag(1, 1, -1)
+
+
+def sphere_images_2d(ll: sp.Expr, mm: sp.Expr) -> tuple[sp.Matrix, sp.Matrix]:
+    """q(c', F1, B, l') with B = (0, l, 1), l' = [0, 1, -m], images in coordinates (X, W)."""
+    _, (Q1, Q2) = quadratic_projection(UNIT_CIRCLE, F1, vec(0, ll, 1), vec(0, 1, -mm), P)
+    return drop_axis(Q1, 1), drop_axis(Q2, 1)
+
+
+@quantity("lemma2.R_prime", "Sec. 3, Step 2", "the points R'_i of (P v F1) ^ unit circle", "same_pair", D_2D_SPHERE)
+def circle_points_2d() -> tuple[sp.Matrix, sp.Matrix]:
+    (R1, R2), _ = quadratic_projection(UNIT_CIRCLE, F1, vec(0, l, 1), vec(0, 1, -m), P)
+    return R1.applyfunc(sp.factor), R2.applyfunc(sp.factor)
+
+
+@quantity("lemma2.U", "Sec. 3, Step 2", "matrix U_{l,m} projecting R' from B = (0,l,1) to [0,1,-m]", "proportional",
+          D_2D_SPHERE)
+def projection_matrix_sphere_2d() -> sp.Matrix:
+    from .geometry import point_on_hyperplane
+
+    Rs = sp.Matrix(sp.symbols("R_x R_y R_w"))
+    img = drop_axis(point_on_hyperplane(vec(0, l, 1), Rs, vec(0, 1, -m)), 1)
+    return img.jacobian(Rs).T
+
+
+@quantity("lemma2.eq2", "Sec. 3, Eq. (2)", "the image pair Q'_i of q(c', F1, B, l') in coordinates (X, W)",
+          "same_pair", D_2D_SPHERE)
+def sphere_images_2d_lm() -> tuple[sp.Matrix, sp.Matrix]:
+    return sphere_images_2d(l, m)
+
+
+# -- Step 3 ------------------------------------------------------------------------------------------
+
+s_ = sp.Symbol("s", positive=True)  # stands for sqrt(x^2 + y^2) while solving
+
+
+def solve_step3() -> list[dict[str, object]]:
+    """Solve for (l, m) making Eq. (1) and Eq. (2) equal up to scale, for each labelling of the pair.
+
+    The minors of [Q_i; Q'_j] are polynomials in x, y, w, s once sqrt(x^2+y^2) is replaced by s and s^2
+    by x^2 + y^2; all their coefficients must vanish.
+    """
+    Q1, Q2 = catadioptric_images_2d()
+    ll, mm = sp.symbols("l_ m_")
+    S1, S2 = sphere_images_2d(ll, mm)
+    root = sp.sqrt(x**2 + y**2)
+    out = []
+    for label, pairs in (("as labelled", ((Q1, S1), (Q2, S2))), ("labels swapped", ((Q1, S2), (Q2, S1)))):
+        eqs = []
+        for A, B in pairs:
+            minor = sp.together((A[0] * B[1] - A[1] * B[0]).subs(root, s_))
+            num = sp.expand(sp.numer(minor))
+            num = sp.expand(sp.rem(sp.Poly(num, s_), sp.Poly(s_**2 - x**2 - y**2, s_)).as_expr())
+            eqs += sp.Poly(num, x, y, w, s_).coeffs()
+        sols = sp.solve(eqs, [ll, mm], dict=True)
+        for sol in sols:
+            out.append({"labelling": label, "l": sp.factor(sol[ll]), "m": sp.factor(sol[mm])})
+    return out
+
+
+_STEP3: list[dict[str, object]] = []
+
+
+def step3_solutions() -> list[dict[str, object]]:
+    """All (l, m) making Eqs. (1) and (2) equal up to scale (cached: solving takes a second)."""
+    if not _STEP3:
+        _STEP3.extend(solve_step3())
+    return _STEP3
+
+
+def _paper_solution() -> dict[str, object]:
+    # The paper's choice: B above the centre (l > 0 for eps > 0).
+    sols = [s for s in step3_solutions() if sp.sympify(s["l"]).subs({eps: 2}) > 0]
+    if len(sols) != 1:
+        raise AssertionError(f"expected one solution with l > 0, got {sols}")
+    return sols[0]
+
+
+@quantity("lemma2.l", "Sec. 3, Step 3", "height l of B = (0, l, 1) (solution with l > 0)", "equal", D_PARAM)
+def lemma2_l() -> sp.Expr:
+    return _paper_solution()["l"]
+
+
+@quantity("lemma2.m", "Sec. 3, Step 3", "offset m of the line l' = [0, 1, -m] (Lemma 2's sign)", "equal", D_PARAM)
+def lemma2_m() -> sp.Expr:
+    return _paper_solution()["m"]
+
+
+# -- 3D extension and the spherical projection -----------------------------------------------------
+
+X3 = vec(x, y, z, 0)  # the direction of the scene point (x, y, z) seen from the viewpoint
+O3 = vec(0, 0, 0, 1)
+UNIT_SPHERE = sp.diag(1, 1, 1, -1)
+
+
+@quantity("lemma2.3d.quadric", "Sec. 3, Extension to three dimensions", "mirror quadric |X| = eps z + lambda",
+          "proportional", D_PARAM)
+def quadric_3d() -> sp.Matrix:
+    return quadratic_form(x**2 + y**2 + z**2 - (eps * z + lam * w) ** 2, [x, y, z, w])
+
+
+@quantity("lemma2.3d.F2", "Sec. 3, Extension to three dimensions", "second focus of the mirror quadric",
+          "proportional", D_PARAM)
+def second_focus_3d() -> sp.Matrix:
+    # Rotational symmetry: the axial cross-section x = 0 is the 2D conic in (y, z, w).
+    F = second_focus_2d()
+    return vec(0, 0, F[1], F[2])
+
+
+def catadioptric_images_3d(Q: sp.Matrix, F2: sp.Matrix, plane: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
+    _, (Q1, Q2) = quadratic_projection(Q, O3, F2, plane, X3)
+    return drop_axis(Q1, 2), drop_axis(Q2, 2)
+
+
+def spherical_projection_pair(ll: sp.Expr, mm: sp.Expr) -> tuple[sp.Matrix, sp.Matrix]:
+    """s_{l,m}(X): central projection to the unit sphere, then from (0,0,l) to the plane z = -m.
+
+    Image points in homogeneous image coordinates (X, Y, W); the '+' root (the sphere point in the
+    direction of X) first.
+    """
+    _, (Q1, Q2) = quadratic_projection(UNIT_SPHERE, O3, vec(0, 0, ll, 1), vec(0, 0, 1, mm), X3)
+    return drop_axis(Q1, 2).applyfunc(sp.factor), drop_axis(Q2, 2).applyfunc(sp.factor)
+
+
+@quantity("sphere.s_lm", "Sec. 3, Definition of a spherical projection; Sec. 4", "image pair of (x, y, z) under s_{l,m}",
+          "same_pair", D_3D_SPHERE)
+def spherical_projection() -> tuple[sp.Matrix, sp.Matrix]:
+    return spherical_projection_pair(l, m)
+
+
+# -- Claims ---------------------------------------------------------------------------------------------
+
+
+claim(
+    "lemma2.equivalence",
+    "Sec. 3, Lemma 2 (Step 3)",
+    "q(c, F1, F2, l) = q(c', F1, B, l') with B = (0, l, 1), l' = [0, 1, -m] for the solved l, m",
+    "same_pair",
+    D_2D,
+    catadioptric_images_2d,
+    lambda: sphere_images_2d(lemma2_l(), lemma2_m()),
+)
+
+claim(
+    "lemma2.step3.two_solutions",
+    "Sec. 3, Step 3",
+    "Step 3 has exactly two solutions, one per labelling; they describe the same unordered pair",
+    "same_pair",
+    D_2D,
+    lambda: sphere_images_2d(step3_solutions()[0]["l"], step3_solutions()[0]["m"]),
+    lambda: sphere_images_2d(step3_solutions()[1]["l"], step3_solutions()[1]["m"]),
+)
+
+claim(
+    "lemma2.3d.equivalence",
+    "Sec. 3, Extension to three dimensions",
+    "the 3D catadioptric projection equals s_{l,m} with the l and m of Step 3 (m sign changed)",
+    "same_pair",
+    D_3D,
+    lambda: catadioptric_images_3d(quadric_3d(), second_focus_3d(), vec(0, 0, 1, -mu)),
+    lambda: spherical_projection_pair(lemma2_l(), -lemma2_m()),
+    convention=SIGN_M,
+)

@@ -1,0 +1,101 @@
+"""Section 3.1: point images in the sphere model.
+
+* parabolic (l = 1): the north pole has the homogeneous image (0, 0, 0); a point below the equator
+  (z < 0) maps inside the fronto-parallel horizon and one above it outside, shown by the identity
+  (|q|^2 - R_h^2)(r - z) = 2 z (1 + m)^2 with R_h the horizon radius (the image of the equator);
+* hyperbolic (0 < l < 1): points at the height of B map to the line at infinity; a point of the plane
+  has two preimages on the sphere (the lift), one below and one above B.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from . import symbols as S
+from .domains import PLANE, SPACE, SPHERE_L1, SPHERE_LM, domain
+from .lemma2_sphere_equivalence import spherical_projection_pair
+from .registry import claim, quantity
+
+x, y, z, l, m = S.x, S.y, S.z, S.l, S.m
+D_L1 = domain("parabolic sphere model", SPHERE_L1)
+D_L1_SPACE = domain("space point, parabolic sphere model", SPACE, SPHERE_L1)
+D_LM = domain("sphere model", SPHERE_LM)
+D_LIFT = domain("image point, sphere model", PLANE, SPHERE_LM)
+
+
+def image_cartesian(ll: sp.Expr, mm: sp.Expr) -> sp.Matrix:
+    P1, _ = spherical_projection_pair(ll, mm)
+    return sp.Matrix([sp.factor(P1[0] / P1[2]), sp.factor(P1[1] / P1[2])])
+
+
+@quantity("point_images.north_pole", "Sec. 3.1", "homogeneous image of the north pole (0,0,1) under s_{1,m}",
+          "equal", D_L1)
+def north_pole_image() -> sp.Matrix:
+    P1, _ = spherical_projection_pair(1, m)
+    return P1.subs({x: 0, y: 0, z: 1}).applyfunc(sp.simplify)
+
+
+@quantity("horizon.radius", "Sec. 3.2", "radius of the fronto-parallel horizon (image of the equator)", "equal", D_LM)
+def horizon_radius() -> sp.Expr:
+    img = image_cartesian(l, m).subs({x: 1, y: 0, z: 0})
+    return sp.factor(sp.sqrt(img[0] ** 2 + img[1] ** 2))
+
+
+claim(
+    "point_images.parabolic.inside_outside",
+    "Sec. 3.1",
+    "parabolic: (|q|^2 - R_h^2)(r - z) = 2 z (1+m)^2, so z < 0 maps inside the horizon and z > 0 outside",
+    "equal",
+    D_L1_SPACE,
+    lambda: (lambda q: sp.factor((q[0] ** 2 + q[1] ** 2 - horizon_radius().subs(l, 1) ** 2)
+                                 * (sp.sqrt(x**2 + y**2 + z**2) - z)))(image_cartesian(1, m)),
+    lambda: 2 * z * (1 + m) ** 2,
+)
+
+claim(
+    "point_images.north_pole",
+    "Sec. 3.1",
+    "parabolic: the north pole's homogeneous image is (0, 0, 0)",
+    "equal",
+    D_L1,
+    north_pole_image,
+    lambda: sp.Matrix([0, 0, 0]),
+)
+
+
+def lift_pair(ll: sp.Expr, mm: sp.Expr) -> tuple[sp.Matrix, sp.Matrix]:
+    """The two points S of the unit sphere with s_{l,m}(S) = (x, y): on the line from B = (0,0,l)
+    through the image point (x, y, -m), solved for |S| = 1."""
+    t = sp.Symbol("t")
+    B = sp.Matrix([0, 0, ll])
+    d = sp.Matrix([x, y, -mm]) - B
+    pts = []
+    for root in sp.solve(sp.expand((B + t * d).dot(B + t * d) - 1), t):
+        pts.append((B + root * d).applyfunc(sp.factor))
+    return pts[0], pts[1]
+
+
+@quantity("sphere.lift", "Sec. 3.1", "the two sphere points over the image point (x, y) of s_{l,m}", "same_pair",
+          D_LIFT)
+def lift() -> tuple[sp.Matrix, sp.Matrix]:
+    return lift_pair(l, m)
+
+
+def _reprojected() -> tuple[sp.Matrix, sp.Matrix]:
+    out = []
+    for Sp in lift():
+        P1, _ = spherical_projection_pair(l, m)
+        img = P1.subs({x: Sp[0], y: Sp[1], z: Sp[2]}, simultaneous=True)
+        out.append(img)
+    return out[0], out[1]
+
+
+claim(
+    "point_images.lift_on_sphere",
+    "Sec. 3.1",
+    "both lifted points lie on the unit sphere",
+    "equal",
+    D_LIFT,
+    lambda: [sp.expand(Sp.dot(Sp)) for Sp in lift()],
+    lambda: [1, 1],
+)

@@ -1,0 +1,129 @@
+"""Registered claims and quantities.
+
+A *quantity* is a derived object with a name (``theorem1.hyperbolic.l``), the domain it lives on, and
+the relation by which a candidate formula is compared with it (``equal`` for scalars,
+``proportional`` for homogeneous points and conics, ``same_pair`` for point pairs).
+
+A *claim* is a registered statement of the paper: where it is, what it says, the derived object, the
+object it is compared with (a second derivation, or the paper's printed formula), and the relation.
+Running a claim produces a :class:`~proofs.engine.Verdict`.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import sympy as sp
+
+from .engine import Domain, Verdict, decide
+
+
+@dataclass(frozen=True)
+class Quantity:
+    name: str
+    where: str
+    description: str
+    relation: str
+    domain: Domain
+    build: Callable[[], Any]
+    convention: str | None = None
+
+    @functools.cached_property
+    def value(self) -> Any:
+        return self.build()
+
+    def symbols(self) -> list[sp.Symbol]:
+        syms: set[sp.Symbol] = set()
+        stack = [self.value]
+        while stack:
+            v = stack.pop()
+            if isinstance(v, list | tuple):
+                stack.extend(v)
+            else:
+                syms |= sp.sympify(v).free_symbols
+        return sorted(syms, key=lambda s: s.name)
+
+
+@dataclass
+class Claim:
+    id: str
+    where: str
+    statement: str
+    relation: str
+    domain: Domain
+    derived: Callable[[], Any]
+    candidate: Callable[[], Any]
+    convention: str | None = None
+    quantity: str | None = None
+    printed: str | None = None
+    budget: float = 30.0
+    tags: tuple[str, ...] = field(default_factory=tuple)
+
+    def run(self) -> Verdict:
+        return decide(
+            self.relation,
+            self.derived(),
+            self.candidate(),
+            self.domain,
+            convention=self.convention,
+            budget=self.budget,
+        )
+
+
+QUANTITIES: dict[str, Quantity] = {}
+CLAIMS: dict[str, Claim] = {}
+
+
+def quantity(
+    name: str,
+    where: str,
+    description: str,
+    relation: str,
+    domain: Domain,
+    convention: str | None = None,
+) -> Callable[[Callable[[], Any]], Callable[[], Any]]:
+    """Register a derived quantity (decorator over a zero-argument builder, result cached)."""
+
+    def deco(fn: Callable[[], Any]) -> Callable[[], Any]:
+        if name in QUANTITIES:
+            raise ValueError(f"quantity {name} registered twice")
+        q = Quantity(name, where, description, relation, domain, fn, convention)
+        QUANTITIES[name] = q
+        return lambda: q.value
+
+    return deco
+
+
+def claim(
+    id: str,
+    where: str,
+    statement: str,
+    relation: str,
+    domain: Domain,
+    derived: Callable[[], Any],
+    candidate: Callable[[], Any],
+    **kw: Any,
+) -> Claim:
+    if id in CLAIMS:
+        raise ValueError(f"claim {id} registered twice")
+    c = Claim(id, where, statement, relation, domain, derived, candidate, **kw)
+    CLAIMS[id] = c
+    return c
+
+
+def q(name: str) -> Any:
+    """The value of a registered quantity."""
+    return QUANTITIES[name].value
+
+
+def load_all() -> None:
+    """Import every derivation module so that its claims and quantities are registered."""
+    from . import (  # noqa: F401
+        lemma1_parabolic_stereographic,
+        lemma2_sphere_equivalence,
+        point_images,
+        theorem1_projective_equivalence,
+    )

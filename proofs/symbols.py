@@ -1,0 +1,63 @@
+"""The paper's symbols, with the assumptions the paper makes and their LaTeX spelling.
+
+One place defines every symbol so that a derivation, a printed formula parsed from LaTeX and a
+user's ``check`` input all speak of the same sympy object.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+# Scene / image coordinates (real, any sign).
+x, y, z, w = sp.symbols("x y z w", real=True)
+# Unit normal of a plane through the viewpoint (Section 3.2): nx^2 + ny^2 + nz^2 = 1.
+nx, ny, nz = sp.symbols("n_x n_y n_z", real=True)
+# A second unit vector (the normals m_k of Lemma 4).
+mx, my, mz = sp.symbols("m_x m_y m_z", real=True)
+# Mirror: eccentricity, semi-latus rectum, image-line offset, mirror parameter p (lambda = 2p),
+# focal length of the perspective camera.
+eps = sp.Symbol("epsilon", positive=True)
+lam = sp.Symbol("lambda", positive=True)
+mu = sp.Symbol("mu", real=True)
+p = sp.Symbol("p", positive=True)
+f = sp.Symbol("f", positive=True)
+# Sphere model s_{l,m}: height of the second projection centre, distance of the image plane.
+l = sp.Symbol("l", nonnegative=True)
+m = sp.Symbol("m", real=True)
+# Dual parameters (Lemma 3).
+ld = sp.Symbol("l'", nonnegative=True)
+epsd = sp.Symbol("epsilon'", positive=True)
+md = sp.Symbol("m'", real=True)
+# Parabolic calibration (Section 5): image centre, circle centres and radii.
+cx, cy = sp.symbols("c_x c_y", real=True)
+theta = sp.Symbol("theta", real=True)
+
+#: LaTeX spelling of each symbol, as the paper prints it.
+LATEX: dict[sp.Symbol, str] = {
+    x: "x",
+    y: "y",
+    z: "z",
+    w: "w",
+    nx: "n_x",
+    ny: "n_y",
+    nz: "n_z",
+    mx: "m_x",
+    my: "m_y",
+    mz: "m_z",
+    eps: r"\epsilon",
+    lam: r"\lambda",
+    mu: r"\mu",
+    p: "p",
+    f: "f",
+    l: "l",
+    m: "m",
+    ld: "l'",
+    md: "m'",
+    epsd: r"\epsilon'",
+    cx: "c_x",
+    cy: "c_y",
+    theta: r"\theta",
+}
+
+ALL: tuple[sp.Symbol, ...] = tuple(LATEX)
+BY_NAME: dict[str, sp.Symbol] = {s.name: s for s in ALL}

@@ -1,0 +1,121 @@
+"""Theorem 1 (Projective Equivalence) and its corollaries (Section 3).
+
+Each case takes the mirror of the paper (mu = 0, lambda = 2p unless stated), builds its catadioptric
+projection in 3D, and obtains (l, m) of s_{l,m} from the solution of Lemma 2, Step 3:
+
+* elliptic (0 < eps < 1) and hyperbolic (eps > 1): substitution lambda = 2p, mu = 0;
+* parabolic (eps = 1): the same at eps = 1, with F2 the point at infinity of the axis (the limit of
+  the homogeneous second focus);
+* perspective: the limit eps -> oo with lambda = 2 f (eps^2 - 1)/eps and mu = -3f; the mirror is the
+  limit of Q/(1 - eps^2), a double plane, and F2 the limit of the second focus.
+
+The 3D claims re-check each case independently of the 2D lemma: the 3D construction with the case's own
+mirror, camera centre and image plane equals s_{l,m}.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from . import symbols as S
+from .domains import ECC_ELLIPTIC, ECC_HYPERBOLIC, FOCAL, MIRROR_P, SPACE, domain
+from .geometry import vec
+from .lemma2_sphere_equivalence import (
+    SIGN_M,
+    catadioptric_images_3d,
+    lemma2_l,
+    lemma2_m,
+    quadric_3d,
+    second_focus_3d,
+    spherical_projection_pair,
+)
+from .registry import claim, quantity
+
+eps, lam, mu, p, f = S.eps, S.lam, S.mu, S.p, S.f
+
+D_ELL = domain("elliptic mirror", ECC_ELLIPTIC, MIRROR_P)
+D_HYP = domain("hyperbolic mirror", ECC_HYPERBOLIC, MIRROR_P)
+D_PAR = domain("parabolic mirror", MIRROR_P)
+D_PER = domain("planar mirror, perspective camera", FOCAL)
+D3 = {
+    "elliptic": domain("space point, elliptic mirror", SPACE, ECC_ELLIPTIC, MIRROR_P),
+    "parabolic": domain("space point, parabolic mirror", SPACE, MIRROR_P),
+    "hyperbolic": domain("space point, hyperbolic mirror", SPACE, ECC_HYPERBOLIC, MIRROR_P),
+    "perspective": domain("space point, perspective", SPACE, FOCAL),
+}
+DOMAIN = {"elliptic": D_ELL, "parabolic": D_PAR, "hyperbolic": D_HYP, "perspective": D_PER}
+STANDARD = {lam: 2 * p, mu: 0}
+PERSPECTIVE = {lam: 2 * f * (eps**2 - 1) / eps, mu: -3 * f}
+
+
+def _at(e: sp.Expr, case: str) -> sp.Expr:
+    if case in ("elliptic", "hyperbolic"):
+        return sp.factor(e.subs(STANDARD))
+    if case == "parabolic":
+        return sp.factor(e.subs(STANDARD).subs(eps, 1))
+    return sp.factor(sp.limit(sp.factor(e.subs(PERSPECTIVE)), eps, sp.oo))
+
+
+def sphere_parameters(case: str) -> tuple[sp.Expr, sp.Expr]:
+    """(l, m) of s_{l,m} for a case of Theorem 1; m in the s_{l,m} sign convention."""
+    return _at(lemma2_l(), case), _at(-lemma2_m(), case)
+
+
+def mirror(case: str) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+    """(quadric, F2, image plane) of the case's catadioptric projection, in 3D homogeneous coordinates."""
+    if case in ("elliptic", "hyperbolic"):
+        return quadric_3d().subs(STANDARD), second_focus_3d().subs(STANDARD), vec(0, 0, 1, 0)
+    if case == "parabolic":
+        F2h = (second_focus_3d().subs(STANDARD) * (1 - eps**2)).applyfunc(sp.cancel)
+        F2 = F2h.applyfunc(lambda e: sp.limit(e, eps, 1))
+        return quadric_3d().subs(STANDARD).subs(eps, 1), F2, vec(0, 0, 1, 0)
+    Q = (quadric_3d() / (1 - eps**2)).subs(PERSPECTIVE).applyfunc(lambda e: sp.limit(sp.cancel(e), eps, sp.oo))
+    F2 = second_focus_3d().subs(PERSPECTIVE).applyfunc(sp.cancel)
+    F2 = F2.applyfunc(lambda e: sp.limit(e, eps, sp.oo))
+    return Q, F2, vec(0, 0, 1, -mu).subs(PERSPECTIVE)
+
+
+CASES = ("elliptic", "parabolic", "hyperbolic", "perspective")
+WHERE = {c: f"Sec. 3, Theorem 1, case {i + 1}" for i, c in enumerate(CASES)}
+
+for _case in CASES:
+
+    def _register(case: str) -> None:
+        quantity(f"theorem1.{case}.l", WHERE[case], f"l of s_(l,m) for the {case} case", "equal", DOMAIN[case])(
+            lambda: sphere_parameters(case)[0]
+        )
+        quantity(
+            f"theorem1.{case}.m",
+            WHERE[case],
+            f"m of s_(l,m) for the {case} case",
+            "equal",
+            DOMAIN[case],
+            convention=SIGN_M,
+        )(lambda: sphere_parameters(case)[1])
+        quantity(f"theorem1.{case}.F2", WHERE[case], f"second focus F2 of the {case} mirror", "proportional",
+                 DOMAIN[case])(lambda: mirror(case)[1])
+        quantity(f"theorem1.{case}.mirror", WHERE[case], f"quadric of the {case} mirror", "proportional",
+                 DOMAIN[case])(lambda: mirror(case)[0])
+        claim(
+            f"theorem1.{case}.equivalence",
+            WHERE[case],
+            f"the {case} catadioptric projection q(c, F1, F2, p) equals s_(l,m) with the derived l, m",
+            "same_pair",
+            D3[case],
+            lambda: catadioptric_images_3d(*mirror(case)),
+            lambda: spherical_projection_pair(*sphere_parameters(case)),
+            convention=SIGN_M,
+        )
+
+    _register(_case)
+
+
+claim(
+    "theorem1.corollary3.reciprocal",
+    "Sec. 3, Theorem 1, Corollary 3",
+    "reciprocal eccentricities give the same l: l(1/eps) = l(eps)",
+    "equal",
+    D_HYP,
+    lambda: lemma2_l().subs(eps, 1 / eps),
+    lemma2_l,
+)
