@@ -44,8 +44,17 @@ def cmd_quantities(args: argparse.Namespace) -> int:
     rows = []
     for name, q in sorted(QUANTITIES.items()):
         syms = [{"name": str(s), "latex": LATEX.get(s, str(s))} for s in q.domain.order]
-        rows.append({"name": name, "where": q.where, "description": q.description, "relation": q.relation,
-                     "domain": q.domain.description, "symbols": syms, "convention": q.convention})
+        rows.append(
+            {
+                "name": name,
+                "where": q.where,
+                "description": q.description,
+                "relation": q.relation,
+                "domain": q.domain.description,
+                "symbols": syms,
+                "convention": q.convention,
+            }
+        )
     if args.json:
         print(json.dumps(rows, indent=2))
     else:
@@ -64,8 +73,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     total = time.perf_counter() - t0
     write_outputs(results, total, json_path=args.json, report_path=args.report)
     bad = [r for r in results if r["verdict"] not in ("holds", "holds-with-convention")]
-    print(f"\n{len(results)} claims in {total:.1f} s: " + ", ".join(
-        f"{k} {sum(r['verdict'] == k for r in results)}" for k in sorted({r['verdict'] for r in results})))
+    print(
+        f"\n{len(results)} claims in {total:.1f} s: "
+        + ", ".join(
+            f"{k} {sum(r['verdict'] == k for r in results)}" for k in sorted({r["verdict"] for r in results})
+        )
+    )
     return 0 if args.lenient or not [r for r in bad if r["verdict"] == "error"] else 1
 
 

@@ -58,7 +58,11 @@ class Budget(Exception):
 @contextlib.contextmanager
 def time_budget(seconds: float | None) -> Iterator[None]:
     """Raise :class:`Budget` if the block runs longer than ``seconds`` (main thread only)."""
-    if not seconds or signal.getsignal(signal.SIGALRM) not in (signal.SIG_DFL, None, signal.default_int_handler):
+    if not seconds or signal.getsignal(signal.SIGALRM) not in (
+        signal.SIG_DFL,
+        None,
+        signal.default_int_handler,
+    ):
         yield
         return
 
@@ -421,7 +425,9 @@ def spot_check(domain: Domain, exprs: Sequence[sp.Expr], rng: random.Random, n: 
             point = domain.sample(rng)
             args = [mpmath.mpf(point[s].p) / point[s].q if s in point else None for s in syms]
             if any(v is None for v in args):
-                raise ValueError(f"sample point lacks {[s for s, v in zip(syms, args, strict=True) if v is None]}")
+                raise ValueError(
+                    f"sample point lacks {[s for s, v in zip(syms, args, strict=True) if v is None]}"
+                )
             try:
                 vals = [abs(fn(*args)) for fn in fns]
             except ZeroDivisionError:
@@ -530,7 +536,8 @@ def _decide_pair(
         if v1.holds and v2.holds:
             cert = Certificate(
                 "ideal-reduction",
-                f"pair equal {label}: first point: {v1.certificate.detail}; second point: {v2.certificate.detail}",
+                f"pair equal {label}: first point: {v1.certificate.detail}; "
+                f"second point: {v2.certificate.detail}",
                 {"parts": [v1.certificate, v2.certificate], "labelling": label},
             )
             return Verdict(HOLDS, cert, "same_pair", labelling=label, witness=v1.witness)
@@ -539,8 +546,12 @@ def _decide_pair(
     def pair_res(point: Point) -> list[sp.Expr]:
         # non-zero iff neither labelling matches at this point
         P1, P2, Q1, Q2 = (_at(v, point) for v in (p1, p2, q1, q2))
-        direct = [evaluate(e, point) for e in residuals("proportional", P1, Q1) + residuals("proportional", P2, Q2)]
-        swap = [evaluate(e, point) for e in residuals("proportional", P1, Q2) + residuals("proportional", P2, Q1)]
+        direct = [
+            evaluate(e, point) for e in residuals("proportional", P1, Q1) + residuals("proportional", P2, Q2)
+        ]
+        swap = [
+            evaluate(e, point) for e in residuals("proportional", P1, Q2) + residuals("proportional", P2, Q1)
+        ]
         dz = [exact_zero(e) for e in direct]
         sz = [exact_zero(e) for e in swap]
         if any(d is None for d in dz + sz):
@@ -553,7 +564,9 @@ def _decide_pair(
     if ce is not None:
         ce.detail = "neither labelling matches " + ce.detail
         return Verdict(FAILS, ce, "same_pair")
-    return Verdict(UNPROVEN, Certificate("none", "neither labelling reduces to zero; no counterexample"), "same_pair")
+    return Verdict(
+        UNPROVEN, Certificate("none", "neither labelling reduces to zero; no counterexample"), "same_pair"
+    )
 
 
 # --------------------------------------------------------------------------------------------------
@@ -578,8 +591,11 @@ def recheck(cert: Certificate, domain: Domain | None = None) -> bool:
             if sp.expand(sp.together(rel.xreplace({sym: sp.sqrt(radicand)}))) != 0:
                 return False
         if d["groebner"]:
-            G = sp.groebner(d["relations"], *sorted(set().union(*[g.free_symbols for g in d["relations"]]),
-                                                     key=str), order="lex")
+            G = sp.groebner(
+                d["relations"],
+                *sorted(set().union(*[g.free_symbols for g in d["relations"]]), key=str),
+                order="lex",
+            )
             if not all(G.contains(g) for g in d["basis"]):
                 return False
         elif [sp.expand(g) for g in d["basis"]] != [sp.expand(g) for g in d["relations"]]:

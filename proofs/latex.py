@@ -101,8 +101,11 @@ def normalise(tex: str) -> str:
             while k < len(t) and t[k] == " ":
                 k += 1
             nxt = t[k : k + 8]
-            if k < len(t) and (t[k].isalpha() or t[k] == "(" or
-                               (t[k] == "\\" and not any(nxt[1:].startswith(s) for s in _STOP))):
+            if k < len(t) and (
+                t[k].isalpha()
+                or t[k] == "("
+                or (t[k] == "\\" and not any(nxt[1:].startswith(s) for s in _STOP))
+            ):
                 out.append(r" \cdot ")
             i = j
             continue

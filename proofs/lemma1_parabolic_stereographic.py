@@ -57,7 +57,9 @@ def _definitions(dim: int) -> tuple[sp.Matrix, sp.Matrix]:
     return Q_def1.applyfunc(sp.factor), Q_def2.applyfunc(sp.factor)
 
 
-@quantity("lemma1.def1", "Sec. 2, Definition 1", "parabolic projection Q of the point (x, y) (2D)", "equal", D2)
+@quantity(
+    "lemma1.def1", "Sec. 2, Definition 1", "parabolic projection Q of the point (x, y) (2D)", "equal", D2
+)
 def definition1_2d() -> sp.Matrix:
     return _definitions(2)[0]
 
@@ -67,11 +69,24 @@ def definition2_2d() -> sp.Matrix:
     return _definitions(2)[1]
 
 
-claim("lemma1.2d", "Sec. 2, Lemma 1", "Definitions 1 and 2 give the same point: Q = Q'", "equal", D2,
-      definition1_2d, definition2_2d)
-claim("lemma1.3d", "Sec. 2, Discussion after Lemma 1",
-      "in 3D, parabolic projection = central projection to the sphere, then stereographic projection from N",
-      "equal", D3, lambda: _definitions(3)[0], lambda: _definitions(3)[1])
+claim(
+    "lemma1.2d",
+    "Sec. 2, Lemma 1",
+    "Definitions 1 and 2 give the same point: Q = Q'",
+    "equal",
+    D2,
+    definition1_2d,
+    definition2_2d,
+)
+claim(
+    "lemma1.3d",
+    "Sec. 2, Discussion after Lemma 1",
+    "in 3D, parabolic projection = central projection to the sphere, then stereographic projection from N",
+    "equal",
+    D3,
+    lambda: _definitions(3)[0],
+    lambda: _definitions(3)[1],
+)
 
 
 # -- Conformality --------------------------------------------------------------------------------

@@ -51,8 +51,13 @@ def quadratic_form(expr: sp.Expr, coords: list[sp.Symbol]) -> sp.Matrix:
 # -- Step 1 -------------------------------------------------------------------------------------
 
 
-@quantity("lemma2.conic", "Sec. 3, Step 1", "mirror conic Q_{eps,lambda} from |X| = eps y + lambda", "proportional",
-          D_PARAM)
+@quantity(
+    "lemma2.conic",
+    "Sec. 3, Step 1",
+    "mirror conic Q_{eps,lambda} from |X| = eps y + lambda",
+    "proportional",
+    D_PARAM,
+)
 def conic_2d() -> sp.Matrix:
     # |X|^2 = (eps*y + lam*w)^2, homogenised with w.
     return quadratic_form(x**2 + y**2 - (eps * y + lam * w) ** 2, [x, y, w])
@@ -83,8 +88,13 @@ def second_focus_2d() -> sp.Matrix:
     return foci_2d()[1]
 
 
-@quantity("lemma2.latus_rectum", "Sec. 3, Step 1", "latus rectum of Q_{eps,lambda} (chord through F1 perpendicular "
-          "to the axis)", "equal", D_PARAM)
+@quantity(
+    "lemma2.latus_rectum",
+    "Sec. 3, Step 1",
+    "latus rectum of Q_{eps,lambda} (chord through F1 perpendicular to the axis)",
+    "equal",
+    D_PARAM,
+)
 def latus_rectum_2d() -> sp.Expr:
     xs = sp.solve((vec(x, 0, 1).T * conic_2d() * vec(x, 0, 1))[0], x)
     return sp.factor(abs(xs[0] - xs[1]))
@@ -94,7 +104,13 @@ def _projection_2d() -> tuple[tuple[sp.Matrix, sp.Matrix], tuple[sp.Matrix, sp.M
     return quadratic_projection(conic_2d(), F1, second_focus_2d(), vec(0, 1, -mu), P)
 
 
-@quantity("lemma2.theta", "Sec. 3, Step 1", "roots theta_i with R_i = F1 + theta_i P on the conic", "same_pair", D_2D)
+@quantity(
+    "lemma2.theta",
+    "Sec. 3, Step 1",
+    "roots theta_i with R_i = F1 + theta_i P on the conic",
+    "same_pair",
+    D_2D,
+)
 def theta_2d() -> tuple[sp.Expr, sp.Expr]:
     (R1, R2), _ = _projection_2d()
     return sp.factor(R1[0] / x), sp.factor(R2[0] / x)
@@ -106,8 +122,13 @@ def mirror_points_2d() -> tuple[sp.Matrix, sp.Matrix]:
     return R1.applyfunc(sp.factor), R2.applyfunc(sp.factor)
 
 
-@quantity("lemma2.T", "Sec. 3, Step 1", "matrix T projecting R (row vector) from F2 to line coordinates on l",
-          "proportional", D_PARAM)
+@quantity(
+    "lemma2.T",
+    "Sec. 3, Step 1",
+    "matrix T projecting R (row vector) from F2 to line coordinates on l",
+    "proportional",
+    D_PARAM,
+)
 def projection_matrix_2d() -> sp.Matrix:
     from .geometry import point_on_hyperplane
 
@@ -116,8 +137,13 @@ def projection_matrix_2d() -> sp.Matrix:
     return img.jacobian(Rs).T  # rows: R components; columns: image (X, W)
 
 
-@quantity("lemma2.eq1", "Sec. 3, Eq. (1)", "the image pair Q_i of q(c, F1, F2, l) in coordinates (X, W) on l",
-          "same_pair", D_2D)
+@quantity(
+    "lemma2.eq1",
+    "Sec. 3, Eq. (1)",
+    "the image pair Q_i of q(c, F1, F2, l) in coordinates (X, W) on l",
+    "same_pair",
+    D_2D,
+)
 def catadioptric_images_2d() -> tuple[sp.Matrix, sp.Matrix]:
     _, (Q1, Q2) = _projection_2d()
     return drop_axis(Q1, 1), drop_axis(Q2, 1)
@@ -135,14 +161,21 @@ def sphere_images_2d(ll: sp.Expr, mm: sp.Expr) -> tuple[sp.Matrix, sp.Matrix]:
     return drop_axis(Q1, 1), drop_axis(Q2, 1)
 
 
-@quantity("lemma2.R_prime", "Sec. 3, Step 2", "the points R'_i of (P v F1) ^ unit circle", "same_pair", D_2D_SPHERE)
+@quantity(
+    "lemma2.R_prime", "Sec. 3, Step 2", "the points R'_i of (P v F1) ^ unit circle", "same_pair", D_2D_SPHERE
+)
 def circle_points_2d() -> tuple[sp.Matrix, sp.Matrix]:
     (R1, R2), _ = quadratic_projection(UNIT_CIRCLE, F1, vec(0, l, 1), vec(0, 1, -m), P)
     return R1.applyfunc(sp.factor), R2.applyfunc(sp.factor)
 
 
-@quantity("lemma2.U", "Sec. 3, Step 2", "matrix U_{l,m} projecting R' from B = (0,l,1) to [0,1,-m]", "proportional",
-          D_2D_SPHERE)
+@quantity(
+    "lemma2.U",
+    "Sec. 3, Step 2",
+    "matrix U_{l,m} projecting R' from B = (0,l,1) to [0,1,-m]",
+    "proportional",
+    D_2D_SPHERE,
+)
 def projection_matrix_sphere_2d() -> sp.Matrix:
     from .geometry import point_on_hyperplane
 
@@ -151,8 +184,13 @@ def projection_matrix_sphere_2d() -> sp.Matrix:
     return img.jacobian(Rs).T
 
 
-@quantity("lemma2.eq2", "Sec. 3, Eq. (2)", "the image pair Q'_i of q(c', F1, B, l') in coordinates (X, W)",
-          "same_pair", D_2D_SPHERE)
+@quantity(
+    "lemma2.eq2",
+    "Sec. 3, Eq. (2)",
+    "the image pair Q'_i of q(c', F1, B, l') in coordinates (X, W)",
+    "same_pair",
+    D_2D_SPHERE,
+)
 def sphere_images_2d_lm() -> tuple[sp.Matrix, sp.Matrix]:
     return sphere_images_2d(l, m)
 
@@ -209,7 +247,9 @@ def lemma2_l() -> sp.Expr:
     return _paper_solution()["l"]
 
 
-@quantity("lemma2.m", "Sec. 3, Step 3", "offset m of the line l' = [0, 1, -m] (Lemma 2's sign)", "equal", D_PARAM)
+@quantity(
+    "lemma2.m", "Sec. 3, Step 3", "offset m of the line l' = [0, 1, -m] (Lemma 2's sign)", "equal", D_PARAM
+)
 def lemma2_m() -> sp.Expr:
     return _paper_solution()["m"]
 
@@ -221,14 +261,24 @@ O3 = vec(0, 0, 0, 1)
 UNIT_SPHERE = sp.diag(1, 1, 1, -1)
 
 
-@quantity("lemma2.3d.quadric", "Sec. 3, Extension to three dimensions", "mirror quadric |X| = eps z + lambda",
-          "proportional", D_PARAM)
+@quantity(
+    "lemma2.3d.quadric",
+    "Sec. 3, Extension to three dimensions",
+    "mirror quadric |X| = eps z + lambda",
+    "proportional",
+    D_PARAM,
+)
 def quadric_3d() -> sp.Matrix:
     return quadratic_form(x**2 + y**2 + z**2 - (eps * z + lam * w) ** 2, [x, y, z, w])
 
 
-@quantity("lemma2.3d.F2", "Sec. 3, Extension to three dimensions", "second focus of the mirror quadric",
-          "proportional", D_PARAM)
+@quantity(
+    "lemma2.3d.F2",
+    "Sec. 3, Extension to three dimensions",
+    "second focus of the mirror quadric",
+    "proportional",
+    D_PARAM,
+)
 def second_focus_3d() -> sp.Matrix:
     # Rotational symmetry: the axial cross-section x = 0 is the 2D conic in (y, z, w).
     F = second_focus_2d()
@@ -250,8 +300,13 @@ def spherical_projection_pair(ll: sp.Expr, mm: sp.Expr) -> tuple[sp.Matrix, sp.M
     return drop_axis(Q1, 2).applyfunc(sp.factor), drop_axis(Q2, 2).applyfunc(sp.factor)
 
 
-@quantity("sphere.s_lm", "Sec. 3, Definition of a spherical projection; Sec. 4", "image pair of (x, y, z) under s_{l,m}",
-          "same_pair", D_3D_SPHERE)
+@quantity(
+    "sphere.s_lm",
+    "Sec. 3, Definition of a spherical projection; Sec. 4",
+    "image pair of (x, y, z) under s_{l,m}",
+    "same_pair",
+    D_3D_SPHERE,
+)
 def spherical_projection() -> tuple[sp.Matrix, sp.Matrix]:
     return spherical_projection_pair(l, m)
 

@@ -80,6 +80,9 @@ class NoImageError(Exception):
         super().__init__(message)
         self.reason = reason
 
+    def __reduce__(self) -> tuple[type[NoImageError], tuple[str, str]]:
+        return (type(self), (self.reason, str(self)))
+
 
 # --------------------------------------------------------------------------------------------------
 # Input conversion and small vector helpers (all at the caller's current precision: call under DPS).

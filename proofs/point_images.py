@@ -28,14 +28,25 @@ def image_cartesian(ll: sp.Expr, mm: sp.Expr) -> sp.Matrix:
     return sp.Matrix([sp.factor(P1[0] / P1[2]), sp.factor(P1[1] / P1[2])])
 
 
-@quantity("point_images.north_pole", "Sec. 3.1", "homogeneous image of the north pole (0,0,1) under s_{1,m}",
-          "equal", D_L1)
+@quantity(
+    "point_images.north_pole",
+    "Sec. 3.1",
+    "homogeneous image of the north pole (0,0,1) under s_{1,m}",
+    "equal",
+    D_L1,
+)
 def north_pole_image() -> sp.Matrix:
     P1, _ = spherical_projection_pair(1, m)
     return P1.subs({x: 0, y: 0, z: 1}).applyfunc(sp.simplify)
 
 
-@quantity("horizon.radius", "Sec. 3.2", "radius of the fronto-parallel horizon (image of the equator)", "equal", D_LM)
+@quantity(
+    "horizon.radius",
+    "Sec. 3.2",
+    "radius of the fronto-parallel horizon (image of the equator)",
+    "equal",
+    D_LM,
+)
 def horizon_radius() -> sp.Expr:
     img = image_cartesian(l, m).subs({x: 1, y: 0, z: 0})
     return sp.factor(sp.sqrt(img[0] ** 2 + img[1] ** 2))
@@ -47,8 +58,11 @@ claim(
     "parabolic: (|q|^2 - R_h^2)(r - z) = 2 z (1+m)^2, so z < 0 maps inside the horizon and z > 0 outside",
     "equal",
     D_L1_SPACE,
-    lambda: (lambda q: sp.factor((q[0] ** 2 + q[1] ** 2 - horizon_radius().subs(l, 1) ** 2)
-                                 * (sp.sqrt(x**2 + y**2 + z**2) - z)))(image_cartesian(1, m)),
+    lambda: (
+        lambda q: sp.factor(
+            (q[0] ** 2 + q[1] ** 2 - horizon_radius().subs(l, 1) ** 2) * (sp.sqrt(x**2 + y**2 + z**2) - z)
+        )
+    )(image_cartesian(1, m)),
     lambda: 2 * z * (1 + m) ** 2,
 )
 
@@ -75,8 +89,13 @@ def lift_pair(ll: sp.Expr, mm: sp.Expr) -> tuple[sp.Matrix, sp.Matrix]:
     return pts[0], pts[1]
 
 
-@quantity("sphere.lift", "Sec. 3.1", "the two sphere points over the image point (x, y) of s_{l,m}", "same_pair",
-          D_LIFT)
+@quantity(
+    "sphere.lift",
+    "Sec. 3.1",
+    "the two sphere points over the image point (x, y) of s_{l,m}",
+    "same_pair",
+    D_LIFT,
+)
 def lift() -> tuple[sp.Matrix, sp.Matrix]:
     return lift_pair(l, m)
 

@@ -124,6 +124,8 @@ def load_all() -> None:
     from . import (  # noqa: F401
         lemma1_parabolic_stereographic,
         lemma2_sphere_equivalence,
+        lemma3_duality,
+        line_images,
         point_images,
         theorem1_projective_equivalence,
     )

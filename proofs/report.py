@@ -16,9 +16,13 @@ def run_claim(c: Claim) -> dict[str, Any]:
         v = c.run()
     except Exception as exc:  # a derivation that crashes is reported, not hidden
         return {
-            "id": c.id, "where": c.where, "statement": c.statement, "verdict": "error",
+            "id": c.id,
+            "where": c.where,
+            "statement": c.statement,
+            "verdict": "error",
             "certificate": {"kind": "none", "detail": f"{type(exc).__name__}: {exc}"},
-            "convention": c.convention, "seconds": round(time.perf_counter() - t0, 3),
+            "convention": c.convention,
+            "seconds": round(time.perf_counter() - t0, 3),
             "traceback": traceback.format_exc(limit=3),
         }
     return {
@@ -49,8 +53,9 @@ def run_claims(claims: list[Claim], echo: bool = False) -> list[dict[str, Any]]:
     return out
 
 
-def write_outputs(results: list[dict[str, Any]], total: float, json_path: str | None,
-                  report_path: str | None) -> None:
+def write_outputs(
+    results: list[dict[str, Any]], total: float, json_path: str | None, report_path: str | None
+) -> None:
     if json_path:
         with open(json_path, "w") as fh:
             json.dump(results, fh, indent=1, default=str)

@@ -69,7 +69,11 @@ def mirror(case: str) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
         F2h = (second_focus_3d().subs(STANDARD) * (1 - eps**2)).applyfunc(sp.cancel)
         F2 = F2h.applyfunc(lambda e: sp.limit(e, eps, 1))
         return quadric_3d().subs(STANDARD).subs(eps, 1), F2, vec(0, 0, 1, 0)
-    Q = (quadric_3d() / (1 - eps**2)).subs(PERSPECTIVE).applyfunc(lambda e: sp.limit(sp.cancel(e), eps, sp.oo))
+    Q = (
+        (quadric_3d() / (1 - eps**2))
+        .subs(PERSPECTIVE)
+        .applyfunc(lambda e: sp.limit(sp.cancel(e), eps, sp.oo))
+    )
     F2 = second_focus_3d().subs(PERSPECTIVE).applyfunc(sp.cancel)
     F2 = F2.applyfunc(lambda e: sp.limit(e, eps, sp.oo))
     return Q, F2, vec(0, 0, 1, -mu).subs(PERSPECTIVE)
@@ -81,9 +85,9 @@ WHERE = {c: f"Sec. 3, Theorem 1, case {i + 1}" for i, c in enumerate(CASES)}
 for _case in CASES:
 
     def _register(case: str) -> None:
-        quantity(f"theorem1.{case}.l", WHERE[case], f"l of s_(l,m) for the {case} case", "equal", DOMAIN[case])(
-            lambda: sphere_parameters(case)[0]
-        )
+        quantity(
+            f"theorem1.{case}.l", WHERE[case], f"l of s_(l,m) for the {case} case", "equal", DOMAIN[case]
+        )(lambda: sphere_parameters(case)[0])
         quantity(
             f"theorem1.{case}.m",
             WHERE[case],
@@ -92,10 +96,20 @@ for _case in CASES:
             DOMAIN[case],
             convention=SIGN_M,
         )(lambda: sphere_parameters(case)[1])
-        quantity(f"theorem1.{case}.F2", WHERE[case], f"second focus F2 of the {case} mirror", "proportional",
-                 DOMAIN[case])(lambda: mirror(case)[1])
-        quantity(f"theorem1.{case}.mirror", WHERE[case], f"quadric of the {case} mirror", "proportional",
-                 DOMAIN[case])(lambda: mirror(case)[0])
+        quantity(
+            f"theorem1.{case}.F2",
+            WHERE[case],
+            f"second focus F2 of the {case} mirror",
+            "proportional",
+            DOMAIN[case],
+        )(lambda: mirror(case)[1])
+        quantity(
+            f"theorem1.{case}.mirror",
+            WHERE[case],
+            f"quadric of the {case} mirror",
+            "proportional",
+            DOMAIN[case],
+        )(lambda: mirror(case)[0])
         claim(
             f"theorem1.{case}.equivalence",
             WHERE[case],

@@ -33,7 +33,11 @@ def test_flipped_sign_in_eq1_fails():
 
     good = decide("same_pair", catadioptric_images_2d(), eq1(1), D_2D)
     assert good.verdict == "holds"
-    bad = decide("same_pair", catadioptric_images_2d(),
-                 tuple(sp.Matrix([M[0], M[1].subs(y, -y)]) for M in eq1(1)), D_2D)
+    bad = decide(
+        "same_pair",
+        catadioptric_images_2d(),
+        tuple(sp.Matrix([M[0], M[1].subs(y, -y)]) for M in eq1(1)),
+        D_2D,
+    )
     assert bad.verdict == "fails"
     assert recheck(bad.certificate, D_2D)

@@ -1,0 +1,298 @@
+"""Section 3.2: the line-image conic C_n, its foci and axes; the fronto-parallel horizon.
+
+C_n is derived two independent ways:
+
+1. the paper's route: the rotation R whose third column is n, the cone Q' through the unit circle of
+   the plane z' = 0 with vertex R^T B (B = (0, 0, l) the second projection centre), its coefficients
+   *solved for* from the constraints the paper lists, Q = R Q' R^T, and the section by the image
+   plane z = -m;
+2. directly: an image point (u, v) lies on the line image iff the sphere point over it (on the line
+   from B through (u, v, -m)) is orthogonal to n; eliminating the parameter of that line gives a
+   quadratic form in (u, v, 1).
+
+The foci come from the focus condition (the isotropic lines through a focus are tangent to the conic:
+l^T adj(C) l = 0 for l = F x (1, +-i, 0)), solved in the frame rotated about the axis so that
+n_y = 0 (rotational equivariance of C_n is itself a claim), then rotated back.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from . import symbols as S
+from .domains import PLANE, SPHERE_LM, UNIT_N, domain
+from .registry import claim, quantity
+
+x, y, l, m, nx, ny, nz = S.x, S.y, S.l, S.m, S.nx, S.ny, S.nz
+rho = sp.sqrt(nx**2 + ny**2)  # = sqrt(1 - n_z^2) on the unit sphere
+
+D_N = domain("unit normal, sphere model", UNIT_N, SPHERE_LM)
+D_N_POINT = domain("image point, unit normal, sphere model", PLANE, UNIT_N, SPHERE_LM)
+
+
+def _unit_cols(*cols: sp.Matrix) -> sp.Matrix:
+    out = []
+    for c in cols:
+        norm2 = sp.factor(sp.expand(c.dot(c)).subs(nz**2, 1 - nx**2 - ny**2))
+        out.append(c / sp.sqrt(norm2))
+    return sp.Matrix.hstack(*out)
+
+
+@quantity(
+    "line_image.R", "Sec. 3.2", "rotation R = [(p x n) x n, p x n, n] (normalised columns), 4x4", "equal", D_N
+)
+def rotation() -> sp.Matrix:
+    n = sp.Matrix([nx, ny, nz])
+    pz = sp.Matrix([0, 0, 1])
+    R3 = _unit_cols(pz.cross(n).cross(n), pz.cross(n), n)
+    return sp.diag(R3, 1).applyfunc(sp.factor)
+
+
+@quantity(
+    "line_image.vertex", "Sec. 3.2", "cone vertex in the rotated frame: R^T (0, 0, l)", "proportional", D_N
+)
+def cone_vertex() -> sp.Matrix:
+    return (rotation().T * sp.Matrix([0, 0, l, 1])).applyfunc(sp.factor)
+
+
+@quantity(
+    "line_image.Q_prime",
+    "Sec. 3.2",
+    "cone Q' through the unit circle of z' = 0 with vertex R^T B",
+    "proportional",
+    D_N,
+)
+def cone_rotated() -> sp.Matrix:
+    a, b, c, d, e, f_, g, h, i, j = sp.symbols("a b c d e f g h i j")
+    Q = sp.Matrix([[a, b, c, d], [b, e, f_, g], [c, f_, h, i], [d, g, i, j]])
+    xp, yp = sp.symbols("x' y'")
+    circle = sp.expand((sp.Matrix([xp, yp, 0, 1]).T * Q * sp.Matrix([xp, yp, 0, 1]))[0])
+    eqs = sp.Poly(circle - (xp**2 + yp**2 - 1), xp, yp).coeffs()
+    eqs += list(Q * cone_vertex())
+    sol = sp.solve(eqs, [a, b, c, d, e, f_, g, h, i, j], dict=True)
+    if len(sol) != 1:
+        raise AssertionError(f"cone constraints: expected one solution, got {sol}")
+    return Q.subs(sol[0]).applyfunc(sp.factor)
+
+
+def section(Q: sp.Matrix, mm: sp.Expr) -> sp.Matrix:
+    M = sp.Matrix([[1, 0, 0], [0, 1, 0], [0, 0, -mm], [0, 0, 1]])
+    return (M.T * Q * M).applyfunc(sp.expand)
+
+
+@quantity(
+    "line_image.conic_paper_route", "Sec. 3.2", "C_n = section of R Q' R^T by z = -m", "proportional", D_N
+)
+def conic_paper_route() -> sp.Matrix:
+    R = rotation()
+    return section(R * cone_rotated() * R.T, m).applyfunc(sp.factor)
+
+
+def conic_direct_lm(ll: sp.Expr, mm: sp.Expr) -> sp.Matrix:
+    """Direct route: image points whose sphere point is orthogonal to n."""
+    u, v, w = sp.symbols("u v w")
+    n = sp.Matrix([nx, ny, nz])
+    d = sp.Matrix([u, v, -(ll + mm) * w])  # direction from B to the image point, homogenised
+    dn = d.dot(n)
+    form = (ll**2 - 1) * dn**2 - 2 * ll**2 * nz * d[2] * dn + ll**2 * nz**2 * d.dot(d)
+    return (sp.hessian(sp.expand(form), [u, v, w]) / 2).applyfunc(sp.factor)
+
+
+@quantity(
+    "line_image.conic",
+    "Sec. 3.2 (and Appendix 1)",
+    "line-image conic C_n (3x3, up to scale)",
+    "proportional",
+    D_N,
+)
+def conic() -> sp.Matrix:
+    return conic_direct_lm(l, m)
+
+
+claim(
+    "line_image.two_routes",
+    "Sec. 3.2",
+    "the paper's route (rotation, cone, section) and the direct route give the same conic up to scale",
+    "proportional",
+    D_N,
+    conic_paper_route,
+    conic,
+)
+
+
+def _on_conic(C: sp.Matrix, pt: sp.Matrix) -> sp.Expr:
+    return sp.factor((pt.T * C * pt)[0])
+
+
+claim(
+    "line_image.points_project",
+    "Sec. 3.2",
+    "images of sphere points orthogonal to n lie on C_n (the point n x e_z and n x (n x e_z))",
+    "equal",
+    D_N,
+    lambda: [
+        _on_conic(conic(), sp.Matrix([(l + m) * P[0], (l + m) * P[1], l - P[2]]))
+        for P in (sp.Matrix([ny, -nx, 0]) / rho, sp.Matrix([nx * nz, ny * nz, -(nx**2 + ny**2)]) / rho)
+    ],
+    lambda: [0, 0],
+)
+
+claim(
+    "line_image.horizon_antipodal",
+    "Sec. 3.2",
+    "every line image meets the horizon (radius (l+m)/l) in two antipodal points +-(l+m)/l (n_y, -n_x)/rho",
+    "equal",
+    D_N,
+    lambda: [
+        _on_conic(conic(), sp.Matrix([k * (l + m) * ny / rho, -k * (l + m) * nx / rho, l])) for k in (1, -1)
+    ],
+    lambda: [0, 0],
+)
+
+
+# -- foci and axes, in the frame with n_y = 0 ------------------------------------------------------
+
+rho_s = sp.Symbol("rho", positive=True)
+
+
+def _symmetric_frame() -> sp.Matrix:
+    """C_n for n = (rho, 0, n_z), as a function of rho and n_z."""
+    return conic().subs({nx: rho_s, ny: 0}).applyfunc(sp.factor)
+
+
+def _back(e: sp.Expr) -> sp.Expr:
+    return e.subs(rho_s, rho)
+
+
+@quantity(
+    "line_image.foci",
+    "Sec. 3.2, Eq. (3); Appendix 1",
+    "the two foci of C_n, homogeneous (u, v, 1)",
+    "same_pair",
+    D_N,
+)
+def foci() -> tuple[sp.Matrix, sp.Matrix]:
+    C = _symmetric_frame()
+    A = C.adjugate()
+    u = sp.Symbol("u")
+    # l^T adj(C) l = 0 for l = (u, 0, 1) x (1, i, 0) = (-i, 1, i u); real part (the imaginary part vanishes
+    # by the symmetry C[0,1] = C[1,2] = 0).
+    if sp.expand(C[0, 1]) != 0 or sp.expand(C[1, 2]) != 0:
+        raise AssertionError("C_n is not symmetric about the x axis in the rotated frame")
+    eq = sp.expand(A[2, 2] * u**2 - 2 * A[0, 2] * u + A[0, 0] - A[1, 1])
+    roots = sp.solve(eq, u)
+    if len(roots) != 2:
+        raise AssertionError(f"expected two foci, got {roots}")
+    out = []
+    for r0 in roots:
+        r0 = _back(sp.factor(r0))
+        out.append(sp.Matrix([r0 * nx / rho, r0 * ny / rho, 1]))
+    return out[0], out[1]
+
+
+@quantity("line_image.center", "Appendix 1", "centre of C_n", "proportional", D_N)
+def center() -> sp.Matrix:
+    C = _symmetric_frame()
+    c0 = sp.solve(C[0, 0] * sp.Symbol("u") + C[0, 2], sp.Symbol("u"))[0]
+    c0 = _back(sp.factor(c0))
+    return sp.Matrix([c0 * nx / rho, c0 * ny / rho, 1])
+
+
+def _semi_axes_squared() -> tuple[sp.Expr, sp.Expr]:
+    C = _symmetric_frame()
+    u0 = -C[0, 2] / C[0, 0]
+    gamma = sp.factor(C[2, 2] - C[0, 2] ** 2 / C[0, 0])  # constant term after centring (C[1,2] = 0)
+    return sp.factor(_back(-gamma / C[0, 0])), sp.factor(_back(-gamma / C[1, 1])), u0
+
+
+@quantity(
+    "line_image.axis_along_squared",
+    "Sec. 3.2, Eq. (3); Appendix 1",
+    "squared semi-axis of C_n along the line through the image centre (signed: negative for the imaginary "
+    "axis of a hyperbola)",
+    "equal",
+    D_N,
+)
+def axis_along_squared() -> sp.Expr:
+    return _semi_axes_squared()[0]
+
+
+@quantity(
+    "line_image.axis_across_squared",
+    "Sec. 3.2, Eq. (3); Appendix 1",
+    "squared semi-axis of C_n across the line through the image centre",
+    "equal",
+    D_N,
+)
+def axis_across_squared() -> sp.Expr:
+    return _semi_axes_squared()[1]
+
+
+@quantity(
+    "line_image.a",
+    "Sec. 3.2, Eq. (3); Appendix 1",
+    "semi-axis of C_n along the centre line, |.|",
+    "equal",
+    D_N,
+)
+def axis_along() -> sp.Expr:
+    return sp.sqrt(sp.Abs(axis_along_squared()))
+
+
+@quantity(
+    "line_image.b",
+    "Sec. 3.2, Eq. (3); Appendix 1",
+    "semi-axis of C_n across the centre line, |.|",
+    "equal",
+    D_N,
+)
+def axis_across() -> sp.Expr:
+    return sp.sqrt(sp.Abs(axis_across_squared()))
+
+
+@quantity(
+    "line_image.type",
+    "Sec. 3.2",
+    "det of the quadratic part of C_n (> 0 ellipse, < 0 hyperbola, 0 parabola)",
+    "equal",
+    D_N,
+)
+def conic_type_det() -> sp.Expr:
+    C = conic()
+    return sp.factor(sp.expand(C[0, 0] * C[1, 1] - C[0, 1] ** 2).subs(nz**2, 1 - nx**2 - ny**2))
+
+
+claim(
+    "line_image.foci_collinear_with_centre",
+    "Sec. 3.2 (after Eq. (3))",
+    "the foci and the image centre are collinear: det[f_1; f_2; (0,0,1)] = 0",
+    "equal",
+    D_N,
+    lambda: sp.Matrix.hstack(*foci(), sp.Matrix([0, 0, 1])).det(),
+    lambda: 0,
+)
+
+
+def _rotz(c: sp.Expr, s: sp.Expr) -> sp.Matrix:
+    return sp.Matrix([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+claim(
+    "line_image.rotational_equivariance",
+    "Sec. 3.2 (used for the foci, as in Appendix 1)",
+    "rotating n about the axis rotates C_n: C_{Rn} = R^-T C_n R^-1 (here R of angle with cos 3/5, sin 4/5)",
+    "proportional",
+    D_N,
+    lambda: conic().subs(
+        {
+            nx: sp.Rational(3, 5) * nx - sp.Rational(4, 5) * ny,
+            ny: sp.Rational(4, 5) * nx + sp.Rational(3, 5) * ny,
+        },
+        simultaneous=True,
+    ),
+    lambda: (
+        _rotz(sp.Rational(3, 5), sp.Rational(4, 5)).inv().T
+        * conic()
+        * _rotz(sp.Rational(3, 5), sp.Rational(4, 5)).inv()
+    ),
+)
