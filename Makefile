@@ -17,7 +17,7 @@ $(STAMP): pyproject.toml | $(VENV)/bin/python
 	touch $(STAMP)
 
 verify: $(STAMP)
-	$(PY) -m proofs --json report.json
+	$(PY) -m proofs --json report.json --report REPORT.md
 
 test: $(STAMP)
 	$(PY) -m pytest -q --doctest-modules proofs tests

@@ -65,11 +65,12 @@ def cmd_quantities(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .report import run_claims, write_outputs
+    from .report import run_catalog, run_claims, write_outputs
 
     load_all()
     t0 = time.perf_counter()
     results = run_claims([c for c in CLAIMS.values() if c.id.startswith(args.only or "")], echo=True)
+    results += run_catalog(args.only or "", echo=True)
     total = time.perf_counter() - t0
     write_outputs(results, total, json_path=args.json, report_path=args.report)
     bad = [r for r in results if r["verdict"] not in ("holds", "holds-with-convention")]

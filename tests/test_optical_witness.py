@@ -1,0 +1,50 @@
+"""Optical witness: rays reflected off the real mirrors agree with the *derived* sphere model.
+
+The sphere model here is the symbolic s_{l,m} of proofs.lemma2_sphere_equivalence with (l, m) from
+Theorem 1's derivation, evaluated at 50 digits; the ray trace knows nothing of either.
+"""
+
+from __future__ import annotations
+
+import random
+
+import mpmath
+import pytest
+import sympy as sp
+
+from proofs import optics
+from proofs import symbols as S
+from proofs.lemma2_sphere_equivalence import spherical_projection_pair
+from proofs.theorem1_projective_equivalence import sphere_parameters
+
+
+CASE_SEED = {"elliptic": 1, "parabolic": 2, "hyperbolic": 3, "perspective": 4}
+
+
+def _model(case: str):
+    l_, m_ = sphere_parameters(case)
+    P1, _ = spherical_projection_pair(l_, m_)
+    args = [S.x, S.y, S.z, S.eps, S.p, S.f]
+    return sp.lambdify(args, [P1[0] / P1[2], P1[1] / P1[2]], modules="mpmath")
+
+
+@pytest.mark.parametrize("case", ["elliptic", "parabolic", "hyperbolic", "perspective"])
+def test_trace_matches_derived_sphere_model(case):
+    rng = random.Random(CASE_SEED[case])
+    model = _model(case)
+    worst = mpmath.mpf(0)
+    with mpmath.workdps(50):
+        for _ in range(6):
+            eps = {"elliptic": rng.uniform(0.1, 0.9), "hyperbolic": rng.uniform(1.1, 4), "parabolic": 1}.get(
+                case, 1
+            )
+            p = mpmath.mpf(rng.uniform(0.2, 2))
+            f = mpmath.mpf(rng.uniform(0.2, 2))
+            mirror = optics.PlanarMirror(f) if case == "perspective" else optics.ConicMirror(eps, 2 * p)
+            for X in optics.random_scene_points(rng, 5, mirror):
+                traced = optics.trace(mirror, X).image
+                u, v = model(X[0], X[1], X[2], mpmath.mpf(eps), p, f)
+                scale = 1 + abs(traced[0]) + abs(traced[1])
+                worst = max(worst, (abs(u - traced[0]) + abs(v - traced[1])) / scale)
+    print(f"{case}: worst relative disagreement trace vs derived model = {mpmath.nstr(worst, 3)}")
+    assert worst < mpmath.mpf(10) ** -40
