@@ -17,7 +17,6 @@ from proofs import symbols as S
 from proofs.lemma2_sphere_equivalence import spherical_projection_pair
 from proofs.theorem1_projective_equivalence import sphere_parameters
 
-
 CASE_SEED = {"elliptic": 1, "parabolic": 2, "hyperbolic": 3, "perspective": 4}
 
 
