@@ -15,7 +15,7 @@ from typing import Any
 import sympy as sp
 
 from .engine import Verdict, decide
-from .latex import LatexError, expand_pair, has_index, parse
+from .latex import INDEX, LatexError, expand_pair, has_index, parse
 from .registry import QUANTITIES, Quantity
 
 
@@ -46,10 +46,16 @@ def _as_value(c: Any, like: Any) -> Any:
 
 
 def candidate_for(q: Quantity, tex: str) -> Any:
+    """Parse ``tex`` into the form of ``q``'s value; unknown symbols and wrong shapes are errors."""
     try:
         c = parse(tex)
     except LatexError as exc:
         raise CheckError(str(exc)) from None
+    extra = _free(c) - set(q.domain.order) - {INDEX}
+    if extra:
+        names = ", ".join(sorted(str(s) for s in extra))
+        allowed = ", ".join(str(s) for s in q.domain.order) or "no symbols"
+        raise CheckError(f"symbols {names} are not known to {q.name} (it accepts: {allowed})")
     if q.relation == "same_pair":
         if not has_index(c):
             raise CheckError(f"{q.name} is a pair: write it with (-1)^i (i = 1, 2)")
@@ -73,10 +79,4 @@ def check(name: str, tex: str, *, budget: float = 30.0) -> Verdict:
         raise CheckError(f"unknown quantity {name!r}" + (f"; did you mean one of {close}?" if close else ""))
     q = QUANTITIES[name]
     cand = candidate_for(q, tex)
-    known = set(q.domain.order)
-    extra = _free(cand) - known
-    if extra:
-        names = ", ".join(sorted(str(s) for s in extra))
-        allowed = ", ".join(str(s) for s in q.domain.order)
-        raise CheckError(f"symbols {names} are not known to {name} (it accepts: {allowed})")
     return decide(q.relation, q.value, cand, q.domain, convention=q.convention, budget=budget)

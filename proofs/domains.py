@@ -105,6 +105,38 @@ SPHERE_LM = Factor((S.l, S.m), _lm, "0 < l < 1, m real")
 SPHERE_L1 = Factor((S.m,), lambda rng: {S.m: _q(rng, -3, 4)}, "m real")
 
 
+def _orthonormal_pair(rng: random.Random) -> Point:
+    # a rational rotation from a rational quaternion (Cayley): n = R e3, m = R e1
+    a, b, c, d = (_q(rng, -2, 2) for _ in range(4))
+    nrm = a * a + b * b + c * c + d * d
+    if nrm == 0:
+        a = sp.Integer(1)
+        nrm = a * a + b * b + c * c + d * d
+    R = (
+        sp.Matrix(
+            [
+                [a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c)],
+                [2 * (b * c + a * d), a * a - b * b + c * c - d * d, 2 * (c * d - a * b)],
+                [2 * (b * d - a * c), 2 * (c * d + a * b), a * a - b * b - c * c + d * d],
+            ]
+        )
+        / nrm
+    )
+    return {S.nx: R[0, 2], S.ny: R[1, 2], S.nz: R[2, 2], S.mx: R[0, 0], S.my: R[1, 0], S.mz: R[2, 0]}
+
+
+ORTHONORMAL = Factor(
+    (S.nz, S.mz, S.nx, S.ny, S.mx, S.my),
+    _orthonormal_pair,
+    "|n| = |m| = 1, n . m = 0",
+    relations=(
+        S.nx**2 + S.ny**2 + S.nz**2 - 1,
+        S.mx**2 + S.my**2 + S.mz**2 - 1,
+        S.nx * S.mx + S.ny * S.my + S.nz * S.mz,
+    ),
+)
+
+
 def domain(name: str, *factors: Factor, fixed: Point | None = None) -> Domain:
     """Combine factors into a :class:`Domain` (``fixed`` pins symbols to exact values)."""
     order: list[sp.Symbol] = []

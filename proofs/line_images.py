@@ -20,7 +20,7 @@ from __future__ import annotations
 import sympy as sp
 
 from . import symbols as S
-from .domains import PLANE, SPHERE_LM, UNIT_N, domain
+from .domains import PLANE, SPHERE_LM, UNIT_N, Factor, _q, domain
 from .registry import claim, quantity
 
 x, y, l, m, nx, ny, nz = S.x, S.y, S.l, S.m, S.nx, S.ny, S.nz
@@ -295,4 +295,92 @@ claim(
         * conic()
         * _rotz(sp.Rational(3, 5), sp.Rational(4, 5)).inv()
     ),
+)
+
+
+# -- type, eccentricity, which axis is the major one ------------------------------------------------
+
+claim(
+    "line_image.type_by_l",
+    "Sec. 3.2",
+    "det of the quadratic part of C_n = l^2 n_z^2 (l^2 - n_x^2 - n_y^2): ellipse iff l^2 > n_x^2 + n_y^2, "
+    "parabola iff equal, hyperbola iff smaller",
+    "equal",
+    D_N,
+    conic_type_det,
+    lambda: l**2 * nz**2 * (l**2 - nx**2 - ny**2),
+)
+
+
+@quantity(
+    "line_image.eccentricity_squared",
+    "Appendix 1",
+    "eccentricity^2 of C_n = 1 - (across^2 / along^2) (signed squares, so one formula for both types)",
+    "equal",
+    D_N,
+)
+def eccentricity_squared() -> sp.Expr:
+    return sp.factor(1 - axis_across_squared() / axis_along_squared())
+
+
+claim(
+    "line_image.eccentricity",
+    "Appendix 1 (derived here)",
+    "eccentricity^2 of C_n = (1 - l^2)(n_x^2 + n_y^2) / (l^2 n_z^2)",
+    "equal",
+    D_N,
+    eccentricity_squared,
+    lambda: (1 - l**2) * (nx**2 + ny**2) / (l**2 * nz**2),
+)
+
+claim(
+    "line_image.a_is_major",
+    "Sec. 3.2 (after Eq. (3)) against Appendix 1",
+    "a^2 - b^2 = (l+m)^2 (1-l^2)(n_x^2+n_y^2) / (l^2 - n_x^2 - n_y^2)^2 >= 0: "
+    "a (along the centre line) is the "
+    "major semi-axis",
+    "equal",
+    D_N,
+    lambda: sp.factor(axis_along_squared() - axis_across_squared()),
+    lambda: (l + m) ** 2 * (1 - l**2) * (nx**2 + ny**2) / (l**2 - nx**2 - ny**2) ** 2,
+)
+
+
+# -- degenerate and limiting cases ----------------------------------------------------------------
+
+D_N_EQ = domain(
+    "normal in the equator plane (n_z = 0), sphere model",
+    Factor((nx, ny), lambda rng: (lambda p_: {nx: p_[nx], ny: p_[ny]})(UNIT_N.sample(rng)), "n_x, n_y"),
+    SPHERE_LM,
+)
+
+claim(
+    "line_image.degenerate.nz0",
+    "Sec. 3.2 (n_z = 0: the plane contains the axis)",
+    "for n_z = 0 the derived C_n is the double radial line (l^2 - 1)(n_x u + n_y v)^2: rank 1 for l < 1",
+    "equal",
+    D_N_EQ,
+    lambda: conic().subs(nz, 0),
+    lambda: (l**2 - 1) * sp.Matrix([nx, ny, 0]) * sp.Matrix([nx, ny, 0]).T,
+)
+
+claim(
+    "line_image.degenerate.pole",
+    "Sec. 3.2 (n = (0, 0, 1), excluded by the paper)",
+    "for n = (0, 0, 1) the derived C_n is the horizon circle l^2 (u^2 + v^2) = (l + m)^2",
+    "equal",
+    domain("sphere model", SPHERE_LM),
+    lambda: conic().subs({nx: 0, ny: 0, nz: 1}),
+    lambda: sp.diag(l**2, l**2, -((l + m) ** 2)),
+)
+
+claim(
+    "line_image.limit.perspective",
+    "Sec. 3.2 (l = 0: perspective)",
+    "for l = 0 the line image is the double line L L^T with L = (n_x, n_y, -m n_z), "
+    "the perspective image of the plane",
+    "proportional",
+    domain("unit normal, m", UNIT_N, Factor((m,), lambda rng: {m: _q(rng, 0.1, 4)}, "m > 0")),
+    lambda: conic().subs(l, 0),
+    lambda: sp.Matrix([nx, ny, -m * nz]) * sp.Matrix([nx, ny, -m * nz]).T,
 )

@@ -122,10 +122,13 @@ def q(name: str) -> Any:
 def load_all() -> None:
     """Import every derivation module so that its claims and quantities are registered."""
     from . import (  # noqa: F401
+        appendix1_conic_normal_form,
         lemma1_parabolic_stereographic,
         lemma2_sphere_equivalence,
-        lemma3_duality,
+        lemma3_foci_duality,
+        lemma4_foci_locus,
         line_images,
         point_images,
         theorem1_projective_equivalence,
+        theorem2_duality,
     )
