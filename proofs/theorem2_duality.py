@@ -10,10 +10,10 @@ from __future__ import annotations
 import sympy as sp
 
 from . import symbols as S
-from .domains import ECC_CONIC, SPHERE_L1, Factor, domain
+from .domains import ECC_CONIC, SPHERE_L1, SPHERE_LM, UNIT_M, UNIT_N, Factor, domain
 from .lemma2_sphere_equivalence import lemma2_l, spherical_projection_pair
 from .lemma3_foci_duality import D_LM, dual, image_of
-from .line_images import D_N, conic, foci
+from .line_images import D_N, conic, conic_direct_lm, foci
 from .registry import claim, quantity
 
 l, m, eps = S.l, S.m, S.eps
@@ -94,3 +94,94 @@ claim(
     ),
     lambda: sp.Matrix([sp.sqrt(2) - 1, sp.sqrt(2) + 1, 1 / sp.sqrt(2), 1 / sp.sqrt(2)]),
 )
+
+
+# -- join, meet and incidence through the sphere -----------------------------------------------------
+
+D_TWO = domain("two unit vectors, sphere model", UNIT_N, UNIT_M, SPHERE_LM)
+N1 = sp.Matrix([nx, ny, nz])
+N2 = sp.Matrix([S.mx, S.my, S.mz])
+
+
+def line_image_of(normal: sp.Matrix, ll: sp.Expr, mm: sp.Expr) -> sp.Matrix:
+    """C_n for a (not necessarily unit) normal: the direct construction is homogeneous in n."""
+    return conic_direct_lm(ll, mm).subs({nx: normal[0], ny: normal[1], nz: normal[2]}, simultaneous=True)
+
+
+def _on(C: sp.Matrix, P: sp.Matrix) -> sp.Expr:
+    return sp.factor((P.T * C * P)[0])
+
+
+claim(
+    "theorem2.join",
+    "Sec. 4 (join on a catadioptric plane)",
+    "P1 v P2 = s(s^-1(P1) v s^-1(P2)): both points of s_{l,m}(S1) and of s_{l,m}(S2) lie on C_{S1 x S2}",
+    "equal",
+    D_TWO,
+    lambda: [
+        _on(line_image_of(N1.cross(N2), l, m), P)
+        for Sv in (N1, N2)
+        for P in image_of(spherical_projection_pair(l, m), Sv)
+    ],
+    lambda: [0, 0, 0, 0],
+)
+
+claim(
+    "theorem2.meet",
+    "Sec. 4 (meet on a catadioptric plane)",
+    "l1 ^ l2 = s(s^-1(l1) ^ s^-1(l2)): both points of s_{l,m}(n1 x n2) lie on C_{n1} and on C_{n2}",
+    "equal",
+    D_TWO,
+    lambda: [
+        _on(line_image_of(Nv, l, m), P)
+        for Nv in (N1, N2)
+        for P in image_of(spherical_projection_pair(l, m), N1.cross(N2))
+    ],
+    lambda: [0, 0, 0, 0],
+)
+
+claim(
+    "theorem2.incidence",
+    "Sec. 4, Theorem 2 (incidence)",
+    "the dual of the join is the meet of the duals: by Lemma 3 the foci of P1 v P2 = C_{S1 x S2} are "
+    "s_{l',m'}(S1 x S2); this pair lies on both dual lines C_{S1}(l',m'), C_{S2}(l',m') (foci P1, P2)",
+    "equal",
+    D_TWO,
+    lambda: [
+        _on(line_image_of(Nv, *dual(l, m)), P)
+        for Nv in (N1, N2)
+        for P in image_of(spherical_projection_pair(*dual(l, m)), N1.cross(N2))
+    ],
+    lambda: [0, 0, 0, 0],
+)
+
+
+def common_real_points(ll: sp.Expr, mm: sp.Expr, n1: sp.Matrix, n2: sp.Matrix) -> int:
+    """Number of distinct real finite points on both line images (exact: real roots of the resultant)."""
+    u, v = sp.symbols("u v")
+    X = sp.Matrix([u, v, 1])
+    c1 = sp.expand((X.T * line_image_of(n1, ll, mm) * X)[0])
+    c2 = sp.expand((X.T * line_image_of(n2, ll, mm) * X)[0])
+    res = sp.Poly(sp.resultant(c1, c2, v), u)
+    return len(sp.Poly(sp.sqf_part(res.as_expr()), u).real_roots())
+
+
+# A configuration found by search where the spurious intersections are real.
+_N1_EX = sp.Matrix([sp.Rational(327120, 1582789), sp.Rational(-116928, 121753), sp.Rational(265, 1417)])
+_N2_EX = sp.Matrix([sp.Rational(840, 2329), sp.Rational(1575, 2329), sp.Rational(88, 137)])
+
+for _label, _l, _count in (("hyperbolic", sp.Rational(4, 5), 4), ("parabolic", sp.Integer(1), 2)):
+    claim(
+        f"theorem2.meet_by_intersection.{_label}",
+        "Sec. 4 (is the meet the plain intersection of the two conics?)",
+        f"for l = {_l}, m = 1 and two rational normals the line images have {_count} common real points "
+        + (
+            "(the 2 of the meet and 2 spurious: the plain intersection is not the meet)"
+            if _count == 4
+            else "(exactly the meet: for circles the other two are the circular points)"
+        ),
+        "equal",
+        domain("none"),
+        (lambda ll: lambda: sp.Integer(common_real_points(ll, 1, _N1_EX, _N2_EX)))(_l),
+        (lambda c: lambda: sp.Integer(c))(_count),
+    )
