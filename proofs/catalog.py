@@ -18,8 +18,10 @@ from typing import Any
 
 import sympy as sp
 
-from .checker import CheckError, candidate_for
+from .checker import CheckError, as_candidate, candidate_for
 from .engine import Verdict, decide
+from .latex import parse
+from .mutations import mutants
 from .registry import QUANTITIES
 
 CATALOG = Path(__file__).with_name("paper_catalog.toml")
@@ -133,11 +135,43 @@ def judge(entry: Entry) -> dict[str, Any]:
             correct=entry.compare,
         )
     elif v.verdict == "fails":
-        out.update(
-            verdict="typo",
-            reason="differs from the derivation (exact counterexample)",
-            correct=_latex_of(q.value),
-        )
+        kind = "wrong-claim" if entry.kind == "claim" else "typo"
+        fix = smallest_correction(q, entry.compare)
+        if fix is not None:
+            edit, tex = fix
+            out.update(
+                verdict=kind,
+                correct=tex,
+                reason=f"differs from the derivation (exact counterexample); one edit makes it hold: {edit}",
+            )
+        else:
+            out.update(
+                verdict=kind,
+                correct=_latex_of(q.value),
+                reason="differs from the derivation (exact counterexample); correct form is the derived one",
+            )
     else:
         out.update(verdict="unproven", reason=v.certificate.detail)
     return out
+
+
+def smallest_correction(q: Any, tex: str, limit: int = 80) -> tuple[str, str] | None:
+    """A single edit of the printed formula (sign, exponent, coefficient, symbols) that makes it hold."""
+    raw = parse(tex)
+    for k, (desc, mutant) in enumerate(mutants(raw)):
+        if k >= limit:
+            break
+        try:
+            cand = as_candidate(q, mutant)
+        except CheckError:
+            continue
+        v = decide(q.relation, q.value, cand, q.domain, budget=5.0, tries=3)
+        if v.holds:
+            return desc, _latex_raw(mutant)
+    return None
+
+
+def _latex_raw(v: Any) -> str:
+    if isinstance(v, tuple):
+        return r"\left(" + ", ".join(sp.latex(c) for c in v) + r"\right)"
+    return sp.latex(v)

@@ -51,12 +51,20 @@ def candidate_for(q: Quantity, tex: str) -> Any:
         c = parse(tex)
     except LatexError as exc:
         raise CheckError(str(exc)) from None
+    return as_candidate(q, c)
+
+
+def as_candidate(q: Quantity, c: Any) -> Any:
+    """Bring a parsed formula (pairs still written with the index i) to the form of ``q``'s value."""
     extra = _free(c) - set(q.domain.order) - {INDEX}
     if extra:
         names = ", ".join(sorted(str(s) for s in extra))
         allowed = ", ".join(str(s) for s in q.domain.order) or "no symbols"
         raise CheckError(f"symbols {names} are not known to {q.name} (it accepts: {allowed})")
     if q.relation == "same_pair":
+        scalar_pair = not isinstance(q.value[0], sp.MatrixBase | tuple | list)
+        if scalar_pair and isinstance(c, tuple) and len(c) == 2 and not has_index(c):
+            return c  # an unordered pair of numbers written as (a, b)
         if not has_index(c):
             raise CheckError(f"{q.name} is a pair: write it with (-1)^i (i = 1, 2)")
         c1, c2 = expand_pair(c)

@@ -43,6 +43,7 @@ class Factor:
     description: str
     relations: tuple[sp.Expr, ...] = ()
     radicals: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
+    positive: tuple[sp.Expr, ...] = ()
 
 
 def _plane(rng: random.Random) -> Point:
@@ -83,8 +84,8 @@ UNIT_M = Factor(
     "m_x^2 + m_y^2 + m_z^2 = 1",
     relations=(S.mx**2 + S.my**2 + S.mz**2 - 1,),
 )
-ECC_ELLIPTIC = Factor((S.eps,), lambda rng: {S.eps: _q(rng, 0, 1)}, "0 < epsilon < 1")
-ECC_HYPERBOLIC = Factor((S.eps,), lambda rng: {S.eps: _q(rng, 1, 6)}, "epsilon > 1")
+ECC_ELLIPTIC = Factor((S.eps,), lambda rng: {S.eps: _q(rng, 0, 1)}, "0 < epsilon < 1", positive=(1 - S.eps,))
+ECC_HYPERBOLIC = Factor((S.eps,), lambda rng: {S.eps: _q(rng, 1, 6)}, "epsilon > 1", positive=(S.eps - 1,))
 ECC_CONIC = Factor(
     (S.eps,),
     lambda rng: {S.eps: rng.choice((_q(rng, 0, 1), _q(rng, 1, 6)))},
@@ -101,7 +102,7 @@ def _lm(rng: random.Random) -> Point:
     return {S.l: 2 * t / (1 + t * t), S.m: _q(rng, -3, 4)}
 
 
-SPHERE_LM = Factor((S.l, S.m), _lm, "0 < l < 1, m real")
+SPHERE_LM = Factor((S.l, S.m), _lm, "0 < l < 1, m real", positive=(S.l, 1 - S.l, 1 + S.l))
 SPHERE_L1 = Factor((S.m,), lambda rng: {S.m: _q(rng, -3, 4)}, "m real")
 
 
@@ -142,11 +143,13 @@ def domain(name: str, *factors: Factor, fixed: Point | None = None) -> Domain:
     order: list[sp.Symbol] = []
     rels: list[sp.Expr] = []
     rads: list[tuple[sp.Symbol, sp.Expr]] = []
+    pos: list[sp.Expr] = []
     desc: list[str] = []
     for fa in factors:
         order += list(fa.symbols)
         rels += list(fa.relations)
         rads += list(fa.radicals)
+        pos += list(fa.positive)
         desc.append(fa.description)
     fixed = dict(fixed or {})
     for k, v in fixed.items():
@@ -159,7 +162,7 @@ def domain(name: str, *factors: Factor, fixed: Point | None = None) -> Domain:
         pt.update(fixed)
         return pt
 
-    return Domain(name, tuple(order), tuple(rels), sample, "; ".join(desc), tuple(rads))
+    return Domain(name, tuple(order), tuple(rels), sample, "; ".join(desc), tuple(rads), tuple(pos))
 
 
 PLANE_POINT = domain("plane point", PLANE)

@@ -103,6 +103,9 @@ class Domain:
     sample: Callable[[random.Random], Point]
     description: str
     radicals: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
+    #: expressions that are positive on the whole domain (hypotheses, e.g. 1 - l for 0 < l < 1);
+    #: used only to decide |f| = f and to split square roots into factors.
+    positive: tuple[sp.Expr, ...] = ()
 
     def check_point(self, point: Point) -> None:
         """Raise ``ValueError`` unless ``point`` satisfies the side relations exactly."""
@@ -121,6 +124,7 @@ class Aux:
     symbol: sp.Symbol
     radicand: sp.Expr  # the value is sqrt(radicand), principal branch, >= 0
     relation: sp.Expr  # polynomial: symbol^2 * den - num
+    abs_of: sp.Expr | None = None  # for |f|: the polynomial f (sign-normalised), radicand f^2
 
 
 def _has_radical(e: sp.Expr) -> bool:
@@ -168,10 +172,82 @@ class Algebraiser:
         self.aux.append(Aux(sym, radicand, rel))
         return sym
 
-    def sqrt(self, radicand: sp.Expr) -> sp.Expr:
-        """sqrt(radicand) as c * aux, reusing an auxiliary symbol when the radicands agree up to a square."""
-        num, den = sp.fraction(sp.together(radicand))
+    def _sign(self, f: sp.Expr) -> int:
+        """+1 / -1 if f is known positive / negative on the domain (sympy or a stated hypothesis), else 0."""
+        if f.is_positive or f.is_nonnegative:
+            return 1
+        if f.is_negative or f.is_nonpositive:
+            return -1
+        for g in self.domain.positive:
+            ratio = sp.cancel(f / g)
+            if ratio.is_number and ratio != 0:
+                return 1 if ratio > 0 else -1
+        return 0
+
+    def _abs_poly(self, f: sp.Expr) -> sp.Expr:
+        """|f| for a polynomial factor f: +-f when the sign is known, else an auxiliary symbol."""
+        if f.is_number:
+            return abs(f)
+        sign = self._sign(f)
+        if sign:
+            return sign * f
+        f = sp.expand(f)
+        if sp.Poly(f, *sorted(f.free_symbols, key=lambda s_: s_.name)).LC() < 0:
+            f = -f
         for a in self.aux:
+            if a.abs_of is not None and sp.expand(a.abs_of - f) == 0:
+                return a.symbol
+        sym = sp.Symbol(f"abs{len(self.aux) + 1}", nonnegative=True)
+        self.aux.append(Aux(sym, f**2, sp.expand(sym**2 - f**2), abs_of=f))
+        return sym
+
+    def _split(self, poly: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+        """poly = pulled^2 * rest, pulled = prod |f|^(k // 2) (an expression), rest square-free."""
+        c, factors = sp.factor_list(self._nf(poly))
+        pulled, rest = sp.S.One, sp.sympify(c)
+        for fac, k in factors:
+            pulled *= self._abs_poly(fac) ** (k // 2)
+            rest *= fac ** (k % 2)
+        return pulled, rest
+
+    def abs_(self, e: sp.Expr) -> sp.Expr:
+        """|e| as a product of |c| and |f_i|^k_i over the irreducible factors (canonical: comparable)."""
+        num, den = sp.fraction(sp.together(e))
+        out = sp.S.One
+        for poly, sign in ((num, 1), (den, -1)):
+            c, factors = sp.factor_list(self._nf(poly))
+            out *= abs(sp.sympify(c)) ** sign
+            for fac, k in factors:
+                out *= self._abs_poly(fac) ** (k * sign)
+        return out
+
+    def sqrt(self, radicand: sp.Expr) -> sp.Expr:
+        """sqrt(radicand): square factors pulled out as |f|, the rest as c * aux (aux reused when the
+        radicands agree up to a positive constant or a known square)."""
+        num, den = sp.fraction(sp.together(radicand))
+        if self._nf(num) == 0:
+            return sp.S.Zero
+        pn, num = self._split(num)
+        pd, den = self._split(den)
+        return pn / pd * self._sqrt_squarefree(num, den)
+
+    def _sqrt_squarefree(self, num: sp.Expr, den: sp.Expr) -> sp.Expr:
+        # When every factor has a known sign, sqrt(c prod f_i) = sqrt(|c|) prod sqrt(|f_i|): one auxiliary
+        # symbol per factor, shared by every expression that contains that factor.
+        cn, fn = sp.factor_list(self._nf(num))
+        cd, fd = sp.factor_list(self._nf(den))
+        factors = [(f_, k) for f_, k in fn] + [(f_, -k) for f_, k in fd]
+        if len(factors) > 1 and all(self._sign(f_) for f_, _ in factors):
+            out = sp.sqrt(abs(sp.sympify(cn) / cd))
+            for f_, k in factors:
+                out *= self._sqrt_one(self._sign(f_) * f_, sp.S.One) ** k
+            return out
+        return self._sqrt_one(num, den)
+
+    def _sqrt_one(self, num: sp.Expr, den: sp.Expr) -> sp.Expr:
+        for a in self.aux:
+            if a.abs_of is not None:
+                continue
             anum, aden = sp.fraction(sp.together(a.radicand))
             top, bot = self._nf(num * aden), self._nf(den * anum)
             if bot == 0:
@@ -204,13 +280,7 @@ class Algebraiser:
             elif isinstance(e, sp.Pow) and not e.exp.is_Integer:
                 raise Unsupported(f"non-integer power {e}")
             elif isinstance(e, sp.Abs):
-                arg = args[0]
-                if arg.is_nonnegative:
-                    out = arg
-                elif arg.is_nonpositive:
-                    out = -arg
-                else:
-                    out = self.sqrt(arg**2)
+                out = self.abs_(args[0])
             elif isinstance(e, sp.Piecewise | sp.Function) and not isinstance(e, sp.Abs):
                 raise Unsupported(f"function {e.func} in {e}")
             else:
@@ -529,10 +599,12 @@ def _decide_pair(
     a: Any, b: Any, domain: Domain, *, budget: float | None, rng: random.Random, tries: int
 ) -> Verdict:
     (p1, p2), (q1, q2) = a, b
+    # pairs of homogeneous points are compared up to scale; pairs of numbers by equality
+    member = "proportional" if len(_flat(p1)) > 1 else "equal"
     attempts = []
     for label, (r1, r2) in (("as labelled", (q1, q2)), ("labels swapped", (q2, q1))):
-        v1 = _decide_plain("proportional", p1, r1, domain, budget=budget, rng=rng, tries=0)
-        v2 = _decide_plain("proportional", p2, r2, domain, budget=budget, rng=rng, tries=0)
+        v1 = _decide_plain(member, p1, r1, domain, budget=budget, rng=rng, tries=0)
+        v2 = _decide_plain(member, p2, r2, domain, budget=budget, rng=rng, tries=0)
         if v1.holds and v2.holds:
             cert = Certificate(
                 "ideal-reduction",
@@ -546,12 +618,8 @@ def _decide_pair(
     def pair_res(point: Point) -> list[sp.Expr]:
         # non-zero iff neither labelling matches at this point
         P1, P2, Q1, Q2 = (_at(v, point) for v in (p1, p2, q1, q2))
-        direct = [
-            evaluate(e, point) for e in residuals("proportional", P1, Q1) + residuals("proportional", P2, Q2)
-        ]
-        swap = [
-            evaluate(e, point) for e in residuals("proportional", P1, Q2) + residuals("proportional", P2, Q1)
-        ]
+        direct = [evaluate(e, point) for e in residuals(member, P1, Q1) + residuals(member, P2, Q2)]
+        swap = [evaluate(e, point) for e in residuals(member, P1, Q2) + residuals(member, P2, Q1)]
         dz = [exact_zero(e) for e in direct]
         sz = [exact_zero(e) for e in swap]
         if any(d is None for d in dz + sz):
@@ -627,8 +695,9 @@ def recheck(cert: Certificate, domain: Domain | None = None) -> bool:
         a, b = _at(d["a"], point), _at(d["b"], point)
         if d["relation"] == "same_pair":
             (p1, p2), (q1, q2) = a, b
+            member = "proportional" if len(_flat(p1)) > 1 else "equal"
             for r1, r2 in ((q1, q2), (q2, q1)):
-                res = residuals("proportional", p1, r1) + residuals("proportional", p2, r2)
+                res = residuals(member, p1, r1) + residuals(member, p2, r2)
                 if all(exact_zero(evaluate(e, {})) is not False for e in res):
                     return False
             return True

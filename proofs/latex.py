@@ -3,10 +3,13 @@
 The lark grammar of sympy 1.14 rejects or mis-reads a few spellings the paper uses; :func:`normalise`
 rewrites exactly these, and nothing else:
 
-1. juxtaposition right after a superscript (``l^2 n_y^2``, ``(-1)^i \\sqrt{..}``) and before a root
-   or a fraction (``\\epsilon\\sqrt{..}``): an explicit ``\\cdot`` is inserted;
+1. juxtaposition of factors (``l^2 n_y^2``, ``(-1)^i \\sqrt{..}``, ``\\epsilon\\sqrt{..}``, ``2f``,
+   ``x(...)``): an explicit ``\\cdot`` is inserted (names in subscripts are left alone);
 2. primes (``l'``, ``{\\epsilon'}``): renamed to a subscript ``l_{prime}`` the grammar accepts;
-3. ``\\left`` / ``\\right`` and thin spaces are dropped.
+3. ``\\left`` / ``\\right``, thin spaces, ``\\hat`` and ``\\mathbf`` are dropped;
+4. the pair label ``\\pm`` is read as the paper's ``(-1)^i``;
+5. ``\\sin\\theta_k``, ``\\cos\\theta_k`` (Lemma 4) become two symbols with cos^2 + sin^2 = 1;
+6. a bracketed list ``[a, b, c]`` (plane coordinates) is read as a tuple like ``(a, b, c)``.
 
 When the grammar is ambiguous between a function application ``a(b)`` and a product ``a*(b)``, the
 parser returns every reading; :func:`parse` keeps the readings without undefined functions and
@@ -59,9 +62,9 @@ _NAME = {
     "c_{x}": S.cx,
     "c_{y}": S.cy,
     "i": INDEX,
+    "c_{theta}": S.cth,
+    "s_{theta}": S.sth,
 }
-
-_STOP = ("cdot", "times", "right", "end", "over", "le", "ge")
 
 
 def normalise(tex: str) -> str:
@@ -70,47 +73,116 @@ def normalise(tex: str) -> str:
     t = re.sub(r"\\left\s*|\\right\s*", "", t)
     t = re.sub(r"\\[,;!]|\\quad|~", " ", t)
     t = re.sub(r"\\hat\{([^{}]*)\}|\\widehat\{([^{}]*)\}", lambda mm: mm.group(1) or mm.group(2), t)
+    t = re.sub(r"\\mathbf\{([^{}]*)\}", r"\1", t)
+    # the pair label: +- is the paper's (-1)^i
+    t = re.sub(r"\\pm\s*", r"(-1)^{i} \\cdot ", t)
+    t = re.sub(r"\\mp\s*", r"-(-1)^{i} \\cdot ", t)
+    # cos/sin of Lemma 4's angle theta_k become two symbols tied by cos^2 + sin^2 = 1
+    t = re.sub(r"\\(sin|cos)\s*\\theta_\{?k\}?", lambda mm: " " + mm.group(1)[0] + r"_{\theta} ", t)
     # primes: {\epsilon'} -> \epsilon_{prime}; l' -> l_{prime}
     t = re.sub(r"\{(\\?[A-Za-z]+)'\}", r"\1_{prime}", t)
     t = re.sub(r"(\\?[A-Za-z]+)'", r"\1_{prime}", t)
-    # explicit product before a root or fraction that follows a factor (``\epsilon\sqrt{..}``)
-    t = re.sub(
-        r"(\\[A-Za-z]+|[A-Za-z0-9)}])\s*(?=\\sqrt|\\frac)",
-        lambda mm: mm.group(0) if mm.group(1)[1:] in _STOP + ("pm", "mp") else mm.group(1) + r" \cdot ",
-        t,
-    )
-    # explicit product after a superscript followed by another factor
-    out = []
-    i = 0
+    return insert_products(t)
+
+
+_FUNCS = {"sqrt", "frac", "sin", "cos", "tan", "log", "ln", "exp", "begin", "end", "operatorname", "text"}
+_OPS = {
+    "cdot",
+    "times",
+    "right",
+    "left",
+    "over",
+    "le",
+    "ge",
+    "leq",
+    "geq",
+    "pm",
+    "mp",
+    "lor",
+    "land",
+    "in",
+    "to",
+    "quad",
+    "qquad",
+}
+
+
+def _tokens(t: str) -> list[str]:
+    out, i = [], 0
     while i < len(t):
-        out.append(t[i])
-        if t[i] == "^":
+        ch = t[i]
+        if ch == "\\":
             j = i + 1
-            if j < len(t) and t[j] == "{":
-                depth = 0
-                while j < len(t):
-                    depth += t[j] == "{"
-                    depth -= t[j] == "}"
-                    j += 1
-                    if depth == 0:
-                        break
-            else:
+            while j < len(t) and t[j].isalpha():
                 j += 1
-            out.append(t[i + 1 : j])
-            k = j
-            while k < len(t) and t[k] == " ":
-                k += 1
-            nxt = t[k : k + 8]
-            if k < len(t) and (
-                t[k].isalpha()
-                or t[k] == "("
-                or (t[k] == "\\" and not any(nxt[1:].startswith(s) for s in _STOP))
-            ):
-                out.append(r" \cdot ")
+            if j == i + 1:  # an escaped symbol such as \\ or \{
+                j += 1
+            out.append(t[i:j])
             i = j
+        elif ch.isdigit():
+            j = i
+            while j < len(t) and (t[j].isdigit() or t[j] == "."):
+                j += 1
+            out.append(t[i:j])
+            i = j
+        else:
+            out.append(ch)
+            i += 1
+    return out
+
+
+def insert_products(t: str) -> str:
+    """Make every juxtaposition of two factors an explicit ``\\cdot`` (the lark grammar reads only some).
+
+    Names in subscripts (``n_{xy}``) and environment names (``\\begin{pmatrix}``) are left alone.
+    """
+    toks = _tokens(t)
+    out: list[str] = []
+    prev: str | None = None  # last significant token
+    depth_name = 0  # inside _{...} or \\begin{...}: a name, not a product
+    stack: list[bool] = []
+    expect_name_group = False
+    bars = 0
+    for tok in toks:
+        if tok == "{":
+            stack.append(expect_name_group)
+            depth_name += expect_name_group
+            expect_name_group = False
+            out.append(tok)
+            prev = tok
             continue
-        i += 1
+        if tok == "}":
+            was_name = stack.pop() if stack else False
+            depth_name -= was_name
+            out.append(tok)
+            prev = tok
+            continue
+        if tok.isspace():
+            out.append(tok)
+            continue
+        if tok == "|":
+            bars += 1
+            role = "(" if bars % 2 else ")"  # |..| opens and closes like parentheses
+        else:
+            role = tok
+        if depth_name == 0 and prev is not None and _ends_atom(prev) and _starts_atom(role):
+            out.append(r" \cdot ")
+        expect_name_group = tok in ("_", "\\begin", "\\end", "\\operatorname", "\\text")
+        out.append(tok)
+        prev = role
     return "".join(out)
+
+
+def _ends_atom(tok: str) -> bool:
+    if tok in (")", "}", "]") or tok[0].isalnum():
+        return True
+    return tok.startswith("\\") and tok[1:].isalpha() and tok[1:] not in _FUNCS | _OPS
+
+
+def _starts_atom(tok: str) -> bool:
+    if tok == "(" or tok[0].isalnum():
+        return True
+    return tok.startswith("\\") and tok[1:].isalpha() and tok[1:] not in _OPS | {"end", "right"}
 
 
 def _resolve(tree: Any) -> sp.Expr:
@@ -165,7 +237,8 @@ def parse(tex: str) -> Any:
     from sympy.parsing.latex import parse_latex
 
     t = normalise(tex)
-    inner = t[1:-1] if t.startswith("(") and t.endswith(")") else None
+    bracketed = (t.startswith("(") and t.endswith(")")) or (t.startswith("[") and t.endswith("]"))
+    inner = t[1:-1] if bracketed else None
     if inner is not None and len(_split_top(inner)) > 1:
         return tuple(parse(part) for part in _split_top(inner))
     try:

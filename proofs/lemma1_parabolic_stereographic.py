@@ -115,3 +115,119 @@ claim(
     lambda: projection_jacobian_gram(1)[0],
     lambda: projection_jacobian_gram(1)[1],
 )
+
+
+# -- the steps of the geometric proof of Lemma 1 (2D, Fig. 3) -------------------------------------
+
+
+def proof_points() -> dict[str, sp.Matrix]:
+    """The named points of the proof, Cartesian, built from their definitions."""
+    from .geometry import vec as _vec
+
+    hom = [x, y, w]
+    parabola = quadratic_form(x**2 + y**2 - (y + 2 * a * w) ** 2, hom)
+    circle = quadratic_form(x**2 + y**2 - (2 * a * w) ** 2, hom)
+    F = _vec(0, 0, 1)
+    d = _vec(x, y, 0)
+    Rh, Rph = _ray_point(parabola, F, d), _ray_point(circle, F, d)
+    R = sp.Matrix([Rh[0] / Rh[2], Rh[1] / Rh[2]])
+    Rp = sp.Matrix([Rph[0] / Rph[2], Rph[1] / Rph[2]])
+    N = sp.Matrix([0, 2 * a])
+    Y = sp.Matrix([0, -2 * a])  # circle meets the directrix y = -2a
+    Q = sp.Matrix([R[0], 0])  # orthographic projection of R to l (y = 0)
+    Qp = sp.Matrix([Rp[0] * (2 * a) / (2 * a - Rp[1]), 0])  # from N through R' to y = 0
+    X = sp.Matrix([R[0], -2 * a])  # RQ meets the directrix
+    # C = RQ ^ NQ': on the vertical line x = R_x, on the line through N and R'
+    t = sp.Symbol("t")
+    Cpt = N + t * (Rp - N)
+    tc = sp.solve(sp.Eq(Cpt[0], R[0]), t)[0]
+    C = Cpt.subs(t, tc)
+    pts = {"F": sp.Matrix([0, 0]), "R": R, "R'": Rp, "N": N, "Y": Y, "Q": Q, "Q'": Qp, "X": X, "C": C}
+    return {k: v.applyfunc(sp.factor) for k, v in pts.items()}
+
+
+def _d2(P: sp.Matrix, Q: sp.Matrix) -> sp.Expr:
+    return sp.factor((P - Q).dot(P - Q))
+
+
+def _pp(name: str) -> sp.Matrix:
+    return proof_points()[name]
+
+
+_PROOF_STEPS = [
+    (
+        "FRX_isosceles",
+        "triangle FRX is isosceles: |FR| = |RX| (definition of the parabola)",
+        lambda: _d2(_pp("F"), _pp("R")),
+        lambda: _d2(_pp("R"), _pp("X")),
+    ),
+    (
+        "RFN_isosceles",
+        "triangle R'FN is isosceles: |FR'| = |FN|",
+        lambda: _d2(_pp("F"), _pp("R'")),
+        lambda: _d2(_pp("F"), _pp("N")),
+    ),
+    (
+        "RRC_isosceles",
+        "triangle R'RC is isosceles (similar to R'FN): |RR'| = |RC|",
+        lambda: _d2(_pp("R"), _pp("R'")),
+        lambda: _d2(_pp("R"), _pp("C")),
+    ),
+    (
+        "parallel",
+        "R'C is parallel to FX: det[C - R', X - F] = 0",
+        lambda: sp.Matrix.hstack(_pp("C") - _pp("R'"), _pp("X") - _pp("F")).det(),
+        lambda: 0,
+    ),
+    ("CX_RF", "|CX| = |R'F|", lambda: _d2(_pp("C"), _pp("X")), lambda: _d2(_pp("R'"), _pp("F"))),
+    (
+        "all_equal",
+        "|CX|, |FY|, |R'F| and |Q'X| all equal 2a (squared: 4a^2)",
+        lambda: [
+            _d2(_pp("C"), _pp("X")),
+            _d2(_pp("F"), _pp("Y")),
+            _d2(_pp("R'"), _pp("F")),
+            _d2(_pp("Q'"), _pp("X")),
+        ],
+        lambda: [4 * a**2] * 4,
+    ),
+    ("CX_QX", "|CX| = |QX|", lambda: _d2(_pp("C"), _pp("X")), lambda: _d2(_pp("Q"), _pp("X"))),
+    (
+        "C_is_Q",
+        "hence C = Q (= Q')",
+        lambda: sp.Matrix.vstack(_pp("C"), _pp("Q'")),
+        lambda: sp.Matrix.vstack(_pp("Q"), _pp("Q")),
+    ),
+]
+
+for _sid, _text, _lhs, _rhs in _PROOF_STEPS:
+    claim(f"lemma1.proof.{_sid}", "Sec. 2, proof of Lemma 1", _text, "equal", D2, _lhs, _rhs)
+
+
+def _circle_parabola_meet() -> sp.Matrix:
+    sols = sp.solve([x**2 + y**2 - 4 * a**2, x**2 + y**2 - (y + 2 * a) ** 2], [x, y], dict=True)
+    pts = sorted(
+        (sol for sol in sols if sol[x].is_real is not False), key=lambda s_: sp.default_sort_key(s_[x])
+    )
+    return sp.Matrix([[sol[x], sol[y]] for sol in pts])
+
+
+claim(
+    "lemma1.circle_parabola",
+    "Sec. 2, Definition 2",
+    "the circle (centre F, radius 2a) and the parabola meet exactly twice, on l, at (-2a, 0) and (2a, 0)",
+    "equal",
+    domain("focal length", FOCAL_A),
+    _circle_parabola_meet,
+    lambda: sp.Matrix([[-2 * a, 0], [2 * a, 0]]),
+)
+
+claim(
+    "lemma1.directrix_tangent",
+    "Sec. 2, Definition 2",
+    "the directrix y = -2a touches the circle: x^2 + (-2a)^2 - (2a)^2 has the double root x = 0",
+    "equal",
+    domain("focal length", FOCAL_A),
+    lambda: sp.Matrix(sp.Poly(x**2 + (-2 * a) ** 2 - (2 * a) ** 2, x).all_roots()),
+    lambda: sp.Matrix([0, 0]),
+)

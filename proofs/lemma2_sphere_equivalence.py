@@ -344,3 +344,45 @@ claim(
     lambda: spherical_projection_pair(lemma2_l(), -lemma2_m()),
     convention=SIGN_M,
 )
+
+
+@quantity(
+    "lemma2.step3.substituted",
+    "Sec. 3, Step 3",
+    "Eq. (2) with the solved l, m, written as 3-vectors (X, 0, W) like the paper",
+    "same_pair",
+    D_2D,
+)
+def step3_substituted() -> tuple[sp.Matrix, sp.Matrix]:
+    out = []
+    for Qp in sphere_images_2d(lemma2_l(), lemma2_m()):
+        out.append(sp.Matrix([Qp[0], 0, Qp[1]]))
+    return out[0], out[1]
+
+
+def _reflection_residual() -> sp.Matrix:
+    """Law of reflection at the mirror point R: the reflected incoming ray F1 -> R passes through F2.
+
+    d' = d - 2 (d.N) N / (N.N) with d = R - F1 and N the gradient of the conic at R; returns the
+    2x2 determinant [d', F2 - R] (zero iff the reflected ray goes through F2).
+    """
+    (R1, _), _ = _projection_2d()
+    R = sp.Matrix([R1[0] / R1[2], R1[1] / R1[2]])
+    Q = conic_2d()
+    grad = (Q * sp.Matrix([R[0], R[1], 1]))[:2, 0]
+    d = R
+    dref = d - 2 * d.dot(grad) / grad.dot(grad) * grad
+    F2 = second_focus_2d()
+    toF2 = sp.Matrix([F2[0] / F2[2], F2[1] / F2[2]]) - R
+    return sp.Matrix([sp.factor(dref[0] * toF2[1] - dref[1] * toF2[0])])
+
+
+claim(
+    "lemma2.focal_reflection",
+    "Sec. 3, Fig. 4",
+    "a ray from F1 reflected by the conic (law of reflection at R) passes through F2",
+    "equal",
+    domain("plane direction, mirror", PLANE, ECC_CONIC, LAMBDA),
+    lambda: _reflection_residual().subs(w, 0),
+    lambda: sp.Matrix([0]),
+)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import sympy as sp
 
 from . import symbols as S
-from .domains import SPHERE_LM, domain
+from .domains import SPHERE_LM, UNIT_N, Factor, domain
 from .lemma2_sphere_equivalence import spherical_projection_pair
 from .line_images import D_N, foci
 from .registry import claim, quantity
@@ -60,3 +60,30 @@ claim(
     foci,
     lambda: image_of(spherical_projection_pair(*dual(l, m)), sp.Matrix([nx, ny, nz])),
 )
+
+
+def _dual_lm(rng):  # (l', m') with sqrt(1 - l'^2) rational
+    from .domains import _q
+
+    t = _q(rng, 0, 1)
+    return {ld: 2 * t / (1 + t * t), md: _q(rng, -3, 4)}
+
+
+D_N_DUAL = domain(
+    "unit normal, dual parameters",
+    UNIT_N,
+    Factor((ld, md), _dual_lm, "0 < l' < 1, m' real"),
+)
+
+
+@quantity(
+    "lemma3.foci_dual_form",
+    "Sec. 4, Lemma 3 proof",
+    "foci of C_n written with the dual parameters (l = sqrt(1 - l'^2), m = l' + m' - l)",
+    "same_pair",
+    D_N_DUAL,
+)
+def foci_in_dual_parameters() -> tuple[sp.Matrix, sp.Matrix]:
+    lam_ = sp.sqrt(1 - ld**2)
+    rep = {l: lam_, m: ld + md - lam_}
+    return tuple(F.subs(rep, simultaneous=True) for F in foci())  # type: ignore[return-value]

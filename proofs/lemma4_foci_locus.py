@@ -12,11 +12,11 @@ from __future__ import annotations
 import sympy as sp
 
 from . import symbols as S
-from .domains import ORTHONORMAL, SPHERE_LM, domain
+from .domains import ORTHONORMAL, SPHERE_LM, Factor, domain
 from .lemma2_sphere_equivalence import spherical_projection_pair
 from .lemma3_foci_duality import dual, image_of
 from .line_images import D_N, conic_direct_lm, foci
-from .registry import claim
+from .registry import claim, quantity
 
 l, m = S.l, S.m
 nx, ny, nz, mx, my, mz = S.nx, S.ny, S.nz, S.mx, S.my, S.mz
@@ -49,3 +49,61 @@ claim(
     lambda: tuple(F.subs({l: dual(l, m)[0], m: dual(l, m)[1]}, simultaneous=True) for F in foci()),
     lambda: image_of(spherical_projection_pair(l, m), sp.Matrix([nx, ny, nz])),
 )
+
+
+# -- the printed steps, in the frame n_y = 0 -------------------------------------------------------
+
+
+def _circle_point(rng, cs, sn):  # rational point of the unit circle
+    from .domains import _q, _sign
+
+    t = _q(rng, 0, 1)
+    return {cs: _sign(rng) * (1 - t * t) / (1 + t * t), sn: _sign(rng) * 2 * t / (1 + t * t)}
+
+
+D_PENCIL = domain(
+    "n = (n_x, 0, n_z), angle theta_k, sphere model",
+    Factor(
+        (nz, nx), lambda rng: _circle_point(rng, nx, nz), "n_x^2 + n_z^2 = 1", relations=(nx**2 + nz**2 - 1,)
+    ),
+    Factor(
+        (S.sth, S.cth),
+        lambda rng: _circle_point(rng, S.cth, S.sth),
+        "cos^2 + sin^2 = 1",
+        relations=(S.cth**2 + S.sth**2 - 1,),
+    ),
+    SPHERE_LM,
+)
+
+
+@quantity(
+    "lemma4.normals",
+    "Sec. 4, Lemma 4 proof",
+    "normals of the planes through n = (n_x, 0, n_z): cos(theta) e_y + sin(theta) (n x e_y)",
+    "proportional",
+    D_PENCIL,
+)
+def pencil_normals() -> sp.Matrix:
+    n = sp.Matrix([nx, 0, nz])
+    ey = sp.Matrix([0, 1, 0])
+    return S.cth * ey + S.sth * n.cross(ey)
+
+
+@quantity(
+    "lemma4.foci", "Sec. 4, Lemma 4 proof", "foci of the line images of the pencil", "same_pair", D_PENCIL
+)
+def pencil_foci() -> tuple[sp.Matrix, sp.Matrix]:
+    k = pencil_normals()
+    return tuple(F.subs({nx: k[0], ny: k[1], nz: k[2]}, simultaneous=True) for F in foci())  # type: ignore
+
+
+@quantity(
+    "lemma4.locus_conic_foci",
+    "Sec. 4, Lemma 4 proof",
+    "foci of the locus conic (the line image of n in the dual plane), n_y = 0",
+    "same_pair",
+    D_PENCIL,
+)
+def locus_conic_foci() -> tuple[sp.Matrix, sp.Matrix]:
+    ldual, mdual = dual(l, m)
+    return tuple(F.subs({l: ldual, m: mdual}, simultaneous=True).subs(ny, 0) for F in foci())  # type: ignore

@@ -58,8 +58,9 @@ def cone_vertex() -> sp.Matrix:
 @quantity(
     "line_image.Q_prime",
     "Sec. 3.2",
-    "cone Q' through the unit circle of z' = 0 with vertex R^T B",
-    "proportional",
+    "cone Q' through the unit circle of z' = 0 with vertex R^T B "
+    "(fixed by the constraints: compared exactly)",
+    "equal",
     D_N,
 )
 def cone_rotated() -> sp.Matrix:
@@ -383,4 +384,38 @@ claim(
     domain("unit normal, m", UNIT_N, Factor((m,), lambda rng: {m: _q(rng, 0.1, 4)}, "m > 0")),
     lambda: conic().subs(l, 0),
     lambda: sp.Matrix([nx, ny, -m * nz]) * sp.Matrix([nx, ny, -m * nz]).T,
+)
+
+
+@quantity(
+    "line_image.major_axis",
+    "Sec. 3.2, Eq. (3); Appendix 1",
+    "major semi-axis of C_n (the one along the centre line: claim line_image.a_is_major)",
+    "equal",
+    D_N,
+)
+def major_axis() -> sp.Expr:
+    return axis_along()
+
+
+@quantity(
+    "line_image.minor_axis",
+    "Sec. 3.2, Eq. (3); Appendix 1",
+    "minor semi-axis of C_n (across the centre line)",
+    "equal",
+    D_N,
+)
+def minor_axis() -> sp.Expr:
+    return axis_across()
+
+
+claim(
+    "line_image.horizon.perspective",
+    "Sec. 3.2",
+    "for l = 0 the fronto-parallel horizon (the line image of n = (0, 0, 1)) is the line at "
+    "infinity w = 0 (double)",
+    "proportional",
+    domain("m > 0", Factor((m,), lambda rng: {m: _q(rng, 0.1, 4)}, "m > 0")),
+    lambda: conic().subs({nx: 0, ny: 0, nz: 1, l: 0}),
+    lambda: sp.diag(0, 0, 1),
 )

@@ -118,3 +118,26 @@ claim(
     lambda: [sp.expand(Sp.dot(Sp)) for Sp in lift()],
     lambda: [1, 1],
 )
+
+
+claim(
+    "point_images.hyperbolic.two_sheets",
+    "Sec. 3.1 (double covering, Fig. 6)",
+    "the two lifts S1, S2 of an image point satisfy "
+    "(S1_z - l)(S2_z - l) = -(1 - l^2)(l+m)^2 / ((l+m)^2 + x^2 + y^2): "
+    "for l < 1 one is below B and one above",
+    "equal",
+    D_LIFT,
+    lambda: sp.factor(sp.radsimp(sp.expand((lift()[0][2] - l) * (lift()[1][2] - l)))),
+    lambda: -(1 - l**2) * (l + m) ** 2 / ((l + m) ** 2 + x**2 + y**2),
+)
+
+claim(
+    "point_images.hyperbolic.infinity",
+    "Sec. 3.1",
+    "points of the sphere at the height of B (z = l |X|) have W = 0: they map to the line at infinity",
+    "equal",
+    domain("plane point, sphere model", PLANE, SPHERE_LM),
+    lambda: spherical_projection_pair(l, m)[0][2].subs(z, l * sp.sqrt(x**2 + y**2) / sp.sqrt(1 - l**2)),
+    lambda: 0,
+)

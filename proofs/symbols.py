@@ -31,6 +31,8 @@ md = sp.Symbol("m'", real=True)
 # Parabolic calibration (Section 5): image centre, circle centres and radii.
 cx, cy = sp.symbols("c_x c_y", real=True)
 theta = sp.Symbol("theta", real=True)
+# cos and sin of the angle theta_k of Lemma 4's pencil of normals (cth^2 + sth^2 = 1).
+cth, sth = sp.symbols("cos_theta sin_theta", real=True)
 
 #: LaTeX spelling of each symbol, as the paper prints it.
 LATEX: dict[sp.Symbol, str] = {
@@ -57,6 +59,8 @@ LATEX: dict[sp.Symbol, str] = {
     cx: "c_x",
     cy: "c_y",
     theta: r"\theta",
+    cth: r"\cos\theta_k",
+    sth: r"\sin\theta_k",
 }
 
 ALL: tuple[sp.Symbol, ...] = tuple(LATEX)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import sympy as sp
 
 from . import symbols as S
-from .domains import ECC_ELLIPTIC, ECC_HYPERBOLIC, FOCAL, MIRROR_P, SPACE, domain
+from .domains import ECC_ELLIPTIC, ECC_HYPERBOLIC, FOCAL, MIRROR_P, SPACE, Factor, _q, domain
 from .geometry import vec
 from .lemma2_sphere_equivalence import (
     SIGN_M,
@@ -132,4 +132,82 @@ claim(
     D_HYP,
     lambda: lemma2_l().subs(eps, 1 / eps),
     lemma2_l,
+)
+
+
+# -- further statements of Theorem 1 and its figure ---------------------------------------------------
+
+
+def _latus_rectum(case: str) -> sp.Expr:
+    Q, _, _ = mirror(case)
+    X = sp.Matrix([S.x, 0, 0, 1])  # the chord through F1 perpendicular to the axis (plane z = 0)
+    xs = sp.solve(sp.expand((X.T * Q * X)[0]), S.x)
+    return sp.factor(abs(xs[0] - xs[1]))
+
+
+for _case in ("elliptic", "parabolic", "hyperbolic"):
+    quantity(
+        f"theorem1.{_case}.latus_rectum",
+        WHERE[_case],
+        f"latus rectum of the {_case} mirror",
+        "equal",
+        DOMAIN[_case],
+    )((lambda c: lambda: _latus_rectum(c))(_case))
+
+
+D_EPSD = domain("eccentricity eps'", Factor((S.epsd,), lambda rng: {S.epsd: _q(rng, 0, 6)}, "eps' > 0"))
+quantity(
+    "theorem1.corollary3.l_prime",
+    "Sec. 3, Theorem 1, Corollary 3",
+    "l for the eccentricity eps'",
+    "equal",
+    D_EPSD,
+)(lambda: lemma2_l().subs(eps, S.epsd))
+
+
+@quantity(
+    "theorem1.perspective.mirror_plane",
+    WHERE["perspective"],
+    "the plane of the limit double-plane mirror",
+    "proportional",
+    D_PER,
+)
+def perspective_mirror_plane() -> sp.Matrix:
+    Q = mirror("perspective")[0]
+    if Q.rank() != 1:
+        raise AssertionError("the perspective mirror is not a double plane")
+    k = next(j for j in range(4) if Q[j, j] != 0)
+    return Q[:, k]
+
+
+claim(
+    "theorem1.fig5.limits",
+    "Sec. 3, Fig. 5",
+    "the second projection centre is the north pole (l = 1) for the parabola and the centre "
+    "(l -> 0) as eps -> oo",
+    "equal",
+    domain("none"),
+    lambda: sp.Matrix([lemma2_l().subs(eps, 1), sp.limit(lemma2_l(), eps, sp.oo)]),
+    lambda: sp.Matrix([1, 0]),
+)
+
+_d = sp.Symbol("d", positive=True)
+
+
+def _bisector_camera() -> tuple[sp.Expr, sp.Expr]:
+    """Mirror plane z = -d used as image plane (mu = -d): (m of s_{0,m}, half the distance F1F2)."""
+    sub = {lam: _d * (eps**2 - 1) / eps, mu: -_d}
+    m_ = sp.limit(sp.factor(-lemma2_m().subs(sub)), eps, sp.oo)
+    F2 = second_focus_3d().subs(sub).applyfunc(lambda e: sp.limit(sp.cancel(e), eps, sp.oo))
+    return m_, sp.factor(sp.sqrt(F2[2] ** 2) / 2)
+
+
+claim(
+    "theorem1.perspective.bisector_focal_length",
+    "Sec. 3 (degenerate line conic)",
+    "with the image plane on the mirror line, the perspective focal length is half the distance F1F2",
+    "equal",
+    domain("distance d", Factor((_d,), lambda rng: {_d: _q(rng, 0, 5)}, "d > 0")),
+    lambda: _bisector_camera()[0],
+    lambda: _bisector_camera()[1],
 )

@@ -185,3 +185,86 @@ for _label, _l, _count in (("hyperbolic", sp.Rational(4, 5), 4), ("parabolic", s
         (lambda ll: lambda: sp.Integer(common_real_points(ll, 1, _N1_EX, _N2_EX)))(_l),
         (lambda c: lambda: sp.Integer(c))(_count),
     )
+
+
+claim(
+    "theorem2.corollary1.dual_of_perspective",
+    "Sec. 4, Theorem 2, Corollary 1",
+    "perspective (l = 0) is dual to parabolic: (l', m') = (1, m - 1)",
+    "equal",
+    D_LM,
+    lambda: sp.Matrix(dual(0, m)),
+    lambda: sp.Matrix([1, m - 1]),
+)
+
+
+def _inverse_points_residual() -> list[sp.Expr]:
+    """For l = 1: q1 = s(S), q2 = s(-S) and the circle C_S (centre c, radius r): (q1-c).(q2-c) = r^2 and
+    (q1-c) x (q2-c) = 0, i.e. q1, q2 are inverse points in the circle (its 'perpendicular bisector')."""
+    C = conic().subs(l, 1)
+    c = sp.Matrix([-C[0, 2] / C[0, 0], -C[1, 2] / C[0, 0]])
+    r2 = c.dot(c) - C[2, 2] / C[0, 0]
+    q = [
+        sp.Matrix([P[0] / P[2], P[1] / P[2]])
+        for P in image_of(spherical_projection_pair(1, m), sp.Matrix([nx, ny, nz]))
+    ]
+    u, v = q[0] - c, q[1] - c
+    return [sp.factor(u.dot(v) - r2), sp.factor(u[0] * v[1] - u[1] * v[0])]
+
+
+claim(
+    "theorem2.corollary1.inverse_points",
+    "Sec. 4, Theorem 2, Corollary 1",
+    "parabolic: the images of an antipodal pair are inverse points in the circle that is the "
+    "image of the dual "
+    "great circle (the 'perpendicular bisector' of the pair in the inversive sense)",
+    "equal",
+    D_N1,
+    _inverse_points_residual,
+    lambda: [0, 0],
+)
+
+
+@quantity(
+    "duality.self_dual_l",
+    "Sec. 4, Theorem 2, Corollary 3",
+    "l of a self-dual projection: l = l'",
+    "equal",
+    domain("none"),
+)
+def self_dual_l() -> sp.Expr:
+    sols = [v for v in sp.solve(sp.Eq(l, dual(l, 0)[0]), l) if v.is_positive]
+    if len(sols) != 1:
+        raise AssertionError(f"expected one positive self-dual l, got {sols}")
+    return sols[0]
+
+
+claim(
+    "theorem2.corollary3.fixed_point",
+    "Sec. 4, Theorem 2, Corollary 3",
+    "for l = 1/sqrt(2) the dual plane is the plane itself: (l', m') = (l, m), so the foci of "
+    "a line image are the "
+    "projections of its dual points",
+    "equal",
+    D_LM,
+    lambda: sp.Matrix(dual(self_dual_l(), m)),
+    lambda: sp.Matrix([self_dual_l(), m]),
+)
+
+
+@quantity(
+    "duality.eccentricities",
+    "Sec. 4, Theorem 2, Corollary 2",
+    "the eccentricities eps_d > 0 with l(eps_d) = l'(eps) (an unordered pair)",
+    "same_pair",
+    D_ECC,
+)
+def dual_eccentricities() -> tuple[sp.Expr, sp.Expr]:
+    e = sp.Symbol("e", positive=True)
+    target = dual(lemma2_l(), 0)[0]
+    # l(e)^2 = l'^2 with both sides >= 0; solve the polynomial equation
+    num = sp.numer(sp.together(lemma2_l().subs(eps, e) ** 2 - target**2))
+    sols = {sp.factor(r) for r in sp.solve(num, e)}
+    # the roots come in pairs +-r; the positive solution of each pair is |r|
+    pos = sorted({sp.Abs(r) for r in sols if r.subs(eps, sp.Rational(1, 3)) > 0}, key=sp.default_sort_key)
+    return pos[0], pos[1]
