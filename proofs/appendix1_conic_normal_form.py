@@ -98,28 +98,48 @@ def normal_form_foci() -> tuple[sp.Matrix, sp.Matrix]:
 
 # -- general facts on diagonal conics ------------------------------------------------------------
 
-alpha, beta = sp.symbols("alpha beta", nonzero=True)
-A_AX, B_AX = sp.symbols("a b", positive=True)
+alpha, beta = S.alpha, S.beta
+A_AX, B_AX = S.a_axis, S.b_axis
 D_DIAG = domain(
     "diagonal conic",
     Factor((alpha, beta), lambda rng: {alpha: _q(rng, 0.1, 3), beta: _q(rng, -3, 3)}, "alpha > 0, beta != 0"),
 )
+
+
+def _ellipse(rng):  # b = a sqrt(1 - eps^2) rational
+    t = _q(rng, 0, 1)
+    e = 2 * t / (1 + t * t)
+    a_ = _q(rng, 0.1, 3)
+    return {A_AX: a_, S.eps: e, B_AX: a_ * (1 - t * t) / (1 + t * t)}
+
+
+def _hyperbola(rng):  # b = a sqrt(eps^2 - 1) rational
+    t = _q(rng, 0, 1)
+    a_ = _q(rng, 0.1, 3)
+    return {A_AX: a_, S.eps: (1 + t * t) / (1 - t * t), B_AX: a_ * 2 * t / (1 - t * t)}
+
+
+# b first in the order: the relation eliminates b^2, so a^2 - b^2 reduces to a^2 eps^2.
 D_ELLIPSE = domain(
-    "ellipse a > b > 0",
+    "ellipse a > b > 0 with eccentricity epsilon",
     Factor(
-        (A_AX, B_AX),
-        lambda rng: (lambda b_: {B_AX: b_, A_AX: b_ + _q(rng, 0.1, 3)})(_q(rng, 0.1, 3)),
-        "a > b > 0",
+        (B_AX, A_AX, S.eps),
+        _ellipse,
+        "a > b > 0, b^2 = a^2 (1 - epsilon^2)",
+        relations=(B_AX**2 - A_AX**2 * (1 - S.eps**2),),
+        positive=(A_AX - B_AX, 1 - S.eps),
     ),
 )
 D_HYPERBOLA = domain(
-    "hyperbola a, b > 0",
-    Factor((A_AX, B_AX), lambda rng: {A_AX: _q(rng, 0.1, 3), B_AX: _q(rng, 0.1, 3)}, "a, b > 0"),
+    "hyperbola a, b > 0 with eccentricity epsilon",
+    Factor(
+        (B_AX, A_AX, S.eps),
+        _hyperbola,
+        "a, b > 0, b^2 = a^2 (epsilon^2 - 1)",
+        relations=(B_AX**2 - A_AX**2 * (S.eps**2 - 1),),
+        positive=(S.eps - 1,),
+    ),
 )
-
-
-def _focal_distance(Q: sp.Matrix, F: sp.Matrix) -> sp.Expr:
-    return F[0] / F[2]
 
 
 @quantity("appendix1.diag_foci", "Appendix 1", "foci of diag(alpha, beta, -1)", "same_pair", D_DIAG)

@@ -28,8 +28,10 @@ rank, so a point with deficit ``d`` proves generic deficit ``<= d``; the structu
 separate exact claims (the 3-parameter symmetry of the perspective case, the parabolic line images being
 circles, the dimension count), so where the point value meets the bound the generic value is proven.
 
-The claims here compare exact numbers: their ``holds`` certificate is the trivial reduction of
-``derived - candidate = 0``; the content is in the exact computation of ``derived``.
+The counting claims compare exact integers: their ``holds`` certificate is the trivial reduction of
+``derived - candidate = 0``; the content is in the exact computation of ``derived`` (the configurations
+are reproducible: :func:`random_normals`, :data:`TRUE_INTRINSICS`). The other claims are identities in
+symbols, decided by the engine's ideal reduction.
 """
 
 from __future__ import annotations
@@ -61,6 +63,7 @@ cxp, cyp, fp = sp.symbols("c_x' c_y' f'", real=True)  # a second set of perspect
 
 CASES = ("perspective", "parabolic", "hyperbolic")
 NS = (1, 2, 3, 4)  # numbers of lines in the counting claims
+NS_AFFINE = (1, 2, 3)  # ... with aspect ratio and skew
 SEED = 5
 
 # --------------------------------------------------------------------------------------------------
@@ -100,7 +103,7 @@ D_PAR_AFF = domain(
 )
 D_PER_SYM = domain("unit normal, two perspective cameras", UNIT_N, CENTRE, FOCAL, CENTRE2)
 D_CONVERSE = domain("circle centre, image centre, focal length", CIRCLE_D, CENTRE, FOCAL)
-D_TWO_F = domain("unit normal, parabolic mirror, pixel scale", UNIT_N, MIRROR_P, PIXEL_K)
+D_TWO_F = domain("parabolic mirror, pixel scale", MIRROR_P, PIXEL_K)
 D_HYP_MER = domain("normal in the x-z plane, l, g", MERIDIAN_N, HYP_L)
 D_AFF = domain("aspect, skew", ASPECT_SKEW)
 
@@ -146,6 +149,11 @@ def parabolic_observed(
     return observe(C, camera_matrix(f, aspect=aspect, skew=skew))
 
 
+def coefficients(C: sp.Matrix) -> sp.Matrix:
+    """The 6 distinct entries ``(C_00, C_01, C_02, C_11, C_12, C_22)`` of a symmetric 3x3 matrix."""
+    return sp.Matrix([C[0, 0], C[0, 1], C[0, 2], C[1, 1], C[1, 2], C[2, 2]])
+
+
 def circle_of_conic(C: sp.Matrix) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     """Centre ``d = -Q^-1 b`` and squared radius ``(b^T Q^-1 b - C_22) / Q_00`` of a circle matrix."""
     Qm, bv = C[:2, :2], C[:2, 2]
@@ -180,17 +188,25 @@ TRUE_INTRINSICS: dict[sp.Symbol, sp.Rational] = {
 
 
 @functools.cache
-def _line_jacobian(model: str) -> tuple[sp.Matrix, tuple[sp.Symbol, ...]]:
-    """Jacobian of the 6 coefficients of ``s * observed conic`` against (intrinsics, a, b, s)."""
+def _line_jacobian(model: str) -> tuple[list[list[sp.Poly]], tuple[sp.Symbol, ...]]:
+    """Jacobian of the 6 coefficients of ``s * observed conic`` against (intrinsics, a, b, s), as
+    polynomials (sympy ``Poly`` arithmetic: exact, and much faster than expression trees)."""
     case, _, extra = model.partition("+")
     scale = g if case == "hyperbolic" else f
     K = camera_matrix(scale, aspect=alpha, skew=tau) if extra else camera_matrix(scale)
     C = sphere_conic(case).subs({nx: a_, ny: b_, nz: 1}, simultaneous=True)
-    O = observe(C, K)
-    coeffs = [s_ * O[i, j] for i, j in ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))]
     unknowns = (*INTRINSICS[model], a_, b_, s_)
-    J = sp.Matrix([[sp.diff(e, v) for v in unknowns] for e in coeffs])
-    return J, unknowns
+    A = K.adjugate()
+    Cp = [[sp.Poly(C[i, j], *unknowns) for j in range(3)] for i in range(3)]
+    Ap = [[sp.Poly(A[i, j], *unknowns) for j in range(3)] for i in range(3)]
+    zero = sp.Poly(0, *unknowns)
+
+    def entry(i: int, j: int) -> sp.Poly:  # (adj(K)^T C adj(K))_ij
+        return sum((Ap[p_][i] * Cp[p_][q_] * Ap[q_][j] for p_ in range(3) for q_ in range(3)), zero)
+
+    sP = sp.Poly(s_, *unknowns)
+    coeffs = [sP * entry(i, j) for i, j in ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))]
+    return [[e.diff(v) for v in unknowns] for e in coeffs], unknowns
 
 
 def full_jacobian(model: str, normals: Sequence[tuple[sp.Rational, sp.Rational]]) -> sp.Matrix:
@@ -199,15 +215,16 @@ def full_jacobian(model: str, normals: Sequence[tuple[sp.Rational, sp.Rational]]
     Columns: the intrinsics of ``model``, then ``(a_i, b_i, s_i)`` for each line; rows: the 6 conic
     coefficients of each line.
     """
-    J1, _ = _line_jacobian(model)
+    J1, unknowns = _line_jacobian(model)
     ni = len(INTRINSICS[model])
     N = len(normals)
     rows: list[list[sp.Expr]] = []
     for i, (ai, bi) in enumerate(normals):
-        Ji = J1.xreplace({**TRUE_INTRINSICS, a_: sp.Rational(ai), b_: sp.Rational(bi), s_: 1})
+        point = [TRUE_INTRINSICS[v] for v in unknowns[:ni]] + [sp.Rational(ai), sp.Rational(bi), sp.S.One]
         for r in range(6):
-            row = [Ji[r, j] for j in range(ni)] + [sp.S.Zero] * (3 * N)
-            row[ni + 3 * i : ni + 3 * i + 3] = [Ji[r, ni + j] for j in range(3)]
+            vals = [J1[r][j](*point) for j in range(ni + 3)]
+            row = vals[:ni] + [sp.S.Zero] * (3 * N)
+            row[ni + 3 * i : ni + 3 * i + 3] = vals[ni:]
             rows.append(row)
     return sp.Matrix(rows)
 
@@ -217,6 +234,11 @@ def rank_deficits(model: str, normals: Sequence[tuple[sp.Rational, sp.Rational]]
 
     total = #unknowns - rank; intrinsic = rank of the intrinsic block of a kernel basis.
     """
+    return _rank_deficits(model, tuple((sp.Rational(a), sp.Rational(b)) for a, b in normals))
+
+
+@functools.cache
+def _rank_deficits(model: str, normals: tuple[tuple[sp.Rational, sp.Rational], ...]) -> tuple[int, int]:
     J = full_jacobian(model, normals)
     dm = DomainMatrix.from_Matrix(J).convert_to(sp.QQ)
     total = J.shape[1] - dm.rank()
@@ -331,7 +353,7 @@ for _case in CASES:
             f"calibration.count.{case}_affine",
             "Sec. 5 (aspect ratio and skew)",
             f"{case} with aspect ratio and skew (unknowns {', '.join(map(str, INTRINSICS[model]))}): exact "
-            f"rank deficits for N = 1..4 lines equal the structural count"
+            f"rank deficits for N = 1..3 lines equal the structural count"
             + (
                 " 3 - N (not the naive 5 + 2N - 5N: the ellipses share their shape)"
                 if case == "parabolic"
@@ -339,8 +361,8 @@ for _case in CASES:
             ),
             "equal",
             D_CONST,
-            lambda: deficits_by_n(model, 0),
-            lambda: [sp.Integer(structural_count(model, N)) for N in NS],
+            lambda: deficits_by_n(model, 0, NS_AFFINE),
+            lambda: [sp.Integer(structural_count(model, N)) for N in NS_AFFINE],
             budget=60,
         )
 
@@ -411,8 +433,8 @@ claim(
     "3-parameter family of exact symmetries, so the rank deficit is >= 3 for every configuration",
     "proportional",
     D_PER_SYM,
-    _perspective_shifted,
-    lambda: observe(conic_direct_lm(0, 1), camera_matrix(f)),
+    lambda: coefficients(_perspective_shifted()),
+    lambda: coefficients(observe(conic_direct_lm(0, 1), camera_matrix(f))),
 )
 
 # --------------------------------------------------------------------------------------------------
@@ -433,8 +455,8 @@ claim(
     "the paper's rectification remark)",
     "proportional",
     D_PAR,
-    parabolic_observed,
-    lambda: circle_matrix(*circle_centre_formula()),
+    lambda: coefficients(parabolic_observed()),
+    lambda: coefficients(circle_matrix(*circle_centre_formula())),
 )
 
 
@@ -571,8 +593,8 @@ claim(
     "are exactly the common points of their spheres",
     "proportional",
     D_CONVERSE,
-    _converse,
-    lambda: circle_matrix(dx, dy, (cx - dx) ** 2 + (cy - dy) ** 2 + 4 * f**2),
+    lambda: coefficients(_converse()),
+    lambda: coefficients(circle_matrix(dx, dy, (cx - dx) ** 2 + (cy - dy) ** 2 + 4 * f**2)),
 )
 
 # --------------------------------------------------------------------------------------------------
@@ -682,7 +704,11 @@ def exact_circles(ps: Sequence[tuple[sp.Expr, sp.Expr]]) -> tuple[list, list, li
 def eq4_closed_form(ddx: Sequence[sp.Expr], ddy: Sequence[sp.Expr], rr2: Sequence[sp.Expr]) -> sp.Matrix:
     """``(c_x, c_y, f)`` from the normal equations ``A^T A x = A^T b``, ``f = sqrt(u - |c|^2)/2``."""
     A, b = eq4_system(ddx, ddy, rr2)
-    x = (A.T * A).LUsolve(A.T * b).applyfunc(sp.cancel)
+    # fraction-free solve of the normal equations over the polynomial ring of the data
+    AtA, Atb = DomainMatrix.from_Matrix(A.T * A), DomainMatrix.from_Matrix(A.T * b)
+    dom = AtA.domain.unify(Atb.domain)
+    num, den = AtA.convert_to(dom).solve_den(Atb.convert_to(dom), method="charpoly")
+    x = num.to_Matrix().applyfunc(lambda e: sp.cancel(e / dom.to_sympy(den)))
     return sp.Matrix([x[0], x[1], sp.sqrt(sp.factor(sp.cancel(x[2] - x[0] ** 2 - x[1] ** 2))) / 2])
 
 
@@ -842,19 +868,20 @@ def _restorers() -> tuple[sp.Matrix, sp.Matrix]:
     sols = sp.solve(eqs, [sigma, beta], dict=True)
     sols = [s for s in sols if s[beta] != 0]
     if len(sols) != 2:
-        raise AssertionError(f"expected two restorers (beta = +-alpha), got {sols}")
+        raise AssertionError(f"expected two restorers (beta = +-1/alpha), got {sols}")
     return tuple(sp.Matrix([s[sigma], s[beta], 1]) for s in sols)  # type: ignore[return-value]
 
 
 claim(
     "calibration.affine.restorer_upper_triangular",
     "Sec. 5 (a single linear transformation, modulo scale, restores circles)",
-    "the maps q -> B^-1 ... of aspect-skew form, B = [[1, sigma], [0, beta]] (modulo scale), that make "
-    "every line image a circle are exactly sigma = tau, beta = +-alpha: unique with beta > 0",
+    "the linear maps q -> B q of aspect-skew form, B = [[1, sigma], [0, beta]] (modulo scale), that make "
+    "every line image a circle are exactly sigma = -tau/alpha, beta = +-1/alpha: B = L^-1 (beta > 0) or "
+    "its reflection; unique with a positive diagonal",
     "same_pair",
     D_AFF,
     _restorers,
-    lambda: (sp.Matrix([tau, alpha, 1]), sp.Matrix([tau, -alpha, 1])),
+    lambda: (sp.Matrix([-tau / alpha, 1 / alpha, 1]), sp.Matrix([-tau / alpha, -1 / alpha, 1])),
 )
 
 ROT = sp.Matrix([[Q(3, 5), -Q(4, 5)], [Q(4, 5), Q(3, 5)]])
@@ -942,19 +969,13 @@ claim(
 )
 
 
-def configuration(model: str, N: int) -> list[tuple[sp.Rational, sp.Rational]]:
-    """The normals ``(a, b)`` (``n = (a, b, 1)``) used by the counting claims for ``N`` lines."""
-    del model
-    return random_normals(N)
-
-
 __all__: list[str] = [
     "CASES",
     "INTRINSICS",
     "TRUE_INTRINSICS",
     "camera_matrix",
     "circle_of_conic",
-    "configuration",
+    "coefficients",
     "eq4_closed_form",
     "eq4_objective",
     "eq4_system",

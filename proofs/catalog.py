@@ -6,11 +6,18 @@ Verdicts of catalog entries refine the engine's:
 * ``holds`` / ``holds-with-convention`` (the quantity carries a convention the paper announces);
 * ``typo``: the printed formula fails; the corrected formula is the derived quantity, in LaTeX;
 * ``garbled``: conversion damage (the entry says so); the reconstruction is checked, its verdict given;
+* ``wrong-claim``: a sentence (``kind = "claim"``) whose formula fails, with the counterexample;
 * ``unproven``: not decided (including printed LaTeX that cannot be read and has no reconstruction).
+
+Entries that state no result get ``definition`` (notation, the setting) or ``cited`` (a result quoted
+from other work); they are counted separately. A sentence can also be decided by registered claims
+(``claims = [...]``): it holds when they all hold.
 """
 
 from __future__ import annotations
 
+import re
+import time
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,12 +26,14 @@ from typing import Any
 import sympy as sp
 
 from .checker import CheckError, as_candidate, candidate_for
-from .engine import Verdict, decide
+from .engine import IMAGINARY_NOTE, Verdict, decide, refuted
 from .latex import parse
 from .mutations import mutants
-from .registry import QUANTITIES
+from .registry import QUANTITIES, Quantity
+from .symbols import LATEX
 
 CATALOG = Path(__file__).with_name("paper_catalog.toml")
+BUDGET = 15.0  # seconds for one exact decision of a printed formula
 
 
 @dataclass
@@ -39,6 +48,8 @@ class Entry:
     reconstruction: str | None
     note: str | None
     raw: dict[str, Any]
+    claims: list[str]
+    cited: bool
 
 
 def load(path: Path = CATALOG) -> list[Entry]:
@@ -59,8 +70,15 @@ def load(path: Path = CATALOG) -> list[Entry]:
                 reconstruction=e.get("reconstruction"),
                 note=e.get("note") or e.get("garble_note"),
                 raw=e,
+                claims=list(e.get("claims", [])),
+                cited=bool(e.get("cited", False)),
             )
         )
+    by_id = {e.id: e for e in out}
+    for e in out:  # a sentence compared through a formula printed in another entry
+        src = e.raw.get("compare_from")
+        if src:
+            e.compare = by_id[src].compare
     return out
 
 
@@ -68,8 +86,8 @@ def _latex_of(v: Any) -> str:
     if isinstance(v, tuple):
         return r"\left\{" + ", ".join(_latex_of(c) for c in v) + r"\right\}"
     if isinstance(v, sp.MatrixBase) and 1 in v.shape:
-        return r"\left(" + ", ".join(sp.latex(sp.factor(c)) for c in v) + r"\right)"
-    return sp.latex(sp.factor(v) if not isinstance(v, sp.MatrixBase) else v.applyfunc(sp.factor))
+        return r"\left(" + ", ".join(tex(sp.factor(c)) for c in v) + r"\right)"
+    return tex(sp.factor(v) if not isinstance(v, sp.MatrixBase) else v.applyfunc(sp.factor))
 
 
 def judge(entry: Entry) -> dict[str, Any]:
@@ -83,40 +101,63 @@ def judge(entry: Entry) -> dict[str, Any]:
         "convention": None,
         "correct": None,
     }
-    q = QUANTITIES.get(entry.quantity or "")
+    if entry.cited:
+        return {
+            **base,
+            "verdict": "cited",
+            "reason": "a result quoted from other work, not a claim of the paper",
+            "certificate": {"kind": "none", "detail": "not checked"},
+        }
+    if entry.claims and entry.compare is None:
+        return _judge_by_claims(entry, base)
+    q = _quantity(entry.quantity)
     if q is None or entry.compare is None:
+        if entry.claims:
+            return _judge_by_claims(entry, base)
+        if entry.kind == "definition":
+            return {
+                **base,
+                "verdict": "definition",
+                "reason": "defines notation or the setting; states no result",
+                "certificate": {"kind": "none", "detail": "not a claim"},
+            }
         return {
             **base,
             "verdict": "unproven",
-            "reason": "no derived quantity is attached to this entry yet",
+            "reason": "no derived quantity or claim is attached to this entry yet",
             "certificate": {"kind": "none", "detail": "not compared"},
         }
 
     def run(tex: str) -> Verdict:
         cand = candidate_for(q, tex)
-        return decide(q.relation, q.value, cand, q.domain, convention=q.convention)
+        return decide(q.relation, q.value, cand, q.domain, convention=q.convention, budget=BUDGET)
 
+    primary = entry.raw.get("substituted") or entry.compare
     try:
-        v = run(entry.compare)
+        v = run(primary)
         parse_error = None
     except CheckError as exc:
         v, parse_error = None, str(exc)
     rec = None
-    if entry.garbled and entry.reconstruction:
+    if entry.reconstruction and (entry.garbled or v is None):
         try:
             rec = run(entry.reconstruction)
         except CheckError as exc:
-            rec = None
             parse_error = (parse_error or "") + f"; reconstruction: {exc}"
     out = {**base, "seconds": round((v.seconds if v else 0) + (rec.seconds if rec else 0), 3)}
-    if entry.garbled and rec is not None:
+    if rec is not None:
+        # conversion damage (garbled) or a malformed printed formula (typo): the reading is checked
+        fix = None if rec.holds else smallest_correction(q, entry.reconstruction)
+        correct = entry.reconstruction if rec.holds else (fix[1] if fix else _latex_of(q.value))
+        why = "conversion damage" if entry.garbled else f"the printed formula is malformed ({parse_error})"
         out.update(
-            verdict="garbled",
+            verdict="garbled" if entry.garbled else "typo",
             certificate=rec.certificate.as_json(),
             convention=rec.convention,
-            reason=f"conversion damage; the reconstruction {rec.verdict}",
+            reason=f"{why}; the reconstruction {rec.verdict}"
+            + (f"; one more edit makes it hold: {fix[0]}" if fix else ""),
             reconstruction=entry.reconstruction,
-            correct=entry.reconstruction if rec.holds else _latex_of(q.value),
+            correct=correct,
         )
         return out
     if v is None:
@@ -128,50 +169,132 @@ def judge(entry: Entry) -> dict[str, Any]:
         return out
     out["certificate"] = v.certificate.as_json()
     out["convention"] = v.convention
+    note = (
+        " (printed formula with the paper's own definitions substituted)" if primary != entry.compare else ""
+    )
+    if v.holds and IMAGINARY_NOTE in v.certificate.detail:
+        out["convention"] = v.convention = "|.| is the complex modulus (the printed square root is imaginary)"
     if v.holds:
         out.update(
             verdict="holds-with-convention" if v.convention else "holds",
-            reason="agrees with the derivation",
+            reason="agrees with the derivation" + note,
             correct=entry.compare,
         )
     elif v.verdict == "fails":
         kind = "wrong-claim" if entry.kind == "claim" else "typo"
-        fix = smallest_correction(q, entry.compare)
-        if fix is not None:
-            edit, tex = fix
+        fix = None if entry.raw.get("correct_statement") else smallest_correction(q, primary)
+        if entry.raw.get("correct_statement"):
             out.update(
                 verdict=kind,
-                correct=tex,
-                reason=f"differs from the derivation (exact counterexample); one edit makes it hold: {edit}",
+                correct=entry.raw["correct_statement"],
+                reason=f"differs from the derivation (exact counterexample){note}",
+            )
+            return out
+        if fix is not None:
+            edit, tex_ = fix
+            out.update(
+                verdict=kind,
+                correct=tex_,
+                reason=f"differs from the derivation (exact counterexample){note}; one edit makes it hold: {edit}",
             )
         else:
             out.update(
                 verdict=kind,
                 correct=_latex_of(q.value),
-                reason="differs from the derivation (exact counterexample); correct form is the derived one",
+                reason=f"differs from the derivation (exact counterexample){note}; the correct form is the derived one",
             )
     else:
         out.update(verdict="unproven", reason=v.certificate.detail)
     return out
 
 
-def smallest_correction(q: Any, tex: str, limit: int = 80) -> tuple[str, str] | None:
-    """A single edit of the printed formula (sign, exponent, coefficient, symbols) that makes it hold."""
+def smallest_correction(q: Any, tex: str, limit: int = 120, seconds: float = 20.0) -> tuple[str, str] | None:
+    """A single edit of the printed formula (sign, exponent, coefficient, symbols) that makes it hold.
+
+    Each edit is first tried at two exact points (cheap); only survivors go to the full decision.
+    """
     raw = parse(tex)
+    t0 = time.perf_counter()
     for k, (desc, mutant) in enumerate(mutants(raw)):
-        if k >= limit:
+        left = seconds - (time.perf_counter() - t0)
+        if k >= limit or left <= 0:
             break
         try:
             cand = as_candidate(q, mutant)
         except CheckError:
             continue
-        v = decide(q.relation, q.value, cand, q.domain, budget=5.0, tries=3)
+        if refuted(q.relation, q.value, cand, q.domain, points=1):
+            continue
+        v = decide(q.relation, q.value, cand, q.domain, budget=min(5.0, left), tries=2)
         if v.holds:
             return desc, _latex_raw(mutant)
     return None
 
 
+def tex(e: Any) -> str:
+    """LaTeX with the paper's spelling of the symbols."""
+    return sp.latex(e, symbol_names=LATEX)
+
+
 def _latex_raw(v: Any) -> str:
     if isinstance(v, tuple):
-        return r"\left(" + ", ".join(sp.latex(c) for c in v) + r"\right)"
-    return sp.latex(v)
+        return r"\left(" + ", ".join(tex(c) for c in v) + r"\right)"
+    return tex(v)
+
+
+_CLAIM_CACHE: dict[str, Verdict] = {}
+
+
+def claim_verdict(cid: str) -> Verdict:
+    """The verdict of a registered claim (memoised: the verification runs each claim once)."""
+    from .registry import CLAIMS
+
+    if cid not in _CLAIM_CACHE:
+        _CLAIM_CACHE[cid] = CLAIMS[cid].run()
+    return _CLAIM_CACHE[cid]
+
+
+def _judge_by_claims(entry: Entry, base: dict[str, Any]) -> dict[str, Any]:
+    verdicts = {cid: claim_verdict(cid) for cid in entry.claims}
+    names = ", ".join(entry.claims)
+    if all(v.holds for v in verdicts.values()):
+        conv = "; ".join(sorted({v.convention for v in verdicts.values() if v.convention})) or None
+        kinds = sorted({v.certificate.kind for v in verdicts.values()})
+        return {
+            **base,
+            "verdict": "holds-with-convention" if conv else "holds",
+            "convention": conv,
+            "reason": f"decided by the claim(s) {names}",
+            "certificate": {"kind": "+".join(kinds), "detail": f"see {names}"},
+        }
+    failed = [cid for cid, v in verdicts.items() if v.verdict == "fails"]
+    if failed:
+        v = verdicts[failed[0]]
+        return {
+            **base,
+            "verdict": "wrong-claim",
+            "reason": f"the claim {failed[0]} fails",
+            "certificate": v.certificate.as_json(),
+        }
+    return {
+        **base,
+        "verdict": "unproven",
+        "reason": f"the claim(s) {names} are not all decided",
+        "certificate": {"kind": "none", "detail": "; ".join(v.certificate.detail for v in verdicts.values())},
+    }
+
+
+def _quantity(name: str | None) -> Any:
+    """A registered quantity, or one entry of a matrix quantity written ``name[i,j]`` (compared exactly)."""
+    if not name:
+        return None
+    m = re.fullmatch(r"(.+)\[(\d+),(\d+)\]", name)
+    if not m:
+        return QUANTITIES.get(name)
+    q = QUANTITIES.get(m.group(1))
+    if q is None:
+        return None
+    i, j = int(m.group(2)), int(m.group(3))
+    return Quantity(
+        name, q.where, f"entry ({i},{j}) of {q.name}", "equal", q.domain, lambda: q.value[i, j], q.convention
+    )

@@ -34,6 +34,8 @@ def _shape(v: Any) -> tuple[int, ...]:
 def _as_value(c: Any, like: Any) -> Any:
     """Bring a parsed candidate to the form of the derived value (tuple -> column Matrix)."""
     if isinstance(like, sp.MatrixBase) and isinstance(c, tuple):
+        if like.shape == (len(c) + 1, 1):
+            c = (*c, 1)  # a Cartesian point against a homogeneous one: w = 1
         c = sp.Matrix(c)
     if isinstance(like, sp.MatrixBase) and isinstance(c, sp.MatrixBase) and c.shape != like.shape:
         if c.T.shape == like.shape and 1 in c.shape:

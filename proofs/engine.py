@@ -43,6 +43,9 @@ import sympy as sp
 
 Point = dict[sp.Symbol, sp.Rational]
 
+#: Said in a certificate when |.| was read as the complex modulus of an imaginary square root.
+IMAGINARY_NOTE = "; a square root of a negative radicand was read as i*sqrt(-R), |.| as the complex modulus"
+
 #: Exit states of a verdict.
 HOLDS, FAILS, UNPROVEN = "holds", "fails", "unproven"
 
@@ -139,6 +142,7 @@ class Algebraiser:
 
     def __init__(self, domain: Domain):
         self.domain = domain
+        self.imaginary = False  # set when a square root of a negative radicand was taken
         self.aux: list[Aux] = []
         self._cache: dict[sp.Expr, sp.Expr] = {}
         for sym, radicand in domain.radicals:
@@ -212,6 +216,11 @@ class Algebraiser:
 
     def abs_(self, e: sp.Expr) -> sp.Expr:
         """|e| as a product of |c| and |f_i|^k_i over the irreducible factors (canonical: comparable)."""
+        if e.has(sp.I):
+            real = sp.cancel(e / sp.I)
+            if real.has(sp.I):
+                raise Unsupported(f"absolute value of a complex expression {e}")
+            e = real  # |i g| = |g| for real g
         num, den = sp.fraction(sp.together(e))
         out = sp.S.One
         for poly, sign in ((num, 1), (den, -1)):
@@ -237,10 +246,16 @@ class Algebraiser:
         cn, fn = sp.factor_list(self._nf(num))
         cd, fd = sp.factor_list(self._nf(den))
         factors = [(f_, k) for f_, k in fn] + [(f_, -k) for f_, k in fd]
-        if len(factors) > 1 and all(self._sign(f_) for f_, _ in factors):
-            out = sp.sqrt(abs(sp.sympify(cn) / cd))
+        signs = [self._sign(f_) for f_, _ in factors]
+        c = sp.sympify(cn) / cd
+        sign = (1 if c > 0 else -1) * sp.prod([sg ** abs(k) for sg, (_, k) in zip(signs, factors, strict=True)])
+        if all(signs) and (len(factors) > 1 or any(k < 0 for _, k in factors) or sign < 0 or c != 1):
+            out = sp.sqrt(abs(c))
             for f_, k in factors:
                 out *= self._sqrt_one(self._sign(f_) * f_, sp.S.One) ** k
+            if sign < 0:  # a negative radicand on the whole domain: an imaginary root
+                self.imaginary = True
+                return sp.I * out
             return out
         return self._sqrt_one(num, den)
 
@@ -369,6 +384,8 @@ def _ideal_reduction(domain: Domain, exprs: Sequence[sp.Expr]) -> Certificate | 
     """Certificate that every expression vanishes modulo the side relations, or None."""
     alg = Algebraiser(domain)
     rewritten = [alg.rewrite(e) for e in exprs]
+    if any(r.has(sp.I) for r in rewritten):
+        raise Unsupported("a residual is complex (square root of a negative radicand outside |.|)")
     nums: list[sp.Expr] = []
     for r in rewritten:
         num, den = sp.fraction(sp.together(r))
@@ -405,6 +422,7 @@ def _ideal_reduction(domain: Domain, exprs: Sequence[sp.Expr]) -> Certificate | 
         f"{len(nums)} residual numerator(s) reduce to 0 modulo the side relations [{side}]"
         + (f" with {names}" if names else "")
         + ("" if coprime else " (Groebner basis computed)")
+        + (IMAGINARY_NOTE if alg.imaginary else "")
     )
     return Certificate(
         "ideal-reduction",
@@ -507,6 +525,32 @@ def spot_check(domain: Domain, exprs: Sequence[sp.Expr], rng: random.Random, n: 
     if done == 0:
         return "spot check: no admissible point with finite values"
     return f"spot check at {done} random points, 50 digits: max |residual| = {mpmath.nstr(worst, 3)}"
+
+
+def refuted(
+    relation: str, derived: Any, candidate: Any, domain: Domain, *, seed: int = 5, points: int = 2
+) -> bool:
+    """Cheap exact test: True if the relation fails at one of a few exact admissible points."""
+    rng = random.Random(seed)
+    for _ in range(points):
+        point = domain.sample(rng)
+        try:
+            a, b = _at(derived, point), _at(candidate, point)
+            if relation == "same_pair":
+                (p1, p2), (q1, q2) = a, b
+                member = "proportional" if len(_flat(p1)) > 1 else "equal"
+                ok = False
+                for r1, r2 in ((q1, q2), (q2, q1)):
+                    res = residuals(member, p1, r1) + residuals(member, p2, r2)
+                    if all(exact_zero(evaluate(e, {})) is not False for e in res):
+                        ok = True
+                if not ok:
+                    return True
+            elif any(exact_zero(evaluate(e, {})) is False for e in residuals(relation, a, b)):
+                return True
+        except (ZeroDivisionError, ValueError, TypeError):
+            continue
+    return False
 
 
 def decide(

@@ -63,6 +63,10 @@ _NAME = {
     "c_{y}": S.cy,
     "i": INDEX,
     "c_{theta}": S.cth,
+    "a": S.a_axis,
+    "b": S.b_axis,
+    "alpha": S.alpha,
+    "beta": S.beta,
     "s_{theta}": S.sth,
 }
 
@@ -85,6 +89,7 @@ def normalise(tex: str) -> str:
     return insert_products(t)
 
 
+ENV_COMMANDS = ("\\begin", "\\end", "\\operatorname", "\\text")
 _FUNCS = {"sqrt", "frac", "sin", "cos", "tan", "log", "ln", "exp", "begin", "end", "operatorname", "text"}
 _OPS = {
     "cdot",
@@ -140,22 +145,23 @@ def insert_products(t: str) -> str:
     out: list[str] = []
     prev: str | None = None  # last significant token
     depth_name = 0  # inside _{...} or \\begin{...}: a name, not a product
-    stack: list[bool] = []
-    expect_name_group = False
+    stack: list[str | bool] = []
+    expect_name_group: str | bool = False
     bars = 0
     for tok in toks:
         if tok == "{":
             stack.append(expect_name_group)
-            depth_name += expect_name_group
+            depth_name += bool(expect_name_group)
             expect_name_group = False
             out.append(tok)
             prev = tok
             continue
         if tok == "}":
             was_name = stack.pop() if stack else False
-            depth_name -= was_name
+            depth_name -= bool(was_name)
             out.append(tok)
-            prev = tok
+            # a subscript completes a symbol (n_{z} may be a factor); an environment name is not a factor
+            prev = "{" if was_name == "env" else tok
             continue
         if tok.isspace():
             out.append(tok)
@@ -167,7 +173,7 @@ def insert_products(t: str) -> str:
             role = tok
         if depth_name == 0 and prev is not None and _ends_atom(prev) and _starts_atom(role):
             out.append(r" \cdot ")
-        expect_name_group = tok in ("_", "\\begin", "\\end", "\\operatorname", "\\text")
+        expect_name_group = "sub" if tok == "_" else "env" if tok in ENV_COMMANDS else False
         out.append(tok)
         prev = role
     return "".join(out)

@@ -25,7 +25,7 @@ from .lemma2_sphere_equivalence import quadratic_form
 from .registry import claim, quantity
 
 x, y, z, w = S.x, S.y, S.z, S.w
-a = sp.Symbol("a", positive=True)  # focal length of the parabola (focus to vertex)
+a = S.a_axis  # focal length of the parabola (focus to vertex)
 
 FOCAL_A = Factor((a,), lambda rng: {a: _q(rng, 0, 4)}, "a > 0")
 D2 = domain("plane point, parabola", PLANE, FOCAL_A)

@@ -27,6 +27,35 @@ x, y, l, m, nx, ny, nz = S.x, S.y, S.l, S.m, S.nx, S.ny, S.nz
 rho = sp.sqrt(nx**2 + ny**2)  # = sqrt(1 - n_z^2) on the unit sphere
 
 D_N = domain("unit normal, sphere model", UNIT_N, SPHERE_LM)
+
+
+def _elliptic_image(rng):  # l, m and a unit n with n_x^2 + n_y^2 < l^2: the line image is an ellipse
+    from .domains import _q, _sign
+
+    t = _q(rng, 0.05, 1)
+    v = _q(rng, 0, 1) * t  # rho = 2v/(1+v^2) < 2t/(1+t^2) = l
+    rho, cz = 2 * v / (1 + v * v), (1 - v * v) / (1 + v * v)
+    u = _q(rng, 0, 1)
+    c, s_ = (1 - u * u) / (1 + u * u), 2 * u / (1 + u * u)
+    return {
+        l: 2 * t / (1 + t * t),
+        m: _q(rng, -3, 4),
+        nx: _sign(rng) * rho * c,
+        ny: _sign(rng) * rho * s_,
+        nz: _sign(rng) * cz,
+    }
+
+
+D_N_ELLIPSE = domain(
+    "unit normal, sphere model, elliptic line image (n_x^2 + n_y^2 < l^2)",
+    Factor(
+        (nz, nx, ny, l, m),
+        _elliptic_image,
+        "|n| = 1, 0 < l < 1, n_x^2 + n_y^2 < l^2",
+        relations=(nx**2 + ny**2 + nz**2 - 1,),
+        positive=(l, 1 - l, 1 + l, l**2 - nx**2 - ny**2),
+    ),
+)
 D_N_POINT = domain("image point, unit normal, sphere model", PLANE, UNIT_N, SPHERE_LM)
 
 
@@ -232,9 +261,9 @@ def axis_across_squared() -> sp.Expr:
 @quantity(
     "line_image.a",
     "Sec. 3.2, Eq. (3); Appendix 1",
-    "semi-axis of C_n along the centre line, |.|",
+    "semi-axis of an elliptic C_n along the centre line",
     "equal",
-    D_N,
+    D_N_ELLIPSE,
 )
 def axis_along() -> sp.Expr:
     return sp.sqrt(sp.Abs(axis_along_squared()))
@@ -243,9 +272,9 @@ def axis_along() -> sp.Expr:
 @quantity(
     "line_image.b",
     "Sec. 3.2, Eq. (3); Appendix 1",
-    "semi-axis of C_n across the centre line, |.|",
+    "semi-axis of an elliptic C_n across the centre line",
     "equal",
-    D_N,
+    D_N_ELLIPSE,
 )
 def axis_across() -> sp.Expr:
     return sp.sqrt(sp.Abs(axis_across_squared()))
@@ -392,7 +421,7 @@ claim(
     "Sec. 3.2, Eq. (3); Appendix 1",
     "major semi-axis of C_n (the one along the centre line: claim line_image.a_is_major)",
     "equal",
-    D_N,
+    D_N_ELLIPSE,
 )
 def major_axis() -> sp.Expr:
     return axis_along()
@@ -403,7 +432,7 @@ def major_axis() -> sp.Expr:
     "Sec. 3.2, Eq. (3); Appendix 1",
     "minor semi-axis of C_n (across the centre line)",
     "equal",
-    D_N,
+    D_N_ELLIPSE,
 )
 def minor_axis() -> sp.Expr:
     return axis_across()

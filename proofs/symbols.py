@@ -34,6 +34,12 @@ theta = sp.Symbol("theta", real=True)
 # cos and sin of the angle theta_k of Lemma 4's pencil of normals (cth^2 + sth^2 = 1).
 cth, sth = sp.symbols("cos_theta sin_theta", real=True)
 
+# Semi-axes and diagonal entries of a conic in normal form (Appendix 1); a is also the focal length
+# (focus to vertex) of the parabola in Section 2.
+a_axis = sp.Symbol("a", positive=True)
+b_axis = sp.Symbol("b", positive=True)
+alpha, beta = sp.symbols("alpha beta", nonzero=True)
+
 #: LaTeX spelling of each symbol, as the paper prints it.
 LATEX: dict[sp.Symbol, str] = {
     x: "x",
@@ -60,6 +66,10 @@ LATEX: dict[sp.Symbol, str] = {
     cy: "c_y",
     theta: r"\theta",
     cth: r"\cos\theta_k",
+    a_axis: "a",
+    b_axis: "b",
+    alpha: r"\alpha",
+    beta: r"\beta",
     sth: r"\sin\theta_k",
 }
 

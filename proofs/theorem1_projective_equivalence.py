@@ -18,7 +18,18 @@ from __future__ import annotations
 import sympy as sp
 
 from . import symbols as S
-from .domains import ECC_ELLIPTIC, ECC_HYPERBOLIC, FOCAL, MIRROR_P, SPACE, Factor, _q, domain
+from .domains import (
+    ECC_ELLIPTIC,
+    ECC_HYPERBOLIC,
+    FOCAL,
+    MIRROR_P,
+    ORTHONORMAL,
+    SPACE,
+    SPHERE_L1,
+    Factor,
+    _q,
+    domain,
+)
 from .geometry import vec
 from .lemma2_sphere_equivalence import (
     SIGN_M,
@@ -210,4 +221,30 @@ claim(
     domain("distance d", Factor((_d,), lambda rng: {_d: _q(rng, 0, 5)}, "d > 0")),
     lambda: _bisector_camera()[0],
     lambda: _bisector_camera()[1],
+)
+
+
+def _orthogonality_residual() -> sp.Expr:
+    """For l = 1 and orthonormal n, m: |c_n - c_m|^2 - r_n^2 - r_m^2 of the two line-image circles."""
+    from .line_images import conic
+
+    def circle(nrm: tuple[sp.Expr, sp.Expr, sp.Expr]) -> tuple[sp.Matrix, sp.Expr]:
+        C = conic().subs({S.l: 1, S.nx: nrm[0], S.ny: nrm[1], S.nz: nrm[2]}, simultaneous=True)
+        c = sp.Matrix([-C[0, 2] / C[0, 0], -C[1, 2] / C[0, 0]])
+        return c, c.dot(c) - C[2, 2] / C[0, 0]
+
+    c1, r1 = circle((S.nx, S.ny, S.nz))
+    c2, r2 = circle((S.mx, S.my, S.mz))
+    return sp.factor((c1 - c2).dot(c1 - c2) - r1 - r2)
+
+
+claim(
+    "theorem1.corollary1.orthogonal_horizons",
+    "Sec. 3, Theorem 1, Corollary 1",
+    "parabolic: the images of two perpendicular great circles are orthogonal circles "
+    "(|c1 - c2|^2 = r1^2 + r2^2)",
+    "equal",
+    domain("orthonormal n, m; parabolic m", ORTHONORMAL, SPHERE_L1),
+    _orthogonality_residual,
+    lambda: 0,
 )

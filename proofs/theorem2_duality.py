@@ -74,13 +74,17 @@ for _name, _dual_eps in (("minus", (1 - eps) / (1 + eps)), ("plus", (1 + eps) / 
 @quantity(
     "duality.self_dual",
     "Sec. 4, Theorem 2, Corollary 3",
-    "eccentricities with l = l' (positive, sorted)",
-    "equal",
+    "the eccentricities with l = l' (an unordered pair)",
+    "same_pair",
     domain("none"),
 )
-def self_dual_eccentricities() -> sp.Matrix:
-    sols = sp.solve(sp.Eq(lemma2_l(), dual(lemma2_l(), 0)[0]), eps)
-    return sp.Matrix(sorted((sp.radsimp(s_) for s_ in sols), key=lambda v: float(v)))
+def self_dual_eccentricities() -> tuple[sp.Expr, sp.Expr]:
+    sols = sorted(
+        (sp.radsimp(s_) for s_ in sp.solve(sp.Eq(lemma2_l(), dual(lemma2_l(), 0)[0]), eps)), key=float
+    )
+    if len(sols) != 2:
+        raise AssertionError(f"expected two self-dual eccentricities, got {sols}")
+    return sols[0], sols[1]
 
 
 claim(
