@@ -12,7 +12,7 @@ import time
 
 from .checker import CheckError, check
 from .latex import LatexError
-from .registry import CLAIMS, QUANTITIES, load_all
+from .registry import QUANTITIES, load_all
 from .symbols import LATEX
 
 
@@ -65,22 +65,39 @@ def cmd_quantities(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .report import run_catalog, run_claims, write_outputs
+    from .report import errata_markdown, public, run_all, stable, write_outputs
 
     load_all()
     t0 = time.perf_counter()
-    results = run_claims([c for c in CLAIMS.values() if c.id.startswith(args.only or "")], echo=True)
-    results += run_catalog(args.only or "", echo=True)
+    results = run_all(args.only or "", echo=True)
     total = time.perf_counter() - t0
-    write_outputs(results, total, json_path=args.json, report_path=args.report)
-    bad = [r for r in results if r["verdict"] not in ("holds", "holds-with-convention")]
+    counts: dict[str, int] = {}
+    for r in results:
+        counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
     print(
-        f"\n{len(results)} claims in {total:.1f} s: "
-        + ", ".join(
-            f"{k} {sum(r['verdict'] == k for r in results)}" for k in sorted({r["verdict"] for r in results})
-        )
+        f"\n{len(results)} items in {total:.1f} s: "
+        + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
     )
-    return 0 if args.lenient or not [r for r in bad if r["verdict"] == "error"] else 1
+    slow = sorted(results, key=lambda r: -r["seconds"])[:5]
+    print("slowest: " + ", ".join(f"{r['id']} {r['seconds']:.1f} s" for r in slow))
+    if args.check:
+        committed = json.loads(open(args.json).read()) if args.json else None
+        drift = []
+        if committed is not None and stable(committed) != stable(public(results)):
+            old = {r["id"]: r for r in stable(committed)}
+            new = {r["id"]: r for r in stable(public(results))}
+            drift = sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
+            print(f"report.json differs from a fresh run for: {', '.join(drift[:20])}")
+        if args.report and open(args.report).read() != errata_markdown(results):
+            drift.append(args.report)
+            print(f"{args.report} differs from a fresh run")
+        if drift:
+            print("run `make verify` to regenerate the committed reports")
+            return 1
+        print("committed reports match a fresh run")
+    else:
+        write_outputs(results, total, json_path=args.json, report_path=args.report)
+    return 0 if args.lenient or not counts.get("error") else 1
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -89,6 +106,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--report", help="write the errata report (Markdown) to this file")
     ap.add_argument("--only", help="run only claims whose id starts with this prefix")
     ap.add_argument("--lenient", action="store_true", help="exit 0 even if a claim raised an error")
+    ap.add_argument(
+        "--check",
+        action="store_true",
+        help="compare with the committed --json/--report files instead "
+        "of writing them (exit 1 on any difference)",
+    )
     sub = ap.add_subparsers(dest="cmd")
     c = sub.add_parser("check", help="check a LaTeX formula against a derived quantity")
     c.add_argument("quantity")

@@ -195,13 +195,15 @@ def judge(entry: Entry) -> dict[str, Any]:
             out.update(
                 verdict=kind,
                 correct=tex_,
-                reason=f"differs from the derivation (exact counterexample){note}; one edit makes it hold: {edit}",
+                reason=f"differs from the derivation (exact counterexample){note}; one edit makes it hold: "
+                f"{edit}",
             )
         else:
             out.update(
                 verdict=kind,
                 correct=_latex_of(q.value),
-                reason=f"differs from the derivation (exact counterexample){note}; the correct form is the derived one",
+                reason=f"differs from the derivation (exact counterexample){note}; "
+                "the correct form is the derived one",
             )
     else:
         out.update(verdict="unproven", reason=v.certificate.detail)

@@ -248,7 +248,8 @@ class Algebraiser:
         factors = [(f_, k) for f_, k in fn] + [(f_, -k) for f_, k in fd]
         signs = [self._sign(f_) for f_, _ in factors]
         c = sp.sympify(cn) / cd
-        sign = (1 if c > 0 else -1) * sp.prod([sg ** abs(k) for sg, (_, k) in zip(signs, factors, strict=True)])
+        powers = [sg ** abs(k) for sg, (_, k) in zip(signs, factors, strict=True)]
+        sign = (1 if c > 0 else -1) * sp.prod(powers)
         if all(signs) and (len(factors) > 1 or any(k < 0 for _, k in factors) or sign < 0 or c != 1):
             out = sp.sqrt(abs(c))
             for f_, k in factors:

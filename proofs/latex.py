@@ -254,7 +254,10 @@ def parse(tex: str) -> Any:
     e = _resolve(e)
     if e.atoms(AppliedUndef):
         raise LatexError(f"formula applies undefined functions: {e.atoms(AppliedUndef)}")
-    return _map_symbols(e)
+    e = _map_symbols(e)
+    if isinstance(e, sp.MatrixExpr):  # e.g. a printed row vector written as a transposed column
+        e = e.as_explicit()
+    return e
 
 
 def expand_pair(e: Any) -> tuple[Any, Any]:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import sympy as sp
 
 from . import symbols as S
-from .domains import ECC_CONIC, HOMOG_W, LAMBDA, MU, PLANE, SPACE, SPHERE_LM, domain
+from .domains import ECC_CONIC, HOMOG_W, LAMBDA, MU, PLANE, SPACE, SPHERE_LM, Factor, domain
 from .geometry import drop_axis, quadratic_projection, vec
 from .registry import claim, quantity
 
@@ -385,4 +385,53 @@ claim(
     domain("plane direction, mirror", PLANE, ECC_CONIC, LAMBDA),
     lambda: _reflection_residual().subs(w, 0),
     lambda: sp.Matrix([0]),
+)
+
+
+# -- the generic algebra of Step 1 (checked with a generic symmetric matrix) --------------------------
+
+_Qg = sp.Matrix(3, 3, lambda i, j: sp.Symbol(f"q{min(i, j)}{max(i, j)}"))
+_Fg = sp.Matrix(sp.symbols("f_1:4"))
+_Pg = sp.Matrix(sp.symbols("p_1:4"))
+_th = sp.Symbol("theta_i")
+
+claim(
+    "lemma2.step1.expansion",
+    "Sec. 3, Step 1",
+    "(F1 + theta P) Q (F1 + theta P)^T = F1 Q F1^T + 2 theta F1 Q P^T + theta^2 P Q P^T for symmetric Q",
+    "equal",
+    domain("generic", Factor((), lambda rng: {}, "any symmetric Q, any F1, P, theta")),
+    lambda: sp.expand(((_Fg + _th * _Pg).T * _Qg * (_Fg + _th * _Pg))[0]),
+    lambda: sp.expand(
+        (_Fg.T * _Qg * _Fg)[0] + 2 * _th * (_Fg.T * _Qg * _Pg)[0] + _th**2 * (_Pg.T * _Qg * _Pg)[0]
+    ),
+)
+
+
+def _quadratic_formula_residuals() -> list[sp.Expr]:
+    a_, b_, c_ = (_Pg.T * _Qg * _Pg)[0], (_Fg.T * _Qg * _Pg)[0], (_Fg.T * _Qg * _Fg)[0]
+    out = []
+    for sgn in (1, -1):
+        t = (-2 * b_ + sgn * sp.sqrt(4 * b_**2 - 4 * a_ * c_)) / (2 * a_)
+        out.append(sp.expand(sp.numer(sp.together(a_ * t**2 + 2 * b_ * t + c_))))
+    return out
+
+
+_GENERIC = (*sorted(_Qg.free_symbols, key=str), *_Fg, *_Pg)
+
+
+def _generic_point(rng):  # random rationals for the generic symmetric matrix and the two points
+    from .domains import _q
+
+    return {s_: _q(rng, -3, 3) for s_ in _GENERIC}
+
+
+claim(
+    "lemma2.step1.quadratic_formula",
+    "Sec. 3, Step 1",
+    "theta_i = (-2 F1QP^T + (-1)^i sqrt(4 (F1QP^T)^2 - 4 (PQP^T)(F1QF1^T))) / (2 PQP^T) solve the quadratic",
+    "equal",
+    domain("generic symmetric Q, points F1, P", Factor(_GENERIC, _generic_point, "generic")),
+    _quadratic_formula_residuals,
+    lambda: [0, 0],
 )

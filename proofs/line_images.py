@@ -448,3 +448,14 @@ claim(
     lambda: conic().subs({nx: 0, ny: 0, nz: 1, l: 0}),
     lambda: sp.diag(0, 0, 1),
 )
+
+
+claim(
+    "line_image.vertex_is_kernel",
+    "Sec. 3.2",
+    "the kernel of the solved cone Q' is the vertex R^T B: Q' (R^T B) = 0",
+    "equal",
+    D_N,
+    lambda: (cone_rotated() * cone_vertex()).applyfunc(sp.factor),
+    lambda: sp.zeros(4, 1),
+)

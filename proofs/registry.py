@@ -123,6 +123,7 @@ def load_all() -> None:
     """Import every derivation module so that its claims and quantities are registered."""
     from . import (  # noqa: F401
         appendix1_conic_normal_form,
+        calibration_section5,
         lemma1_parabolic_stereographic,
         lemma2_sphere_equivalence,
         lemma3_foci_duality,

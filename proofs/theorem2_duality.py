@@ -272,3 +272,24 @@ def dual_eccentricities() -> tuple[sp.Expr, sp.Expr]:
     # the roots come in pairs +-r; the positive solution of each pair is |r|
     pos = sorted({sp.Abs(r) for r in sols if r.subs(eps, sp.Rational(1, 3)) > 0}, key=sp.default_sort_key)
     return pos[0], pos[1]
+
+
+def _sphere_meet_of_duals() -> sp.Matrix:
+    """The point pair where the dual great circles of P1 and P2 meet: the null space of [P1; P2]."""
+    M = sp.Matrix.vstack(N1.T, N2.T)
+    ns = M.nullspace()
+    if len(ns) != 1:
+        raise AssertionError("two distinct points have a one-dimensional common dual")
+    return ns[0].applyfunc(sp.factor)
+
+
+claim(
+    "theorem2.sphere_duality",
+    "Sec. 4 (duality on the sphere)",
+    "P1 v P2 is the dual of (dual P1 ^ dual P2): the great circle through P1, P2 has the normal found by "
+    "intersecting the two dual great circles",
+    "proportional",
+    D_TWO,
+    _sphere_meet_of_duals,
+    lambda: N1.cross(N2),
+)
