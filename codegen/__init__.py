@@ -1,0 +1,13 @@
+"""Verified code generation: C99 and numpy functions printed by sympy from certified expressions.
+
+* :mod:`codegen.spec` -- what a function is: claims, parameters and checks, point input, intermediate values,
+  outputs as proved branches;
+* :mod:`codegen.catalog` -- the specs of the generated library (``specs()``), built from :mod:`proofs`;
+* :mod:`codegen.verify` -- runs the claims and proves every emitted branch (``verify``, ``RefusedError``);
+* :mod:`codegen.generate` -- ``render``, ``write``, ``drift``; ``python -m codegen [--update]``;
+* :mod:`codegen.cbuild` -- compile the C with the strict flags, load it with cffi, call it on numpy arrays;
+* :mod:`codegen.gen` -- the generated files (``catadioptric.h``, ``catadioptric.c``, ``catadioptric_np``).
+
+Importing this package is cheap on purpose: the generated numpy module (``codegen.gen.catadioptric_np``)
+needs only numpy at run time.
+"""

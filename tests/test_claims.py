@@ -8,13 +8,15 @@ from proofs.engine import recheck
 from proofs.registry import CLAIMS
 
 IDS = sorted(CLAIMS)
+#: claims stated so that they fail: the literal reading of a sentence of the paper that is false
+EXPECTED_TO_FAIL = {"calibration.affine.unique_modulo_scale_literal"}
 
 
 @pytest.mark.parametrize("cid", IDS)
-def test_claim_certificate_rechecks(cid):
-    c = CLAIMS[cid]
-    v = c.run()
-    assert v.verdict in ("holds", "fails", "unproven")
-    if v.verdict == "unproven":
-        pytest.skip(f"{cid}: unproven ({v.certificate.detail})")
-    assert recheck(v.certificate, c.domain), f"{cid}: certificate does not re-check"
+def test_claim_verdict_and_certificate(verification, cid):
+    r = verification[cid]
+    assert r["verdict"] != "error", r["certificate"]["detail"]
+    expected = "fails" if cid in EXPECTED_TO_FAIL else "holds"
+    assert r["verdict"] == expected, f"{cid}: {r['verdict']}: {r['certificate']['detail']}"
+    v = r["_verdict"]
+    assert recheck(v.certificate, CLAIMS[cid].domain), f"{cid}: certificate does not re-check"

@@ -1,0 +1,285 @@
+"""The functions of the first slice, specified from the certified derivations of :mod:`proofs`.
+
+Each source expression is taken from :mod:`proofs` (never retyped): ``sphere_parameters(case)`` of
+Theorem 1, ``spherical_projection_pair(l, m)`` of Lemma 2 (3D) and ``lift_pair(l, m)`` of Section 3.1.
+The *emitted* expressions are numerically rewritten forms, each proved equal to its source by
+:mod:`codegen.verify` before anything is printed:
+
+* ``sphere_parameters``: ``l = 2 eps/(1 + eps^2)`` for ``eps <= 1`` (exact ``l = 1`` at the parabolic
+  limit ``eps = 1``), ``2/(eps + 1/eps)`` for ``eps > 1`` (no overflow of ``eps^2``);
+* ``spherical_projection``: ``X`` is scaled by a power of two near ``max |X_i|`` (exact; the projection is
+  homogeneous of degree 0), and the denominator ``l r - z``, which cancels where ``z`` is close to ``l r``
+  (near the axis when ``l = 1``), is replaced there (``l r/4 < z < 4 l r``) by the conjugate form
+  ``(l^2 rho^2 - (1 - l^2) z^2)/(l r + z)``; at ``l = 1`` and ``z > 0`` by ``rho^2/(r + z)``, evaluated as
+  ``(x/rho)(r + z)/rho`` with ``rho = hypot(x, y)`` so that nothing underflows. The antipodal image
+  (``l r + z``) is treated symmetrically;
+* ``lift``: the sphere point below the projection centre ``(0, 0, l)`` on the line through the image point
+  ``(q, -m)``; the root is chosen by the sign of ``l + m`` so that no sum cancels, and its height is
+  written as ``(l^2 rho^2 - k^2)/(l rho^2 + |k| sqrt(D))`` (``k = l + m``), which cancels only where the
+  height itself is ill-conditioned (near the height 0).
+"""
+
+from __future__ import annotations
+
+import functools
+import random
+
+import sympy as sp
+from sympy.codegen.cfunctions import exp2, hypot, log2
+
+from proofs import symbols as S
+from proofs.domains import PLANE, SPACE, SPHERE_L1, SPHERE_LM, Factor, domain
+from proofs.lemma2_sphere_equivalence import spherical_projection_pair
+from proofs.point_images import lift_pair
+from proofs.theorem1_projective_equivalence import DOMAIN, sphere_parameters
+
+from .spec import Branch, Check, Fact, FunctionSpec, Local, Output, Param, PointInput, Proof
+
+UE = sp.UnevaluatedExpr
+
+# Parameters and point components: ``symbol`` (the proofs' symbol, in the sources) and ``code`` (in the
+# emitted expressions).
+L_PARAM = Param(S.l, "l", "height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1")
+M_PARAM = Param(S.m, "m", "the image plane is z = -m (s_{l,m} sign convention); l + m != 0")
+EPS_PARAM = Param(S.eps, "eps", "eccentricity of the mirror, eps > 0")
+P_PARAM = Param(S.p, "p", "mirror parameter (semi-latus rectum lambda = 2p), p > 0")
+F_PARAM = Param(S.f, "f", "focal length, f > 0")
+X_INPUT = PointInput("X", (S.x, S.y, S.z), ("x", "y", "z"), "scene points (x, y, z)")
+Q_INPUT = PointInput("q", (S.x, S.y), ("q_x", "q_y"), "image points (q_x, q_y)")
+
+l, m, eps, p, f = L_PARAM.code, M_PARAM.code, EPS_PARAM.code, P_PARAM.code, F_PARAM.code
+LM_CHECKS = (
+    Check(sp.And(l >= 0, l <= 1), "l must lie in [0, 1]"),
+    Check(sp.Ne(l + m, 0), "l + m must be nonzero (every point would image to the origin)"),
+)
+
+
+def scale_factor(symbol: sp.Symbol) -> Factor:
+    """A proof-domain factor for an arbitrary positive scale (sampled as exact positive rationals)."""
+
+    def sample(rng: random.Random) -> dict[sp.Symbol, sp.Rational]:
+        return {symbol: sp.Rational(rng.randint(1, 9), rng.randint(1, 9))}
+
+    return Factor((symbol,), sample, f"{symbol} > 0 arbitrary")
+
+
+def _sphere_parameters() -> FunctionSpec:
+    cases = {c: sphere_parameters(c) for c in ("elliptic", "parabolic", "hyperbolic")}
+
+    def proofs(i: int, near: bool) -> tuple[Proof, ...]:
+        name = "lm"[i]
+        if near:
+            return (
+                Proof(f"theorem1.elliptic.{name}", (cases["elliptic"][i],), DOMAIN["elliptic"]),
+                Proof(f"theorem1.parabolic.{name}", (cases["parabolic"][i],), DOMAIN["parabolic"],
+                      at=((S.eps, 1),)),
+            )
+        return (Proof(f"theorem1.hyperbolic.{name}", (cases["hyperbolic"][i],), DOMAIN["hyperbolic"]),)
+
+    near_l = 2 * eps / (1 + eps**2)
+    far_l = 2 / (eps + 1 / eps)
+    near = sp.Le(eps, 1)
+    note_near = "eps <= 1 (elliptic; parabolic at eps = 1, where l = 1 exactly): eps^2 cannot overflow"
+    note_far = "eps > 1 (hyperbolic): numerator and denominator divided by eps^2, so eps^2 never overflows"
+    return FunctionSpec(
+        name="sphere_parameters",
+        summary="(l, m) of the sphere model s_{l,m} of a conic mirror (Theorem 1)",
+        doc=(
+            "Mirror |X| = eps z + 2p with focus at the origin, image plane z = 0 (mu = 0). "
+            "0 < eps < 1 elliptic, eps = 1 parabolic (the limit: the formula is continuous there and gives "
+            "l = 1, m = 2p - 1), eps > 1 hyperbolic. m follows the s_{l,m} sign convention."
+        ),
+        claims=(
+            "theorem1.elliptic.equivalence",
+            "theorem1.parabolic.equivalence",
+            "theorem1.hyperbolic.equivalence",
+        ),
+        params=(EPS_PARAM, P_PARAM),
+        checks=(Check(eps > 0, "eps (the eccentricity) must be > 0"), Check(p > 0, "p must be > 0")),
+        outputs=(
+            Output("l", "height of the projection centre", (
+                Branch(near, (near_l,), proofs(0, True), note=note_near),
+                Branch(sp.true, (far_l,), proofs(0, False), note=note_far),
+            )),
+            Output("m", "image plane z = -m", (
+                Branch(near, (near_l * (2 * p - 1),), proofs(1, True), note=note_near),
+                Branch(sp.true, (far_l * (2 * p - 1),), proofs(1, False), note=note_far),
+            )),
+        ),
+    )
+
+
+def _perspective_parameters() -> FunctionSpec:
+    l_src, m_src = sphere_parameters("perspective")
+    dom = DOMAIN["perspective"]
+    return FunctionSpec(
+        name="perspective_parameters",
+        summary="(l, m) of the sphere model of a perspective camera (Theorem 1, planar mirror)",
+        doc="The limit eps -> oo of Theorem 1: a pinhole camera of focal length f at the origin.",
+        claims=("theorem1.perspective.equivalence",),
+        params=(F_PARAM,),
+        checks=(Check(f > 0, "f (the focal length) must be > 0"),),
+        outputs=(
+            Output("l", "height of the projection centre (0)", (
+                Branch(sp.true, (sp.S.Zero,), (Proof("theorem1.perspective.l", (l_src,), dom),)),
+            )),
+            Output("m", "image plane z = -m", (
+                Branch(sp.true, (f,), (Proof("theorem1.perspective.m", (m_src,), dom),)),
+            )),
+        ),
+    )
+
+
+def _spherical_projection() -> FunctionSpec:
+    Q1, Q2 = spherical_projection_pair(S.l, S.m)
+    image = (Q1[0] / Q1[2], Q1[1] / Q1[2])
+    antipodal = (Q2[0] / Q2[2], Q2[1] / Q2[2])
+
+    x, y, z = X_INPUT.code
+    X_max, u, v, w, rho, r, k, N = sp.symbols("X_max u v w rho r_X k N", real=True)
+    X_scale = sp.Symbol("X_scale", positive=True)
+    scaled = scale_factor(X_scale)
+    d_gen = domain("X / X_scale, sphere model", SPACE, SPHERE_LM, scaled)
+    d_l1 = domain("X / X_scale, parabolic sphere model", SPACE, SPHERE_L1, scaled)
+    locals_ = (
+        Local(X_max, sp.Max(sp.Abs(x), sp.Abs(y), sp.Abs(z)), "max |X_i|"),
+        Local(X_scale, exp2(sp.floor(log2(X_max))), "a power of two near max |X_i| (exact scaling)", True),
+        Local(u, x / X_scale, "X / X_scale: max |component| in [1, 2)"),
+        Local(v, y / X_scale),
+        Local(w, z / X_scale),
+        Local(rho, hypot(u, v), "distance to the axis"),
+        Local(r, hypot(rho, w), "|X| (scaled)"),
+        Local(k, l + m),
+        Local(N, l**2 * rho**2 + (l - 1) * (l + 1) * w**2, "l^2 r^2 - z^2 = (l r - z)(l r + z) without r"),
+    )
+    axis = sp.Eq(l, 1)
+    # l r -/+ z cancels only where |z| is within a factor 4 of l r; elsewhere the direct form loses < 1 bit
+    # and, unlike the conjugate form, cannot underflow (l = 0, or tiny l r and z).
+    near_q = (4 * w > l * r) & (w < 4 * l * r)
+    near_a = (-4 * w > l * r) & (-w < 4 * l * r)
+
+    def proofs(src: tuple[sp.Expr, ...], what: str, parabolic: bool) -> tuple[Proof, ...]:
+        if parabolic:
+            return (Proof(what, src, d_l1, at=((S.l, 1),)),)
+        return (Proof(what, src, d_gen),)
+
+    src_q, src_a = "the image (X/W, Y/W) of s_{l,m}", "the antipodal image of s_{l,m}"
+    q_out = Output("q", "the image the mirror forms", (
+        Branch(axis & (w > 0), (k * UE(u / rho) * (r + w) / rho, k * UE(v / rho) * (r + w) / rho),
+               proofs(image, src_q, True), nonzero=(rho,),
+               note="l = 1, z > 0: r - z = rho^2/(r + z), rho by hypot (no cancellation near the axis)"),
+        Branch(near_q, (k * u * (l * r + w) / N, k * v * (l * r + w) / N), proofs(image, src_q, False),
+               nonzero=(N,), note="l r/4 < z < 4 l r: l r - z = (l^2 r^2 - z^2)/(l r + z), no cancellation"),
+        Branch(sp.true, (k * u / (l * r - w), k * v / (l * r - w)), proofs(image, src_q, False),
+               nonzero=(l * r - w,), note="elsewhere (|z| <= l r/4 or >= 4 l r) l r - z loses < 1 bit"),
+    ), size=2)
+    a_out = Output("q_antipodal", "the antipodal image (r -> -r)", (
+        Branch(axis & (w < 0), (-k * UE(u / rho) * (r - w) / rho, -k * UE(v / rho) * (r - w) / rho),
+               proofs(antipodal, src_a, True), nonzero=(rho,), note="l = 1, z < 0: r + z = rho^2/(r - z)"),
+        Branch(near_a, (-k * u * (l * r - w) / N, -k * v * (l * r - w) / N), proofs(antipodal, src_a, False),
+               nonzero=(N,), note="l r/4 < -z < 4 l r: l r + z = (l^2 r^2 - z^2)/(l r - z)"),
+        Branch(sp.true, (-k * u / (l * r + w), -k * v / (l * r + w)), proofs(antipodal, src_a, False),
+               nonzero=(l * r + w,), note="elsewhere l r + z loses less than 1 bit"),
+    ), size=2, mask="valid_antipodal")
+    return FunctionSpec(
+        name="spherical_projection",
+        summary="s_{l,m}(X): the image q and the antipodal image of scene points X (Lemma 2, Theorem 1)",
+        doc=(
+            "Central projection of X = (x, y, z) to the unit sphere, then from (0, 0, l) to the plane "
+            "z = -m: q = (l + m) (x, y)/(l r - z) with r = |X|; the antipodal image has r -> -r. A point "
+            "has no finite image where l r - z = 0 (antipodal: l r + z = 0), where X = 0, or where the "
+            "result overflows."
+        ),
+        claims=(
+            "lemma2.3d.equivalence",
+            "theorem1.elliptic.equivalence",
+            "theorem1.parabolic.equivalence",
+            "theorem1.hyperbolic.equivalence",
+            "theorem1.perspective.equivalence",
+        ),
+        params=(L_PARAM, M_PARAM),
+        checks=LM_CHECKS,
+        point=X_INPUT,
+        locals=locals_,
+        point_nonzero=((X_max, "X != 0"),),
+        outputs=(q_out, a_out),
+    )
+
+
+def lift_roots() -> tuple[sp.Matrix, sp.Matrix]:
+    """The two points of ``proofs.point_images.lift_pair(l, m)`` as ``('+' root, '-' root)``.
+
+    On the line ``B + t (q - B)`` from ``B = (0, 0, l)`` through ``(x, y, -m)``, the '+' root has the larger
+    ``t`` (``t k > 0`` when ``k = l + m > 0``); identified at a sample point, not by sympy's root order.
+    """
+    roots = lift_pair(S.l, S.m)
+    probe = {S.l: sp.Rational(1, 2), S.m: 1, S.x: 1, S.y: 0}
+    plus, minus = sorted(roots, key=lambda P: -P[0].subs(probe))
+    return plus, minus
+
+
+def _lift() -> FunctionSpec:
+    plus, minus = lift_roots()
+
+    x, y = Q_INPUT.code
+    k, q_max, a, b, c, rho, sD = sp.symbols("k q_max a b c rho sqrt_D", real=True)
+    q_scale = sp.Symbol("q_scale", positive=True)
+    locals_ = (
+        Local(k, l + m),
+        Local(q_max, sp.Max(sp.Abs(x), sp.Abs(y), sp.Abs(k)), "max(|q_x|, |q_y|, |l + m|)"),
+        Local(q_scale, exp2(sp.floor(log2(q_max))), "a power of two (S is homogeneous of degree 0 in (q, k))",
+              True),
+        Local(a, x / q_scale),
+        Local(b, y / q_scale),
+        Local(c, k / q_scale),
+        Local(rho, hypot(a, b)),
+        Local(sD, hypot(c, sp.sqrt((1 - l) * (1 + l)) * rho), "sqrt(D), D = c^2 + (1 - l^2) rho^2, by hypot"),
+    )
+    dom = domain("q / q_scale, sphere model", PLANE, SPHERE_LM, scale_factor(q_scale))
+    den = rho**2 + c**2
+    S_plus = (a * (l * c + sD) / den, b * (l * c + sD) / den,
+              UE((l * rho - c) / (l * rho**2 + c * sD)) * (l * rho + c))
+    S_minus = (a * (l * c - sD) / den, b * (l * c - sD) / den,
+               UE((l * rho + c) / (l * rho**2 - c * sD)) * (l * rho - c))
+    out = Output("S", "the lifted point on the unit sphere", (
+        Branch(c > 0, S_plus, (Proof("the '+' root of lift_pair", tuple(plus), dom),),
+               positive=(den, l * rho**2 + c * sD),
+               note="l + m > 0: t = (l k + sqrt(D))/(rho^2 + k^2) > 0, a sum of nonnegative terms"),
+        Branch(sp.true, S_minus, (Proof("the '-' root of lift_pair", tuple(minus), dom),),
+               positive=(den, l * rho**2 - c * sD),
+               note="l + m < 0: t = (l k - sqrt(D))/(rho^2 + k^2) < 0, no cancellation either"),
+    ), size=3)
+    P1, _ = spherical_projection_pair(S.l, S.m)
+    r_src = sp.sqrt(S.x**2 + S.y**2 + S.z**2)
+    if not P1.has(r_src):
+        raise AssertionError("s_{l,m} is expected in terms of r = sqrt(x^2 + y^2 + z^2)")
+    on_sphere = P1.applyfunc(lambda e: e.subs(r_src, 1))  # r = |S| = 1 (point_images.lift_on_sphere)
+    d_img = domain("image point, sphere model", PLANE, SPHERE_LM)
+    reproject = tuple(
+        Fact(f"s_{{l,m}}(S) = q for the {sign} root (|S| = 1 by point_images.lift_on_sphere)", "proportional",
+             on_sphere.subs({S.x: root[0], S.y: root[1], S.z: root[2]}, simultaneous=True),
+             sp.Matrix([S.x, S.y, 1]), d_img)
+        for sign, root in (("'+'", plus), ("'-'", minus))
+    )
+    return FunctionSpec(
+        name="lift",
+        summary="the sphere point S that s_{l,m} maps to the image point q (Section 3.1)",
+        doc=(
+            "Of the two points of the unit sphere on the line through B = (0, 0, l) and (q_x, q_y, -m), both "
+            "with image q, the one below B (S_z < l): for a physical camera (l + m > 0) the one on the image "
+            "plane's side of B, i.e. the point the mirror images. Every finite q has a lift."
+        ),
+        claims=("point_images.lift_on_sphere", "lemma2.3d.equivalence"),
+        params=(L_PARAM, M_PARAM),
+        checks=LM_CHECKS,
+        point=Q_INPUT,
+        locals=locals_,
+        outputs=(out,),
+        facts=reproject,
+    )
+
+
+@functools.cache
+def specs() -> tuple[FunctionSpec, ...]:
+    """The specs of the generated library, in output order."""
+    return (_sphere_parameters(), _perspective_parameters(), _spherical_projection(), _lift())

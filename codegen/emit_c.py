@@ -1,0 +1,296 @@
+"""Emit ``catadioptric.h`` and ``catadioptric.c`` (C99, no allocation, no globals).
+
+Per function ``f`` with a point input: ``cat_f`` (one point, returns a status, writes through pointers) and
+``cat_f_batch`` (n points, a per-point ``unsigned char`` mask, returns the status of the parameters); a
+function of the parameters only has ``cat_f`` alone. The mathematics is printed by
+:class:`codegen.printing.CPrinter` after ``sympy.cse``; this module only writes the frame around it
+(signatures, parameter checks, finiteness tests, NaN fill).
+"""
+
+from __future__ import annotations
+
+import textwrap
+
+from .lowering import Lowered, branch_notes
+from .printing import CPrinter, block
+
+WIDTH = 110
+STATUS = (
+    ("CAT_OK", 0, "success: every output of the call (or of the point) is finite"),
+    ("CAT_INVALID_PARAMETERS", 1, "a parameter is NaN or infinite or outside its range (see each function); "
+     "nothing is computed: every output is NaN and every validity flag 0"),
+    ("CAT_NO_FINITE_IMAGE", 2, "the point has no finite image (a denominator vanishes, e.g. l r - z = 0, "
+     "or X = 0) or a result overflows: the outputs concerned are NaN"),
+    ("CAT_NONFINITE_INPUT", 3, "the point input contains a NaN or an infinity: every output of the point is "
+     "NaN and every validity flag 0"),
+)
+BEGIN, END = "/* BEGIN DECLARATIONS */", "/* END DECLARATIONS */"
+
+
+def _comment(paragraphs: list[str], indent: str = "") -> list[str]:
+    """A block comment; each paragraph is wrapped, items (leading two spaces) get a hanging indent."""
+    out = [f"{indent}/*"]
+    for para in paragraphs:
+        item = para.startswith("  ")
+        lines = textwrap.wrap(para.strip(), WIDTH - len(indent) - 3, initial_indent="  " if item else "",
+                              subsequent_indent="      " if item else "", break_long_words=False,
+                              break_on_hyphens=False)
+        out += [f"{indent} * {text}".rstrip() for text in lines] or [f"{indent} *"]
+    out.append(f"{indent} */")
+    return out
+
+
+# -- signatures ----------------------------------------------------------------------------------------
+
+
+def _out_decl(name: str, size: int | None, batch: bool) -> str:
+    if batch:
+        return f"double *{name}"
+    return f"double *{name}" if size is None else f"double {name}[{size}]"
+
+
+def signature(lw: Lowered, batch: bool = False) -> str:
+    s = lw.spec
+    args = [f"double {p.name}" for p in s.params]
+    if s.point is not None:
+        n = len(s.point.symbols)
+        if batch:
+            args += ["size_t n", f"const double *{s.point.name}"]
+        else:
+            args.append(f"const double {s.point.name}[{n}]")
+    args += [_out_decl(o.name, o.size, batch) for o in s.outputs]
+    if s.point is not None:
+        masks = s.masks if batch else s.masks[1:]
+        args += [f"unsigned char *{mk}" for mk in masks]
+    name = f"cat_{s.name}_batch" if batch else f"cat_{s.name}"
+    return f"int {name}({', '.join(args)})"
+
+
+def _kernel_signature(lw: Lowered) -> str:
+    s = lw.spec
+    assert s.point is not None
+    args = [f"double {p.name}" for p in s.params] + [f"const double *{s.point.name}"]
+    args += [f"double *{o.name}" for o in s.outputs] + [f"unsigned char *{mk}" for mk in s.masks[1:]]
+    return f"static int cat_{s.name}_point({', '.join(args)})"
+
+
+# -- documentation ----------------------------------------------------------------------------------------
+
+
+def _doc(lw: Lowered, batch: bool) -> list[str]:
+    s = lw.spec
+    name = f"cat_{s.name}_batch" if batch else f"cat_{s.name}"
+    paras = [f"{name} -- {s.summary}.", "", s.doc, ""]
+    for p in s.params:
+        paras.append(f"  {p.name}: {p.doc}")
+    if s.point is not None:
+        pt = s.point
+        comps = ", ".join(pt.names)
+        if batch:
+            d = len(pt.symbols)
+            paras.append(f"  n: number of points; {pt.name}: n*{d} doubles, point i = ({comps}) at "
+                         f"{pt.name}[{d}*i + 0..{d - 1}]")
+        else:
+            paras.append(f"  {pt.name}: {pt.doc}, {len(pt.symbols)} doubles")
+    for o in s.outputs:
+        shape = "" if o.size is None else (f" (n*{o.size} doubles)" if batch else f" ({o.size} doubles)")
+        secondary = s.point is not None and (batch or o.mask != s.masks[0])
+        flag = f"; its validity is {o.mask}" if secondary else ""
+        paras.append(f"  {o.name}: out, {o.doc}{shape}{flag}")
+    if s.point is not None:
+        for mk in s.masks if batch else s.masks[1:]:
+            outs = ", ".join(o.name for o in s.outputs_of(mk))
+            what = "n flags, one per point" if batch else "out flag"
+            paras.append(f"  {mk}: {what}: 1 where {outs} is finite and valid, else 0 (and {outs} NaN)")
+    paras.append("")
+    checks = "; ".join(msg for _, msg in lw.checks)
+    params = ", ".join(p.name for p in s.params) + (" are" if len(s.params) > 1 else " is")
+    if batch:
+        paras.append(f"Returns CAT_INVALID_PARAMETERS (all outputs NaN, all flags 0) unless {params} "
+                     f"finite and: {checks}; otherwise CAT_OK, with each point's status in {s.masks[0]}.")
+    elif s.point is not None:
+        paras.append(f"Returns CAT_INVALID_PARAMETERS unless {params} finite and: {checks}; "
+                     f"CAT_NONFINITE_INPUT if {s.point.name} has a NaN or inf; CAT_NO_FINITE_IMAGE if "
+                     f"{s.outputs[0].name} is not finite or not valid ("
+                     + "; ".join(d for _, d in s.point_nonzero) + (", " if s.point_nonzero else "")
+                     + "a vanishing denominator, an overflow); else CAT_OK. Outputs are NaN exactly where "
+                     "they are reported invalid.")
+    else:
+        paras.append(f"Returns CAT_INVALID_PARAMETERS unless {params} finite and: {checks}; "
+                     "CAT_NO_FINITE_IMAGE if a result overflows; else CAT_OK. On failure the outputs are "
+                     "NaN.")
+    paras += ["", "Claims it rests on (each runs to \"holds\" before emission):"]
+    paras += [f"  {cid} ({where})" for cid, where in lw.evidence.claims]
+    if batch:
+        paras += [f"The batch form of cat_{s.name}; the proofs of the emitted forms are listed there."]
+        return _comment(paras)
+    paras += ["Emitted forms, proved with proofs.engine.decide before emission:"]
+    paras += [f"  {line}" for line in lw.evidence.proofs]
+    notes = branch_notes(lw)
+    if notes:
+        paras += ["Numerics:"] + [f"  {n}" for n in notes]
+    return _comment(paras)
+
+
+def _short_doc(lw: Lowered, batch: bool) -> list[str]:
+    name = f"cat_{lw.spec.name}_batch" if batch else f"cat_{lw.spec.name}"
+    claims = ", ".join(cid for cid, _ in lw.evidence.claims)
+    return _comment([f"{name} -- {lw.spec.summary}. Documented in catadioptric.h. Claims: {claims}."])
+
+
+# -- bodies ------------------------------------------------------------------------------------------
+
+
+def _nan_fill(lw: Lowered, index: str | None = None, masks: tuple[str, ...] = ()) -> list[str]:
+    out = []
+    for o in lw.spec.outputs:
+        if o.size is None:
+            out.append(f"*{o.name} = NAN;" if index is None else f"{o.name}[{index}] = NAN;")
+        else:
+            for i in range(o.size):
+                at = f"{i}" if index is None else f"{o.size} * {index} + {i}"
+                out.append(f"{o.name}[{at}] = NAN;")
+    for mk in masks:
+        out.append(f"*{mk} = 0;" if index is None else f"{mk}[{index}] = 0;")
+    return out
+
+
+def _check_function(lw: Lowered, printer: CPrinter) -> list[str]:
+    s = lw.spec
+    args = ", ".join(f"double {p.name}" for p in s.params)
+    finite = " && ".join(f"isfinite({p.name})" for p in s.params)
+    body = [f"static int cat_{s.name}_check({args})", "{",
+            f"    if (!({finite})) return CAT_INVALID_PARAMETERS;"]
+    for cond, msg in lw.checks:
+        body.append(f"    if (!({printer.doprint(cond)})) return CAT_INVALID_PARAMETERS; /* {msg} */")
+    return [*body, "    return CAT_OK;", "}"]
+
+
+def _compute(lw: Lowered, printer: CPrinter, indent: str) -> list[str]:
+    lines = block(printer, lw.locals, lw.targets, lambda name: WIDTH - len(indent) - len(name) - 17)
+    return [f"{indent}const {'int' if ln.boolean else 'double'} {ln.name} = {ln.code};" for ln in lines]
+
+
+def _finite(names: tuple[str, ...]) -> str:
+    return " && ".join(f"isfinite({n})" for n in names)
+
+
+def _write_group(lw: Lowered, mask: str, ok: str, indent: str) -> list[str]:
+    out = []
+    for o in lw.spec.outputs_of(mask):
+        comps = lw.components[o.name]
+        if o.size is None:
+            out.append(f"{indent}*{o.name} = {ok} ? {comps[0]} : NAN;")
+        else:
+            out += [f"{indent}{o.name}[{i}] = {ok} ? {c} : NAN;" for i, c in enumerate(comps)]
+    return out
+
+
+def _ok_line(lw: Lowered, mask: str, indent: str) -> str:
+    comps = tuple(c for o in lw.spec.outputs_of(mask) for c in lw.components[o.name])
+    return f"{indent}const int ok_{mask} = {lw.conditions[mask]} && {_finite(comps)};"
+
+
+def _point_functions(lw: Lowered, printer: CPrinter) -> list[str]:
+    s = lw.spec
+    assert s.point is not None
+    pt, masks = s.point, s.masks
+    params = [p.name for p in s.params]
+    out = [_kernel_signature(lw), "{"]
+    out += [f"    (void){n};" for n in lw.unused_params]
+    out += [f"    const double {n} = {pt.name}[{i}];" for i, n in enumerate(pt.names)]
+    out += [f"    if (!({_finite(pt.names)})) {{"]
+    out += [f"        {ln}" for ln in _nan_fill(lw, masks=masks[1:])]
+    out += ["        return CAT_NONFINITE_INPUT;", "    }", "    {"]
+    out += _compute(lw, printer, "        ")
+    for mk in masks:
+        out.append(_ok_line(lw, mk, "        "))
+    for mk in masks:
+        out += _write_group(lw, mk, f"ok_{mk}", "        ")
+    out += [f"        *{mk} = (unsigned char)ok_{mk};" for mk in masks[1:]]
+    out += [f"        return ok_{masks[0]} ? CAT_OK : CAT_NO_FINITE_IMAGE;", "    }", "}", ""]
+
+    call = ", ".join(params + [pt.name] + [o.name for o in s.outputs] + list(masks[1:]))
+    out += _short_doc(lw, batch=False) + [signature(lw), "{",
+                                          f"    const int status = cat_{s.name}_check({', '.join(params)});",
+                                          "    if (status != CAT_OK) {"]
+    out += [f"        {ln}" for ln in _nan_fill(lw, masks=masks[1:])]
+    out += ["        return status;", "    }", f"    return cat_{s.name}_point({call});", "}", ""]
+
+    n = len(pt.symbols)
+    kcall = ", ".join(params + [f"&{pt.name}[{n} * i]"]
+                      + [f"&{o.name}[{o.width} * i]" for o in s.outputs] + [f"&{mk}[i]" for mk in masks[1:]])
+    out += _short_doc(lw, batch=True) + [signature(lw, batch=True), "{",
+                                   f"    const int status = cat_{s.name}_check({', '.join(params)});",
+                                   "    size_t i;", "    for (i = 0; i < n; ++i) {",
+                                   "        if (status != CAT_OK) {"]
+    out += [f"            {ln}" for ln in _nan_fill(lw, index="i", masks=masks)]
+    out += ["        } else {",
+            f"            {masks[0]}[i] = (unsigned char)(cat_{s.name}_point({kcall}) == CAT_OK);",
+            "        }", "    }", "    return status;", "}"]
+    return out
+
+
+def _parameter_function(lw: Lowered, printer: CPrinter) -> list[str]:
+    s = lw.spec
+    params = ", ".join(p.name for p in s.params)
+    out = _short_doc(lw, batch=False) + [signature(lw), "{",
+                                         f"    const int status = cat_{s.name}_check({params});",
+                                         "    if (status != CAT_OK) {"]
+    out += [f"        {ln}" for ln in _nan_fill(lw)]
+    out += ["        return status;", "    }", "    {"]
+    out += [f"        (void){n};" for n in lw.unused_params]
+    out += _compute(lw, printer, "        ")
+    mk = s.masks[0]
+    out.append(_ok_line(lw, mk, "        "))
+    out += _write_group(lw, mk, f"ok_{mk}", "        ")
+    out += [f"        return ok_{mk} ? CAT_OK : CAT_NO_FINITE_IMAGE;", "    }", "}"]
+    return out
+
+
+def header(functions: list[Lowered], first_line: str) -> str:
+    """The text of ``catadioptric.h``."""
+    lines = [first_line]
+    lines += _comment([
+        "catadioptric.h -- catadioptric projection in the sphere model s_{l,m} of Geyer & Daniilidis, "
+        "\"Catadioptric Projective Geometry\" (IJCV 2001). C99; no allocation, no global state.",
+        "",
+        "Every function is printed by sympy from expressions proved equal to certified derivations of the "
+        "project's proofs/ package; its comment names the claims and the proofs.",
+        "",
+        "Status codes (the int every function returns):",
+        *[f"  {name} = {code}: {text}" for name, code, text in STATUS],
+        "",
+        "A function of points has a scalar form (one point: returns the point's status) and a _batch form "
+        "(n points, row-major arrays; returns CAT_OK or CAT_INVALID_PARAMETERS and writes one unsigned char "
+        "flag per point: 1 valid, 0 invalid, in which case that point's outputs are NaN). Outputs must not "
+        "overlap the inputs. NaN appears in an output only together with a status or flag saying invalid.",
+    ])
+    lines += ["#ifndef CATADIOPTRIC_H", "#define CATADIOPTRIC_H", "", "#include <stddef.h>", "",
+              "#ifdef __cplusplus", 'extern "C" {', "#endif", "", BEGIN, "", "enum cat_status {"]
+    lines += [f"    {name} = {code}," for name, code, _ in STATUS[:-1]]
+    lines += [f"    {STATUS[-1][0]} = {STATUS[-1][1]}"]
+    lines += ["};", ""]
+    for lw in functions:
+        lines += _doc(lw, batch=False) + [signature(lw) + ";", ""]
+        if lw.spec.point is not None:
+            lines += _doc(lw, batch=True) + [signature(lw, batch=True) + ";", ""]
+    lines += [END, "", "#ifdef __cplusplus", "}", "#endif", "", "#endif /* CATADIOPTRIC_H */", ""]
+    return "\n".join(lines)
+
+
+def source(functions: list[Lowered], first_line: str) -> str:
+    """The text of ``catadioptric.c``."""
+    printer = CPrinter()
+    lines = [first_line]
+    lines += _comment(["catadioptric.c -- implementation of catadioptric.h (see there for the status codes). "
+                       "Compile with -fno-math-errno; no -ffast-math (the numerics rely on IEEE semantics)."])
+    lines += ['#include "catadioptric.h"', "", "#include <math.h>", "#include <stddef.h>", ""]
+    for lw in functions:
+        lines += _check_function(lw, printer) + [""]
+        if lw.spec.point is not None:
+            lines += _point_functions(lw, printer)
+        else:
+            lines += _parameter_function(lw, printer)
+        lines.append("")
+    return "\n".join(lines)

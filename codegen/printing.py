@@ -1,0 +1,159 @@
+"""sympy printers and common-subexpression elimination for the emitters.
+
+All mathematics in the generated files is printed by sympy's ``C99CodePrinter`` and ``NumPyPrinter``
+(subclassed only where their defaults do not fit: a one-line C ternary for ``Piecewise``, ``1``/``0`` for
+C99 booleans without ``<stdbool.h>``, ``numpy.where`` for ``Piecewise`` so that scalar conditions
+broadcast, ``numpy.square`` and ``1.0/x`` so that numpy evaluates the same IEEE operations as C).
+Subexpressions are shared with ``sympy.cse``; a reciprocal that cse factors out is put back as a
+division so that ``a/b`` keeps its single rounding.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+
+import sympy as sp
+from sympy.logic.boolalg import Boolean
+from sympy.printing.c import C99CodePrinter
+from sympy.printing.numpy import NumPyPrinter
+from sympy.printing.precedence import precedence
+from sympy.printing.pycode import PythonCodePrinter
+
+
+class CPrinter(C99CodePrinter):
+    """C99 printer: one-line ternaries, integer booleans."""
+
+    def _print_BooleanTrue(self, expr: sp.Basic) -> str:
+        return "1"
+
+    def _print_BooleanFalse(self, expr: sp.Basic) -> str:
+        return "0"
+
+    def _print_Piecewise(self, expr: sp.Piecewise) -> str:
+        *init, (last, cond) = expr.args
+        if cond != sp.true:
+            raise ValueError("Piecewise without a final catch-all piece")
+        out = self._print(last)
+        for e, c in reversed(init):
+            out = f"(({self._print(c)}) ? ({self._print(e)}) : ({out}))"
+        return out
+
+
+class NumpyPrinter(NumPyPrinter):
+    """numpy printer: ``numpy.where`` for Piecewise, binary logical ufuncs, the IEEE square and reciprocal."""
+
+    def _print_Piecewise(self, expr: sp.Piecewise) -> str:
+        *init, (last, cond) = expr.args
+        if cond != sp.true:
+            raise ValueError("Piecewise without a final catch-all piece")
+        where = self._module_format("numpy.where")
+        out = self._print(last)
+        for e, c in reversed(init):
+            out = f"{where}({self._print(c)}, {self._print(e)}, {out})"
+        return out
+
+    def _logical(self, name: str, args: Sequence[sp.Basic]) -> str:
+        func = self._module_format(f"numpy.{name}")
+        out = self._print(args[-1])
+        for a in reversed(args[:-1]):
+            out = f"{func}({self._print(a)}, {out})"
+        return out
+
+    def _print_And(self, expr: sp.Basic) -> str:  # binary ufuncs broadcast (logical_and.reduce does not)
+        return self._logical("logical_and", expr.args)
+
+    def _print_Or(self, expr: sp.Basic) -> str:
+        return self._logical("logical_or", expr.args)
+
+    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
+        if expr.exp == 2:
+            return f"{self._module_format('numpy.square')}({self._print(expr.base)})"
+        if expr.exp == -1:
+            return f"1.0/{self.parenthesize(expr.base, precedence(expr))}"
+        return super()._print_Pow(expr, rational=rational)
+
+
+def python_condition(cond: sp.Basic) -> str:
+    """A condition on scalar parameters as plain Python (``l >= 0 and l <= 1``)."""
+    return PythonCodePrinter().doprint(cond)
+
+
+@dataclass(frozen=True)
+class Line:
+    """One assignment of a generated block: ``name = code``; ``boolean`` for a truth value."""
+
+    name: str
+    code: str
+    boolean: bool
+
+
+def _inline_reciprocals(
+    reps: list[tuple[sp.Symbol, sp.Expr]], reduced: list[sp.Expr]
+) -> tuple[list[tuple[sp.Symbol, sp.Expr]], list[sp.Expr]]:
+    """Undo cse temporaries ``t = 1/b`` (``a*t`` would round twice where ``a/b`` rounds once)."""
+    keep: list[tuple[sp.Symbol, sp.Expr]] = []
+    sub: dict[sp.Symbol, sp.Expr] = {}
+    for sym, e in reps:
+        e = e.xreplace(sub)
+        if isinstance(e, sp.Pow) and e.exp.is_negative:
+            sub[sym] = e
+        else:
+            keep.append((sym, e))
+    return keep, [e.xreplace(sub) for e in reduced]
+
+
+def _shorten(
+    printer: CPrinter | NumpyPrinter, expr: sp.Basic, room: int, fresh: Iterator[sp.Symbol]
+) -> tuple[list[tuple[sp.Symbol, sp.Basic]], sp.Basic]:
+    """Name subexpressions (largest argument first) until ``expr`` prints in ``room`` characters.
+
+    Only introduces temporaries (the operations are the same); returns the new assignments and the
+    shortened expression.
+    """
+    extra: list[tuple[sp.Symbol, sp.Basic]] = []
+    while len(printer.doprint(expr)) > room and expr.args:
+        args = [a for a in expr.args if a.args and not isinstance(a, sp.logic.boolalg.BooleanAtom)]
+        if not args:
+            break
+        big = max(args, key=lambda a: len(printer.doprint(a)))
+        sub, big_short = _shorten(printer, big, room, fresh)
+        t = next(fresh)
+        extra += [*sub, (t, big_short)]
+        expr = expr.xreplace({big: t})
+    return extra, expr
+
+
+def block(
+    printer: CPrinter | NumpyPrinter,
+    locals_: Sequence[tuple[sp.Symbol, sp.Expr]],
+    targets: Sequence[tuple[str, sp.Basic]],
+    room: Callable[[str], int] = lambda name: 10**9,
+) -> list[Line]:
+    """Assignments computing ``targets`` (in order) after the ordered ``locals_``, with shared subexpressions.
+
+    ``room(name)``: the characters available for the expression assigned to ``name`` (long expressions
+    are cut into named pieces).
+    """
+    exprs = [sp.sympify(e) for _, e in targets]
+    taken = {s.name for s, _ in locals_} | {n for n, _ in targets}
+    names = (sp.Symbol(f"t_{i}") for i in range(10**6) if f"t_{i}" not in taken)
+    reps, reduced = sp.cse(exprs, symbols=names, optimizations=None, order="canonical")
+    reps, reduced = _inline_reciprocals(reps, reduced)
+    assigned: list[tuple[sp.Symbol, sp.Basic]] = list(locals_) + reps
+    assigned += [(sp.Symbol(n), e) for (n, _), e in zip(targets, reduced, strict=True)]
+    lines: list[Line] = []
+    truth: set[sp.Symbol] = set()  # names holding truth values (a Symbol is itself a sympy Boolean)
+
+    def emit(sym: sp.Symbol, e: sp.Basic) -> None:
+        boolean = e in truth if isinstance(e, sp.Symbol) else isinstance(e, Boolean)
+        if boolean:
+            truth.add(sym)
+        lines.append(Line(sym.name, printer.doprint(e), boolean))
+
+    for sym, e in assigned:
+        extra, short = _shorten(printer, e, room(sym.name), names)
+        for t, te in extra:
+            emit(t, te)
+        emit(sym, short)
+    return lines

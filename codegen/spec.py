@@ -1,0 +1,180 @@
+"""Function specifications: what a generated function computes, and why it is right.
+
+A :class:`FunctionSpec` names the claims of :mod:`proofs` it rests on, its scalar parameters with their
+admissible values, an optional per-point input, ordered intermediate values (:class:`Local`) and its
+outputs. Each output is a list of :class:`Branch` es: the expressions actually emitted (numerically
+rewritten forms), the condition that selects them, their validity conditions (denominators that must be
+nonzero, quantities that must be positive), and the :class:`Proof` obligations that tie them to the
+certified symbolic source. The generator (:mod:`codegen.verify`) discharges every obligation before it
+prints anything.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import sympy as sp
+
+from proofs.engine import Domain
+
+
+def code_symbol(name: str) -> sp.Symbol:
+    """The symbol an emitted expression uses for an input: real, and no other assumption.
+
+    Emitted expressions are written in these symbols, not in the :mod:`proofs` symbols (which carry
+    assumptions such as ``l >= 0`` that sympy would use to rewrite, e.g., ``sqrt((1 - l)(1 + l))`` into
+    ``sqrt(1 - l) sqrt(1 + l)``, or a check ``l >= 0`` into ``True``). The proofs map them back.
+    """
+    return sp.Symbol(name, real=True)
+
+
+@dataclass(frozen=True)
+class Param:
+    """A scalar parameter (camera or mirror), validated once per call.
+
+    ``symbol`` is the :mod:`proofs` symbol (in the sources), ``code`` the symbol of the emitted expressions.
+    """
+
+    symbol: sp.Symbol
+    name: str
+    doc: str
+
+    @property
+    def code(self) -> sp.Symbol:
+        return code_symbol(self.name)
+
+
+@dataclass(frozen=True)
+class Check:
+    """A condition on the parameters (a sympy Boolean in their ``code`` symbols); false means invalid."""
+
+    condition: sp.Basic
+    message: str
+
+
+@dataclass(frozen=True)
+class PointInput:
+    """The per-point input: a vector of ``len(symbols)`` components (last axis in numpy).
+
+    ``symbols`` are the :mod:`proofs` symbols of the components, ``names`` their identifiers in the code.
+    """
+
+    name: str
+    symbols: tuple[sp.Symbol, ...]
+    names: tuple[str, ...]
+    doc: str
+
+    @property
+    def code(self) -> tuple[sp.Symbol, ...]:
+        return tuple(code_symbol(n) for n in self.names)
+
+
+@dataclass(frozen=True)
+class Local:
+    """An intermediate value ``symbol = expr``, computed in order before the outputs.
+
+    With ``arbitrary_positive`` the proofs treat ``symbol`` as a free positive number instead of its
+    definition: the outputs are proved equal to their sources for *every* positive value (a scale factor
+    of a function that is homogeneous of degree 0), so the runtime choice (a power of two) needs no proof.
+    The symbol must then be declared ``positive=True``.
+    """
+
+    symbol: sp.Symbol
+    expr: sp.Expr
+    doc: str = ""
+    arbitrary_positive: bool = False
+
+
+@dataclass(frozen=True)
+class Proof:
+    """Obligation: the branch's expressions equal ``source`` on ``domain``, after substituting ``at``.
+
+    Decided with ``proofs.engine.decide("equal", source, emitted, domain)``; ``at`` pins symbols
+    (e.g. ``l = 1`` for a branch used only at ``l = 1``) in both sides first.
+    """
+
+    what: str
+    source: tuple[sp.Expr, ...]
+    domain: Domain
+    at: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
+
+
+@dataclass(frozen=True)
+class Branch:
+    """One piece of an output: used where ``when`` holds and no earlier branch applies.
+
+    Everything is written in the ``code`` symbols of the inputs and in the locals.
+
+    ``nonzero`` / ``positive``: validity conditions of this piece (its denominators); the value is
+    reported valid only where they hold and it is finite. ``note``: why this form (numerics).
+    """
+
+    when: sp.Basic
+    exprs: tuple[sp.Expr, ...]
+    proofs: tuple[Proof, ...]
+    nonzero: tuple[sp.Expr, ...] = ()
+    positive: tuple[sp.Expr, ...] = ()
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class Output:
+    """An output: a scalar (``size`` None) or a vector of ``size`` components per point.
+
+    Outputs sharing a ``mask`` share one validity flag; the first output's mask is the primary one (the
+    status of the scalar C function, the ``valid`` array in numpy).
+    """
+
+    name: str
+    doc: str
+    branches: tuple[Branch, ...]
+    size: int | None = None
+    mask: str = "valid"
+
+    @property
+    def width(self) -> int:
+        return 1 if self.size is None else self.size
+
+
+@dataclass(frozen=True)
+class Fact:
+    """An identity proved before emission in addition to the claims (e.g. a round trip)."""
+
+    what: str
+    relation: str
+    lhs: Any
+    rhs: Any
+    domain: Domain
+
+
+@dataclass(frozen=True)
+class FunctionSpec:
+    """A generated function (``name`` in numpy, ``cat_<name>`` in C)."""
+
+    name: str
+    summary: str
+    doc: str
+    claims: tuple[str, ...]
+    params: tuple[Param, ...]
+    checks: tuple[Check, ...]
+    outputs: tuple[Output, ...]
+    point: PointInput | None = None
+    locals: tuple[Local, ...] = ()
+    point_nonzero: tuple[tuple[sp.Expr, str], ...] = ()
+    facts: tuple[Fact, ...] = ()
+
+    def to_proofs(self) -> dict[sp.Symbol, sp.Symbol]:
+        """code symbol -> :mod:`proofs` symbol, for every parameter and point component."""
+        out = {p.code: p.symbol for p in self.params}
+        if self.point is not None:
+            out.update(dict(zip(self.point.code, self.point.symbols, strict=True)))
+        return out
+
+    @property
+    def masks(self) -> tuple[str, ...]:
+        """Validity masks in order of first use (the first is the primary one)."""
+        return tuple(dict.fromkeys(o.mask for o in self.outputs))
+
+    def outputs_of(self, mask: str) -> tuple[Output, ...]:
+        return tuple(o for o in self.outputs if o.mask == mask)

@@ -1,0 +1,173 @@
+"""Discharge a spec's obligations before anything is emitted; refuse otherwise.
+
+For a :class:`~codegen.spec.FunctionSpec` the generator requires
+
+1. every claim it names to run to ``holds`` (``proofs.registry.CLAIMS[id].run()``);
+2. every branch of every output to be proved equal to its certified symbolic source with
+   ``proofs.engine.decide("equal", source, emitted, domain)`` (``holds``), where ``emitted`` is the
+   branch's expression with the intermediate values substituted (:func:`proof_form`);
+3. every extra :class:`~codegen.spec.Fact` to hold;
+4. the spec to be well formed (symbols, sizes, a final catch-all branch, at least one proof per branch
+   that covers it: a proof with pinned symbols, e.g. at ``l = 1``, covers only a branch whose condition
+   fixes them, ``Eq(l, 1) & ...``).
+
+Any failure raises :class:`RefusedError` naming the function, the obligation and the engine's certificate
+(an exact counterexample when the formula is wrong).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+from sympy.codegen.cfunctions import hypot
+
+from proofs.engine import Verdict, decide
+from proofs.registry import CLAIMS, load_all
+
+from .spec import Branch, FunctionSpec, Output, Proof
+
+
+class RefusedError(Exception):
+    """The generator refuses to emit a function: an obligation does not hold (or the spec is malformed)."""
+
+
+@dataclass
+class Evidence:
+    """What was established for one function (quoted in the generated doc comments)."""
+
+    claims: list[tuple[str, str]] = field(default_factory=list)
+    proofs: list[str] = field(default_factory=list)
+
+
+_CLAIM_VERDICTS: dict[str, Verdict] = {}
+
+
+def run_claim(cid: str) -> Verdict:
+    """Run a registered claim (once per process: the verdict of an unchanged derivation is cached)."""
+    load_all()
+    if cid not in CLAIMS:
+        raise RefusedError(f"unknown claim {cid!r}")
+    if cid not in _CLAIM_VERDICTS:
+        _CLAIM_VERDICTS[cid] = CLAIMS[cid].run()
+    return _CLAIM_VERDICTS[cid]
+
+
+def _strip(e: sp.Expr) -> sp.Expr:
+    """Printing devices -> plain algebra: hypot(a, b) = sqrt(a^2 + b^2), UnevaluatedExpr(e) = e."""
+    e = e.replace(lambda a: isinstance(a, sp.UnevaluatedExpr), lambda a: a.args[0])
+    return e.replace(lambda a: isinstance(a, hypot), lambda a: sp.sqrt(a.args[0] ** 2 + a.args[1] ** 2))
+
+
+def proof_form(spec: FunctionSpec, expr: sp.Expr) -> sp.Expr:
+    """``expr`` in the :mod:`proofs` symbols: intermediate values substituted, arbitrary scales kept."""
+    out = _strip(sp.sympify(expr))
+    for loc in reversed(spec.locals):
+        if not loc.arbitrary_positive:
+            out = out.xreplace({loc.symbol: _strip(loc.expr)})
+    return _strip(out).xreplace(spec.to_proofs())
+
+
+def _branch_label(out: Output, i: int, br: Branch) -> str:
+    cond = "otherwise" if br.when == sp.true else f"where {sp.sstr(br.when)}"
+    return f"{out.name}, branch {i + 1} ({cond})"
+
+
+def _covers(spec: FunctionSpec, br: Branch, pr: Proof) -> bool:
+    """Whether ``pr`` proves ``br`` wherever it is used: every pinned symbol is fixed by ``br.when``."""
+    fixed = {c for c in sp.And.make_args(br.when) if isinstance(c, sp.Eq)}
+    back = {v: k for k, v in spec.to_proofs().items()}
+    return all(sp.Eq(back.get(sym, sym), val) in fixed for sym, val in pr.at)
+
+
+def check_structure(spec: FunctionSpec) -> None:
+    """Raise :class:`RefusedError` unless the spec is well formed."""
+    where = f"{spec.name}:"
+    params = {p.code for p in spec.params}
+    point = set(spec.point.code) if spec.point else set()
+    known = params | point
+    names = [p.name for p in spec.params] + (list(spec.point.names) if spec.point else [])
+    for loc in spec.locals:
+        free = loc.expr.free_symbols
+        if not free <= known:
+            raise RefusedError(f"{where} local {loc.symbol} uses undefined symbols {free - known}")
+        if loc.arbitrary_positive and not loc.symbol.is_positive:
+            raise RefusedError(f"{where} arbitrary scale {loc.symbol} must be declared positive")
+        known.add(loc.symbol)
+        names.append(loc.symbol.name)
+    names += [o.name for o in spec.outputs] + list(spec.masks)
+    if len(set(names)) != len(names):
+        raise RefusedError(f"{where} names are not unique: {names}")
+    for chk in spec.checks:
+        if not chk.condition.free_symbols <= params:
+            raise RefusedError(f"{where} check {chk.message!r} uses non-parameter symbols")
+    if spec.point is None and (spec.point_nonzero or any(o.size for o in spec.outputs)):
+        raise RefusedError(f"{where} a function without a point input has scalar outputs only")
+    for expr, _ in spec.point_nonzero:
+        if not expr.free_symbols <= known:
+            raise RefusedError(f"{where} point condition {expr} uses undefined symbols")
+    if not spec.claims:
+        raise RefusedError(f"{where} names no claim")
+    for out in spec.outputs:
+        if not out.branches or out.branches[-1].when != sp.true:
+            raise RefusedError(f"{where} output {out.name}: the last branch must be the catch-all (True)")
+        for i, br in enumerate(out.branches):
+            label = _branch_label(out, i, br)
+            if i < len(out.branches) - 1 and br.when == sp.true:
+                raise RefusedError(f"{where} {label}: only the last branch may be unconditional")
+            if len(br.exprs) != out.width:
+                raise RefusedError(f"{where} {label}: {len(br.exprs)} expressions for {out.width} components")
+            if not br.proofs:
+                raise RefusedError(f"{where} {label}: no proof obligation (every branch must be proved)")
+            for pr in br.proofs:
+                if len(pr.source) != out.width:
+                    raise RefusedError(f"{where} {label}: source of {pr.what!r} has the wrong size")
+            if not any(_covers(spec, br, pr) for pr in br.proofs):
+                raise RefusedError(f"{where} {label}: its proofs pin symbols its condition does not fix; "
+                                   "a proof at l = 1 covers only a branch used where l == 1")
+            for e in (*br.exprs, *br.nonzero, *br.positive, br.when):
+                free = sp.sympify(e).free_symbols
+                if not free <= known:
+                    raise RefusedError(f"{where} {label} uses undefined symbols {free - known}")
+
+
+def verify(spec: FunctionSpec) -> Evidence:
+    """Run the claims, prove every branch and fact; return the evidence or raise :class:`RefusedError`."""
+    check_structure(spec)
+    ev = Evidence()
+    for cid in spec.claims:
+        v = run_claim(cid)
+        if v.verdict != "holds":
+            raise RefusedError(
+                f"{spec.name}: claim {cid} is {v.verdict}, not holds ({v.certificate.detail}); "
+                "refusing to emit"
+            )
+        ev.claims.append((cid, CLAIMS[cid].where))
+    for out in spec.outputs:
+        for i, br in enumerate(out.branches):
+            label = _branch_label(out, i, br)
+            emitted = [proof_form(spec, e) for e in br.exprs]
+            for pr in br.proofs:
+                at = dict(pr.at)
+                lhs = [sp.sympify(e).subs(at) for e in pr.source]
+                rhs = [e.subs(at) for e in emitted]
+                try:
+                    v = decide("equal", lhs, rhs, pr.domain)
+                except Exception as exc:  # the engine could not even evaluate: not a proof
+                    msg = f"{spec.name}: {label} vs {pr.what}: {type(exc).__name__}: {exc}"
+                    raise RefusedError(msg) from exc
+                if v.verdict != "holds":
+                    raise RefusedError(
+                        f"{spec.name}: {label} is not proved equal to {pr.what} on {pr.domain.description}: "
+                        f"{v.verdict} ({v.certificate.detail}); refusing to emit"
+                    )
+                pinned = "".join(f", at {k} = {val}" for k, val in pr.at)
+                ev.proofs.append(f"{label} = {pr.what}{pinned} on [{pr.domain.description}]: holds")
+    for fact in spec.facts:
+        v = decide(fact.relation, fact.lhs, fact.rhs, fact.domain)
+        if v.verdict != "holds":
+            raise RefusedError(
+                f"{spec.name}: fact {fact.what!r} is {v.verdict} ({v.certificate.detail}); refusing to emit"
+            )
+        ev.proofs.append(f"{fact.what} ({fact.relation}) on [{fact.domain.description}]: holds")
+    return ev

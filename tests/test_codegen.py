@@ -1,0 +1,247 @@
+"""The code generator: no drift, refusal of unproved formulas, the C builds and agrees with numpy."""
+
+from __future__ import annotations
+
+import math
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import codegen.__main__ as cli
+import codegen.generate as generate
+from codegen import cbuild
+from codegen.catalog import EPS_PARAM, P_PARAM, eps, specs
+from codegen.gen import catadioptric_np as cnp
+from codegen.generate import COMMAND, FILES, GEN_DIR, drift, render, write
+from codegen.spec import Branch, FunctionSpec, Output, Proof
+from codegen.verify import RefusedError, verify
+from proofs import symbols as S
+from proofs.engine import decide
+from proofs.registry import CLAIMS, Claim
+from proofs.theorem1_projective_equivalence import DOMAIN, sphere_parameters
+
+SPECS = {s.name: s for s in specs()}
+
+
+@pytest.fixture(scope="module")
+def rendered() -> dict[str, str]:
+    """The generated files, regenerated now (every claim run, every branch proved)."""
+    return render()
+
+
+@pytest.fixture(scope="session")
+def clib(tmp_path_factory):
+    """The committed C, compiled once per session with the strict flags, loaded with cffi (ABI mode)."""
+    lib = cbuild.compile_library(tmp_path_factory.getbasetemp() / "catadioptric_c")
+    return cbuild.load(lib)
+
+
+# -- drift, markers, completeness ----------------------------------------------------------------------------
+
+
+def test_no_drift(rendered, tmp_path):
+    write(tmp_path, rendered)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(FILES)
+    committed = sorted(p.name for p in GEN_DIR.iterdir() if p.is_file())
+    assert committed == sorted(FILES), f"codegen/gen/ holds {committed}; run `{COMMAND}`"
+    for name in FILES:
+        fresh, committed_bytes = (tmp_path / name).read_bytes(), (GEN_DIR / name).read_bytes()
+        assert fresh == committed_bytes, f"{name} drifted: run `{COMMAND}`"
+
+
+def test_committed_files_are_complete():
+    header = (GEN_DIR / "catadioptric.h").read_text()
+    source = (GEN_DIR / "catadioptric.c").read_text()
+    module = (GEN_DIR / "catadioptric_np.py").read_text()
+    expected = sorted([f"cat_{s.name}" for s in SPECS.values()]
+                      + [f"cat_{s.name}_batch" for s in SPECS.values() if s.point is not None])
+    assert sorted(re.findall(r"^int (cat_\w+)\(.*\);$", header, re.M)) == expected
+    assert sorted(re.findall(r"^int (cat_\w+)\(.*\)$", source, re.M)) == expected
+    assert sorted(re.findall(r"^def ([a-z]\w*)\(", module, re.M)) == sorted(SPECS)
+    assert header.rstrip().endswith("#endif /* CATADIOPTRIC_H */")
+    assert source.count("{") == source.count("}")
+    compile(module, "catadioptric_np.py", "exec")
+
+
+def test_first_line_marks_generated():
+    for name in FILES:
+        first = (GEN_DIR / name).read_text().splitlines()[0]
+        assert "GENERATED" in first and COMMAND in first and "DO NOT EDIT" in first, (name, first)
+
+
+def test_doc_comments_name_their_claims():
+    header = (GEN_DIR / "catadioptric.h").read_text()
+    for s in SPECS.values():
+        doc = header[: header.index(f"int cat_{s.name}(")].rsplit("/*", 1)[1]
+        pydoc = getattr(cnp, s.name).__doc__
+        for cid in s.claims:
+            assert cid in doc and cid in pydoc, (s.name, cid)
+        assert "proofs.engine.decide" in doc and "proofs.engine.decide" in pydoc
+
+
+def test_cli_check_and_update(rendered, tmp_path, monkeypatch, capsys):
+    gen = tmp_path / "gen"
+    shutil.copytree(GEN_DIR, gen, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(cli, "GEN_DIR", gen)
+    monkeypatch.setattr(cli, "render", lambda: rendered)
+    monkeypatch.setattr(generate, "render", lambda: rendered)
+    assert cli.main([]) == 0
+    capsys.readouterr()
+    (gen / "catadioptric.c").write_text((gen / "catadioptric.c").read_text().replace("hypot", "hypotf", 1))
+    assert cli.main([]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith("--- committed/catadioptric.c") and "+++ regenerated/catadioptric.c" in out
+    assert cli.main(["--update"]) == 0
+    assert drift(gen, rendered) == ""
+
+
+# -- refusal ----------------------------------------------------------------------------------------------
+
+WRONG_L = 2 * eps / (1 - eps**2)  # the paper's l with a sign error
+
+
+def _spec_l(formula: sp.Expr, claims: tuple[str, ...] = ("theorem1.hyperbolic.equivalence",)) -> FunctionSpec:
+    source = sphere_parameters("hyperbolic")[0]
+    proof = Proof("theorem1.hyperbolic.l", (source,), DOMAIN["hyperbolic"])
+    out = Output("l", "height of the projection centre", (Branch(sp.true, (formula,), (proof,)),))
+    return FunctionSpec("wrong_l", "l", "a fake spec", claims, (EPS_PARAM, P_PARAM), (), (out,))
+
+
+def test_wrong_formula_fails_in_the_engine():
+    derived = sphere_parameters("hyperbolic")[0]
+    v = decide("equal", derived, WRONG_L.subs(eps, S.eps), DOMAIN["hyperbolic"])
+    assert v.verdict == "fails" and v.certificate.kind == "counterexample"
+
+
+def test_generator_refuses_wrong_formula(tmp_path):
+    with pytest.raises(RefusedError, match=r"wrong_l: l, branch 1 .* not proved .*: fails \(at the"):
+        verify(_spec_l(WRONG_L))
+    with pytest.raises(RefusedError):
+        write(tmp_path, render([_spec_l(WRONG_L)]))
+    assert not list(tmp_path.iterdir())
+    verify(_spec_l(2 * eps / (1 + eps**2)))  # the right formula is accepted
+
+
+def test_generator_refuses_failing_or_unknown_claim(monkeypatch):
+    wrong = Claim("test.wrong_l", "test", "a wrong l", "equal", DOMAIN["hyperbolic"],
+                  lambda: sphere_parameters("hyperbolic")[0], lambda: WRONG_L.subs(eps, S.eps))
+    monkeypatch.setitem(CLAIMS, wrong.id, wrong)
+    with pytest.raises(RefusedError, match="claim test.wrong_l is fails"):
+        verify(_spec_l(2 * eps / (1 + eps**2), claims=(wrong.id,)))
+    with pytest.raises(RefusedError, match="unknown claim"):
+        verify(_spec_l(2 * eps / (1 + eps**2), claims=("no.such.claim",)))
+
+
+def test_generator_refuses_a_proof_pinned_outside_its_branch():
+    # l = 1 is right at the parabolic limit eps = 1 only: a proof there cannot cover a branch used for all eps
+    pinned = Proof("theorem1.parabolic.l", (sphere_parameters("parabolic")[0],), DOMAIN["parabolic"],
+                   at=((S.eps, 1),))
+    spec = _spec_l(sp.S.One)
+    only_at_1 = Output("l", "pinned", (Branch(sp.true, (sp.S.One,), (pinned,)),))
+    with pytest.raises(RefusedError, match="pin symbols its condition does not fix"):
+        verify(FunctionSpec(spec.name, spec.summary, spec.doc, spec.claims, spec.params, (), (only_at_1,)))
+    general = Branch(sp.true, (2 * eps / (1 + eps**2),), spec.outputs[0].branches[0].proofs)
+    guarded = Output("l", "pinned", (Branch(sp.Eq(eps, 1), (sp.S.One,), (pinned,)), general))
+    verify(FunctionSpec(spec.name, spec.summary, spec.doc, spec.claims, spec.params, (), (guarded,)))
+
+
+def test_generator_refuses_unproved_branch():
+    spec = _spec_l(2 * eps / (1 + eps**2))
+    bare = Output("l", "no proof", (Branch(sp.true, (2 * eps / (1 + eps**2),), ()),))
+    with pytest.raises(RefusedError, match="no proof obligation"):
+        verify(FunctionSpec(spec.name, spec.summary, spec.doc, spec.claims, spec.params, (), (bare,)))
+
+
+# -- the C library ----------------------------------------------------------------------------------------
+
+
+def _ulp_diff(a: np.ndarray, b: np.ndarray) -> float:
+    both = np.isfinite(a) & np.isfinite(b)
+    assert np.array_equal(np.isnan(a), np.isnan(b))
+    if not both.any():
+        return 0.0
+    return float(np.max(np.abs(a[both] - b[both]) / np.spacing(np.maximum(np.abs(a[both]), np.abs(b[both])))))
+
+
+def _points(rng: np.random.Generator, n: int, d: int) -> np.ndarray:
+    P = rng.normal(size=(n, d)) * 10.0 ** rng.uniform(-30, 30, size=(n, 1))
+    P[0] = 0.0
+    P[1, 0] = np.nan
+    P[2, -1] = np.inf
+    P[3] = [0.0] * (d - 1) + [1.0]
+    return P
+
+
+@pytest.mark.parametrize("name", ["spherical_projection", "lift"])
+def test_c_and_numpy_agree(clib, name):
+    ffi, lib = clib
+    spec, rng, identical = SPECS[name], np.random.default_rng(5), 0
+    for l, m in ((0.0, 1.5), (0.37, -2.0), (0.9, 0.25), (1.0, 0.4), (1.0, -1.7)):
+        P = _points(rng, 400, len(spec.point.symbols))
+        status, c_out = cbuild.call_batch(ffi, lib, spec, (l, m), P)
+        names = [o.name for o in spec.outputs] + list(spec.masks)
+        np_out = dict(zip(names, getattr(cnp, name)(l, m, P), strict=True))
+        assert status == 0
+        for mk in spec.masks:
+            assert np.array_equal(c_out[mk], np_out[mk]), (name, l, m, mk)
+        for o in spec.outputs:
+            assert _ulp_diff(c_out[o.name], np_out[o.name]) <= 2, (name, l, m, o.name)
+            identical += np.array_equal(c_out[o.name], np_out[o.name], equal_nan=True)
+            assert np.all(np.isnan(np_out[o.name]) == ~np_out[o.mask][..., None])  # NaN only with valid False
+    print(f"\n{name}: C and numpy bit-identical in {identical} of 5 parameter sets x outputs")
+
+
+def test_c_scalar_statuses(clib):
+    ffi, lib = clib
+    proj, lift = SPECS["spherical_projection"], SPECS["lift"]
+    ok, out = cbuild.call_scalar(ffi, lib, proj, (1.0, 0.5), (1.0, 2.0, -2.0))
+    assert ok == lib.CAT_OK == 0
+    assert out["q"] == list(cnp.spherical_projection(1.0, 0.5, [1.0, 2.0, -2.0])[0])
+    assert cbuild.call_scalar(ffi, lib, proj, (1.5, 0.5), (1, 2, 3))[0] == lib.CAT_INVALID_PARAMETERS == 1
+    assert cbuild.call_scalar(ffi, lib, proj, (0.5, -0.5), (1, 2, 3))[0] == lib.CAT_INVALID_PARAMETERS
+    assert cbuild.call_scalar(ffi, lib, proj, (math.nan, 0.5), (1, 2, 3))[0] == lib.CAT_INVALID_PARAMETERS
+    assert cbuild.call_scalar(ffi, lib, proj, (0.5, math.inf), (1, 2, 3))[0] == lib.CAT_INVALID_PARAMETERS
+    status, out = cbuild.call_scalar(ffi, lib, proj, (0.5, 1.0), (1, math.nan, 3))
+    assert status == lib.CAT_NONFINITE_INPUT == 3 and all(map(math.isnan, out["q"] + out["q_antipodal"]))
+    assert not out["valid_antipodal"]
+    status, out = cbuild.call_scalar(ffi, lib, proj, (0.5, 1.0), (0, 0, 0))
+    assert status == lib.CAT_NO_FINITE_IMAGE == 2 and all(map(math.isnan, out["q"]))
+    status, out = cbuild.call_scalar(ffi, lib, proj, (1.0, 1.0), (0, 0, 5))  # north pole: no finite image
+    assert status == lib.CAT_NO_FINITE_IMAGE and out["valid_antipodal"] and out["q_antipodal"] == [0.0, 0.0]
+    status, out = cbuild.call_scalar(ffi, lib, proj, (0.0, 1.0), (4, 0, 0))  # perspective: on the horizon
+    assert status == lib.CAT_NO_FINITE_IMAGE and not out["valid_antipodal"]
+    assert cbuild.call_scalar(ffi, lib, lift, (0.5, 1.0), (math.inf, 0))[0] == lib.CAT_NONFINITE_INPUT
+    conic, pinhole = SPECS["sphere_parameters"], SPECS["perspective_parameters"]
+    assert cbuild.call_scalar(ffi, lib, conic, (0.0, 1.0))[0] == lib.CAT_INVALID_PARAMETERS
+    assert cbuild.call_scalar(ffi, lib, conic, (1.0, -1.0))[0] == lib.CAT_INVALID_PARAMETERS
+    assert cbuild.call_scalar(ffi, lib, pinhole, (math.nan,))[0] == lib.CAT_INVALID_PARAMETERS
+    assert cbuild.call_scalar(ffi, lib, conic, (1.0, 0.75)) == (0, {"l": [1.0], "m": [0.5]})
+    assert cbuild.call_scalar(ffi, lib, pinhole, (2.5,)) == (0, {"l": [0.0], "m": [2.5]})
+
+
+def test_c_batch_invalid_parameters(clib):
+    ffi, lib = clib
+    spec = SPECS["spherical_projection"]
+    status, out = cbuild.call_batch(ffi, lib, spec, (-0.1, 1.0), np.ones((3, 3)))
+    assert status == lib.CAT_INVALID_PARAMETERS
+    assert np.isnan(out["q"]).all() and np.isnan(out["q_antipodal"]).all()
+    assert not out["valid"].any() and not out["valid_antipodal"].any()
+    status, out = cbuild.call_batch(ffi, lib, spec, (0.5, 1.0), np.empty((0, 3)))
+    assert status == lib.CAT_OK and out["q"].shape == (0, 2)
+
+
+def test_c_header_declares_status_codes(clib):
+    header = (GEN_DIR / "catadioptric.h").read_text()
+    for name, code in (("CAT_OK", 0), ("CAT_INVALID_PARAMETERS", 1), ("CAT_NO_FINITE_IMAGE", 2),
+                       ("CAT_NONFINITE_INPUT", 3)):
+        assert getattr(clib[1], name) == code and f"{name} = {code}" in header
+
+
+def test_build_flags_are_strict():
+    flags = "-std=c99 -Wall -Wextra -Werror -pedantic -O2 -fno-math-errno -shared -fPIC"
+    assert " ".join(cbuild.FLAGS) == flags
+    assert Path(cbuild.__file__).parent / "gen" == GEN_DIR

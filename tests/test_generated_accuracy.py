@@ -1,0 +1,369 @@
+"""Accuracy of the generated C and numpy against the certified symbolic sources, in ULP.
+
+The reference is the *symbolic source* of each function (the expressions of proofs/, not the emitted
+rewritten forms) lambdified with ``modules="mpmath"`` and evaluated at ``mp.dps = 50`` on the exact double
+inputs, plus the digits the direct formula can cancel (twice the inputs' decimal range: near the axis at
+l = 1 with |x|/|z| = 1e-200, r - z loses 400 digits); it is accepted when an evaluation at twice that
+precision agrees to 30 digits, so the reference is exact to far below one ulp.
+
+The error of a component is ``|computed - reference| / ulp(reference)``. The bound asserted depends on the
+componentwise condition number ``kappa = sum_i |v_i d f/d v_i| / |f|`` over the point's inputs (also from
+the symbolic source): a backward-stable evaluation has error ``O(kappa)`` ulp and no better is possible.
+The worst ULP per function and implementation is printed (run with ``-s``) and kept in :data:`WORST_ULP`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import mpmath as mp
+import numpy as np
+import pytest
+import sympy as sp
+
+from codegen import cbuild
+from codegen.catalog import lift_roots, specs
+from codegen.gen import catadioptric_np as cnp
+from proofs import symbols as S
+from proofs.lemma2_sphere_equivalence import spherical_projection_pair
+from proofs.theorem1_projective_equivalence import sphere_parameters
+
+SPECS = {s.name: s for s in specs()}
+#: worst error in ULP, per function and implementation ("C", "numpy"), filled by the tests below
+WORST_ULP: dict[str, dict[str, float]] = {}
+#: worst error in ULP among the well-conditioned inputs (kappa <= KAPPA_WELL)
+WORST_ULP_WELL: dict[str, dict[str, float]] = {}
+KAPPA_WELL = 4.0
+# Well conditioned: ~8 rounded ops (1/2 ulp each, hypot < 1) per path, no cancellation: 4 ulp (seen <= 3.3).
+BOUND_WELL = 4.0
+# Any input: the rewritten forms are componentwise backward stable, so error <= BOUND_WELL + 2 kappa ulp.
+BOUND_SLOPE = 2.0
+
+
+@pytest.fixture(scope="session")
+def clib(tmp_path_factory):
+    """The committed C, compiled once per session (shared with test_codegen), loaded with cffi."""
+    return cbuild.load(cbuild.compile_library(tmp_path_factory.getbasetemp() / "catadioptric_c"))
+
+
+# -- reference -----------------------------------------------------------------------------------------------
+
+
+def _mp(v: float) -> mp.mpf:
+    return mp.mpf(float(v))  # exact: every double is an mpf
+
+
+def reference(fn: Callable[..., Sequence[mp.mpf]], args: Sequence[float]) -> list[mp.mpf] | None:
+    """``fn(*args)`` to 50 significant digits; None where a denominator vanishes exactly.
+
+    The working precision is 50 digits plus twice the decimal dynamic range of the inputs (the direct formulas
+    cancel terms like x^2 against x^2 next to l^2: up to that many digits), and the value is accepted when a
+    second evaluation at twice the precision agrees to 30 digits.
+    """
+    binades = max((abs(math.frexp(a)[1]) for a in args if a != 0 and math.isfinite(a)), default=0)
+    dps = 60 + int(2 * 0.302 * binades)  # 2 log10(2) digits per binade of the squares
+    prev = None
+    while True:
+        with mp.workdps(dps):
+            try:
+                cur = [+v for v in fn(*[_mp(a) for a in args])]
+            except ZeroDivisionError:  # cancels completely at this precision, or vanishes exactly
+                cur = None
+        if prev is not None and cur is not None and all(
+            abs(a - b) <= mp.mpf(10) ** -30 * abs(b) or a == b == 0 for a, b in zip(cur, prev, strict=True)
+        ):
+            return cur
+        if dps >= 6400:
+            if cur is None:
+                return None
+            raise AssertionError(f"reference does not converge at {args}")
+        prev, dps = cur, 2 * dps
+
+
+def ulp_error(computed: float, ref: mp.mpf) -> float:
+    """|computed - ref| in units of the last place of the double nearest ref (subnormal spacing near 0)."""
+    with mp.workdps(60):
+        return float(abs(_mp(computed) - ref) / _mp(math.ulp(float(ref))))
+
+
+class Source:
+    """A symbolic source: its components and their condition numbers over the point inputs, at mpmath."""
+
+    def __init__(self, exprs: Sequence[sp.Expr], args: Sequence[sp.Symbol], point: Sequence[sp.Symbol]):
+        self.value = sp.lambdify(args, list(exprs), modules="mpmath", cse=True)
+        grads = [v * sp.diff(e, v) for e in exprs for v in point]
+        self.grad = sp.lambdify(args, grads, modules="mpmath", cse=True)
+        self.npoint = len(point)
+        self._cache: dict[tuple[float, ...], tuple[list[mp.mpf] | None, list[float]]] = {}
+
+    def at(self, args: Sequence[float]) -> tuple[list[mp.mpf] | None, list[float]]:
+        """(reference values or None, kappa per component), cached (C and numpy share them)."""
+        key = tuple(float(a) for a in args)
+        if key not in self._cache:
+            ref = reference(self.value, key)
+            kap: list[float] = []
+            if ref is not None:
+                g = reference(self.grad, key) or []
+                for i, f in enumerate(ref):
+                    terms = g[i * self.npoint : (i + 1) * self.npoint]
+                    kap.append(0.0 if f == 0 else float(sum(abs(t) for t in terms) / abs(f)))
+            self._cache[key] = (ref, kap)
+        return self._cache[key]
+
+
+def check(name: str, impl: str, results: list[tuple[float, float]]) -> None:
+    """Record and assert: results are (ulp error, kappa) per valid component."""
+    errs = np.array([e for e, _ in results])
+    kap = np.array([k for _, k in results])
+    assert len(errs), f"{name}: no valid point"
+    well = kap <= KAPPA_WELL
+    WORST_ULP.setdefault(name, {})[impl] = float(errs.max())
+    WORST_ULP_WELL.setdefault(name, {})[impl] = float(errs[well].max()) if well.any() else 0.0
+    i = int(np.argmax(errs / (BOUND_WELL + BOUND_SLOPE * kap)))
+    print(f"\n{name} [{impl}]: worst {errs.max():.2f} ulp over {len(errs)} components; well conditioned "
+          f"(kappa <= {KAPPA_WELL:g}, {well.sum()} of them): worst {WORST_ULP_WELL[name][impl]:.2f} ulp; "
+          f"max kappa {kap.max():.3g}")
+    assert WORST_ULP_WELL[name][impl] <= BOUND_WELL
+    assert errs[i] <= BOUND_WELL + BOUND_SLOPE * kap[i], f"{name} [{impl}]: {errs[i]} ulp at kappa {kap[i]}"
+
+
+# -- inputs --------------------------------------------------------------------------------------------------
+
+RNG_SEED = 20010601
+LM_PROJECTION = ((0.0, 1.0), (1.0, 0.7), (1.0, -2.5), (0.5, 0.25), (0.3, 3.0), (0.9, -0.4),
+                 (1 - 2.0**-30, 0.5), (2.0**-40, 2.0))
+LM_LIFT = ((0.5, 1.0), (1.0, 0.3), (0.0, 2.0), (0.5, -3.0), (1.0, -3.0), (0.9, 0.1), (1 - 2.0**-30, 0.5))
+
+
+def _directions(rng: np.random.Generator, n: int) -> np.ndarray:
+    v = rng.normal(size=(n, 3))
+    return v / np.linalg.norm(v, axis=1, keepdims=True)
+
+
+def scene_points(rng: np.random.Generator, l: float) -> np.ndarray:
+    """Random and adversarial scene points (all with a finite image except where noted by the caller)."""
+    scale = 10.0 ** rng.uniform(-150, 150, size=(1, 1))
+    pts = [_directions(rng, 40) * 10.0 ** rng.uniform(-150, 150, size=(40, 1))]  # |X| from 1e-150 to 1e150
+    n = 24  # near the axis, both sides: |(x, y)|/|z| from 1e-200 to 1e-1
+    phi, d = rng.uniform(0, 2 * np.pi, n), 10.0 ** rng.uniform(-200, -1, n)
+    side = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+    if l == 1.0:
+        side[:] = 1.0  # the side where r - z cancels (the other side is the antipodal's, covered too)
+        side[n // 2 :] = -1.0
+    pts.append(np.stack([d * np.cos(phi), d * np.sin(phi), side], axis=1) * scale)
+    m = 10  # near the horizon z = 0
+    phi = rng.uniform(0, 2 * np.pi, m)
+    z = rng.choice([-1, 1], m) * 10.0 ** rng.uniform(-200, -1, m)
+    pts.append(np.stack([np.cos(phi), np.sin(phi), z], 1))
+    if 0 < l < 1:  # near the cone l r = z (ill-conditioned: the image goes to infinity)
+        e = 10.0 ** rng.uniform(-12, -2, 10) * rng.choice([-1, 1], 10)
+        phi = rng.uniform(0, 2 * np.pi, 10)
+        rr = math.sqrt(1 - l * l) * (1 + e)
+        pts.append(np.stack([rr * np.cos(phi), rr * np.sin(phi), np.full(10, l)], 1))
+    exact = [[0.0, 0.0, -3.0], [0.0, 2.0**-1074, -1.0], [1e-150, 0.0, 1e150], [1e-150, 0.0, -1e150]]
+    pts.append(np.array(exact))
+    return np.concatenate(pts)
+
+
+def image_points(rng: np.random.Generator, l: float, m: float) -> np.ndarray:
+    k = l + m
+    pts = [rng.normal(size=(80, 2)) * 10.0 ** rng.uniform(-150, 150, size=(80, 1)) * abs(k)]
+    pts.append(rng.normal(size=(20, 2)) * abs(k))
+    if l > 0:  # near the image of the equator (S_z = 0: ill-conditioned in relative terms)
+        e = 10.0 ** rng.uniform(-12, -2, 16) * rng.choice([-1, 1], 16)
+        phi = rng.uniform(0, 2 * np.pi, 16)
+        rad = abs(k) / l * (1 + e)
+        pts.append(np.stack([rad * np.cos(phi), rad * np.sin(phi)], 1))
+    pts.append(np.array([[0.0, 0.0], [2.0**-1074, 0.0], [0.0, 1e300]]))
+    return np.concatenate(pts)
+
+
+# -- the functions -------------------------------------------------------------------------------------------
+
+
+def _compare(
+    name: str,
+    impl: str,
+    src: Source,
+    params: Sequence[float],
+    points: np.ndarray,
+    computed: np.ndarray,
+    valid: np.ndarray,
+    out: list[tuple[float, float]],
+) -> int:
+    """Append (ulp error, kappa) of every component of every valid point to ``out``; return the valid count.
+
+    A point reported invalid must have no finite value in double precision (a vanishing denominator or an
+    overflow), and a valid one a finite value.
+    """
+    biggest = mp.mpf(np.finfo(float).max)
+    for pt, val, ok in zip(points, computed, valid, strict=True):
+        ref, kap = src.at([*params, *pt])
+        representable = ref is not None and all(abs(r) <= biggest for r in ref)
+        assert bool(ok) == representable, f"{name} [{impl}]: valid={ok} at {pt} for {params}, value {ref}"
+        if ok:
+            out += [(ulp_error(c, r), k) for c, r, k in zip(val, ref, kap, strict=True)]
+    return int(valid.sum())
+
+
+def test_sphere_parameters_accuracy(clib):
+    ffi, lib = clib
+    rng = np.random.default_rng(RNG_SEED)
+    eps_values = [*10.0 ** rng.uniform(-6, 6, 120), 1.0, np.nextafter(1.0, 0), np.nextafter(1.0, 2), 1 - 1e-8,
+                  1 + 1e-8, 1e-200, 1e200, 5e-324, 1e308]
+    p_values = [*10.0 ** rng.uniform(-3, 3, 40), 0.5, np.nextafter(0.5, 0), np.nextafter(0.5, 1), 1e-300,
+                1e300]
+    cases = {c: Source(sphere_parameters(c), (S.eps, S.p), (S.eps, S.p)) for c in ("elliptic", "hyperbolic")}
+    par = Source(sphere_parameters("parabolic"), (S.eps, S.p), (S.eps, S.p))  # (1, 2p - 1), at eps = 1
+    res: dict[str, list[tuple[float, float]]] = {"C": [], "numpy": []}
+    for i, e in enumerate(eps_values):
+        for p in (p_values[i % len(p_values)], p_values[(7 * i + 3) % len(p_values)]):
+            src = par if e == 1 else cases["elliptic" if e < 1 else "hyperbolic"]
+            ref, kap = src.at([e, p])
+            status, c_out = cbuild.call_scalar(ffi, lib, SPECS["sphere_parameters"], (e, p))
+            assert status == 0
+            for impl, got in (("C", c_out["l"] + c_out["m"]), ("numpy", cnp.sphere_parameters(e, p))):
+                res[impl] += [(ulp_error(g, r), k) for g, r, k in zip(got, ref, kap, strict=True)]
+    assert cnp.sphere_parameters(1.0, 0.75) == (1.0, 0.5)  # the parabolic limit, exactly
+    for impl in res:
+        check("sphere_parameters", impl, res[impl])
+
+
+def test_perspective_parameters_accuracy(clib):
+    ffi, lib = clib
+    res: dict[str, list[tuple[float, float]]] = {"C": [], "numpy": []}
+    src = Source(sphere_parameters("perspective"), (S.f,), (S.f,))
+    for f in [*10.0 ** np.random.default_rng(RNG_SEED).uniform(-300, 300, 50), 5e-324]:
+        ref, _ = src.at([f])
+        status, c_out = cbuild.call_scalar(ffi, lib, SPECS["perspective_parameters"], (f,))
+        assert status == 0
+        for impl, got in (("C", c_out["l"] + c_out["m"]), ("numpy", cnp.perspective_parameters(f))):
+            res[impl] += [(ulp_error(g, r), 0.0) for g, r in zip(got, ref, strict=True)]
+    for impl in res:
+        check("perspective_parameters", impl, res[impl])
+        assert WORST_ULP["perspective_parameters"][impl] == 0
+
+
+def test_spherical_projection_accuracy(clib):
+    ffi, lib = clib
+    spec = SPECS["spherical_projection"]
+    Q1, Q2 = spherical_projection_pair(S.l, S.m)
+    args, point = (S.l, S.m, S.x, S.y, S.z), (S.x, S.y, S.z)
+    image = Source([Q1[0] / Q1[2], Q1[1] / Q1[2]], args, point)
+    antipodal = Source([Q2[0] / Q2[2], Q2[1] / Q2[2]], args, point)
+    rng = np.random.default_rng(RNG_SEED)
+    res: dict[str, list[tuple[float, float]]] = {"C": [], "numpy": []}
+    res_a: dict[str, list[tuple[float, float]]] = {"C": [], "numpy": []}
+    for l, m in LM_PROJECTION:
+        X = scene_points(rng, l)
+        status, c_out = cbuild.call_batch(ffi, lib, spec, (l, m), X)
+        assert status == 0
+        q, qa, valid, valid_a = cnp.spherical_projection(l, m, X)
+        c_all = (c_out["q"], c_out["valid"], c_out["q_antipodal"], c_out["valid_antipodal"])
+        for impl, (qq, vv, qqa, vva) in (("C", c_all), ("numpy", (q, valid, qa, valid_a))):
+            _compare("spherical_projection", impl, image, (l, m), X, qq, vv, res[impl])
+            _compare("spherical_projection (antipodal)", impl, antipodal, (l, m), X, qqa, vva, res_a[impl])
+    for impl in res:
+        check("spherical_projection", impl, res[impl])
+        check("spherical_projection (antipodal)", impl, res_a[impl])
+
+
+def test_lift_accuracy(clib):
+    ffi, lib = clib
+    spec = SPECS["lift"]
+    plus, minus = lift_roots()
+    args, point = (S.l, S.m, S.x, S.y), (S.x, S.y)
+    sources = {1: Source(list(plus), args, point), -1: Source(list(minus), args, point)}
+    rng = np.random.default_rng(RNG_SEED)
+    res: dict[str, list[tuple[float, float]]] = {"C": [], "numpy": []}
+    for l, m in LM_LIFT:
+        Q = image_points(rng, l, m)
+        status, c_out = cbuild.call_batch(ffi, lib, spec, (l, m), Q)
+        assert status == 0
+        S_np, valid = cnp.lift(l, m, Q)
+        assert (S_np[:, 2] <= l + 8 * np.spacing(l)).all()  # below B, up to rounding (S_z -> l as |q| -> oo)
+        np.testing.assert_allclose(np.linalg.norm(S_np, axis=1), 1.0, rtol=4e-16)
+        for impl, (SS, vv) in (("C", (c_out["S"], c_out["valid"])), ("numpy", (S_np, valid))):
+            _compare("lift", impl, sources[1 if l + m > 0 else -1], (l, m), Q, SS, vv, res[impl])
+    for impl in res:
+        check("lift", impl, res[impl])
+
+
+def test_lift_inverts_the_projection():
+    rng = np.random.default_rng(RNG_SEED)
+    for l, m in LM_LIFT:
+        Q = rng.normal(size=(200, 2)) * 3
+        S_, valid = cnp.lift(l, m, Q)
+        q, _, qvalid, _ = cnp.spherical_projection(l, m, S_)
+        assert valid.all() and qvalid.all()
+        np.testing.assert_allclose(q, Q, rtol=1e-13, atol=1e-13 * abs(l + m))
+
+
+# -- invalid inputs ------------------------------------------------------------------------------------------
+
+BAD_LM = [(math.nan, 1.0), (0.5, math.nan), (math.inf, 1.0), (0.5, -math.inf), (-0.1, 1.0),
+          (1.0 + 2**-52, 1.0), (0.5, -0.5), (0.0, 0.0), (1.0, -1.0)]
+
+
+@pytest.mark.parametrize("l, m", BAD_LM)
+def test_invalid_camera_parameters(clib, l, m):
+    ffi, lib = clib
+    for name, pt in (("spherical_projection", [1.0, 2.0, 3.0]), ("lift", [1.0, 2.0])):
+        with pytest.raises(ValueError, match=rf"{name}: (invalid parameters|parameter [lm] must be finite)"):
+            getattr(cnp, name)(l, m, pt)
+        assert cbuild.call_scalar(ffi, lib, SPECS[name], (l, m), pt)[0] == lib.CAT_INVALID_PARAMETERS
+        status, out = cbuild.call_batch(ffi, lib, SPECS[name], (l, m), np.array([pt, pt]))
+        assert status == lib.CAT_INVALID_PARAMETERS and not any(out[mk].any() for mk in SPECS[name].masks)
+
+
+def test_invalid_parameter_messages():
+    with pytest.raises(ValueError, match=r"l must lie in \[0, 1\] \(got l=1.5, m=0.0\)"):
+        cnp.spherical_projection(1.5, 0.0, [1, 2, 3])
+    with pytest.raises(ValueError, match=r"l \+ m must be nonzero .* \(got l=0.25, m=-0.25\)"):
+        cnp.lift(0.25, -0.25, [1, 2])
+    with pytest.raises(ValueError, match="parameter l must be finite, got nan"):
+        cnp.lift(math.nan, 1.0, [1, 2])
+    with pytest.raises(ValueError, match="parameter m must be a scalar"):
+        cnp.spherical_projection(0.5, [1.0, 2.0], [1, 2, 3])
+    with pytest.raises(ValueError, match=r"X must have shape \(\.\.\., 3\), got \(2,\)"):
+        cnp.spherical_projection(0.5, 1.0, [1, 2])
+    with pytest.raises(ValueError, match="X must be real numbers"):
+        cnp.spherical_projection(0.5, 1.0, [1j, 2, 3])
+    for eps, p in ((0.0, 1.0), (-1.0, 1.0), (math.nan, 1.0), (1.0, 0.0), (1.0, math.inf)):
+        with pytest.raises(ValueError, match="sphere_parameters: "):
+            cnp.sphere_parameters(eps, p)
+    for f in (0.0, -2.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match="perspective_parameters: "):
+            cnp.perspective_parameters(f)
+    with pytest.raises(ValueError, match="result is not finite"):
+        cnp.sphere_parameters(1.0, 1e308)  # m = 2p - 1 overflows
+
+
+def test_invalid_points_are_masked_never_silent(clib):
+    ffi, lib = clib
+    X = np.array([[0.0, 0.0, 0.0], [np.nan, 1, 1], [1, np.inf, 1], [1, 1, -np.inf], [1.0, 2.0, 2.0]])
+    for l, m in ((0.0, 1.0), (0.5, 1.0), (1.0, 1.0)):
+        q, qa, valid, valid_a = cnp.spherical_projection(l, m, X)
+        assert valid.tolist() == valid_a.tolist() == [False, False, False, False, True]
+        assert np.isnan(q[:4]).all() and np.isfinite(q[4]).all() and np.isnan(qa[:4]).all()
+        status, out = cbuild.call_batch(ffi, lib, SPECS["spherical_projection"], (l, m), X)
+        assert status == 0 and out["valid"].tolist() == valid.tolist()
+        codes = [cbuild.call_scalar(ffi, lib, SPECS["spherical_projection"], (l, m), x)[0] for x in X]
+        assert codes == [lib.CAT_NO_FINITE_IMAGE] + [lib.CAT_NONFINITE_INPUT] * 3 + [lib.CAT_OK]
+    q, qa, valid, valid_a = cnp.spherical_projection(1.0, 1.0, [1e-300, 0.0, 1e300])  # |q| = 4e600: overflow
+    assert not valid and valid_a and np.isnan(q).all() and np.isfinite(qa).all()
+    assert cbuild.call_scalar(ffi, lib, SPECS["spherical_projection"], (1.0, 1.0), [1e-300, 0, 1e300])[0] == 2
+    S_, valid = cnp.lift(0.5, 1.0, [[np.nan, 0], [0, np.inf], [0, 0]])
+    assert valid.tolist() == [False, False, True] and np.isnan(S_[:2]).all() and S_[2].tolist() == [0, 0, -1]
+    q, _, valid, _ = cnp.spherical_projection(0.5, 1.0, np.ones((0, 3)))
+    assert q.shape == (0, 2) and valid.shape == (0,)
+    q, _, valid, _ = cnp.spherical_projection(0.5, 1.0, [[[1.0, 2.0, 3.0]] * 4] * 2)
+    assert q.shape == (2, 4, 2) and valid.shape == (2, 4) and valid.all()
+
+
+def test_report_worst_ulp():
+    print(f"\nworst ULP (all inputs / kappa <= {KAPPA_WELL:g}):")
+    for name, by_impl in WORST_ULP.items():
+        print(f"  {name:<34} " + "  ".join(f"{impl}: {v:.2f} / {WORST_ULP_WELL[name][impl]:.2f}"
+                                            for impl, v in by_impl.items()))
