@@ -1,0 +1,149 @@
+"""Benchmark: points per second of the spherical projection s_{l,m}, with the worst ULP error of each.
+
+    python bench/bench_projection.py [--quick]
+
+Entries, all measured in the same run: the generated C batch function (compiled with the flags of
+codegen.cbuild.FLAGS), the generated numpy function, a plain hand-written numpy implementation of
+(l+m)(x, y)/(l r - z), and a plain copy of the same number of bytes (the memory-bandwidth baseline:
+24 bytes read and 34 written per point, as the C batch does). Ratios are against the fastest entry.
+The accuracy column is the worst error in ULP against a 60-digit mpmath evaluation, on random points
+and on points near the axis with l = 1 (where the direct form cancels).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import mpmath
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from codegen import cbuild  # noqa: E402
+from codegen.gen import catadioptric_np as gen  # noqa: E402
+
+
+def hand_numpy(l: float, m: float, X: np.ndarray) -> np.ndarray:
+    r = np.sqrt((X * X).sum(axis=1))
+    return (l + m) * X[:, :2] / (l * r - X[:, 2])[:, None]
+
+
+def reference(l: float, m: float, X: np.ndarray) -> np.ndarray:
+    out = np.empty((len(X), 2))
+    with mpmath.workdps(60):
+        L, M = mpmath.mpf(l), mpmath.mpf(m)
+        for i, (x, y, z) in enumerate(X):
+            x, y, z = mpmath.mpf(x), mpmath.mpf(y), mpmath.mpf(z)
+            den = L * mpmath.sqrt(x * x + y * y + z * z) - z
+            out[i] = [float((L + M) * x / den), float((L + M) * y / den)]
+    return out
+
+
+def ulp_error(got: np.ndarray, ref: np.ndarray) -> float:
+    ok = np.isfinite(ref).all(axis=1)
+    g, r = got[ok], ref[ok]
+    bad = ~np.isfinite(g)
+    if bad.any():
+        return float("inf")
+    return float(np.max(np.abs(g - r) / np.spacing(np.abs(r) + np.finfo(float).tiny)))
+
+
+def best_time(fn, repeats: int) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="smaller sizes and fewer repeats")
+    args = ap.parse_args()
+    rng = np.random.default_rng(1)
+    tmp = Path(tempfile.mkdtemp())
+    ffi, lib = cbuild.load(cbuild.compile_library(tmp))
+
+    def c_batch(l: float, m: float, X: np.ndarray, out: dict) -> None:
+        n = len(X)
+        lib.cat_spherical_projection_batch(
+            l,
+            m,
+            n,
+            ffi.from_buffer("double[]", X),
+            ffi.from_buffer("double[]", out["q"]),
+            ffi.from_buffer("double[]", out["qa"]),
+            ffi.from_buffer("unsigned char[]", out["v"]),
+            ffi.from_buffer("unsigned char[]", out["va"]),
+        )
+
+    # accuracy: random points (hyperbolic l) and near-axis points with l = 1
+    Xr = rng.normal(size=(2000, 3))
+    # z > 0 near the axis: l r - z cancels in the direct form when l = 1
+    Xa = np.column_stack(
+        [rng.normal(size=2000) * 1e-7, rng.normal(size=2000) * 1e-7, np.abs(rng.normal(size=2000))]
+    )
+    cases = [("random, l=0.8", 0.8, 0.9, Xr), ("near axis, l=1", 1.0, 1.5, Xa)]
+    acc: dict[str, list[float]] = {
+        "C batch (generated)": [],
+        "numpy (generated)": [],
+        "numpy (hand-written)": [],
+    }
+    for _, l, m, X in cases:
+        ref = reference(l, m, X)
+        out = {
+            "q": np.empty((len(X), 2)),
+            "qa": np.empty((len(X), 2)),
+            "v": np.empty(len(X), np.uint8),
+            "va": np.empty(len(X), np.uint8),
+        }
+        c_batch(l, m, np.ascontiguousarray(X), out)
+        acc["C batch (generated)"].append(ulp_error(out["q"], ref))
+        acc["numpy (generated)"].append(ulp_error(gen.spherical_projection(l, m, X)[0], ref))
+        with np.errstate(all="ignore"):
+            acc["numpy (hand-written)"].append(ulp_error(hand_numpy(l, m, X), ref))
+
+    sizes = (10**3, 10**5) if args.quick else (10**3, 10**6)
+    repeats = 5 if args.quick else 15
+    print(f"compiler flags: {' '.join(cbuild.FLAGS)}")
+    print(
+        f"{'N':>8} {'entry':<24} {'points/s':>12} {'ratio to fastest':>17} "
+        f"{'worst ULP (random; near axis l=1)':>36}"
+    )
+    for n in sizes:
+        X = np.ascontiguousarray(rng.normal(size=(n, 3)))
+        out = {
+            "q": np.empty((n, 2)),
+            "qa": np.empty((n, 2)),
+            "v": np.empty(n, np.uint8),
+            "va": np.empty(n, np.uint8),
+        }
+        src = np.empty(n * 24, np.uint8)
+        dst = np.empty(n * 34, np.uint8)
+        src[:] = 1
+
+        def copy(dst: np.ndarray = dst, src: np.ndarray = src, n: int = n) -> None:
+            dst[: n * 24] = src
+            dst[n * 24 :] = src[: n * 10]
+
+        timings = {
+            "C batch (generated)": best_time(lambda X=X, out=out: c_batch(0.8, 0.9, X, out), repeats),
+            "numpy (generated)": best_time(lambda X=X: gen.spherical_projection(0.8, 0.9, X), repeats),
+            "numpy (hand-written)": best_time(lambda X=X: hand_numpy(0.8, 0.9, X), repeats),
+            "copy of the same bytes": best_time(copy, repeats),
+        }
+        fastest = min(timings.values())
+        for name, t in sorted(timings.items(), key=lambda kv: kv[1]):
+            a = acc.get(name)
+            acc_s = f"{a[0]:.2g}; {a[1]:.2g}" if a else "-"
+            print(f"{n:>8} {name:<24} {n / t:>12.3g} {t / fastest:>17.2f} {acc_s:>36}")
+
+
+if __name__ == "__main__":
+    main()

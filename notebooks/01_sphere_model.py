@@ -1,0 +1,481 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Lecture 1: Central catadioptric projection and the sphere model
+#
+# *Companion to C. Geyer and K. Daniilidis, "Catadioptric Projective Geometry", IJCV 43(3), 2001,
+# Sections 2 and 3.*
+#
+# A **central catadioptric camera** is a camera looking at a curved mirror such that every ray of light
+# that reaches the camera passed through one point, the *effective viewpoint* $F_1$. Baker and Nayar
+# showed that the useful mirrors are the conics of revolution with $F_1$ at a focus: ellipsoid,
+# paraboloid, hyperboloid, and the plane (a perspective camera).
+#
+# The paper's main result: **all of them are one map**, the *spherical projection* $s_{l,m}$:
+#
+# 1. project the scene point centrally to the unit sphere about $F_1$;
+# 2. project the sphere point from the point $B=(0,0,l)$ on the axis to the plane $z=-m$.
+#
+# The mirror only decides where $B$ sits ($l$ depends on the eccentricity alone) and the scale ($m$).
+#
+# **How to read this notebook.** Nothing here is typed in from the paper. Every formula displayed is
+# *derived* by the project (`proofs/`) from the constructions (intersect a ray with the mirror, project
+# from the second focus, solve for the sphere parameters), and every statement is a registered claim
+# whose verdict comes from the proof engine with an exact certificate (`holds`: the residuals reduce to
+# zero modulo the side relations; `fails`: an exact rational counterexample). The figures are drawn
+# from the same derived expressions, and the last figure from an independent optical ray tracer.
+#
+# Plan (about 25 minutes): Lemma 1 (the parabola is stereographic projection, Fig. 2), Lemma 2 and
+# Theorem 1 (the four cases, Fig. 5), an optical check, exercises.
+
+# %%
+import math
+from fractions import Fraction
+
+import matplotlib.pyplot as plt
+import mpmath
+import numpy as np
+import sympy as sp
+from IPython.display import Markdown, Math, display
+
+from proofs import lemma1_parabolic_stereographic as lemma1
+from proofs import lemma2_sphere_equivalence as lemma2
+from proofs import optics
+from proofs import symbols as S
+from proofs import theorem1_projective_equivalence as thm1
+from proofs.checker import check
+from proofs.registry import CLAIMS, QUANTITIES, load_all
+
+load_all()
+
+
+def show_claims(*ids):
+    """Run registered claims and show their verdicts as a table (each must hold: this is a lecture)."""
+    rows = ["| claim | paper | statement | verdict | certificate | s |", "|---|---|---|---|---|---|"]
+    for cid in ids:
+        c = CLAIMS[cid]
+        v = c.run()
+        assert v.holds, (cid, v.verdict, v.certificate.detail)
+        extra = f"; labelling: {v.labelling}" if v.labelling else ""
+        extra += f"; convention: {v.convention}" if v.convention else ""
+        rows.append(
+            f"| `{cid}` | {c.where} | {c.statement} | **{v.verdict}**{extra} "
+            f"| {v.certificate.kind} | {v.seconds:.2f} |"
+        )
+    display(Markdown("\n".join(rows)))
+
+
+def show(label, expr):
+    display(Math(label + " = " + sp.latex(expr)))
+
+
+# %% [markdown]
+# ## 1. Lemma 1: parabolic projection is stereographic projection (Section 2)
+#
+# In the plane, take a parabola with focus $F$ (the origin), focal length $a$ and directrix
+# $d: y=-2a$; let $\ell$ be the line through $F$ perpendicular to the axis ($y=0$).
+#
+# * **Definition 1.** $Q$ is the orthographic projection to $\ell$ of the point $R$ where the ray $FP$
+#   meets the parabola (the mirror reflects rays through $F$ parallel to the axis).
+# * **Definition 2.** $Q'$ is the projection *from the north pole $N=(0,2a)$* to $\ell$ of the point $R'$
+#   where the ray $FP$ meets the circle about $F$ of radius $2a$.
+#
+# > **Lemma 1.** $Q = Q'$. In 3D: parabolic projection = central projection to the sphere followed by
+# > stereographic projection from the north pole.
+#
+# The project builds both points from these words (`proofs/lemma1_parabolic_stereographic.py`). For the
+# image point of the direction $(x, y)$:
+
+# %%
+show(r"Q_{\text{Def. 1}}", QUANTITIES["lemma1.def1"].value[0])
+show(r"Q'_{\text{Def. 2}}", QUANTITIES["lemma1.def2"].value[0])
+
+# %% [markdown]
+# They look different; multiply the second by $(y+\sqrt{x^2+y^2})/(y+\sqrt{x^2+y^2})$ and use
+# $(\sqrt{x^2+y^2})^2 - y^2 = x^2$. The engine proves it by the same algebra: $s=\sqrt{x^2+y^2}$ becomes
+# an auxiliary symbol with the side relation $s^2 = x^2+y^2$, and the numerator of $Q - Q'$ reduces to zero
+# modulo that relation. The paper's synthetic proof (Fig. 3) is checked step by step as well:
+
+# %%
+show_claims(
+    "lemma1.2d",
+    "lemma1.3d",
+    "lemma1.circle_parabola",
+    "lemma1.proof.FRX_isosceles",
+    "lemma1.proof.RFN_isosceles",
+    "lemma1.proof.CX_QX",
+    "lemma1.proof.C_is_Q",
+)
+
+# %% [markdown]
+# ### Figure 2, computed
+#
+# The points of the proof are derived symbolically (`lemma1.proof_points()`); we evaluate them with
+# numpy for $a = 1$. The parabola and the circle are drawn as the loci of $R$ and $R'$ when the
+# direction of $P$ turns, so the curves themselves come from the construction.
+
+# %%
+a_val = 1.0
+pts = lemma1.proof_points()
+num = {k: sp.lambdify((S.x, S.y, lemma1.a), list(v), "numpy") for k, v in pts.items()}
+
+
+def point(name, direction):
+    return np.array(num[name](direction[0], direction[1], a_val), dtype=float)
+
+
+# directions all around, except a wedge about the axis (there R runs off to infinity)
+theta = np.radians(np.linspace(90 + 32, 450 - 32, 400))
+dirs = np.stack([np.cos(theta), np.sin(theta)])
+R_curve = np.array(num["R"](dirs[0], dirs[1], a_val), dtype=float)
+full = np.linspace(0, 2 * np.pi, 400)
+Rp_curve = np.array(num["R'"](np.cos(full), np.sin(full), a_val), dtype=float)
+
+P_dir = (math.cos(math.radians(-35)), math.sin(math.radians(-35)))  # the scene point's direction
+P = {k: point(k, P_dir) for k in pts}
+
+fig, axes = plt.subplots(1, 2, figsize=(11, 5), sharey=True)
+for ax, title in zip(
+    axes, ("Definition 1: orthographic from the parabola", "Definition 2: from N via the circle"), strict=True
+):
+    ax.axhline(0, color="0.6", lw=0.8)
+    ax.axhline(-2 * a_val, color="0.3", lw=1, ls="--")
+    ax.text(-3.3, -2 * a_val + 0.08, "directrix d", fontsize=9)
+    ax.text(-3.3, 0.08, r"$\ell$", fontsize=11)
+    ax.set_title(title, fontsize=11)
+    ax.set_aspect("equal")
+    ax.set_xlim(-3.5, 3.5)
+    ax.set_ylim(-2.6, 2.6)
+ax = axes[0]
+ax.plot(*R_curve, color="C0", label="parabola (locus of R)")
+ax.plot([0, 3.2 * P_dir[0]], [0, 3.2 * P_dir[1]], color="C3", lw=1, label="ray FP")
+ax.plot([P["R"][0], P["Q"][0]], [P["R"][1], P["Q"][1]], color="C2", ls=":", label="orthographic to $\\ell$")
+for k in ("F", "R", "Q"):
+    ax.plot(*P[k], "ko", ms=4)
+    ax.annotate(k, P[k], textcoords="offset points", xytext=(5, 5))
+ax.legend(loc="upper left", fontsize=8)
+ax = axes[1]
+ax.plot(*Rp_curve, color="C1", label="circle, radius 2a (locus of R')")
+ax.plot(*R_curve, color="C0", alpha=0.25)
+ax.plot([0, 3.2 * P_dir[0]], [0, 3.2 * P_dir[1]], color="C3", lw=1)
+ax.plot(
+    [P["N"][0], P["R'"][0]], [P["N"][1], P["R'"][1]], color="C2", ls=":", label="from N through R' to $\\ell$"
+)
+ax.plot([P["Q"][0], P["X"][0]], [P["Q"][1], P["X"][1]], color="0.5", lw=0.8, ls="-.", label="line RQ (proof)")
+for k in ("F", "N", "R'", "Q'", "Y", "X", "R"):
+    ax.plot(*P[k], "ko", ms=4)
+    ax.annotate(
+        "Q' = C" if k == "Q'" else k, P[k], textcoords="offset points", xytext=(5, -12 if k == "Q'" else 5)
+    )
+ax.legend(loc="upper left", fontsize=8)
+plt.tight_layout()
+plt.show()
+print("Q = {:.12f},  Q' = {:.12f},  C = {:.12f}".format(P["Q"][0], P["Q'"][0], P["C"][0]))
+
+# %% [markdown]
+# In the correct drawing $C$, $Q$ and $Q'$ coincide (the paper's Fig. 3 is "intentionally drawn
+# incorrectly" to show them apart). Note also that the circle and the parabola meet on $\ell$ at
+# $(\pm 2a, 0)$ and that the directrix touches the circle at $Y$ (claims `lemma1.circle_parabola`,
+# `lemma1.directrix_tangent`).
+
+# %% [markdown]
+# ## 2. Lemma 2 and Theorem 1: every central catadioptric projection is some $s_{l,m}$ (Section 3)
+#
+# The mirror conic is given by its focus $F_1$ (the origin), eccentricity $\epsilon$ and semi-latus
+# rectum $\lambda$ through the focus-directrix property $|X| = \epsilon y + \lambda$; the image line is
+# $y = \mu$. The catadioptric projection (Step 1) intersects the line $F_1P$ with the conic and projects
+# both intersection points from the second focus $F_2$ (found by the project from the focus condition)
+# to the image line. The sphere model (Step 2) does the same with the unit circle and an *unknown*
+# point $B=(0,l)$, image line $y=m$. Its image pair, Eq. (2), in line coordinates $(X, W)$:
+
+# %%
+Q1p, Q2p = lemma2.sphere_images_2d_lm()
+show(r"Q'_1", Q1p.T)
+show(r"F_2", QUANTITIES["lemma2.F2"].value.T)
+
+# %% [markdown]
+# **Step 3** asks for $l, m$ independent of the point $(x, y, w)$ making Eq. (1) and Eq. (2) equal up to
+# scale. The project *solves* for them (the 2x2 minors, with $\sqrt{x^2+y^2}$ replaced by a symbol, are
+# polynomials in $x, y, w$ whose coefficients must vanish: a linear system in $l, m$). There are two
+# solutions, one per labelling of the pair; they describe the same projection:
+
+# %%
+for sol in lemma2.step3_solutions():
+    display(
+        Math(rf"\text{{{sol['labelling']}}}:\quad l = {sp.latex(sol['l'])},\qquad m = {sp.latex(sol['m'])}")
+    )
+show_claims("lemma2.step3.two_solutions", "lemma2.3d.equivalence", "lemma2.focal_reflection")
+
+# %% [markdown]
+# > **Theorem 1 (Projective equivalence).** With $\mu=0$ and $\lambda=2p$ (latus rectum $4p$) the four
+# > mirrors give $s_{l,m}$ with
+#
+# The table is computed by `theorem1_projective_equivalence.sphere_parameters(case)` (the parabolic case
+# is $\epsilon = 1$; the perspective case the limit $\epsilon\to\infty$ with
+# $\lambda = 2f(\epsilon^2-1)/\epsilon$, $\mu=-3f$: a planar mirror at distance $2f$). Each row is then
+# re-checked *in 3D*, independently of the 2D lemma, against the case's own mirror.
+
+# %%
+rows = [r"\begin{array}{l|c|c|c}", r"\text{case} & l & m & F_2 \\ \hline"]
+for case in thm1.CASES:
+    l_c, m_c = thm1.sphere_parameters(case)
+    F2 = thm1.mirror(case)[1]
+    rows.append(rf"\text{{{case}}} & {sp.latex(l_c)} & {sp.latex(m_c)} & {sp.latex(F2.T)} \\")
+rows.append(r"\end{array}")
+display(Math("\n".join(rows)))
+show_claims(*(f"theorem1.{case}.equivalence" for case in thm1.CASES), "theorem1.corollary3.reciprocal")
+
+# %% [markdown]
+# The $m$ column uses the sign of $s_{l,m}$ (image plane $z=-m$; the paper: "note that we have changed the
+# sign of $m$"), hence the `convention` in the verdicts.
+#
+# **Corollary 3.** $l(\epsilon) = 2\epsilon/(1+\epsilon^2)$ is invariant under $\epsilon\mapsto 1/\epsilon$:
+# an elliptic mirror and a hyperbolic mirror of reciprocal eccentricity have the same second projection
+# centre. On a logarithmic $\epsilon$ axis the graph is symmetric about $\epsilon=1$.
+#
+# ### Figure 5, computed
+#
+# Left: where $B$ sits on the sphere's axis for several mirrors. Right: $l(\epsilon)$, evaluated from the
+# *derived* expression (lambdified), with the four cases.
+
+# %%
+l_of_eps = sp.lambdify(S.eps, lemma2.lemma2_l(), "numpy")
+eps_grid = np.logspace(-2, 2, 801)
+l_grid = l_of_eps(eps_grid)
+assert np.allclose(l_grid, l_of_eps(1 / eps_grid))  # Corollary 3, numerically
+
+fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 4.8), gridspec_kw={"width_ratios": [1, 1.6]})
+t = np.linspace(0, 2 * np.pi, 300)
+ax0.plot(np.cos(t), np.sin(t), color="0.3")
+ax0.axvline(0, color="0.7", lw=0.8)
+examples = [
+    (0.3, "C0", r"elliptic $\epsilon=0.3$ / hyperbolic $\epsilon=1/0.3$"),
+    (1.0, "C1", r"parabolic $\epsilon=1$: north pole"),
+    (0.6, "C2", r"elliptic $\epsilon=0.6$ / hyperbolic $\epsilon=1/0.6$"),
+    (1e9, "C3", r"perspective $\epsilon\to\infty$: centre"),
+]
+S_pt = np.array([math.sin(math.radians(125)), math.cos(math.radians(125))])  # one point of the sphere
+ax0.plot(*S_pt, "k*", ms=9)
+ax0.annotate("sphere point", S_pt, textcoords="offset points", xytext=(-70, -4), fontsize=8)
+z_img = -1.15  # a common image plane, for the picture
+s_plus = lemma2.spherical_projection_pair(S.l, S.m)[0]  # the derived s_{l,m}, '+' root
+s_u = sp.lambdify((S.l, S.m, S.x, S.y, S.z), s_plus[0] / s_plus[2], "numpy")
+for e, col, lab in examples:
+    lv = float(l_of_eps(e))
+    ax0.plot(0, lv, "o", color=col, ms=7, label=lab)
+    u_img = s_u(lv, -z_img, S_pt[0], 0.0, S_pt[1])  # image of the sphere point under s_{l,-z_img}
+    ax0.plot([0, u_img], [lv, z_img], color=col, lw=0.8, ls="--")
+    ax0.plot(u_img, z_img, "|", color=col, ms=10)
+ax0.axhline(z_img, color="0.5", lw=1)
+ax0.text(0.3, z_img + 0.05, "image plane", fontsize=8)
+ax0.set_aspect("equal")
+ax0.set_xlim(-1.6, 1.3)
+ax0.set_ylim(-1.3, 1.3)
+ax0.set_title("second projection centre B = (0, 0, l)", fontsize=10)
+ax0.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.06))
+
+ax1.semilogx(eps_grid, l_grid, color="k")
+ax1.axvspan(1e-2, 1, color="C0", alpha=0.08)
+ax1.axvspan(1, 1e2, color="C2", alpha=0.08)
+ax1.text(0.03, 0.05, "elliptic", color="C0")
+ax1.text(3, 0.05, "hyperbolic", color="C2")
+ax1.annotate(
+    r"perspective: $\epsilon\to\infty$, $l\to 0$",
+    (100, 0.02),
+    textcoords="offset points",
+    xytext=(-150, 40),
+    fontsize=8,
+    arrowprops={"arrowstyle": "->", "color": "0.4"},
+)
+ax1.plot(1, 1, "o", color="C1")
+ax1.annotate("parabolic: l = 1", (1, 1), textcoords="offset points", xytext=(8, -4))
+for e, col, _ in examples[:1] + examples[2:3]:
+    lv = float(l_of_eps(e))
+    ax1.plot([e, 1 / e], [lv, lv], "o--", color=col, lw=0.8)
+    ax1.annotate(
+        f"l({e:g}) = l(1/{e:g}) = {lv:.3f}",
+        (1 / e, lv),
+        textcoords="offset points",
+        xytext=(8, -3),
+        fontsize=8,
+        color=col,
+    )
+ax1.set_xlabel(r"eccentricity $\epsilon$ (log scale)")
+ax1.set_ylabel(r"$l(\epsilon) = $" + f"${sp.latex(lemma2.lemma2_l())}$")
+ax1.set_ylim(0, 1.08)
+ax1.set_title("height of the second projection centre (derived)", fontsize=10)
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# ## 3. An optical check: reflecting rays off a hyperbolic mirror
+#
+# `proofs.optics` knows nothing of the sphere model: it intersects the line of light with the mirror
+# $|X| = \epsilon z + \lambda$, applies the law of reflection at the mirror point (normal = gradient of the
+# surface), and intersects the reflected ray with the image plane $z=-\mu$, all at 50 significant digits.
+# It also reports how far the reflected ray passes from $F_2$ (the focal property is measured, not
+# assumed).
+#
+# We take $\epsilon = 2$, $\lambda = 3/2$ and put the image plane between the mirror and the camera at
+# $F_2$, at $z = -5/4$. Mind the signs: `optics.ConicMirror(eps, lam, mu)` has its image plane at
+# $z = -\mu$, while Lemma 2's image line $[0, 1, -\mu]$ is $y = \mu$ (its $y$-intercept), so Lemma 2
+# gets $\mu = -5/4$. Lemma 2 (general $\mu$) then gives the sphere model; the two images must agree
+# ("up to translation from $\ell'$ to $\ell$": image coordinates are measured in each image plane).
+
+# %%
+eps0, lam0, mu0 = sp.Integer(2), sp.Rational(3, 2), sp.Rational(-5, 4)  # mu0: Lemma 2's mu
+# optics: image plane z = -mu_optics = mu0 (exact inputs as Fractions)
+mirror = optics.ConicMirror(Fraction(2), Fraction(3, 2), Fraction(5, 4))
+params = {S.eps: eps0, S.lam: lam0, S.mu: mu0}
+l0 = lemma2.lemma2_l().subs(params)
+m0 = (-lemma2.lemma2_m()).subs(params)  # s_{l,m} sign convention
+display(
+    Math(
+        rf"\epsilon = {sp.latex(eps0)},\ \lambda = {sp.latex(lam0)},\ \mu = {sp.latex(mu0)}"
+        rf"\quad\Longrightarrow\quad l = {sp.latex(l0)},\ m = {sp.latex(m0)}"
+    )
+)
+P1, _ = lemma2.spherical_projection_pair(l0, m0)
+model = sp.lambdify((S.x, S.y, S.z), [P1[0] / P1[2], P1[1] / P1[2]], "mpmath")
+
+angles = [-150, -120, -95, -70, 70, 100, 125, 155]  # direction of X from the +z axis, in degrees (x-z plane)
+rows = [
+    "| direction | traced image u | sphere model u | difference | reflected ray to F2 |",
+    "|---|---|---|---|---|",
+]
+traces = []
+with mpmath.workdps(50):
+    for ang in angles:
+        X = (8 * mpmath.sin(mpmath.radians(ang)), 0, 8 * mpmath.cos(mpmath.radians(ang)))
+        tr = optics.trace(mirror, X)
+        u_model, _ = model(*X)
+        traces.append((X, tr, u_model))
+        rows.append(
+            f"| {ang} deg | {mpmath.nstr(tr.image[0], 15)} | {mpmath.nstr(u_model, 15)} "
+            f"| {mpmath.nstr(abs(tr.image[0] - u_model), 3)} | {mpmath.nstr(tr.focal_residual, 3)} |"
+        )
+display(Markdown("\n".join(rows)))
+assert all(abs(tr.image[0] - u) < mpmath.mpf(10) ** -40 for _, tr, u in traces)
+
+# %%
+F2z = float(mirror.second_focus[2])
+fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 5.2))
+# left: the optics. The mirror is drawn as the locus of traced mirror points.
+with mpmath.workdps(50):
+    sheet = []
+    for ang in np.linspace(-178, 178, 357):
+        try:
+            sheet.append(
+                [
+                    float(c)
+                    for c in optics.trace(
+                        mirror, (math.sin(math.radians(ang)), 0, math.cos(math.radians(ang)))
+                    ).mirror_point
+                ]
+            )
+        except optics.NoImageError:
+            sheet.append([np.nan] * 3)
+sheet = np.array(sheet)
+ax0.plot(sheet[:, 0], sheet[:, 2], color="C0", lw=2, label="hyperbolic mirror (traced)")
+ax0.axhline(float(mu0), color="0.4", lw=1)
+ax0.text(-5.8, float(mu0) + 0.08, r"image plane $z=\mu=-5/4$", fontsize=8)
+for X, tr, _ in traces:
+    Xf, R = [float(c) for c in X], [float(c) for c in tr.mirror_point]
+    u = float(tr.image[0])
+    ax0.plot([Xf[0], R[0]], [Xf[2], R[2]], color="C3", lw=0.8)  # incoming light
+    ax0.plot([R[0], 0], [R[2], 0], color="C3", lw=0.6, ls=":")  # toward the viewpoint (virtual)
+    ax0.plot([R[0], 0], [R[2], F2z], color="C2", lw=0.8)  # reflected, through F2
+    ax0.plot(u, float(mu0), "k.", ms=6)
+ax0.plot(0, 0, "ko")
+ax0.annotate(r"$F_1$", (0, 0), textcoords="offset points", xytext=(5, 5))
+ax0.plot(0, F2z, "ks")
+ax0.annotate(r"$F_2$ (camera)", (0, F2z), textcoords="offset points", xytext=(6, -4))
+ax0.set_xlim(-6, 6)
+ax0.set_ylim(-2.6, 3.4)
+ax0.set_aspect("equal")
+ax0.set_title("optics: law of reflection (proofs.optics, 50 digits)", fontsize=10)
+ax0.legend(fontsize=8, loc="upper left")
+# right: the sphere model with the derived l, m
+lf, mf = float(l0), float(m0)
+ax1.plot(np.cos(t), np.sin(t), color="C1", lw=2, label="unit sphere")
+ax1.axhline(-mf, color="0.4", lw=1)
+ax1.text(-2.15, -mf + 0.05, f"image plane z = -m = {-m0}", fontsize=8)
+for X, _, u_model in traces:
+    Xf = np.array([float(c) for c in X])
+    Rp = Xf / np.linalg.norm(Xf)
+    u = float(u_model)
+    ax1.plot([1.6 * Rp[0], 0], [1.6 * Rp[2], 0], color="C3", lw=0.6, ls=":")
+    ax1.plot([Rp[0], 0, u], [Rp[2], lf, -mf], color="C2", lw=0.8)  # the line through R', B and the image
+    ax1.plot(u, -mf, "k.", ms=6)
+ax1.plot(0, lf, "ks")
+ax1.annotate(f"B = (0, 0, {l0})", (0, lf), textcoords="offset points", xytext=(6, 4))
+ax1.plot(0, 0, "ko")
+ax1.set_xlim(-2.2, 2.2)
+ax1.set_ylim(-1.6, 1.7)
+ax1.set_aspect("equal")
+ax1.set_title(f"sphere model $s_{{l,m}}$, l = {l0}, m = {m0} (derived)", fontsize=10)
+ax1.legend(fontsize=8, loc="upper left")
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# The dots on the two image lines are the same numbers (the table above: they agree to about 50
+# digits). The test suite repeats this for all four mirrors and random scene points
+# (`tests/test_optical_witness.py`).
+#
+# ## Exercises
+#
+# 1. **Halfway up.** For which eccentricities is $B$ halfway between the centre and the north pole
+#    ($l = 1/2$)? Solve with the derived $l(\epsilon)$ and check that the answers are reciprocal.
+# 2. **Check the printed formula.** Theorem 1 prints $m = \frac{2\epsilon(2p-1)}{1+\epsilon^2}$ for the
+#    hyperbolic case. Check it with `proofs.checker.check` against `theorem1.hyperbolic.m`; then check the
+#    same formula with the sign of $m$ of Lemma 2 (i.e. $-\frac{2\epsilon(2p-1)}{1+\epsilon^2}$) and
+#    read the counterexample.
+# 3. **Reciprocal mirrors, optically.** Trace a few scene points with the hyperbolic mirror
+#    $\epsilon = 2$, $\lambda = 2$ and with the elliptic mirror $\epsilon = 1/2$, $\lambda = 2$ (both
+#    $\mu = 0$). Compare the images. Which of Theorem 1's formulas predicts what you see?
+
+# %% [markdown]
+# ---
+# ## Solutions
+# *(The cells below are collapsed in Jupyter; expand them after trying the exercises.)*
+
+# %% jupyter={"source_hidden": true} tags=["solution"]
+# Solution 1: solve l(eps) = 1/2 with the derived expression.
+sols = sp.solve(sp.Eq(lemma2.lemma2_l(), sp.Rational(1, 2)), S.eps)
+display(Math(r"\epsilon \in \left\{" + ", ".join(sp.latex(s) for s in sols) + r"\right\}"))
+assert sp.simplify(sols[0] * sols[1] - 1) == 0  # reciprocal: one elliptic, one hyperbolic mirror
+
+# %% jupyter={"source_hidden": true} tags=["solution"]
+# Solution 2: the printed m holds in the s_{l,m} convention; Lemma 2's sign fails.
+v = check("theorem1.hyperbolic.m", r"\frac{2\epsilon(2p-1)}{1+\epsilon^2}")
+print("printed:", v.verdict, "| convention:", v.convention)
+v = check("theorem1.hyperbolic.m", r"-\frac{2\epsilon(2p-1)}{1+\epsilon^2}")
+print("other sign:", v.verdict, "|", v.certificate.detail)
+
+# %% jupyter={"source_hidden": true} tags=["solution"]
+# Solution 3: the images are identical. Theorem 1: l = 2 eps/(1+eps^2) and m = 2 eps (2p-1)/(1+eps^2) are
+# both invariant under eps -> 1/eps (Corollary 3), so the two mirrors are the same s_{l,m}.
+hyp, ell = optics.ConicMirror(2, 2), optics.ConicMirror("0.5", 2)
+with mpmath.workdps(50):
+    for X in [(1, 0.3, 0.5), (2, -1, -3), (-0.5, 2, 0.25)]:
+        a_img, b_img = optics.trace(hyp, X).image, optics.trace(ell, X).image
+        print(
+            [mpmath.nstr(c, 12) for c in a_img],
+            [mpmath.nstr(c, 12) for c in b_img],
+            "difference",
+            mpmath.nstr(max(abs(a_img[0] - b_img[0]), abs(a_img[1] - b_img[1])), 3),
+        )
+m_of = thm1.sphere_parameters("hyperbolic")[1]
+print("m(1/eps) - m(eps) =", sp.simplify(m_of.subs(S.eps, 1 / S.eps) - m_of))

@@ -1,0 +1,376 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Lecture 5: What the checker found in the paper, and how to check a formula yourself
+#
+# *Companion to Geyer & Daniilidis (IJCV 2001): the printed formulas against the derivations.*
+#
+# `proofs/paper_catalog.toml` transcribes every displayed formula and quantitative sentence of the paper
+# **as printed** (from the markdown conversion, never corrected). Each entry names the derived quantity it
+# should equal; `proofs.catalog.judge(entry)` parses the printed LaTeX and asks the proof engine:
+#
+# | verdict | meaning |
+# |---|---|
+# | `holds` / `-with-convention` | agrees with the derivation (exact certificate) / under a stated convention|
+# | `typo` | the printed formula fails (exact rational counterexample); the corrected formula is given |
+# | `garbled` | conversion damage, not the authors' (the entry says why); the reconstruction is checked |
+# | `wrong-claim` | a sentence whose formula fails |
+# | `unproven` | not decided (no derived quantity attached yet, or the LaTeX cannot be read) |
+# | `definition`, `cited` | states no result of the paper |
+#
+# Plan (about 20 minutes): run the catalog; the table of everything that does not simply hold; a look
+# at two findings; then `proofs.checker.check` on formulas of your own; exercises.
+
+# %%
+import collections
+import signal
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+import sympy as sp
+from IPython.display import Markdown, Math, display
+
+from proofs import catalog
+from proofs.checker import CheckError, check
+from proofs.engine import recheck
+from proofs.registry import QUANTITIES, load_all
+
+load_all()
+
+# %% [markdown]
+# ## 1. The catalog
+
+# %%
+entries = catalog.load()
+kinds = collections.Counter(e.kind for e in entries)
+with_formula = [e for e in entries if e.quantity and e.compare and not e.cited]
+display(
+    Markdown(
+        f"{len(entries)} entries: "
+        + ", ".join(f"{n} {k}" for k, n in kinds.most_common())
+        + f". **{len(with_formula)}** state a formula with a derived quantity to compare with; "
+        f"{sum(1 for e in entries if e.claims)} sentences are decided by registered claims "
+        "(those are the claims run in Lectures 1-4)."
+    )
+)
+e = next(x for x in entries if x.id == "thm1.case1.F2")
+display(
+    Markdown(
+        f"An entry, `{e.id}` ({e.where}):\n\n* printed: `{e.printed}`\n* compare: `{e.compare}`\n"
+        f"* quantity: `{e.quantity}`, relation `{QUANTITIES[e.quantity].relation}`"
+    )
+)
+
+# %% [markdown]
+# ## 2. Judging the printed formulas
+#
+# Judging the whole catalog takes minutes of CPU: every `holds` is an exact Groebner-basis reduction,
+# every failure triggers a search for a one-edit correction, and the step-by-step entries of Lemma 2's
+# proof and of Appendix 1 are large matrices. For the lecture we judge the printed formulas of
+# **Theorem 1 and Sections 3.1 to 5** (line images, duality, calibration), each entry with a time cap
+# and the whole run with a time budget (on a slow machine the last entries are listed as not reached).
+# Set `SCOPE = ""` and `BUDGET = float("inf")` to judge every formula entry (a few minutes);
+# `make verify` writes the complete errata sheet, `REPORT.md`, including the sentences decided by claims.
+
+# %%
+SCOPE = (
+    "thm1.",
+    "sec3_1.",
+    "sec3_2.",
+    "sec3_3.",
+    "sec4.",
+    "lemma3.",
+    "lemma4.",
+    "thm2.",
+    "duality.",
+    "sec5.",
+)
+CAP = 10.0  # seconds per entry; an entry over the cap is listed as such (its verdict: make verify)
+BUDGET = 35.0  # seconds for the whole run; entries not reached by then are listed as such (slow machines)
+chosen = [e for e in with_formula if e.id.startswith(SCOPE)]
+
+
+class _OverCap(Exception):
+    pass
+
+
+def _over_cap(signum, frame):
+    raise _OverCap
+
+
+def judge_with_cap(entry):
+    """catalog.judge(entry), or a row saying that it ran over CAP seconds or raised."""
+    t0 = time.perf_counter()
+    old = signal.signal(signal.SIGALRM, _over_cap)
+    signal.setitimer(signal.ITIMER_REAL, CAP)
+    try:
+        row = catalog.judge(entry)
+    except _OverCap:
+        row = {
+            "id": f"paper.{entry.id}",
+            "where": entry.where,
+            "printed": entry.printed,
+            "verdict": "over the time cap",
+            "reason": f"not decided within {CAP:g} s here",
+        }
+    except Exception as exc:  # reported, as `python -m proofs` does
+        row = {
+            "id": f"paper.{entry.id}",
+            "where": entry.where,
+            "printed": entry.printed,
+            "verdict": "error",
+            "reason": f"{type(exc).__name__}: {exc}",
+        }
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+    row["seconds"] = time.perf_counter() - t0
+    return row
+
+
+t0 = time.perf_counter()
+results = []
+for e in chosen:
+    if time.perf_counter() - t0 < BUDGET:
+        results.append(judge_with_cap(e))
+    else:
+        results.append(
+            {
+                "id": f"paper.{e.id}",
+                "where": e.where,
+                "printed": e.printed,
+                "verdict": "not reached",
+                "reason": f"the lecture's budget of {BUDGET:g} s was used up",
+            }
+        )
+wall = time.perf_counter() - t0
+counts = collections.Counter(r["verdict"] for r in results)
+display(
+    Markdown(
+        f"Judged **{len(results)}** of the {len(with_formula)} printed formulas in {wall:.1f} s: "
+        + ", ".join(f"{k} **{n}**" for k, n in counts.most_common())
+    )
+)
+
+# %% [markdown]
+# Verdicts by part of the paper (the id prefix of the entry):
+
+# %%
+SECTION_NAMES = {
+    "thm1": "Theorem 1",
+    "sec3_1": "3.1 points",
+    "sec3_2": "3.2 lines",
+    "sec3_3": "3.3 planes",
+    "sec4": "4 duality",
+    "lemma3": "Lemma 3",
+    "lemma4": "Lemma 4",
+    "thm2": "Theorem 2",
+    "duality": "4 corollaries",
+    "sec5": "5 calibration",
+}
+parts = list(dict.fromkeys(r["id"].split(".")[1] for r in results))
+verdicts = sorted(counts, key=lambda k: (k not in ("holds", "holds-with-convention"), k))
+table = np.array(
+    [
+        [sum(1 for r in results if r["id"].split(".")[1] == part and r["verdict"] == v) for part in parts]
+        for v in verdicts
+    ]
+)
+colours = {
+    "holds": "#4c9f70",
+    "holds-with-convention": "#9fd5a8",
+    "typo": "#d1495b",
+    "garbled": "#edae49",
+    "wrong-claim": "#8e2c48",
+    "unproven": "#9a9a9a",
+    "error": "#000000",
+    "over the time cap": "#5b8fd1",
+    "not reached": "#dddddd",
+}
+fig, ax = plt.subplots(figsize=(10, 4))
+bottom = np.zeros(len(parts))
+for v, row in zip(verdicts, table, strict=True):
+    ax.bar([SECTION_NAMES.get(p, p) for p in parts], row, bottom=bottom, label=v, color=colours.get(v, "C0"))
+    bottom += row
+ax.set_ylabel("printed formulas")
+ax.set_title("the printed formulas judged against the derivations")
+ax.legend(fontsize=8, ncol=2)
+plt.xticks(rotation=20)
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# ### Everything that does not simply hold
+
+
+# %%
+def cell(s, width=110):
+    s = str(s or "").replace("|", r"\|").replace("\n", " ")
+    return s if len(s) <= width else s[: width - 1] + "…"
+
+
+rows = ["| entry | where | verdict | printed | correct | reason |", "|---|---|---|---|---|---|"]
+for r in results:
+    if r["verdict"] in ("holds", "holds-with-convention"):
+        continue
+    rows.append(
+        f"| `{r['id']}` | {r['where']} | **{r['verdict']}** | `{cell(r.get('printed'), 70)}` "
+        f"| `{cell(r.get('correct'), 70)}` | {cell(r.get('reason'))} |"
+    )
+display(Markdown("\n".join(rows)))
+
+# %% [markdown]
+# The `typo`, `garbled` and `wrong-claim` rows are the findings. An `unproven` row, when there is one, is
+# printed LaTeX the reader cannot parse as is (a matrix torn across a page, a juxtaposition) or an entry
+# without a derived quantity yet: not an error of the paper. Two findings in detail.
+#
+# ### The second focus in Theorem 1
+#
+# Theorem 1 prints $F_2 = (0, 0, 4p\epsilon, \epsilon^2 - 1)$ for the elliptic and hyperbolic mirrors with
+# $F_1$ at the origin. The derivation (the focus condition on the mirror $|X| = \epsilon z + 2p$) gives
+
+# %%
+show_F2 = QUANTITIES["theorem1.elliptic.F2"].value
+display(Math(r"F_2 = " + sp.latex(show_F2.T) + r"\ \sim\ (0,\ 0,\ -4\epsilon p,\ \epsilon^2 - 1)"))
+v = check("theorem1.elliptic.F2", r"(0, 0, 4p\epsilon, \epsilon^2-1)")
+print("printed:  ", v.verdict, "|", v.certificate.detail)
+v = check("theorem1.elliptic.F2", r"(0, 0, -4p\epsilon, \epsilon^2-1)")
+print("corrected:", v.verdict)
+
+# %% [markdown]
+# For an ellipse ($\epsilon < 1$) the printed point lies *below* $F_1$, on the wrong side: the sign of
+# the third coordinate is lost (the same in case 3). Lemma 2, Step 1, prints
+# $F_2 = (0, -2\epsilon, \lambda^{-1}(\epsilon^2-1))$ in 2D, which has the right sign.
+#
+# ### The foci in Eq. (3)
+#
+# Eq. (3) as converted reads $f_i = ((l+m)n_x, (l+m)n_y, (-1)^i\sqrt{1-l^2-n_z})$: the radical swallowed
+# $n_z$. The same foci are printed correctly in Section 4 and in Appendix 1, so the catalog marks the
+# entry `garbled` and checks the reconstruction:
+
+# %%
+for tex in (r"((l+m)n_x, (l+m)n_y, (-1)^i\sqrt{1-l^2-n_z})", r"((l+m)n_x, (l+m)n_y, (-1)^i\sqrt{1-l^2}-n_z)"):
+    v = check("line_image.foci", tex)
+    print(f"{v.verdict:6s} {tex}")
+
+# %% [markdown]
+# ## 3. Check a formula yourself
+#
+# `proofs.checker.check(quantity, latex)` parses the LaTeX with the paper's symbols, brings it to the
+# shape of the derived quantity and decides the quantity's relation (`equal`, `proportional` for
+# homogeneous objects, `same_pair` for point pairs written with $(-1)^i$). The same is on the command
+# line: `python -m proofs check theorem1.hyperbolic.l '\frac{2\epsilon}{1+\epsilon^2}'`. What can be
+# checked, and with which symbols:
+
+# %%
+rows = ["| quantity | relation | symbols | description |", "|---|---|---|---|"]
+for name in (
+    "theorem1.hyperbolic.l",
+    "theorem1.hyperbolic.m",
+    "horizon.radius",
+    "lemma3.l_dual",
+    "line_image.foci",
+    "line_image.conic",
+):
+    q = QUANTITIES[name]
+    rows.append(
+        f"| `{name}` | {q.relation} | {', '.join(str(s) for s in q.domain.order)} | {q.description} |"
+    )
+display(
+    Markdown("\n".join(rows) + f"\n\n({len(QUANTITIES)} quantities in all: `python -m proofs quantities`.)")
+)
+
+# %% [markdown]
+# **A formula that holds.** $l = \frac{2\epsilon}{1+\epsilon^2}$ for the hyperbolic mirror. The
+# certificate is an ideal reduction: the residual's numerator is a combination of the side relations,
+# with the cofactors kept, so it can be re-checked by plain expansion (`proofs.engine.recheck`).
+
+# %%
+v = check("theorem1.hyperbolic.l", r"\frac{2\epsilon}{1+\epsilon^2}")
+print("verdict:    ", v.verdict)
+print("certificate:", v.certificate.kind, "-", v.certificate.detail)
+print("witness:    ", v.witness)
+print("re-checked by expansion:", recheck(v.certificate))
+
+# %% [markdown]
+# **A formula that fails.** With the sign in the denominator flipped the engine returns an exact
+# admissible point where the two sides differ, with both values: a statement about rational numbers
+# anyone can verify by hand.
+
+# %%
+v = check("theorem1.hyperbolic.l", r"\frac{2\epsilon}{1-\epsilon^2}")
+print("verdict:    ", v.verdict)
+print("certificate:", v.certificate.detail)
+pt = v.certificate.data["point"]
+eps_val = pt[sp.Symbol("epsilon", positive=True)]
+display(
+    Math(
+        rf"\epsilon = {sp.latex(eps_val)}:\quad \frac{{2\epsilon}}{{1+\epsilon^2}} = "
+        rf"{sp.latex(2 * eps_val / (1 + eps_val**2))},\qquad \frac{{2\epsilon}}{{1-\epsilon^2}} = "
+        rf"{sp.latex(2 * eps_val / (1 - eps_val**2))}"
+    )
+)
+
+# %% [markdown]
+# **Bad input is an error, not a verdict**: an unknown quantity, LaTeX that does not parse, or a symbol
+# the quantity does not know raise `CheckError` (exit status 2 on the command line).
+
+# %%
+for name, tex in (("theorem1.hyperbolic.l", r"\frac{2\epsilon}{1+\mu^2}"), ("theorem1.hyperbolc.l", "1")):
+    try:
+        check(name, tex)
+    except CheckError as exc:
+        print("CheckError:", exc)
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. **Lemma 3's dual parameter.** Check $l' = \sqrt{1-l^2}$ against `lemma3.l_dual`, then the tempting
+#    $l' = 1 - l^2$. Verify the counterexample by hand.
+# 2. **Find the one-edit fix.** For the printed $F_2$ of Theorem 1, case 3 (`theorem1.hyperbolic.F2`), let
+#    the project find a single edit that makes the formula hold (`catalog.smallest_correction`).
+# 3. **Which axis is major?** Eq. (3) prints $a = \left|\frac{l(l+m)n_z}{l^2-n_x^2-n_y^2}\right|$ and
+#    calls it the minor axis. Check the formula against `line_image.a` (the semi-axis along the line
+#    through the image centre) and decide from the derived $a^2 - b^2$ which axis is the major one.
+
+# %% [markdown]
+# ---
+# ## Solutions
+# *(Collapsed in Jupyter; expand after trying.)*
+
+# %% jupyter={"source_hidden": true} tags=["solution"]
+# Solution 1
+print(check("lemma3.l_dual", r"\sqrt{1-l^2}").verdict)
+v = check("lemma3.l_dual", "1-l^2")
+print(v.verdict, "|", v.certificate.detail)
+l_val = v.certificate.data["point"][sp.Symbol("l", nonnegative=True)]
+print(f"by hand: sqrt(1 - l^2) = {sp.sqrt(1 - l_val**2)}, 1 - l^2 = {1 - l_val**2} at l = {l_val}")
+
+# %% jupyter={"source_hidden": true} tags=["solution"]
+# Solution 2: the search tries sign, exponent and coefficient edits, each first at two exact points.
+fix = catalog.smallest_correction(QUANTITIES["theorem1.hyperbolic.F2"], r"(0, 0, 4p\epsilon, \epsilon^2-1)")
+print(fix)
+
+# %% jupyter={"source_hidden": true} tags=["solution"]
+# Solution 3: the printed a holds (up to the conventions of | |); a^2 - b^2 >= 0, so a is the MAJOR semi-axis,
+# as Appendix 1 says: the sentence after Eq. (3) swaps the names (catalog entry sec3_2.eq3.axes_names).
+print("a:", check("line_image.a", r"\left|\frac{l(l+m)n_z}{l^2-n_x^2-n_y^2}\right|").verdict)
+from proofs import line_images  # noqa: E402
+
+diff = sp.factor(line_images.axis_along_squared() - line_images.axis_across_squared())
+display(Math(r"a^2 - b^2 = " + sp.latex(diff)))
+from proofs.registry import CLAIMS  # noqa: E402
+
+print("line_image.a_is_major:", CLAIMS["line_image.a_is_major"].run().verdict)
