@@ -165,6 +165,33 @@ display(
 )
 
 # %% [markdown]
+# The complete verdicts of every catalogued item (formulas *and* sentences) are in the committed
+# `report.json`, written by the last `make verify` and checked against a fresh run by the test suite.
+# Here are its findings, everything that is not a plain *holds*:
+
+# %%
+import json  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+report_path = Path(catalog.__file__).resolve().parent.parent / "report.json"
+committed = [r for r in json.loads(report_path.read_text()) if r["id"].startswith("paper.")]
+findings = [r for r in committed if r["verdict"] not in ("holds", "definition", "cited")]
+
+
+def _short(r):
+    return str(r.get("correct") or r.get("reason") or "")[:90].replace("|", "/")
+
+
+display(
+    Markdown(
+        f"`report.json`: {len(committed)} printed items: "
+        + ", ".join(f"{k} **{n}**" for k, n in collections.Counter(r["verdict"] for r in committed).items())
+        + "\n\n| id | verdict | correct |\n|---|---|---|\n"
+        + "\n".join(f"| `{r['id']}` | {r['verdict']} | {_short(r)} |" for r in findings)
+    )
+)
+
+# %% [markdown]
 # Verdicts by part of the paper (the id prefix of the entry):
 
 # %%

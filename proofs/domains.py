@@ -66,8 +66,8 @@ def _unit(rng: random.Random, sx: sp.Symbol, sy: sp.Symbol, sz: sp.Symbol) -> Po
     return {sx: _sign(rng) * rho * c, sy: _sign(rng) * rho * s, sz: _sign(rng) * cz}
 
 
-s_xy = sp.Symbol("s", nonnegative=True)  # sqrt(x^2 + y^2)
-r_xyz = sp.Symbol("r", nonnegative=True)  # sqrt(x^2 + y^2 + z^2)
+s_xy = sp.Symbol("s_xy", nonnegative=True)  # sqrt(x^2 + y^2); a name no paper symbol uses
+r_xyz = sp.Symbol("r_xyz", nonnegative=True)  # sqrt(x^2 + y^2 + z^2)
 
 PLANE = Factor((S.x, S.y), _plane, "(x, y) != 0", radicals=((s_xy, S.x**2 + S.y**2),))
 SPACE = Factor((S.x, S.y, S.z), _space, "(x, y, z) != 0", radicals=((r_xyz, S.x**2 + S.y**2 + S.z**2),))

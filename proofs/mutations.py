@@ -77,7 +77,7 @@ def mutants(v: Any) -> Iterator[tuple[str, Any]]:
     if isinstance(v, sp.MatrixBase):
         for idx in range(len(v)):
             for d, new in _scalar_mutants(sp.sympify(v[idx])):
-                M = v.copy()
+                M = sp.Matrix(v)  # a mutable copy (parsed matrices are immutable)
                 M[idx] = new
                 yield f"entry {idx}: {d}", M
         return

@@ -141,3 +141,14 @@ claim(
     lambda: spherical_projection_pair(l, m)[0][2].subs(z, l * sp.sqrt(x**2 + y**2) / sp.sqrt(1 - l**2)),
     lambda: 0,
 )
+
+
+claim(
+    "point_images.lift_projects_back",
+    "Sec. 3.1",
+    "both lifted points map back to the image point: (l+m) S_xy / (l |S| - S_z) = (x, y) with |S| = 1",
+    "equal",
+    D_LIFT,
+    lambda: [sp.factor((l + m) * Sp[k] / (l - Sp[2])) for Sp in lift() for k in (0, 1)],
+    lambda: [x, y, x, y],
+)
