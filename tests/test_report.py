@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from proofs.report import ROOT, errata_markdown, stable
+from proofs.report import PAPER, ROOT, errata_markdown, stable
 
 REPORT_JSON = ROOT / "report.json"
 REPORT_MD = ROOT / "REPORT.md"
@@ -21,9 +21,16 @@ def test_report_json_matches_fresh_run(verification):
     assert not differ, f"report.json is stale for {differ[:10]}: run `make verify`"
 
 
+def _without_coverage(text: str) -> str:
+    return "\n".join(ln for ln in text.splitlines() if not ln.startswith("**Coverage:**"))
+
+
 def test_report_md_matches_fresh_run(verification):
     fresh = errata_markdown(list(verification.values()))
-    assert REPORT_MD.read_text() == fresh, "REPORT.md is stale: run make verify"
+    committed = REPORT_MD.read_text()
+    if not PAPER.exists():  # the coverage line needs the paper text beside the repository (shared/paper)
+        committed, fresh = _without_coverage(committed), _without_coverage(fresh)
+    assert committed == fresh, "REPORT.md is stale: run make verify"
 
 
 def test_report_is_complete_and_not_truncated():
