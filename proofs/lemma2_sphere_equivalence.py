@@ -130,11 +130,16 @@ def mirror_points_2d() -> tuple[sp.Matrix, sp.Matrix]:
     D_PARAM,
 )
 def projection_matrix_2d() -> sp.Matrix:
+    return line_projection_matrix(second_focus_2d(), vec(0, 1, -mu))
+
+
+def line_projection_matrix(centre: sp.Matrix, line: sp.Matrix) -> sp.Matrix:
+    """The linear map R -> (X, W) of the central projection from ``centre`` to the line [0, 1, -c],
+    as a matrix acting on row vectors like the paper's T and U (rows: R components; columns: X, W)."""
     from .geometry import point_on_hyperplane
 
     Rs = sp.Matrix(sp.symbols("R_x R_y R_w"))
-    img = drop_axis(point_on_hyperplane(second_focus_2d(), Rs, vec(0, 1, -mu)), 1)
-    return img.jacobian(Rs).T  # rows: R components; columns: image (X, W)
+    return drop_axis(point_on_hyperplane(centre, Rs, line), 1).jacobian(Rs).T
 
 
 @quantity(
@@ -177,11 +182,7 @@ def circle_points_2d() -> tuple[sp.Matrix, sp.Matrix]:
     D_2D_SPHERE,
 )
 def projection_matrix_sphere_2d() -> sp.Matrix:
-    from .geometry import point_on_hyperplane
-
-    Rs = sp.Matrix(sp.symbols("R_x R_y R_w"))
-    img = drop_axis(point_on_hyperplane(vec(0, l, 1), Rs, vec(0, 1, -m)), 1)
-    return img.jacobian(Rs).T
+    return line_projection_matrix(vec(0, l, 1), vec(0, 1, -m))
 
 
 @quantity(

@@ -100,15 +100,6 @@ def lift() -> tuple[sp.Matrix, sp.Matrix]:
     return lift_pair(l, m)
 
 
-def _reprojected() -> tuple[sp.Matrix, sp.Matrix]:
-    out = []
-    for Sp in lift():
-        P1, _ = spherical_projection_pair(l, m)
-        img = P1.subs({x: Sp[0], y: Sp[1], z: Sp[2]}, simultaneous=True)
-        out.append(img)
-    return out[0], out[1]
-
-
 claim(
     "point_images.lift_on_sphere",
     "Sec. 3.1",

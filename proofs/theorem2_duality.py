@@ -13,7 +13,7 @@ from . import symbols as S
 from .domains import ECC_CONIC, SPHERE_L1, SPHERE_LM, UNIT_M, UNIT_N, Factor, domain
 from .lemma2_sphere_equivalence import lemma2_l, spherical_projection_pair
 from .lemma3_foci_duality import D_LM, dual, image_of
-from .line_images import D_N, conic, conic_direct_lm, foci
+from .line_images import D_N, _on_conic, conic, conic_direct_lm, foci
 from .registry import claim, quantity
 
 l, m, eps = S.l, S.m, S.eps
@@ -112,10 +112,6 @@ def line_image_of(normal: sp.Matrix, ll: sp.Expr, mm: sp.Expr) -> sp.Matrix:
     return conic_direct_lm(ll, mm).subs({nx: normal[0], ny: normal[1], nz: normal[2]}, simultaneous=True)
 
 
-def _on(C: sp.Matrix, P: sp.Matrix) -> sp.Expr:
-    return sp.factor((P.T * C * P)[0])
-
-
 claim(
     "theorem2.join",
     "Sec. 4 (join on a catadioptric plane)",
@@ -123,7 +119,7 @@ claim(
     "equal",
     D_TWO,
     lambda: [
-        _on(line_image_of(N1.cross(N2), l, m), P)
+        _on_conic(line_image_of(N1.cross(N2), l, m), P)
         for Sv in (N1, N2)
         for P in image_of(spherical_projection_pair(l, m), Sv)
     ],
@@ -137,7 +133,7 @@ claim(
     "equal",
     D_TWO,
     lambda: [
-        _on(line_image_of(Nv, l, m), P)
+        _on_conic(line_image_of(Nv, l, m), P)
         for Nv in (N1, N2)
         for P in image_of(spherical_projection_pair(l, m), N1.cross(N2))
     ],
@@ -152,7 +148,7 @@ claim(
     "equal",
     D_TWO,
     lambda: [
-        _on(line_image_of(Nv, *dual(l, m)), P)
+        _on_conic(line_image_of(Nv, *dual(l, m)), P)
         for Nv in (N1, N2)
         for P in image_of(spherical_projection_pair(*dual(l, m)), N1.cross(N2))
     ],
