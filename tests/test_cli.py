@@ -1,0 +1,51 @@
+"""The command line: `python -m proofs check` exit codes and messages, `quantities`."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def run(*args: str) -> subprocess.CompletedProcess[str]:
+    cmd = [sys.executable, "-m", "proofs", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
+
+
+def test_check_holds_exit_0():
+    r = run("check", "theorem1.hyperbolic.l", r"\frac{2\epsilon}{1+\epsilon^2}")
+    assert r.returncode == 0, r.stderr
+    assert "verdict: holds" in r.stdout and "ideal-reduction" in r.stdout
+
+
+def test_check_fails_exit_1_with_counterexample():
+    r = run("check", "theorem1.hyperbolic.l", r"\frac{2\epsilon}{1-\epsilon^2}")
+    assert r.returncode == 1
+    assert "verdict: fails" in r.stdout and "counterexample" in r.stdout and "epsilon =" in r.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("check", "no.such.quantity", "x"), "unknown quantity"),
+        (("check", "theorem1.hyperbolic.l", r"\frac{2\epsilon}{"), "does not parse"),
+        (("check", "theorem1.hyperbolic.l", r"\frac{2\epsilon}{1+q^2}"), "unknown symbol 'q'"),
+        (("check", "theorem1.hyperbolic.l", r"\frac{2\epsilon}{1+\epsilon^2} + n_x"), "not known to"),
+        (("check", "line_image.foci", r"((l+m)n_x, (l+m)n_y, \sqrt{1-l^2}-n_z)"), "is a pair"),
+    ],
+)
+def test_check_bad_input_exit_2(args, message):
+    r = run(*args)
+    assert r.returncode == 2
+    assert message in r.stderr, r.stderr
+
+
+def test_quantities_json_lists_symbols():
+    r = run("quantities", "--json")
+    assert r.returncode == 0
+    rows = {q["name"]: q for q in json.loads(r.stdout)}
+    assert "theorem1.hyperbolic.l" in rows and "line_image.conic" in rows
+    latex = {s["latex"] for s in rows["theorem1.hyperbolic.l"]["symbols"]}
+    assert latex == {r"\epsilon", "p"}
