@@ -34,10 +34,12 @@
 # from the second focus, solve for the sphere parameters), and every statement is a registered claim
 # whose verdict comes from the proof engine with an exact certificate (`holds`: the residuals reduce to
 # zero modulo the side relations; `fails`: an exact rational counterexample). The figures are drawn
-# from the same derived expressions, and the last figure from an independent optical ray tracer.
+# from the same derived expressions, and the optical figures (Figs. 1 and 4, and the last one) from an
+# independent optical ray tracer.
 #
-# Plan (about 25 minutes): Lemma 1 (the parabola is stereographic projection, Fig. 2), Lemma 2 and
-# Theorem 1 (the four cases, Fig. 5), an optical check, exercises.
+# Plan (about 30 minutes): the parabolic mirror (Fig. 1), Lemma 1 (the parabola is stereographic
+# projection, Fig. 2), the focal property of the conics (Fig. 4), Lemma 2 and Theorem 1 (the four cases,
+# Fig. 5), point images and the hyperbolic double covering (Fig. 6), an optical check, exercises.
 
 # %%
 import math
@@ -51,7 +53,7 @@ from IPython.display import Markdown, Math, display
 
 from proofs import lemma1_parabolic_stereographic as lemma1
 from proofs import lemma2_sphere_equivalence as lemma2
-from proofs import optics
+from proofs import optics, point_images
 from proofs import symbols as S
 from proofs import theorem1_projective_equivalence as thm1
 from proofs.checker import check
@@ -82,6 +84,90 @@ def show(label, expr):
 
 # %% [markdown]
 # ## 1. Lemma 1: parabolic projection is stereographic projection (Section 2)
+#
+# ### Figure 1 (right), computed: the parabolic mirror and the orthographic camera
+#
+# > *Figure 1.* "[...] The right diagram is a further abstraction of the left and shows that a ray of
+# > light incident with the focus of the parabola is reflected to a ray of light parallel to the
+# > parabola's axis."
+#
+# This is the optics behind Definition 1 below. The rays are traced by `proofs.optics`, which knows
+# only the mirror surface and the law of reflection: `optics.ConicMirror(1, lam)` is the paraboloid
+# $|X| = z + \lambda$ (focus $F$ at the origin, vertex at $z=-\lambda/2$), and `optics.trace(mirror, X)`
+# follows the light from the scene point $X$ aimed at $F$ to the mirror point $R$ and returns the
+# reflected direction. We take $\lambda = 2$ (focal length $a = 1$, as in Fig. 2). The mirror is drawn
+# as the locus of traced mirror points; every reflected ray is drawn along the *returned* direction
+# (nothing is assumed parallel), and the orthographic image is $(R_x, R_y)$.
+
+
+# %%
+def xz_direction(deg, r=1.0):
+    """The point at distance r in the x-z plane, at angle deg (degrees) from the +z axis."""
+    return (r * math.sin(math.radians(deg)), 0.0, r * math.cos(math.radians(deg)))
+
+
+def mirror_locus(mirror, degrees):
+    """Traced mirror points for directions in the x-z plane (nan where the ray misses the mirror)."""
+    out = []
+    with mpmath.workdps(50):
+        for deg in degrees:
+            try:
+                out.append([float(c) for c in optics.trace(mirror, xz_direction(deg)).mirror_point])
+            except optics.NoImageError:
+                out.append([np.nan] * 3)
+    return np.array(out)
+
+
+parabolic = optics.ConicMirror(1, 2)
+assert parabolic.kind == "paraboloid" and parabolic.second_focus is None  # F2 at infinity
+z_ortho = -3.5  # where we draw the orthographic image plane (any height gives the same image)
+fig1_traces = []
+with mpmath.workdps(50):
+    for deg in (-160, -130, -100, -75, -52, 52, 75, 100, 130, 160):
+        fig1_traces.append(optics.trace(parabolic, xz_direction(deg, 12)))
+
+fig, ax = plt.subplots(figsize=(6.5, 6))
+locus = mirror_locus(parabolic, np.linspace(-179, 179, 359))
+ax.plot(locus[:, 0], locus[:, 2], color="C0", lw=2, label="parabolic mirror (traced)")
+ax.axvline(0, color="0.7", lw=0.8)
+ax.axhline(z_ortho, color="0.4", lw=1)
+ax.text(-4.9, z_ortho - 0.35, "image plane of the orthographic camera", fontsize=8)
+for k, tr in enumerate(fig1_traces):
+    R = np.array([float(c) for c in tr.mirror_point])
+    d_in = np.array([float(c) for c in tr.incoming_direction])
+    d_out = np.array([float(c) for c in tr.reflected_direction])
+    assert tr.reaches_camera
+    ax.plot(
+        [R[0] - 12 * d_in[0], R[0]],
+        [R[2] - 12 * d_in[2], R[2]],
+        color="C3",
+        lw=0.9,
+        label="incoming light, aimed at F" if k == 0 else None,
+    )
+    ax.plot([R[0], 0], [R[2], 0], color="C3", lw=0.6, ls=":")  # toward the focus (virtual)
+    u_out = (z_ortho - R[2]) / d_out[2]  # follow the returned reflected direction to the image plane
+    ax.plot(
+        [R[0], R[0] + u_out * d_out[0]],
+        [R[2], z_ortho],
+        color="C2",
+        lw=0.9,
+        label="reflected light (traced direction)" if k == 0 else None,
+    )
+    ax.plot(float(tr.image[0]), z_ortho, "k.", ms=6)
+ax.plot(0, 0, "ko")
+ax.annotate("F (focus = effective viewpoint)", (0, 0), textcoords="offset points", xytext=(6, 4), fontsize=8)
+ax.set_xlim(-5, 5)
+ax.set_ylim(-4.2, 4.5)
+ax.set_aspect("equal")
+ax.set_title("Fig. 1 (right): rays through the focus leave parallel to the axis", fontsize=10)
+ax.legend(fontsize=8, loc="upper center")
+plt.tight_layout()
+plt.show()
+worst = max(tr.focal_residual for tr in fig1_traces)
+print(f"largest angle between a reflected ray and the axis: {mpmath.nstr(worst, 3)} rad (at 50 digits)")
+
+# %% [markdown]
+# ### Lemma 1
 #
 # In the plane, take a parabola with focus $F$ (the origin), focal length $a$ and directrix
 # $d: y=-2a$; let $\ell$ be the line through $F$ perpendicular to the axis ($y=0$).
@@ -205,6 +291,87 @@ show(r"Q'_1", Q1p.T)
 show(r"F_2", QUANTITIES["lemma2.F2"].value.T)
 
 # %% [markdown]
+# ### Figure 4, computed: the focal property of the conics
+#
+# > *Figure 4.* "In general a conic reflects any ray of light incident with one of its foci (here
+# > $F_1$) to a ray of light incident with its other focus ($F_2$). Central catadioptric devices
+# > utilize this property and achieve a single effective viewpoint at one of the foci of a conic
+# > ($F_1$)."
+#
+# Step 1 projects from $F_2$ because of this property. We trace it with `proofs.optics` for an ellipse
+# ($\epsilon = 1/2$, $\lambda = 3/2$: light leaving $F_1$) and a hyperbola ($\epsilon = 2$,
+# $\lambda = 3/2$, the mirror of Section 4: light from the scene aimed at $F_1$). The reflected rays are
+# drawn along the traced directions, a little past $F_2$: that they pass through $F_2$ is what the
+# figure shows, and `focal_residual` measures it (the claim `lemma2.focal_reflection`, shown with
+# Lemma 2 below, proves the same symbolically). The $F_2$ of the optics (`mirror.second_focus`) is
+# compared with the $F_2$ derived above by the project.
+
+# %%
+F2_derived = QUANTITIES["lemma2.F2"].value  # homogeneous (0, y, w) in the plane of the axis
+lam4 = Fraction(3, 2)
+conic_cases = [  # name, eccentricity, directions drawn for the mirror, distance of the light's source
+    ("ellipse", Fraction(1, 2), np.linspace(-180, 180, 361), 0.4),
+    ("hyperbola", Fraction(2), np.linspace(61, 299, 239), 10),
+]
+fig4_rows = [
+    "| mirror | $F_2$ (optics) | $F_2$ (derived) | largest distance of a reflected ray from $F_2$ |",
+    "|---|---|---|---|",
+]
+fig, axes4 = plt.subplots(1, 2, figsize=(12, 5.4))
+for ax, (name, e4, degs, dist) in zip(axes4, conic_cases, strict=True):
+    cm = optics.ConicMirror(e4, lam4)
+    F2_opt = float(cm.second_focus[2])
+    F2_sym = F2_derived.subs({S.eps: sp.Rational(e4.numerator, e4.denominator), S.lam: sp.Rational(3, 2)})
+    F2_sym_z = F2_sym[1] / F2_sym[2]
+    assert abs(F2_opt - float(F2_sym_z)) < 1e-12  # the optics' F2 is the F2 the project derived
+    locus = mirror_locus(cm, degs)
+    ax.plot(locus[:, 0], locus[:, 2], color="C0", lw=2, label=f"{name} (traced)")
+    ax.axvline(0, color="0.7", lw=0.8)
+    with mpmath.workdps(50):
+        rays = [
+            optics.trace(cm, xz_direction(deg, dist)) for deg in (-150, -120, -90, -70, 75, 100, 130, 165)
+        ]
+    for k, tr in enumerate(rays):
+        R = np.array([float(c) for c in tr.mirror_point])
+        d_in = np.array([float(c) for c in tr.incoming_direction])
+        d_out = np.array([float(c) for c in tr.reflected_direction])
+        assert tr.reaches_camera
+        start = R - (np.linalg.norm(R) if name == "ellipse" else 8) * d_in  # F1 itself, or a scene point
+        ax.plot(
+            [start[0], R[0]],
+            [start[2], R[2]],
+            color="C3",
+            lw=0.9,
+            label="light incident with $F_1$" if k == 0 else None,
+        )
+        if name == "hyperbola":
+            ax.plot([R[0], 0], [R[2], 0], color="C3", lw=0.6, ls=":")  # toward F1 (virtual)
+        end = R + 1.15 * math.dist(R, (0, 0, F2_opt)) * d_out  # along the traced direction, past F2
+        ax.plot(
+            [R[0], end[0]],
+            [R[2], end[2]],
+            color="C2",
+            lw=0.9,
+            label="reflected light (traced direction)" if k == 0 else None,
+        )
+    ax.plot(0, 0, "ko")
+    ax.annotate(r"$F_1$", (0, 0), textcoords="offset points", xytext=(6, 4))
+    ax.plot(0, F2_opt, "ks")
+    ax.annotate(r"$F_2$", (0, F2_opt), textcoords="offset points", xytext=(6, 4))
+    ax.set_aspect("equal")
+    ax.set_title(rf"{name}: $\epsilon = {e4}$, $\lambda = 3/2$, $F_2 = (0, 0, {F2_opt:g})$", fontsize=10)
+    ax.legend(fontsize=8, loc="lower left" if name == "ellipse" else "upper left")
+    worst = max(tr.focal_residual for tr in rays)
+    fig4_rows.append(f"| {name} | {F2_opt:g} | ${sp.latex(F2_sym_z)}$ | {mpmath.nstr(worst, 3)} |")
+axes4[0].set_xlim(-2.6, 2.6)
+axes4[0].set_ylim(-1.5, 3.5)
+axes4[1].set_xlim(-5, 5)
+axes4[1].set_ylim(-3, 4)
+plt.tight_layout()
+plt.show()
+display(Markdown("\n".join(fig4_rows)))
+
+# %% [markdown]
 # **Step 3** asks for $l, m$ independent of the point $(x, y, w)$ making Eq. (1) and Eq. (2) equal up to
 # scale. The project *solves* for them (the 2x2 minors, with $\sqrt{x^2+y^2}$ replaced by a symbol, are
 # polynomials in $x, y, w$ whose coefficients must vanish: a linear system in $l, m$). There are two
@@ -319,7 +486,135 @@ plt.tight_layout()
 plt.show()
 
 # %% [markdown]
-# ## 3. An optical check: reflecting rays off a hyperbolic mirror
+# ## 3. Point images: the hyperbolic double covering (Section 3.1)
+#
+# For $0 < l < 1$ (elliptic and hyperbolic mirrors) $B$ lies strictly inside the sphere. In the paper's
+# words: "Points on the sphere at a height below this second projection center are in one-to-one mapping
+# with points of the plane. Points on the sphere at exactly the same height as the projection point are
+# mapped to the line at infinity. Points on the sphere above the projection point are also in
+# one-to-one correspondence with points of the plane. [...] it is actually a double covering."
+#
+# The project proves both halves: the two sphere points over one image point (`point_images.lift_pair`,
+# the line from $B$ through the image point cut with the sphere) lie on opposite sides of $B$, and the
+# points at the height of $B$ have $W = 0$:
+
+# %%
+show_claims("point_images.hyperbolic.two_sheets", "point_images.hyperbolic.infinity")
+
+# %% [markdown]
+# ### Figure 6, computed
+#
+# > *Figure 6.* "Points below the point $B$ are projected to the lower copy of the plane; points above the
+# > point $B$ are projected to the upper copy of the plane. Points at the same height as $B$ are projected
+# > to the line at infinity. Notice that the images $Q_1$ and $Q_2$ are near each other but are
+# > respectively projected from points $P_1$ and $P_2$ which are not near each other."
+#
+# We take the hyperbolic mirror $\epsilon = 2$, so $l = l(2) = 4/5$, and $m = 6/5$. Both $s_{l,m}$ (from
+# `spherical_projection_pair`) and the lift (from `lift_pair`) are the derived sympy expressions,
+# lambdified. $Q_1$ and $Q_2$ are two nearby image points; $P_1$ is the lift of $Q_1$ below $B$ and $P_2$
+# the lift of $Q_2$ above $B$. *Left:* the cross-section $y = 0$. The ray from $B$ through a point below
+# $B$ meets the image plane $z = -m$ (the lower copy); through a point above $B$ it meets it only behind
+# $B$, so we draw the upper copy as the image plane reflected through $B$ (its coordinate $u$ runs the
+# other way), where that ray arrives forward. The dotted line shows where $Q_2$ lands in the one image
+# plane: next to $Q_1$. *Right:* the image coordinate $u$ of the sphere point at angle $\theta$ from the
+# north pole, with the sign of the homogeneous $W$ choosing the copy: every $u$ is reached twice.
+
+# %%
+l6 = lemma2.lemma2_l().subs(S.eps, 2)  # the derived l(eps) at eps = 2: 4/5
+m6 = sp.Rational(6, 5)
+lf6, mf6 = float(l6), float(m6)
+s_pair = lemma2.spherical_projection_pair(S.l, S.m)[0]  # '+' root: the sphere point in the direction of X
+s_num = sp.lambdify((S.l, S.m, S.x, S.y, S.z), list(s_pair), "numpy")  # homogeneous (U, V, W)
+lift_num = sp.lambdify((S.l, S.m, S.x, S.y), [list(Sp) for Sp in point_images.lift_pair(S.l, S.m)], "numpy")
+
+
+def lifts(u):
+    """The two sphere points over the image point (u, 0): (below B, above B)."""
+    pts = sorted((np.array(p, dtype=float) for p in lift_num(lf6, mf6, u, 0.0)), key=lambda p: p[2])
+    assert pts[0][2] < lf6 < pts[1][2]  # claim point_images.hyperbolic.two_sheets, numerically
+    return pts
+
+
+def image_u(p):
+    U, _, W = s_num(lf6, mf6, *p)
+    return U / W
+
+
+u_Q1, u_Q2 = -1.6, -1.75
+P1, P2 = lifts(u_Q1)[0], lifts(u_Q2)[1]
+assert abs(image_u(P1) - u_Q1) < 1e-12 and abs(image_u(P2) - u_Q2) < 1e-12  # s_{l,m} maps them back
+
+fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12.5, 5.6), gridspec_kw={"width_ratios": [1.15, 1]})
+th = np.radians(np.linspace(-180, 180, 1441))  # angle from the north pole, in the x-z plane
+circ = np.stack([np.sin(th), np.zeros_like(th), np.cos(th)])
+U6, _, W6 = (np.asarray(c, dtype=float) * np.ones_like(th) for c in s_num(lf6, mf6, *circ))
+below, above = W6 > 0, W6 < 0
+ax0.plot(np.where(below, circ[0], np.nan), circ[2], color="C0", lw=2.5, label="below B: lower copy")
+ax0.plot(np.where(above, circ[0], np.nan), circ[2], color="C3", lw=2.5, label="above B: upper copy")
+x_inf = math.sqrt(1 - lf6**2)
+ax0.plot([-x_inf, x_inf], [lf6, lf6], "k--", lw=0.8)
+ax0.plot([-x_inf, x_inf], [lf6, lf6], "ko", ms=4, label="height of B: line at infinity")
+z_up = 2 * lf6 + mf6  # the image plane z = -m reflected through B
+ax0.axhline(-mf6, color="C0", lw=1.2)
+ax0.text(1.2, -mf6 - 0.25, r"lower copy ($z=-m$), $u \rightarrow$", fontsize=8, color="C0")
+ax0.axhline(z_up, color="C3", lw=1.2)
+ax0.text(1.2, z_up + 0.1, r"upper copy, $\leftarrow u$", fontsize=8, color="C3")
+Bpt = np.array([0.0, lf6])
+Q1_pt = np.array([u_Q1, -mf6])
+Q2_up = 2 * Bpt - np.array([u_Q2, -mf6])  # the point u_Q2 of the upper copy
+ax0.plot([Bpt[0], Q1_pt[0]], [Bpt[1], Q1_pt[1]], color="C0", lw=0.9)
+ax0.plot([Bpt[0], Q2_up[0]], [Bpt[1], Q2_up[1]], color="C3", lw=0.9)
+ax0.plot([Bpt[0], u_Q2], [Bpt[1], -mf6], color="C3", lw=0.8, ls=":")  # the same ray, behind B
+for name6, pnt, off in (
+    ("$P_1$", (P1[0], P1[2]), (-22, -4)),
+    ("$P_2$", (P2[0], P2[2]), (6, 4)),
+    ("$Q_1$", Q1_pt, (-6, -15)),
+    ("$Q_2$", (u_Q2, -mf6), (-22, 5)),
+    ("$Q_2$ (upper copy)", Q2_up, (6, -12)),
+    ("B", Bpt, (6, -3)),
+):
+    ax0.plot(*pnt, "ks" if name6 == "B" else "ko", ms=5)
+    ax0.annotate(name6, pnt, textcoords="offset points", xytext=off, fontsize=9)
+ax0.set_aspect("equal")
+ax0.set_xlim(-3.2, 3.4)
+ax0.set_ylim(-1.7, 3.4)
+ax0.set_title(f"cross-section: l = {l6}, m = {m6}", fontsize=10)
+ax0.legend(fontsize=8, loc="upper left")
+
+u6 = np.divide(U6, W6, out=np.full_like(U6, np.nan), where=W6 != 0)
+deg6 = np.degrees(th)
+ax1.plot(deg6, np.where(below, u6, np.nan), color="C0", lw=2, label=r"$W > 0$ (below B)")
+ax1.plot(deg6, np.where(above, u6, np.nan), color="C3", lw=2, label=r"$W < 0$ (above B)")
+th_B = math.degrees(math.acos(lf6))
+for sgn in (-1, 1):
+    ax1.axvline(sgn * th_B, color="k", ls="--", lw=0.8)
+ax1.text(th_B + 3, 7, "height of B:\nu at infinity", fontsize=8)
+for name6, pnt in (("$P_1$", P1), ("$P_2$", P2)):
+    deg_p = math.degrees(math.atan2(pnt[0], pnt[2]))
+    ax1.plot(deg_p, image_u(pnt), "ko", ms=5)
+    ax1.annotate(
+        f"{name6} -> u = {image_u(pnt):.2f}",
+        (deg_p, image_u(pnt)),
+        textcoords="offset points",
+        xytext=(6, -14),
+        fontsize=9,
+    )
+ax1.axhspan(u_Q2, u_Q1, color="0.85")
+ax1.set_ylim(-9, 9)
+ax1.set_xlim(-180, 180)
+ax1.set_xlabel(r"angle $\theta$ of the sphere point from the north pole (degrees)")
+ax1.set_ylabel(r"image coordinate $u = U/W$")
+ax1.set_title(r"$s_{l,m}$ on the circle $y=0$: a double covering", fontsize=10)
+ax1.legend(fontsize=8, loc="lower left")
+plt.tight_layout()
+plt.show()
+print(
+    f"|Q1 - Q2| = {abs(u_Q1 - u_Q2):.2f} in the image, |P1 - P2| = {np.linalg.norm(P1 - P2):.2f} on the unit "
+    f"sphere (angle {math.degrees(math.acos(np.clip(P1 @ P2, -1, 1))):.0f} deg)"
+)
+
+# %% [markdown]
+# ## 4. An optical check: reflecting rays off a hyperbolic mirror
 #
 # `proofs.optics` knows nothing of the sphere model: it intersects the line of light with the mirror
 # $|X| = \epsilon z + \lambda$, applies the law of reflection at the mirror point (normal = gradient of the
