@@ -132,4 +132,5 @@ def load_all() -> None:
         point_images,
         theorem1_projective_equivalence,
         theorem2_duality,
+        unified_model,
     )
