@@ -33,6 +33,22 @@ def hand_numpy(l: float, m: float, X: np.ndarray) -> np.ndarray:
     return (l + m) * X[:, :2] / (l * r - X[:, 2])[:, None]
 
 
+def cv2_projection(l: float, m: float, X: np.ndarray) -> np.ndarray | None:
+    """cv2.omnidir.projectPoints with the matching parameters (proofs.unified_model), in our image axes."""
+    try:
+        import cv2
+    except ImportError:
+        return None
+    from proofs.unified_model import to_omnidir
+
+    xi, gamma = to_omnidir(l, m)
+    K = np.array([[gamma, 0.0, 0.0], [0.0, gamma, 0.0], [0.0, 0.0, 1.0]])
+    rvec = np.array([[np.pi], [0.0], [0.0]])
+    img, _ = cv2.omnidir.projectPoints(X.reshape(-1, 1, 3), rvec, np.zeros((3, 1)), K, xi, np.zeros((1, 4)))
+    img = img.reshape(-1, 2)
+    return np.column_stack([img[:, 0], -img[:, 1]])
+
+
 def reference(l: float, m: float, X: np.ndarray) -> np.ndarray:
     out = np.empty((len(X), 2))
     with mpmath.workdps(60):
@@ -95,6 +111,9 @@ def main() -> None:
         "numpy (generated)": [],
         "numpy (hand-written)": [],
     }
+    have_cv2 = cv2_projection(0.8, 0.9, np.ones((1, 3))) is not None
+    if have_cv2:
+        acc["cv2.omnidir.projectPoints"] = []
     for _, l, m, X in cases:
         ref = reference(l, m, X)
         out = {
@@ -108,12 +127,14 @@ def main() -> None:
         acc["numpy (generated)"].append(ulp_error(gen.spherical_projection(l, m, X)[0], ref))
         with np.errstate(all="ignore"):
             acc["numpy (hand-written)"].append(ulp_error(hand_numpy(l, m, X), ref))
+        if have_cv2:
+            acc["cv2.omnidir.projectPoints"].append(ulp_error(cv2_projection(l, m, X), ref))
 
     sizes = (10**3, 10**5) if args.quick else (10**3, 10**6)
     repeats = 5 if args.quick else 15
     print(f"compiler flags: {' '.join(cbuild.FLAGS)}")
     print(
-        f"{'N':>8} {'entry':<24} {'points/s':>12} {'ratio to fastest':>17} "
+        f"{'N':>8} {'entry':<27} {'points/s':>12} {'ratio to fastest':>17} "
         f"{'worst ULP (random; near axis l=1)':>36}"
     )
     for n in sizes:
@@ -138,11 +159,13 @@ def main() -> None:
             "numpy (hand-written)": best_time(lambda X=X: hand_numpy(0.8, 0.9, X), repeats),
             "copy of the same bytes": best_time(copy, repeats),
         }
+        if have_cv2:
+            timings["cv2.omnidir.projectPoints"] = best_time(lambda X=X: cv2_projection(0.8, 0.9, X), repeats)
         fastest = min(timings.values())
         for name, t in sorted(timings.items(), key=lambda kv: kv[1]):
             a = acc.get(name)
             acc_s = f"{a[0]:.2g}; {a[1]:.2g}" if a else "-"
-            print(f"{n:>8} {name:<24} {n / t:>12.3g} {t / fastest:>17.2f} {acc_s:>36}")
+            print(f"{n:>8} {name:<27} {n / t:>12.3g} {t / fastest:>17.2f} {acc_s:>36}")
 
 
 if __name__ == "__main__":
