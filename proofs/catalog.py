@@ -169,9 +169,10 @@ def judge(entry: Entry) -> dict[str, Any]:
         return out
     out["certificate"] = v.certificate.as_json()
     out["convention"] = v.convention
-    note = (
-        " (printed formula with the paper's own definitions substituted)" if primary != entry.compare else ""
-    )
+    note = ""
+    if primary != entry.compare:
+        how = entry.raw.get("substituted_note") or "printed formula with the paper's definitions substituted"
+        note = f" ({how})"
     if v.holds and IMAGINARY_NOTE in v.certificate.detail:
         out["convention"] = v.convention = "|.| is the complex modulus (the printed square root is imaginary)"
     if v.holds:

@@ -459,3 +459,29 @@ claim(
     lambda: (cone_rotated() * cone_vertex()).applyfunc(sp.factor),
     lambda: sp.zeros(4, 1),
 )
+
+
+def _cone_unknowns(rng):  # the cone's unknown entries, random rationals (the rows are identities in them)
+    from .domains import _q
+
+    return {S.kc: _q(rng, -3, 3), S.kf: _q(rng, -3, 3), S.kh: _q(rng, -3, 3), S.ki: _q(rng, -3, 3)}
+
+
+D_N_CONE = domain(
+    "unit normal, sphere model, cone unknowns",
+    UNIT_N,
+    SPHERE_LM,
+    Factor((S.kc, S.kf, S.kh, S.ki), _cone_unknowns, "c, f, h, i of Q' (renamed k_c, k_f, k_h, k_i)"),
+)
+
+
+@quantity(
+    "line_image.kernel_rows",
+    "Sec. 3.2",
+    "the rows of Q' (R^T B) = 0 with a = e = 1, b = d = g = 0, j = -1 and the unknowns c, f, h, i",
+    "equal",
+    D_N_CONE,
+)
+def kernel_rows() -> sp.Matrix:
+    Q = sp.Matrix([[1, 0, S.kc, 0], [0, 1, S.kf, 0], [S.kc, S.kf, S.kh, S.ki], [0, 0, S.ki, -1]])
+    return (Q * cone_vertex()).applyfunc(sp.expand)

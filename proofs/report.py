@@ -168,7 +168,8 @@ def _cell(s: Any) -> str:
 
 
 def _math(s: Any) -> str:
-    s = _cell(s).strip()
+    # GitHub's markdown eats one backslash of "\\" inside a table cell: matrix rows use \cr instead
+    s = _cell(s).strip().replace("\\\\", r"\cr ")
     return f"${s}$" if s else ""
 
 

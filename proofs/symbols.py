@@ -40,6 +40,9 @@ a_axis = sp.Symbol("a", positive=True)
 b_axis = sp.Symbol("b", positive=True)
 alpha, beta = sp.symbols("alpha beta", nonzero=True)
 
+# The unknown entries c, f, h, i of the cone Q' of Sec. 3.2 (renamed: f and i are other symbols here).
+kc, kf, kh, ki = sp.symbols("k_c k_f k_h k_i", real=True)
+
 #: LaTeX spelling of each symbol, as the paper prints it.
 LATEX: dict[sp.Symbol, str] = {
     x: "x",
@@ -66,6 +69,10 @@ LATEX: dict[sp.Symbol, str] = {
     cy: "c_y",
     theta: r"\theta",
     cth: r"\cos\theta_k",
+    kc: "k_c",
+    kf: "k_f",
+    kh: "k_h",
+    ki: "k_i",
     a_axis: "a",
     b_axis: "b",
     alpha: r"\alpha",
