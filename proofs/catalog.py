@@ -90,8 +90,26 @@ def _latex_of(v: Any) -> str:
     return tex(sp.factor(v) if not isinstance(v, sp.MatrixBase) else v.applyfunc(sp.factor))
 
 
+def attribution(entry: Entry, verdict: str) -> str | None:
+    """Whose error a finding is: the PDF conversion's (garbled), or the authors', or 'cannot tell'."""
+    if verdict == "garbled":
+        return "conversion"
+    if verdict in ("typo", "wrong-claim"):
+        note = (entry.raw.get("note") or "").lower()
+        return "author or conversion: cannot tell" if "cannot tell" in note else "authors"
+    return None
+
+
 def judge(entry: Entry) -> dict[str, Any]:
     """Verdict of one catalog entry, with the fields of the errata report."""
+    out = _judge(entry)
+    who = attribution(entry, out["verdict"])
+    if who:
+        out["attribution"] = who
+    return out
+
+
+def _judge(entry: Entry) -> dict[str, Any]:
     base = {
         "id": f"paper.{entry.id}",
         "where": entry.where,

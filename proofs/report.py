@@ -255,6 +255,8 @@ def _row(r: dict[str, Any]) -> str:
     printed = r.get("printed") or ""
     printed_cell = _cell(printed) if "$" in printed or len(printed.split()) > 12 else _math(printed)
     conv = f" (convention: {_cell(r.get('convention'))})" if r.get("convention") else ""
+    if r.get("attribution"):
+        conv += f" [error of: {r['attribution']}]"
     return (
         f"| `{r['id']}` | {_cell(r.get('where'))} | {printed_cell} | **{r['verdict']}** | {shown} "
         f"| {_cell(r.get('reason'))}{conv} | {cert} |"
