@@ -1,7 +1,9 @@
-"""The functions of the first slice, specified from the certified derivations of :mod:`proofs`.
+"""The functions of the generated library, specified from the certified derivations of :mod:`proofs`.
 
 Each source expression is taken from :mod:`proofs` (never retyped): ``sphere_parameters(case)`` of
-Theorem 1, ``spherical_projection_pair(l, m)`` of Lemma 2 (3D) and ``lift_pair(l, m)`` of Section 3.1.
+Theorem 1, ``spherical_projection_pair(l, m)`` of Lemma 2 (3D), ``lift_pair(l, m)`` and
+``horizon_radius()`` of Section 3.1, ``line_images.conic()`` and ``line_images.foci()`` of Section 3.2 and
+``dual(l, m)`` of Lemma 3.
 The *emitted* expressions are numerically rewritten forms, each proved equal to its source by
 :mod:`codegen.verify` before anything is printed:
 
@@ -16,7 +18,15 @@ The *emitted* expressions are numerically rewritten forms, each proved equal to 
 * ``lift``: the sphere point below the projection centre ``(0, 0, l)`` on the line through the image point
   ``(q, -m)``; the root is chosen by the sign of ``l + m`` so that no sum cancels, and its height is
   written as ``(l^2 rho^2 - k^2)/(l rho^2 + |k| sqrt(D))`` (``k = l + m``), which cancels only where the
-  height itself is ill-conditioned (near the height 0).
+  height itself is ill-conditioned (near the height 0);
+* ``line_image_conic``: ``C_n`` at the unit normal ``n/|n|`` (a normal of any nonzero length is
+  normalised), each entry a quadratic form in the power-of-two-scaled ``n`` divided by ``|n|^2``;
+* ``line_image_foci``: the foci as ``s_{l',m'}(n)`` (Lemma 3), ``(l + m) n_xy/(l' r - n_z)`` and
+  ``-(l + m) n_xy/(l' r + n_z)`` (``l' = sqrt(1 - l^2)``, ``r = |n|``), proved equal to
+  ``line_images.foci()`` (componentwise, and as a pair with ``same_pair``); near the cone ``n_z = l' r``
+  the denominator is ``(l' rho - l n_z)(l' rho + l n_z)/(l' r + n_z)`` (symmetrically for the other);
+* ``dual_parameters``: ``l' = sqrt((1 - l)(1 + l))``, ``m' = (l + m) - l'``;
+* ``horizon_radius``: ``|l + m|/l`` (``l = 0``, a perspective camera, is rejected: no finite horizon).
 """
 
 from __future__ import annotations
@@ -28,9 +38,11 @@ import sympy as sp
 from sympy.codegen.cfunctions import exp2, hypot, log2
 
 from proofs import symbols as S
-from proofs.domains import PLANE, SPACE, SPHERE_L1, SPHERE_LM, Factor, domain
+from proofs.domains import PLANE, SPACE, SPHERE_L1, SPHERE_LM, UNIT_N, Factor, domain
 from proofs.lemma2_sphere_equivalence import spherical_projection_pair
-from proofs.point_images import lift_pair
+from proofs.lemma3_foci_duality import dual
+from proofs.line_images import D_N, conic, foci
+from proofs.point_images import horizon_radius, lift_pair
 from proofs.theorem1_projective_equivalence import DOMAIN, sphere_parameters
 
 from .spec import Branch, Check, Fact, FunctionSpec, Local, Output, Param, PointInput, Proof
@@ -279,7 +291,189 @@ def _lift() -> FunctionSpec:
     )
 
 
+# -- line images (Section 3.2), their foci (Lemma 3), the dual parameters (Theorem 2), the horizon ----------
+
+N_INPUT = PointInput(
+    "n", (S.nx, S.ny, S.nz), ("n_x", "n_y", "n_z"),
+    "normals (n_x, n_y, n_z) of planes through the viewpoint; any nonzero length (normalised)",
+)
+
+
+def _normal_locals() -> tuple[tuple[Local, ...], sp.Symbol, tuple[sp.Symbol, ...]]:
+    """n scaled by a power of two near max |n_i| (exact), its length r and the unit normal (a, b, c)."""
+    nx_, ny_, nz_ = N_INPUT.code
+    n_max, u, v, w, rho, r, a, b, c = sp.symbols("n_max u v w rho r_n a b c", real=True)
+    n_scale = sp.Symbol("n_scale", positive=True)
+    locals_ = (
+        Local(n_max, sp.Max(sp.Abs(nx_), sp.Abs(ny_), sp.Abs(nz_)), "max |n_i|"),
+        Local(n_scale, exp2(sp.floor(log2(n_max))), "a power of two near max |n_i| (exact scaling)", True),
+        Local(u, nx_ / n_scale, "n / n_scale: max |component| in [1, 2)"),
+        Local(v, ny_ / n_scale),
+        Local(w, nz_ / n_scale),
+        Local(rho, hypot(u, v), "distance to the axis"),
+        Local(r, hypot(rho, w), "|n| (scaled)"),
+        Local(a, u / r, "the unit normal n/|n|"),
+        Local(b, v / r),
+        Local(c, w / r),
+    )
+    return locals_, n_max, (u, v, w, rho, r, a, b, c, n_scale)
+
+
+def _line_image_conic() -> FunctionSpec:
+    src = conic()
+    locals_, n_max, (u, v, w, _, _, _, _, _, n_scale) = _normal_locals()
+    k, l2, lp2, s2 = sp.symbols("k l2 lp2 s_n", real=True)
+    locals_ = tuple(loc for loc in locals_ if loc.symbol.name not in ("a", "b", "c", "rho", "r_n"))
+    locals_ += (
+        Local(k, l + m),
+        Local(l2, l * l, "l^2"),
+        Local(lp2, (1 - l) * (1 + l), "1 - l^2 without cancellation"),
+        Local(s2, u**2 + v**2 + w**2, "|n|^2 (scaled): C_n is homogeneous of degree 2 in n"),
+    )
+    exprs = tuple(e / s2 for e in (
+        l2 * w**2 - lp2 * u**2, -lp2 * u * v, k * u * w,
+        -lp2 * u * v, l2 * w**2 - lp2 * v**2, k * v * w,
+        k * u * w, k * v * w, -(k * w) ** 2,
+    ))
+    dom = domain("n / n_scale, unit normal, sphere model", UNIT_N, SPHERE_LM, scale_factor(n_scale))
+    out = Output("C", "the line-image conic C_n (row-major 3x3: C[3*i + j] in C)", (
+        Branch(sp.true, exprs, (Proof("proofs.line_images.conic() at n/|n|", tuple(src), dom),),
+               note="C_n at the unit normal n/|n|: n scaled by a power of two (exact), each entry a "
+                    "quadratic form in n divided by |n|^2 (no square root); 1 - l^2 as (1 - l)(1 + l), "
+                    "l^2 n_x^2 + l^2 n_z^2 - n_x^2 as l^2 n_z^2 - (1 - l^2) n_x^2"),
+    ), size=9, shape=(3, 3))
+    return FunctionSpec(
+        name="line_image_conic",
+        summary="the conic C_n, the image of the great circle with normal n (the line image, Section 3.2)",
+        doc=(
+            "Image points (u, v) of the sphere points orthogonal to n satisfy (u, v, 1) C_n (u, v, 1)^T = 0. "
+            "C_n is returned exactly as derived (proofs.line_images.conic(), not rescaled) for the unit "
+            "normal n/|n|: a normal of any nonzero finite length is normalised (not rejected). A zero or "
+            "non-finite normal raises ValueError in numpy; in C its status is CAT_NO_FINITE_IMAGE (zero) or "
+            "CAT_NONFINITE_INPUT (NaN, inf), its batch flag 0."
+        ),
+        claims=("line_image.two_routes", "line_image.points_project"),
+        params=(L_PARAM, M_PARAM),
+        checks=LM_CHECKS,
+        point=N_INPUT,
+        locals=locals_,
+        point_nonzero=((n_max, "n != 0"),),
+        outputs=(out,),
+        strict_point=True,
+    )
+
+
+def _line_image_foci() -> FunctionSpec:
+    f1, f2 = foci()
+    src1, src2 = (f1[0] / f1[2], f1[1] / f1[2]), (f2[0] / f2[2], f2[1] / f2[2])
+    locals_, n_max, (u, v, w, rho, r, _, _, _, n_scale) = _normal_locals()
+    k, lp2, lp, dm, dp = sp.symbols("k lp2 l_dual d_minus d_plus", real=True)
+    locals_ = tuple(loc for loc in locals_ if loc.symbol.name not in ("a", "b", "c"))
+    locals_ += (
+        Local(k, l + m, "l + m = l' + m'"),
+        Local(lp2, (1 - l) * (1 + l), "l'^2 = 1 - l^2 without cancellation"),
+        Local(lp, sp.sqrt(lp2), "l' = sqrt(1 - l^2)"),
+        Local(dm, lp * rho - l * w, "l'^2 r^2 - n_z^2 = (l' rho - l n_z)(l' rho + l n_z) (l^2 + l'^2 = 1)"),
+        Local(dp, lp * rho + l * w),
+    )
+    dom = domain("n / n_scale, unit normal, sphere model", UNIT_N, SPHERE_LM, scale_factor(n_scale))
+    near_1 = (4 * w > lp * r) & (w < 4 * lp * r)
+    near_2 = (-4 * w > lp * r) & (-w < 4 * lp * r)
+    first = (k * u / (lp * r - w), k * v / (lp * r - w))
+    second = (-k * u / (lp * r + w), -k * v / (lp * r + w))
+    first_c = (k * UE(u / dm) * (lp * r + w) / dp, k * UE(v / dm) * (lp * r + w) / dp)
+    second_c = (-k * UE(u / dp) * (lp * r - w) / dm, -k * UE(v / dp) * (lp * r - w) / dm)
+    proofs = (Proof("the foci of proofs.line_images.foci() at n/|n|", (*src1, *src2), dom),)
+    out = Output("F", "the two foci (F[0] = (l + m) n_xy/(l' - n_z), F[1] = -(l + m) n_xy/(l' + n_z), "
+                 "n unit; row-major 2x2: focus i at F[2*i + 0..1])", (
+        Branch(near_1, (*first_c, *second), proofs, nonzero=(dm, dp, lp * r + w),
+               note="l' r/4 < n_z < 4 l' r: l' r - n_z = (l' rho - l n_z)(l' rho + l n_z)/(l' r + n_z), "
+                    "which cancels only where the focus is ill-conditioned (near infinity); "
+                    "n_xy/(l' rho - l n_z) first, so that nothing underflows near the axis "
+                    "(at l = 0: (n_xy/rho)(r + n_z)/rho)"),
+        Branch(near_2, (*first, *second_c), proofs, nonzero=(lp * r - w, dm, dp),
+               note="l' r/4 < -n_z < 4 l' r: l' r + n_z = (l' rho + l n_z)(l' rho - l n_z)/(l' r - n_z)"),
+        Branch(sp.true, (*first, *second), proofs, nonzero=(lp * r - w, lp * r + w),
+               note="elsewhere l' r -/+ n_z loses less than 1 bit"),
+    ), size=4, shape=(2, 2))
+    lp_s = sp.sqrt(1 - S.l**2)
+    n_xy = (S.nx, S.ny)
+    simple = (sp.Matrix([*((S.l + S.m) * c for c in n_xy), lp_s - S.nz]),
+              sp.Matrix([*((S.l + S.m) * c for c in n_xy), -lp_s - S.nz]))
+    facts = (
+        Fact("the foci pair of proofs.line_images.foci() = ((l + m) n_xy, l' -/+ n_z), l' = sqrt(1 - l^2)",
+             "same_pair", foci(), simple, D_N),
+    )
+    return FunctionSpec(
+        name="line_image_foci",
+        summary="the two foci of the line image C_n (Section 3.2; Lemma 3: s_{l',m'}(n), the dual "
+                "projection)",
+        doc=(
+            "The foci of C_n are the image and the antipodal image of n under the dual projection s_{l',m'}, "
+            "l' = sqrt(1 - l^2), m' = l + m - l' (Lemma 3). n of any nonzero finite length (normalised: "
+            "only its direction matters); a zero or non-finite normal raises ValueError in numpy, and in C "
+            "has status CAT_NO_FINITE_IMAGE (zero) or CAT_NONFINITE_INPUT, batch flag 0. A focus at infinity "
+            "(l' |n| = +-n_z: a parabolic line image) makes the point "
+            "invalid (both foci NaN). At l = 0 (a double line) the foci are the limit of the formula."
+        ),
+        claims=("line_image.foci_collinear_with_centre", "lemma3.foci_are_dual_projection"),
+        params=(L_PARAM, M_PARAM),
+        checks=LM_CHECKS,
+        point=N_INPUT,
+        locals=locals_,
+        point_nonzero=((n_max, "n != 0"),),
+        outputs=(out,),
+        facts=facts,
+        strict_point=True,
+    )
+
+
+def _dual_parameters() -> FunctionSpec:
+    ld_src, md_src = dual(S.l, S.m)
+    lp = sp.sqrt((1 - l) * (1 + l))
+    dom = domain("sphere model", SPHERE_LM)
+    return FunctionSpec(
+        name="dual_parameters",
+        summary="(l', m') of the dual sphere model: l + m = l' + m', l^2 + l'^2 = 1, l' >= 0 (Lemma 3)",
+        doc="The foci of line images under s_{l,m} are images under s_{l',m'}; the duality is an involution.",
+        claims=("lemma3.foci_are_dual_projection", "theorem2.involution"),
+        params=(L_PARAM, M_PARAM),
+        checks=LM_CHECKS,
+        outputs=(
+            Output("l_dual", "l' = sqrt(1 - l^2)", (
+                Branch(sp.true, (lp,), (Proof("lemma3 l'", (ld_src,), dom),),
+                       note="1 - l^2 as (1 - l)(1 + l)"),
+            )),
+            Output("m_dual", "m' = l + m - l'", (
+                Branch(sp.true, ((l + m) - lp,), (Proof("lemma3 m'", (md_src,), dom),)),
+            )),
+        ),
+    )
+
+
+def _horizon_radius() -> FunctionSpec:
+    return FunctionSpec(
+        name="horizon_radius",
+        summary="radius |l + m|/l of the horizon, the image of the equator z = 0 (Section 3.1)",
+        doc="The image of the fronto-parallel great circle (n = (0, 0, 1)) is the circle of this radius.",
+        claims=("line_image.degenerate.pole",),
+        params=(L_PARAM, M_PARAM),
+        checks=(
+            *LM_CHECKS,
+            Check(l > 0, "l must be > 0 (l = 0, a perspective camera, has no finite horizon)"),
+        ),
+        outputs=(
+            Output("radius", "the horizon radius", (
+                Branch(sp.true, (sp.Abs(l + m) / l,),
+                       (Proof("proofs.point_images.horizon_radius()", (horizon_radius(),),
+                              domain("sphere model", SPHERE_LM)),)),
+            )),
+        ),
+    )
+
+
 @functools.cache
 def specs() -> tuple[FunctionSpec, ...]:
     """The specs of the generated library, in output order."""
-    return (_sphere_parameters(), _perspective_parameters(), _spherical_projection(), _lift())
+    return (_sphere_parameters(), _perspective_parameters(), _spherical_projection(), _lift(),
+            _line_image_conic(), _line_image_foci(), _dual_parameters(), _horizon_radius())

@@ -43,6 +43,12 @@ def _comment(paragraphs: list[str], indent: str = "") -> list[str]:
 # -- signatures ----------------------------------------------------------------------------------------
 
 
+def count_name(lw: Lowered) -> str:
+    """The batch functions' point count: ``n``, or ``count`` where the point input itself is named ``n``."""
+    pt = lw.spec.point
+    return "count" if pt is not None and pt.name == "n" else "n"
+
+
 def _out_decl(name: str, size: int | None, batch: bool) -> str:
     if batch:
         return f"double *{name}"
@@ -55,7 +61,7 @@ def signature(lw: Lowered, batch: bool = False) -> str:
     if s.point is not None:
         n = len(s.point.symbols)
         if batch:
-            args += ["size_t n", f"const double *{s.point.name}"]
+            args += [f"size_t {count_name(lw)}", f"const double *{s.point.name}"]
         else:
             args.append(f"const double {s.point.name}[{n}]")
     args += [_out_decl(o.name, o.size, batch) for o in s.outputs]
@@ -88,19 +94,21 @@ def _doc(lw: Lowered, batch: bool) -> list[str]:
         comps = ", ".join(pt.names)
         if batch:
             d = len(pt.symbols)
-            paras.append(f"  n: number of points; {pt.name}: n*{d} doubles, point i = ({comps}) at "
+            cnt = count_name(lw)
+            paras.append(f"  {cnt}: number of points; {pt.name}: {cnt}*{d} doubles, point i = ({comps}) at "
                          f"{pt.name}[{d}*i + 0..{d - 1}]")
         else:
             paras.append(f"  {pt.name}: {pt.doc}, {len(pt.symbols)} doubles")
     for o in s.outputs:
-        shape = "" if o.size is None else (f" (n*{o.size} doubles)" if batch else f" ({o.size} doubles)")
+        shape = "" if o.size is None else (f" ({count_name(lw)}*{o.size} doubles)" if batch
+                                           else f" ({o.size} doubles)")
         secondary = s.point is not None and (batch or o.mask != s.masks[0])
         flag = f"; its validity is {o.mask}" if secondary else ""
         paras.append(f"  {o.name}: out, {o.doc}{shape}{flag}")
     if s.point is not None:
         for mk in s.masks if batch else s.masks[1:]:
             outs = ", ".join(o.name for o in s.outputs_of(mk))
-            what = "n flags, one per point" if batch else "out flag"
+            what = f"{count_name(lw)} flags, one per point" if batch else "out flag"
             paras.append(f"  {mk}: {what}: 1 where {outs} is finite and valid, else 0 (and {outs} NaN)")
     paras.append("")
     checks = "; ".join(msg for _, msg in lw.checks)
@@ -222,7 +230,7 @@ def _point_functions(lw: Lowered, printer: CPrinter) -> list[str]:
                       + [f"&{o.name}[{o.width} * i]" for o in s.outputs] + [f"&{mk}[i]" for mk in masks[1:]])
     out += _short_doc(lw, batch=True) + [signature(lw, batch=True), "{",
                                    f"    const int status = cat_{s.name}_check({', '.join(params)});",
-                                   "    size_t i;", "    for (i = 0; i < n; ++i) {",
+                                   "    size_t i;", f"    for (i = 0; i < {count_name(lw)}; ++i) {{",
                                    "        if (status != CAT_OK) {"]
     out += [f"            {ln}" for ln in _nan_fill(lw, index="i", masks=masks)]
     out += ["        } else {",

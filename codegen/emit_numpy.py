@@ -10,6 +10,8 @@ from __future__ import annotations
 import json
 import textwrap
 
+import sympy as sp
+
 from .lowering import Lowered, branch_notes
 from .printing import NumpyPrinter, block, python_condition
 
@@ -65,7 +67,8 @@ def _docstring(lw: Lowered, indent: str) -> list[str]:
         args.append(f"{s.point.name}: {s.point.doc}, shape (..., {len(s.point.symbols)}).")
     rets = []
     for o in s.outputs:
-        shape = f", shape (..., {o.size})" if o.size else ""
+        dims = ", ".join(map(str, o.shape or (o.size,)))
+        shape = f", shape (..., {dims})" if o.size else ""
         nan = f"; NaN exactly where {o.mask} is False." if s.point else "."
         rets.append(f"{o.name}: {o.doc}{shape}{nan}")
     if s.point is not None:
@@ -83,6 +86,9 @@ def _docstring(lw: Lowered, indent: str) -> list[str]:
         raises += "; or if a result overflows"
     else:
         raises += f"; or if {s.point.name} does not have shape (..., {len(s.point.symbols)})"
+        if s.strict_point:
+            why = "".join(f" and {d}" for _, d in s.point_nonzero)
+            raises += f"; or unless every point of {s.point.name} is finite{why}"
     proofs = ["Claims (each runs to \"holds\" before emission): "
               + ", ".join(f"{cid} ({where})" for cid, where in lw.evidence.claims) + "."]
     proofs += ["Proved with proofs.engine.decide before emission:"]
@@ -149,7 +155,8 @@ def _function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
         rtypes = ["NDArray[numpy.float64]"] * len(s.outputs) + ["NDArray[numpy.bool_]"] * len(s.masks)
     else:
         rtypes = ["float"] * len(s.outputs)
-    out = [f"def {s.name}(", *[f"{ind}{a}," for a in args], f") -> tuple[{', '.join(rtypes)}]:"]
+    rtype = rtypes[0] if len(rtypes) == 1 else f"tuple[{', '.join(rtypes)}]"
+    out = [f"def {s.name}(", *[f"{ind}{a}," for a in args], f") -> {rtype}:"]
     out += _docstring(lw, ind)
     for p in s.params:
         out.append(f'{ind}{p.name} = _param("{s.name}", "{p.name}", {p.name})')
@@ -166,21 +173,37 @@ def _function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     out += [f"{ind2}{ln.name} = {ln.code}" for ln in block(printer, lw.locals, lw.targets, room)]
     if s.point is None:
         vals = [c for o in s.outputs for c in lw.components[o.name]]
-        out += [f"{ind}result = ({', '.join(f'float({v})' for v in vals)})",
+        floats = ", ".join(f"float({v})" for v in vals) + ("," if len(vals) == 1 else "")
+        out += [f"{ind}result = ({floats})",
                 f"{ind}if not ({lw.conditions[s.masks[0]]} and all(math.isfinite(v) for v in result)):"]
         out += _raise(ind2, f"{s.name}: ", "the result is not finite (overflow)", got)
-        out += [f"{ind}return result"]
+        out += [f"{ind}return result" + ("[0]" if len(vals) == 1 else "")]
         return out
     pt = s.point
     shape = f"{pt.name}.shape[:-1]"
     out.append(f"{ind}finite = numpy.isfinite({pt.name}).all(axis=-1)")
+    if s.strict_point:
+        conds = ["finite", *(_parenthesized(printer.doprint(sp.Ne(e, 0))) for e, _ in s.point_nonzero)]
+        why = "".join(f" and {d}" for _, d in s.point_nonzero)
+        out += [f"{ind}bad = ~({' & '.join(conds)})", f"{ind}if bad.any():"]
+        out += _raise(ind2, f"{s.name}: ", f"every point of {pt.name} must be finite{why}",
+                      "{int(bad.sum())} invalid of {bad.size}")
     for mk in s.masks:
         comps = [c for o in s.outputs_of(mk) for c in lw.components[o.name]]
         out += _call(ind, f"{mk} = _mask", [f"finite & {lw.conditions[mk]}", shape, *comps])
     for o in s.outputs:
         out += _call(ind, f"{o.name} = _pack", [o.mask, *lw.components[o.name]])
+        if o.shape is not None:
+            out.append(f"{ind}{o.name} = {o.name}.reshape((*{shape}, {', '.join(map(str, o.shape))}))")
     out += [f"{ind}return {', '.join([o.name for o in s.outputs] + list(s.masks))}"]
     return out
+
+
+def _all(functions: list[Lowered]) -> list[str]:
+    """``__all__``, on one line if it fits."""
+    names = [f'"{lw.name}"' for lw in functions]
+    one = f"__all__ = [{', '.join(names)}]"
+    return [one] if len(one) <= WIDTH else ["__all__ = [", *[f"    {n}," for n in names], "]"]
 
 
 def module(functions: list[Lowered], first_line: str) -> str:
@@ -190,7 +213,6 @@ def module(functions: list[Lowered], first_line: str) -> str:
     for lw in functions:
         bodies += ["", "", *_function(lw, printer)]
     imports = sorted(m for m in printer.module_imports if m != "numpy")
-    names = ", ".join(f'"{lw.name}"' for lw in functions)
     head = [
         first_line,
         '"""Catadioptric projection in the sphere model s_{l,m} (numpy, vectorised).',
@@ -208,6 +230,6 @@ def module(functions: list[Lowered], first_line: str) -> str:
         "import numpy",
         "from numpy.typing import ArrayLike, NDArray",
         "",
-        f"__all__ = [{names}]",
+        *_all(functions),
     ]
     return "\n".join(head) + "\n" + HELPERS.rstrip("\n") + "\n" + "\n".join(bodies) + "\n"

@@ -131,6 +131,8 @@ class Output:
     branches: tuple[Branch, ...]
     size: int | None = None
     mask: str = "valid"
+    #: the trailing shape of the ``size`` components (row-major) in numpy, e.g. ``(3, 3)``; None: ``(size,)``
+    shape: tuple[int, ...] | None = None
 
     @property
     def width(self) -> int:
@@ -150,7 +152,11 @@ class Fact:
 
 @dataclass(frozen=True)
 class FunctionSpec:
-    """A generated function (``name`` in numpy, ``cat_<name>`` in C)."""
+    """A generated function (``name`` in numpy, ``cat_<name>`` in C).
+
+    ``strict_point``: an input point that is non-finite or fails ``point_nonzero`` is an error in numpy
+    (``ValueError``) rather than a masked point; C reports it by status / flag as for any function.
+    """
 
     name: str
     summary: str
@@ -163,6 +169,9 @@ class FunctionSpec:
     locals: tuple[Local, ...] = ()
     point_nonzero: tuple[tuple[sp.Expr, str], ...] = ()
     facts: tuple[Fact, ...] = ()
+    #: numpy raises ValueError (instead of masking) if any point is non-finite or fails ``point_nonzero``;
+    #: the C functions report such a point by its status / flag as usual
+    strict_point: bool = False
 
     def to_proofs(self) -> dict[sp.Symbol, sp.Symbol]:
         """code symbol -> :mod:`proofs` symbol, for every parameter and point component."""

@@ -245,3 +245,111 @@ def test_build_flags_are_strict():
     flags = "-std=c99 -Wall -Wextra -Werror -pedantic -O2 -fno-math-errno -shared -fPIC"
     assert " ".join(cbuild.FLAGS) == flags
     assert Path(cbuild.__file__).parent / "gen" == GEN_DIR
+
+
+# -- line images, foci, dual parameters, horizon ------------------------------------------------------------
+
+LINE_FUNCTIONS = ("line_image_conic", "line_image_foci")
+
+
+def test_catalog_functions():
+    assert list(SPECS) == ["sphere_parameters", "perspective_parameters", "spherical_projection", "lift",
+                           "line_image_conic", "line_image_foci", "dual_parameters", "horizon_radius"]
+    assert sum(s.point is not None for s in SPECS.values()) == 4  # 4 + 8 C functions (scalar and _batch)
+    header = (GEN_DIR / "catadioptric.h").read_text()
+    assert len(re.findall(r"^int (cat_\w+)\(.*\);$", header, re.M)) == 12
+    assert "int cat_line_image_conic_batch(double l, double m, size_t count, const double *n" in header
+
+
+def _normals(rng: np.random.Generator, n: int) -> np.ndarray:
+    return rng.normal(size=(n, 3)) * 10.0 ** rng.uniform(-30, 30, size=(n, 1))
+
+
+@pytest.mark.parametrize("name", LINE_FUNCTIONS)
+def test_line_functions_c_and_numpy_agree(clib, name):
+    ffi, lib = clib
+    spec, rng = SPECS[name], np.random.default_rng(7)
+    o = spec.outputs[0]
+    for l, m in ((0.0, 1.5), (0.37, -2.0), (0.9, 0.25), (1.0, 0.4), (1.0, -1.7)):
+        N = _normals(rng, 300)
+        status, c_out = cbuild.call_batch(ffi, lib, spec, (l, m), N)
+        val, valid = getattr(cnp, name)(l, m, N)
+        assert status == 0 and val.shape == (300, *o.shape) and np.array_equal(c_out["valid"], valid)
+        assert _ulp_diff(c_out[o.name], val.reshape(300, o.width)) <= 2, (name, l, m)
+        assert np.all(np.isnan(val) == ~valid[:, None, None])
+        one_status, one = cbuild.call_scalar(ffi, lib, spec, (l, m), N[0])
+        assert (one_status == lib.CAT_OK) == valid[0]
+        assert _ulp_diff(np.array(one[o.name]), val[0].ravel()) <= 2
+
+
+def test_line_image_conic_contains_the_line_image():
+    rng = np.random.default_rng(11)
+    for l, m in ((0.5, 1.0), (1.0, 0.3), (0.8, -2.0)):
+        n = rng.normal(size=3) * 7.0
+        C, valid = cnp.line_image_conic(l, m, n)
+        assert valid and C.shape == (3, 3) and np.array_equal(C, C.T)
+        e = np.cross(n, rng.normal(size=(50, 3)))  # sphere directions orthogonal to n
+        q, _, ok, _ = cnp.spherical_projection(l, m, e)
+        Q = np.concatenate([q[ok], np.ones((ok.sum(), 1))], axis=1)
+        scale = np.abs(C).max() * (Q**2).sum(axis=1)
+        assert np.all(np.abs(np.einsum("ni,ij,nj->n", Q, C, Q)) <= 1e-12 * scale)
+    assert cnp.line_image_conic(0.5, 1.0, [0.0, 0.0, 4.0])[0].tolist() == [[0.25, 0, 0], [0, 0.25, 0],
+                                                                         [0, 0, -2.25]]
+
+
+def test_line_image_foci_are_the_dual_projection():
+    rng = np.random.default_rng(12)
+    for l, m in ((0.5, 1.0), (0.9, -2.0), (0.2, 0.3)):
+        N = _normals(rng, 100)
+        F, valid = cnp.line_image_foci(l, m, N)
+        ld, md = cnp.dual_parameters(l, m)
+        q, qa, v1, v2 = cnp.spherical_projection(ld, md, N)
+        assert np.array_equal(valid, v1 & v2)
+        np.testing.assert_allclose(F[valid, 0], q[valid], rtol=1e-13, atol=0)
+        np.testing.assert_allclose(F[valid, 1], qa[valid], rtol=1e-13, atol=0)
+
+
+def test_line_functions_invalid_inputs(clib):
+    ffi, lib = clib
+    for name in LINE_FUNCTIONS:
+        spec, fn = SPECS[name], getattr(cnp, name)
+        for bad in ([0.0, 0.0, 0.0], [math.nan, 0.0, 1.0], [0.0, math.inf, 1.0]):
+            with pytest.raises(ValueError, match=rf"{name}: every point of n must be finite and n != 0"):
+                fn(0.5, 1.0, [[1.0, 2.0, 3.0], bad])
+        assert cbuild.call_scalar(ffi, lib, spec, (0.5, 1.0), [0, 0, 0])[0] == lib.CAT_NO_FINITE_IMAGE
+        status, out = cbuild.call_scalar(ffi, lib, spec, (0.5, 1.0), [math.nan, 0, 1])
+        assert status == lib.CAT_NONFINITE_INPUT and all(map(math.isnan, out[spec.outputs[0].name]))
+        status, out = cbuild.call_batch(ffi, lib, spec, (0.5, 1.0), np.array([[0, 0, 0], [1, 2, 3.0]]))
+        assert status == 0 and out["valid"].tolist() == [False, True]
+        for l, m in ((-0.1, 1.0), (1.0 + 2**-52, 1.0), (math.nan, 1.0), (0.5, -0.5), (0.5, math.inf)):
+            bad_param = rf"{name}: (invalid parameters|parameter [lm] must be finite)"
+            with pytest.raises(ValueError, match=bad_param):
+                fn(l, m, [1.0, 2.0, 3.0])
+            assert cbuild.call_scalar(ffi, lib, spec, (l, m), [1, 2, 3])[0] == lib.CAT_INVALID_PARAMETERS
+    F, valid = cnp.line_image_foci(1.0, 1.0, [[1.0, 2.0, 0.0], [1.0, 2.0, 4.0]])  # n_z = 0 at l = 1: parabola
+    assert valid.tolist() == [False, True] and np.isnan(F[0]).all()
+    assert F[1].tolist() == [[-0.5, -1], [-0.5, -1]]
+    assert cbuild.call_scalar(ffi, lib, SPECS["line_image_foci"], (1.0, 1.0), [1, 2, 0])[0] == 2
+    for name in ("dual_parameters", "horizon_radius"):
+        for l, m in ((-0.1, 1.0), (1.5, 1.0), (math.nan, 1.0), (0.5, -0.5), (0.5, math.inf)):
+            with pytest.raises(ValueError, match=rf"{name}: "):
+                getattr(cnp, name)(l, m)
+            assert cbuild.call_scalar(ffi, lib, SPECS[name], (l, m))[0] == lib.CAT_INVALID_PARAMETERS
+    with pytest.raises(ValueError, match="no finite horizon"):
+        cnp.horizon_radius(0.0, 1.0)
+    assert cbuild.call_scalar(ffi, lib, SPECS["horizon_radius"], (0.0, 1.0))[0] == lib.CAT_INVALID_PARAMETERS
+    assert cbuild.call_scalar(ffi, lib, SPECS["horizon_radius"], (0.5, 1.0)) == (0, {"radius": [3.0]})
+    assert cbuild.call_scalar(ffi, lib, SPECS["dual_parameters"], (0.0, 2.0)) == (0, {"l_dual": [1.0],
+                                                                                       "m_dual": [1.0]})
+    assert cnp.horizon_radius(1.0, -3.0) == 2.0 and cnp.dual_parameters(1.0, 0.5) == (0.0, 1.5)
+
+
+def test_generator_refuses_wrong_focus():
+    spec = SPECS["line_image_foci"]
+    good = spec.outputs[0].branches[-1]
+    wrong = (good.exprs[0], good.exprs[1], -good.exprs[2], good.exprs[3])  # a sign error in the second focus
+    out = Output("F", "wrong", (Branch(sp.true, wrong, good.proofs),), size=4, shape=(2, 2))
+    bad = FunctionSpec(spec.name, spec.summary, spec.doc, spec.claims, spec.params, spec.checks, (out,),
+                       spec.point, spec.locals, spec.point_nonzero)
+    with pytest.raises(RefusedError, match=r"line_image_foci: F, branch 1 .* not proved .*: fails"):
+        verify(bad)

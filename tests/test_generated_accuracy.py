@@ -27,6 +27,9 @@ from codegen.catalog import lift_roots, specs
 from codegen.gen import catadioptric_np as cnp
 from proofs import symbols as S
 from proofs.lemma2_sphere_equivalence import spherical_projection_pair
+from proofs.lemma3_foci_duality import dual
+from proofs.line_images import conic, foci
+from proofs.point_images import horizon_radius
 from proofs.theorem1_projective_equivalence import sphere_parameters
 
 SPECS = {s.name: s for s in specs()}
@@ -54,8 +57,14 @@ def _mp(v: float) -> mp.mpf:
     return mp.mpf(float(v))  # exact: every double is an mpf
 
 
-def reference(fn: Callable[..., Sequence[mp.mpf]], args: Sequence[float]) -> list[mp.mpf] | None:
+def reference(
+    fn: Callable[..., Sequence[mp.mpf]], args: Sequence[float], floor: Sequence[mp.mpf] | None = None
+) -> list[mp.mpf] | None:
     """``fn(*args)`` to 50 significant digits; None where a denominator vanishes exactly.
+
+    ``floor``: per component, a magnitude below which only absolute agreement is asked (the terms of a
+    condition number that vanish exactly come out as rounding noise, 1e-30 of the value they are compared
+    with, and converge only in that sense).
 
     The working precision is 50 digits plus twice the decimal dynamic range of the inputs (the direct formulas
     cancel terms like x^2 against x^2 next to l^2: up to that many digits), and the value is accepted when a
@@ -70,8 +79,10 @@ def reference(fn: Callable[..., Sequence[mp.mpf]], args: Sequence[float]) -> lis
                 cur = [+v for v in fn(*[_mp(a) for a in args])]
             except ZeroDivisionError:  # cancels completely at this precision, or vanishes exactly
                 cur = None
+        lows = floor if floor is not None else [0] * len(cur or ())
         if prev is not None and cur is not None and all(
-            abs(a - b) <= mp.mpf(10) ** -30 * abs(b) or a == b == 0 for a, b in zip(cur, prev, strict=True)
+            abs(a - b) <= mp.mpf(10) ** -30 * max(abs(b), low) or a == b == 0
+            for a, b, low in zip(cur, prev, lows, strict=True)
         ):
             return cur
         if dps >= 6400:
@@ -104,7 +115,7 @@ class Source:
             ref = reference(self.value, key)
             kap: list[float] = []
             if ref is not None:
-                g = reference(self.grad, key) or []
+                g = reference(self.grad, key, [abs(f) for f in ref for _ in range(self.npoint)]) or []
                 for i, f in enumerate(ref):
                     terms = g[i * self.npoint : (i + 1) * self.npoint]
                     kap.append(0.0 if f == 0 else float(sum(abs(t) for t in terms) / abs(f)))
@@ -360,6 +371,115 @@ def test_invalid_points_are_masked_never_silent(clib):
     assert q.shape == (0, 2) and valid.shape == (0,)
     q, _, valid, _ = cnp.spherical_projection(0.5, 1.0, [[[1.0, 2.0, 3.0]] * 4] * 2)
     assert q.shape == (2, 4, 2) and valid.shape == (2, 4) and valid.all()
+
+
+# -- line images, their foci, the dual parameters, the horizon ----------------------------------------------
+
+LM_LINES = ((0.5, 1.0), (1.0, 0.3), (0.0, 2.0), (0.9, -3.0), (2.0**-40, 1.0), (1 - 2.0**-30, 0.5), (0.3, 0.7))
+
+
+def normals(rng: np.random.Generator, l: float) -> np.ndarray:
+    """Random and adversarial plane normals (all finite and nonzero; any length)."""
+    pts = [_directions(rng, 30) * 10.0 ** rng.uniform(-150, 150, size=(30, 1))]
+    n = 12  # near the axis, both sides
+    phi, d = rng.uniform(0, 2 * np.pi, n), 10.0 ** rng.uniform(-200, -1, n)
+    side = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+    pts.append(np.stack([d * np.cos(phi), d * np.sin(phi), side], axis=1) * 10.0 ** rng.uniform(-100, 100))
+    phi, z = rng.uniform(0, 2 * np.pi, 8), rng.choice([-1, 1], 8) * 10.0 ** rng.uniform(-200, -1, 8)
+    pts.append(np.stack([np.cos(phi), np.sin(phi), z], 1))  # near the equator n_z = 0
+    if 0 < l < 1:  # near the cone n_z = +-l' |n| (a parabolic line image: a focus goes to infinity)
+        e = 10.0 ** rng.uniform(-12, -2, 10) * rng.choice([-1, 1], 10)
+        phi, lp = rng.uniform(0, 2 * np.pi, 10), math.sqrt((1 - l) * (1 + l))
+        zs = rng.choice([-1, 1], 10) * lp * (1 + e)
+        pts.append(np.stack([l * np.cos(phi), l * np.sin(phi), zs], 1))
+    pts.append(np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -3.0], [1.0, 0.0, 0.0], [0.0, 2.0**-1074, 1.0],
+                         [1e-300, 0.0, 1e300], [3.0, -4.0, 12.0]]))
+    return np.concatenate(pts)
+
+
+def _at_unit_normal(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
+    """The source (derived for a unit normal) at n/|n|: what the functions compute for any nonzero n."""
+    r = sp.sqrt(S.nx**2 + S.ny**2 + S.nz**2)
+    unit = {S.nx: S.nx / r, S.ny: S.ny / r, S.nz: S.nz / r}
+    return [sp.sympify(e).subs(unit, simultaneous=True) for e in exprs]
+
+
+def _line_function_accuracy(clib, name: str, exprs: Sequence[sp.Expr]) -> None:
+    ffi, lib = clib
+    spec = SPECS[name]
+    args, point = (S.l, S.m, S.nx, S.ny, S.nz), (S.nx, S.ny, S.nz)
+    src = Source(_at_unit_normal(exprs), args, point)
+    rng = np.random.default_rng(RNG_SEED)
+    res: dict[str, list[tuple[float, float]]] = {"C": [], "numpy": []}
+    width = spec.outputs[0].width
+    for l, m in LM_LINES:
+        Nrm = normals(rng, l)
+        status, c_out = cbuild.call_batch(ffi, lib, spec, (l, m), Nrm)
+        assert status == 0
+        val, valid = getattr(cnp, name)(l, m, Nrm)
+        assert np.array_equal(c_out["valid"], valid)
+        for impl, (vv, ok) in (("C", (c_out[spec.outputs[0].name], c_out["valid"])),
+                               ("numpy", (val.reshape(-1, width), valid))):
+            _compare(name, impl, src, (l, m), Nrm, vv, ok, res[impl])
+    for impl in res:
+        check(name, impl, res[impl])
+
+
+def test_line_image_conic_accuracy(clib):
+    _line_function_accuracy(clib, "line_image_conic", list(conic()))
+
+
+def test_line_image_foci_accuracy(clib):
+    f1, f2 = foci()
+    cartesian = [f1[0] / f1[2], f1[1] / f1[2], f2[0] / f2[2], f2[1] / f2[2]]
+    _line_function_accuracy(clib, "line_image_foci", cartesian)
+
+
+def _lm_values(rng: np.random.Generator) -> list[tuple[float, float]]:
+    ls = [*rng.uniform(0, 1, 40), *10.0 ** rng.uniform(-300, 0, 20), 0.0, 1.0, 0.5, 1 - 2.0**-53, 2.0**-1074]
+    out = []
+    for i, l in enumerate(ls):
+        for m in (rng.normal() * 10.0 ** rng.uniform(-5, 5), math.sqrt((1 - l) * (1 + l)) - l, 1.0 - i):
+            if l + m != 0:
+                out.append((float(l), float(m)))
+    return out
+
+
+def test_dual_parameters_accuracy(clib):
+    ffi, lib = clib
+    src = Source(list(dual(S.l, S.m)), (S.l, S.m), (S.l, S.m))
+    res: dict[str, list[tuple[float, float]]] = {"C": [], "numpy": []}
+    for l, m in _lm_values(np.random.default_rng(RNG_SEED)):
+        ref, kap = src.at([l, m])
+        status, c_out = cbuild.call_scalar(ffi, lib, SPECS["dual_parameters"], (l, m))
+        assert status == 0
+        for impl, got in (("C", c_out["l_dual"] + c_out["m_dual"]), ("numpy", cnp.dual_parameters(l, m))):
+            res[impl] += [(ulp_error(g, r), k) for g, r, k in zip(got, ref, kap, strict=True)]
+    for impl in res:
+        check("dual_parameters", impl, res[impl])
+    for l, m in ((0.6, 1.0), (0.0, 2.0), (1.0, -0.5)):  # Theorem 2: an involution (up to rounding)
+        np.testing.assert_allclose(cnp.dual_parameters(*cnp.dual_parameters(l, m)), (l, m), atol=1e-15)
+
+
+def test_horizon_radius_accuracy(clib):
+    ffi, lib = clib
+    src = Source([horizon_radius()], (S.l, S.m), (S.l, S.m))
+    res: dict[str, list[tuple[float, float]]] = {"C": [], "numpy": []}
+    for l, m in _lm_values(np.random.default_rng(RNG_SEED)):
+        if l == 0:
+            continue
+        ref, kap = src.at([l, m])
+        status, c_out = cbuild.call_scalar(ffi, lib, SPECS["horizon_radius"], (l, m))
+        if abs(ref[0]) > np.finfo(float).max:  # |l + m|/l overflows (l subnormal)
+            assert status == lib.CAT_NO_FINITE_IMAGE and math.isnan(c_out["radius"][0])
+            with pytest.raises(ValueError, match="horizon_radius: the result is not finite"):
+                cnp.horizon_radius(l, m)
+            continue
+        assert status == 0
+        for impl, got in (("C", c_out["radius"]), ("numpy", [cnp.horizon_radius(l, m)])):
+            res[impl] += [(ulp_error(g, r), k) for g, r, k in zip(got, ref, kap, strict=True)]
+    for impl in res:
+        check("horizon_radius", impl, res[impl])
 
 
 def test_report_worst_ulp():

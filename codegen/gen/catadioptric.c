@@ -282,3 +282,289 @@ int cat_lift_batch(double l, double m, size_t n, const double *q, double *S, uns
     }
     return status;
 }
+
+static int cat_line_image_conic_check(double l, double m)
+{
+    if (!(isfinite(l) && isfinite(m))) return CAT_INVALID_PARAMETERS;
+    if (!(l >= 0 && l <= 1)) return CAT_INVALID_PARAMETERS; /* l must lie in [0, 1] */
+    if (!(l + m != 0)) return CAT_INVALID_PARAMETERS; /* l + m must be nonzero (every point would image to the origin) */
+    return CAT_OK;
+}
+
+static int cat_line_image_conic_point(double l, double m, const double *n, double *C)
+{
+    const double n_x = n[0];
+    const double n_y = n[1];
+    const double n_z = n[2];
+    if (!(isfinite(n_x) && isfinite(n_y) && isfinite(n_z))) {
+        C[0] = NAN;
+        C[1] = NAN;
+        C[2] = NAN;
+        C[3] = NAN;
+        C[4] = NAN;
+        C[5] = NAN;
+        C[6] = NAN;
+        C[7] = NAN;
+        C[8] = NAN;
+        return CAT_NONFINITE_INPUT;
+    }
+    {
+        const double n_max = fmax(fabs(n_x), fmax(fabs(n_y), fabs(n_z)));
+        const double n_scale = exp2(floor(log2(n_max)));
+        const double u = n_x/n_scale;
+        const double v = n_y/n_scale;
+        const double w = n_z/n_scale;
+        const double k = l + m;
+        const double l2 = pow(l, 2);
+        const double lp2 = (1 - l)*(l + 1);
+        const double s_n = pow(u, 2) + pow(v, 2) + pow(w, 2);
+        const double t_1 = pow(w, 2);
+        const double t_2 = l2*t_1;
+        const double t_3 = u/s_n;
+        const double t_4 = -lp2*t_3*v;
+        const double t_5 = k*w;
+        const double t_6 = t_3*t_5;
+        const double t_7 = t_5*v/s_n;
+        const double C_0 = (-lp2*pow(u, 2) + t_2)/s_n;
+        const double C_1 = t_4;
+        const double C_2 = t_6;
+        const double C_3 = t_4;
+        const double C_4 = (-lp2*pow(v, 2) + t_2)/s_n;
+        const double C_5 = t_7;
+        const double C_6 = t_6;
+        const double C_7 = t_7;
+        const double C_8 = -pow(k, 2)*t_1/s_n;
+        const int cond_valid = n_max != 0;
+        const int ok_valid = cond_valid && isfinite(C_0) && isfinite(C_1) && isfinite(C_2) && isfinite(C_3) && isfinite(C_4) && isfinite(C_5) && isfinite(C_6) && isfinite(C_7) && isfinite(C_8);
+        C[0] = ok_valid ? C_0 : NAN;
+        C[1] = ok_valid ? C_1 : NAN;
+        C[2] = ok_valid ? C_2 : NAN;
+        C[3] = ok_valid ? C_3 : NAN;
+        C[4] = ok_valid ? C_4 : NAN;
+        C[5] = ok_valid ? C_5 : NAN;
+        C[6] = ok_valid ? C_6 : NAN;
+        C[7] = ok_valid ? C_7 : NAN;
+        C[8] = ok_valid ? C_8 : NAN;
+        return ok_valid ? CAT_OK : CAT_NO_FINITE_IMAGE;
+    }
+}
+
+/*
+ * cat_line_image_conic -- the conic C_n, the image of the great circle with normal n (the line image, Section
+ * 3.2). Documented in catadioptric.h. Claims: line_image.two_routes, line_image.points_project.
+ */
+int cat_line_image_conic(double l, double m, const double n[3], double C[9])
+{
+    const int status = cat_line_image_conic_check(l, m);
+    if (status != CAT_OK) {
+        C[0] = NAN;
+        C[1] = NAN;
+        C[2] = NAN;
+        C[3] = NAN;
+        C[4] = NAN;
+        C[5] = NAN;
+        C[6] = NAN;
+        C[7] = NAN;
+        C[8] = NAN;
+        return status;
+    }
+    return cat_line_image_conic_point(l, m, n, C);
+}
+
+/*
+ * cat_line_image_conic_batch -- the conic C_n, the image of the great circle with normal n (the line image,
+ * Section 3.2). Documented in catadioptric.h. Claims: line_image.two_routes, line_image.points_project.
+ */
+int cat_line_image_conic_batch(double l, double m, size_t count, const double *n, double *C, unsigned char *valid)
+{
+    const int status = cat_line_image_conic_check(l, m);
+    size_t i;
+    for (i = 0; i < count; ++i) {
+        if (status != CAT_OK) {
+            C[9 * i + 0] = NAN;
+            C[9 * i + 1] = NAN;
+            C[9 * i + 2] = NAN;
+            C[9 * i + 3] = NAN;
+            C[9 * i + 4] = NAN;
+            C[9 * i + 5] = NAN;
+            C[9 * i + 6] = NAN;
+            C[9 * i + 7] = NAN;
+            C[9 * i + 8] = NAN;
+            valid[i] = 0;
+        } else {
+            valid[i] = (unsigned char)(cat_line_image_conic_point(l, m, &n[3 * i], &C[9 * i]) == CAT_OK);
+        }
+    }
+    return status;
+}
+
+static int cat_line_image_foci_check(double l, double m)
+{
+    if (!(isfinite(l) && isfinite(m))) return CAT_INVALID_PARAMETERS;
+    if (!(l >= 0 && l <= 1)) return CAT_INVALID_PARAMETERS; /* l must lie in [0, 1] */
+    if (!(l + m != 0)) return CAT_INVALID_PARAMETERS; /* l + m must be nonzero (every point would image to the origin) */
+    return CAT_OK;
+}
+
+static int cat_line_image_foci_point(double l, double m, const double *n, double *F)
+{
+    const double n_x = n[0];
+    const double n_y = n[1];
+    const double n_z = n[2];
+    if (!(isfinite(n_x) && isfinite(n_y) && isfinite(n_z))) {
+        F[0] = NAN;
+        F[1] = NAN;
+        F[2] = NAN;
+        F[3] = NAN;
+        return CAT_NONFINITE_INPUT;
+    }
+    {
+        const double n_max = fmax(fabs(n_x), fmax(fabs(n_y), fabs(n_z)));
+        const double n_scale = exp2(floor(log2(n_max)));
+        const double u = n_x/n_scale;
+        const double v = n_y/n_scale;
+        const double w = n_z/n_scale;
+        const double rho = hypot(u, v);
+        const double r_n = hypot(rho, w);
+        const double k = l + m;
+        const double lp2 = (1 - l)*(l + 1);
+        const double l_dual = sqrt(lp2);
+        const double d_minus = -l*w + l_dual*rho;
+        const double d_plus = l*w + l_dual*rho;
+        const double t_1 = l_dual*r_n;
+        const double t_2 = t_1 + w;
+        const double t_3 = k*t_2/d_plus;
+        const double t_5 = (1.0/4.0)*t_1;
+        const double t_6 = 4*t_1;
+        const int t_7 = w < t_6;
+        const int t_8 = t_7 && w > t_5;
+        const double t_9 = -w;
+        const double t_10 = t_1 + t_9;
+        const double t_11 = k/t_10;
+        const double t_12 = k/t_2;
+        const double t_13 = -t_12*u;
+        const double t_14 = k*t_10/d_minus;
+        const int t_15 = w > -t_6 && w < -t_5;
+        const double t_16 = -t_12*v;
+        const double t_17 = 4*w;
+        const int t_18 = d_minus != 0;
+        const int t_19 = d_plus != 0;
+        const int t_20 = t_2 != 0;
+        const int t_21 = t_10 != 0;
+        const double F_0 = ((t_8) ? (t_3*(u/d_minus)) : (t_11*u));
+        const double F_1 = ((t_8) ? (t_3*(v/d_minus)) : (t_11*v));
+        const double F_2 = ((t_8) ? (t_13) : (((t_15) ? (-t_14*u/d_plus) : (t_13))));
+        const double F_3 = ((t_8) ? (t_16) : (((t_15) ? (-t_14*v/d_plus) : (t_16))));
+        const int t_22 = ((t_6 > t_9 && t_1 < -t_17) ? (t_18 && t_19 && t_21) : (t_20 && t_21));
+        const int t_23 = ((t_7 && t_1 < t_17) ? (t_18 && t_19 && t_20) : (t_22));
+        const int cond_valid = t_23 && n_max != 0;
+        const int ok_valid = cond_valid && isfinite(F_0) && isfinite(F_1) && isfinite(F_2) && isfinite(F_3);
+        F[0] = ok_valid ? F_0 : NAN;
+        F[1] = ok_valid ? F_1 : NAN;
+        F[2] = ok_valid ? F_2 : NAN;
+        F[3] = ok_valid ? F_3 : NAN;
+        return ok_valid ? CAT_OK : CAT_NO_FINITE_IMAGE;
+    }
+}
+
+/*
+ * cat_line_image_foci -- the two foci of the line image C_n (Section 3.2; Lemma 3: s_{l',m'}(n), the dual
+ * projection). Documented in catadioptric.h. Claims: line_image.foci_collinear_with_centre,
+ * lemma3.foci_are_dual_projection.
+ */
+int cat_line_image_foci(double l, double m, const double n[3], double F[4])
+{
+    const int status = cat_line_image_foci_check(l, m);
+    if (status != CAT_OK) {
+        F[0] = NAN;
+        F[1] = NAN;
+        F[2] = NAN;
+        F[3] = NAN;
+        return status;
+    }
+    return cat_line_image_foci_point(l, m, n, F);
+}
+
+/*
+ * cat_line_image_foci_batch -- the two foci of the line image C_n (Section 3.2; Lemma 3: s_{l',m'}(n), the
+ * dual projection). Documented in catadioptric.h. Claims: line_image.foci_collinear_with_centre,
+ * lemma3.foci_are_dual_projection.
+ */
+int cat_line_image_foci_batch(double l, double m, size_t count, const double *n, double *F, unsigned char *valid)
+{
+    const int status = cat_line_image_foci_check(l, m);
+    size_t i;
+    for (i = 0; i < count; ++i) {
+        if (status != CAT_OK) {
+            F[4 * i + 0] = NAN;
+            F[4 * i + 1] = NAN;
+            F[4 * i + 2] = NAN;
+            F[4 * i + 3] = NAN;
+            valid[i] = 0;
+        } else {
+            valid[i] = (unsigned char)(cat_line_image_foci_point(l, m, &n[3 * i], &F[4 * i]) == CAT_OK);
+        }
+    }
+    return status;
+}
+
+static int cat_dual_parameters_check(double l, double m)
+{
+    if (!(isfinite(l) && isfinite(m))) return CAT_INVALID_PARAMETERS;
+    if (!(l >= 0 && l <= 1)) return CAT_INVALID_PARAMETERS; /* l must lie in [0, 1] */
+    if (!(l + m != 0)) return CAT_INVALID_PARAMETERS; /* l + m must be nonzero (every point would image to the origin) */
+    return CAT_OK;
+}
+
+/*
+ * cat_dual_parameters -- (l', m') of the dual sphere model: l + m = l' + m', l^2 + l'^2 = 1, l' >= 0 (Lemma
+ * 3). Documented in catadioptric.h. Claims: lemma3.foci_are_dual_projection, theorem2.involution.
+ */
+int cat_dual_parameters(double l, double m, double *l_dual, double *m_dual)
+{
+    const int status = cat_dual_parameters_check(l, m);
+    if (status != CAT_OK) {
+        *l_dual = NAN;
+        *m_dual = NAN;
+        return status;
+    }
+    {
+        const double t_0 = sqrt((1 - l)*(l + 1));
+        const double l_dual_value = t_0;
+        const double m_dual_value = l + m - t_0;
+        const int cond_valid = 1;
+        const int ok_valid = cond_valid && isfinite(l_dual_value) && isfinite(m_dual_value);
+        *l_dual = ok_valid ? l_dual_value : NAN;
+        *m_dual = ok_valid ? m_dual_value : NAN;
+        return ok_valid ? CAT_OK : CAT_NO_FINITE_IMAGE;
+    }
+}
+
+static int cat_horizon_radius_check(double l, double m)
+{
+    if (!(isfinite(l) && isfinite(m))) return CAT_INVALID_PARAMETERS;
+    if (!(l >= 0 && l <= 1)) return CAT_INVALID_PARAMETERS; /* l must lie in [0, 1] */
+    if (!(l + m != 0)) return CAT_INVALID_PARAMETERS; /* l + m must be nonzero (every point would image to the origin) */
+    if (!(l > 0)) return CAT_INVALID_PARAMETERS; /* l must be > 0 (l = 0, a perspective camera, has no finite horizon) */
+    return CAT_OK;
+}
+
+/*
+ * cat_horizon_radius -- radius |l + m|/l of the horizon, the image of the equator z = 0 (Section 3.1).
+ * Documented in catadioptric.h. Claims: line_image.degenerate.pole.
+ */
+int cat_horizon_radius(double l, double m, double *radius)
+{
+    const int status = cat_horizon_radius_check(l, m);
+    if (status != CAT_OK) {
+        *radius = NAN;
+        return status;
+    }
+    {
+        const double radius_value = fabs(l + m)/l;
+        const int cond_valid = 1;
+        const int ok_valid = cond_valid && isfinite(radius_value);
+        *radius = ok_valid ? radius_value : NAN;
+        return ok_valid ? CAT_OK : CAT_NO_FINITE_IMAGE;
+    }
+}

@@ -232,6 +232,181 @@ int cat_lift(double l, double m, const double q[2], double S[3]);
  */
 int cat_lift_batch(double l, double m, size_t n, const double *q, double *S, unsigned char *valid);
 
+/*
+ * cat_line_image_conic -- the conic C_n, the image of the great circle with normal n (the line image, Section
+ * 3.2).
+ *
+ * Image points (u, v) of the sphere points orthogonal to n satisfy (u, v, 1) C_n (u, v, 1)^T = 0. C_n is
+ * returned exactly as derived (proofs.line_images.conic(), not rescaled) for the unit normal n/|n|: a normal
+ * of any nonzero finite length is normalised (not rejected). A zero or non-finite normal raises ValueError in
+ * numpy; in C its status is CAT_NO_FINITE_IMAGE (zero) or CAT_NONFINITE_INPUT (NaN, inf), its batch flag 0.
+ *
+ *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
+ *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0
+ *   n: normals (n_x, n_y, n_z) of planes through the viewpoint; any nonzero length (normalised), 3 doubles
+ *   C: out, the line-image conic C_n (row-major 3x3: C[3*i + j] in C) (9 doubles)
+ *
+ * Returns CAT_INVALID_PARAMETERS unless l, m are finite and: l must lie in [0, 1]; l + m must be nonzero
+ * (every point would image to the origin); CAT_NONFINITE_INPUT if n has a NaN or inf; CAT_NO_FINITE_IMAGE if
+ * C is not finite or not valid (n != 0, a vanishing denominator, an overflow); else CAT_OK. Outputs are NaN
+ * exactly where they are reported invalid.
+ *
+ * Claims it rests on (each runs to "holds" before emission):
+ *   line_image.two_routes (Sec. 3.2)
+ *   line_image.points_project (Sec. 3.2)
+ * Emitted forms, proved with proofs.engine.decide before emission:
+ *   C, branch 1 (otherwise) = proofs.line_images.conic() at n/|n| on [n_x^2 + n_y^2 + n_z^2 = 1; 0 < l < 1, m
+ *       real; n_scale > 0 arbitrary]: holds
+ * Numerics:
+ *   C branch 1: C_n at the unit normal n/|n|: n scaled by a power of two (exact), each entry a quadratic form
+ *       in n divided by |n|^2 (no square root); 1 - l^2 as (1 - l)(1 + l), l^2 n_x^2 + l^2 n_z^2 - n_x^2 as
+ *       l^2 n_z^2 - (1 - l^2) n_x^2
+ */
+int cat_line_image_conic(double l, double m, const double n[3], double C[9]);
+
+/*
+ * cat_line_image_conic_batch -- the conic C_n, the image of the great circle with normal n (the line image,
+ * Section 3.2).
+ *
+ * Image points (u, v) of the sphere points orthogonal to n satisfy (u, v, 1) C_n (u, v, 1)^T = 0. C_n is
+ * returned exactly as derived (proofs.line_images.conic(), not rescaled) for the unit normal n/|n|: a normal
+ * of any nonzero finite length is normalised (not rejected). A zero or non-finite normal raises ValueError in
+ * numpy; in C its status is CAT_NO_FINITE_IMAGE (zero) or CAT_NONFINITE_INPUT (NaN, inf), its batch flag 0.
+ *
+ *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
+ *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0
+ *   count: number of points; n: count*3 doubles, point i = (n_x, n_y, n_z) at n[3*i + 0..2]
+ *   C: out, the line-image conic C_n (row-major 3x3: C[3*i + j] in C) (count*9 doubles); its validity is
+ *       valid
+ *   valid: count flags, one per point: 1 where C is finite and valid, else 0 (and C NaN)
+ *
+ * Returns CAT_INVALID_PARAMETERS (all outputs NaN, all flags 0) unless l, m are finite and: l must lie in [0,
+ * 1]; l + m must be nonzero (every point would image to the origin); otherwise CAT_OK, with each point's
+ * status in valid.
+ *
+ * Claims it rests on (each runs to "holds" before emission):
+ *   line_image.two_routes (Sec. 3.2)
+ *   line_image.points_project (Sec. 3.2)
+ * The batch form of cat_line_image_conic; the proofs of the emitted forms are listed there.
+ */
+int cat_line_image_conic_batch(double l, double m, size_t count, const double *n, double *C, unsigned char *valid);
+
+/*
+ * cat_line_image_foci -- the two foci of the line image C_n (Section 3.2; Lemma 3: s_{l',m'}(n), the dual
+ * projection).
+ *
+ * The foci of C_n are the image and the antipodal image of n under the dual projection s_{l',m'}, l' = sqrt(1
+ * - l^2), m' = l + m - l' (Lemma 3). n of any nonzero finite length (normalised: only its direction matters);
+ * a zero or non-finite normal raises ValueError in numpy, and in C has status CAT_NO_FINITE_IMAGE (zero) or
+ * CAT_NONFINITE_INPUT, batch flag 0. A focus at infinity (l' |n| = +-n_z: a parabolic line image) makes the
+ * point invalid (both foci NaN). At l = 0 (a double line) the foci are the limit of the formula.
+ *
+ *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
+ *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0
+ *   n: normals (n_x, n_y, n_z) of planes through the viewpoint; any nonzero length (normalised), 3 doubles
+ *   F: out, the two foci (F[0] = (l + m) n_xy/(l' - n_z), F[1] = -(l + m) n_xy/(l' + n_z), n unit; row-major
+ *       2x2: focus i at F[2*i + 0..1]) (4 doubles)
+ *
+ * Returns CAT_INVALID_PARAMETERS unless l, m are finite and: l must lie in [0, 1]; l + m must be nonzero
+ * (every point would image to the origin); CAT_NONFINITE_INPUT if n has a NaN or inf; CAT_NO_FINITE_IMAGE if
+ * F is not finite or not valid (n != 0, a vanishing denominator, an overflow); else CAT_OK. Outputs are NaN
+ * exactly where they are reported invalid.
+ *
+ * Claims it rests on (each runs to "holds" before emission):
+ *   line_image.foci_collinear_with_centre (Sec. 3.2 (after Eq. (3)))
+ *   lemma3.foci_are_dual_projection (Sec. 4, Lemma 3)
+ * Emitted forms, proved with proofs.engine.decide before emission:
+ *   F, branch 1 (where (w < 4*l_dual*r_n) & (4*w > l_dual*r_n)) = the foci of proofs.line_images.foci() at
+ *       n/|n| on [n_x^2 + n_y^2 + n_z^2 = 1; 0 < l < 1, m real; n_scale > 0 arbitrary]: holds
+ *   F, branch 2 (where (-4*w > l_dual*r_n) & (-w < 4*l_dual*r_n)) = the foci of proofs.line_images.foci() at
+ *       n/|n| on [n_x^2 + n_y^2 + n_z^2 = 1; 0 < l < 1, m real; n_scale > 0 arbitrary]: holds
+ *   F, branch 3 (otherwise) = the foci of proofs.line_images.foci() at n/|n| on [n_x^2 + n_y^2 + n_z^2 = 1; 0
+ *       < l < 1, m real; n_scale > 0 arbitrary]: holds
+ *   the foci pair of proofs.line_images.foci() = ((l + m) n_xy, l' -/+ n_z), l' = sqrt(1 - l^2) (same_pair)
+ *       on [n_x^2 + n_y^2 + n_z^2 = 1; 0 < l < 1, m real]: holds
+ * Numerics:
+ *   F branch 1: l' r/4 < n_z < 4 l' r: l' r - n_z = (l' rho - l n_z)(l' rho + l n_z)/(l' r + n_z), which
+ *       cancels only where the focus is ill-conditioned (near infinity); n_xy/(l' rho - l n_z) first, so that
+ *       nothing underflows near the axis (at l = 0: (n_xy/rho)(r + n_z)/rho)
+ *   F branch 2: l' r/4 < -n_z < 4 l' r: l' r + n_z = (l' rho + l n_z)(l' rho - l n_z)/(l' r - n_z)
+ *   F branch 3: elsewhere l' r -/+ n_z loses less than 1 bit
+ */
+int cat_line_image_foci(double l, double m, const double n[3], double F[4]);
+
+/*
+ * cat_line_image_foci_batch -- the two foci of the line image C_n (Section 3.2; Lemma 3: s_{l',m'}(n), the
+ * dual projection).
+ *
+ * The foci of C_n are the image and the antipodal image of n under the dual projection s_{l',m'}, l' = sqrt(1
+ * - l^2), m' = l + m - l' (Lemma 3). n of any nonzero finite length (normalised: only its direction matters);
+ * a zero or non-finite normal raises ValueError in numpy, and in C has status CAT_NO_FINITE_IMAGE (zero) or
+ * CAT_NONFINITE_INPUT, batch flag 0. A focus at infinity (l' |n| = +-n_z: a parabolic line image) makes the
+ * point invalid (both foci NaN). At l = 0 (a double line) the foci are the limit of the formula.
+ *
+ *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
+ *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0
+ *   count: number of points; n: count*3 doubles, point i = (n_x, n_y, n_z) at n[3*i + 0..2]
+ *   F: out, the two foci (F[0] = (l + m) n_xy/(l' - n_z), F[1] = -(l + m) n_xy/(l' + n_z), n unit; row-major
+ *       2x2: focus i at F[2*i + 0..1]) (count*4 doubles); its validity is valid
+ *   valid: count flags, one per point: 1 where F is finite and valid, else 0 (and F NaN)
+ *
+ * Returns CAT_INVALID_PARAMETERS (all outputs NaN, all flags 0) unless l, m are finite and: l must lie in [0,
+ * 1]; l + m must be nonzero (every point would image to the origin); otherwise CAT_OK, with each point's
+ * status in valid.
+ *
+ * Claims it rests on (each runs to "holds" before emission):
+ *   line_image.foci_collinear_with_centre (Sec. 3.2 (after Eq. (3)))
+ *   lemma3.foci_are_dual_projection (Sec. 4, Lemma 3)
+ * The batch form of cat_line_image_foci; the proofs of the emitted forms are listed there.
+ */
+int cat_line_image_foci_batch(double l, double m, size_t count, const double *n, double *F, unsigned char *valid);
+
+/*
+ * cat_dual_parameters -- (l', m') of the dual sphere model: l + m = l' + m', l^2 + l'^2 = 1, l' >= 0 (Lemma
+ * 3).
+ *
+ * The foci of line images under s_{l,m} are images under s_{l',m'}; the duality is an involution.
+ *
+ *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
+ *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0
+ *   l_dual: out, l' = sqrt(1 - l^2)
+ *   m_dual: out, m' = l + m - l'
+ *
+ * Returns CAT_INVALID_PARAMETERS unless l, m are finite and: l must lie in [0, 1]; l + m must be nonzero
+ * (every point would image to the origin); CAT_NO_FINITE_IMAGE if a result overflows; else CAT_OK. On failure
+ * the outputs are NaN.
+ *
+ * Claims it rests on (each runs to "holds" before emission):
+ *   lemma3.foci_are_dual_projection (Sec. 4, Lemma 3)
+ *   theorem2.involution (Sec. 4, Theorem 2)
+ * Emitted forms, proved with proofs.engine.decide before emission:
+ *   l_dual, branch 1 (otherwise) = lemma3 l' on [0 < l < 1, m real]: holds
+ *   m_dual, branch 1 (otherwise) = lemma3 m' on [0 < l < 1, m real]: holds
+ * Numerics:
+ *   l_dual branch 1: 1 - l^2 as (1 - l)(1 + l)
+ */
+int cat_dual_parameters(double l, double m, double *l_dual, double *m_dual);
+
+/*
+ * cat_horizon_radius -- radius |l + m|/l of the horizon, the image of the equator z = 0 (Section 3.1).
+ *
+ * The image of the fronto-parallel great circle (n = (0, 0, 1)) is the circle of this radius.
+ *
+ *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
+ *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0
+ *   radius: out, the horizon radius
+ *
+ * Returns CAT_INVALID_PARAMETERS unless l, m are finite and: l must lie in [0, 1]; l + m must be nonzero
+ * (every point would image to the origin); l must be > 0 (l = 0, a perspective camera, has no finite
+ * horizon); CAT_NO_FINITE_IMAGE if a result overflows; else CAT_OK. On failure the outputs are NaN.
+ *
+ * Claims it rests on (each runs to "holds" before emission):
+ *   line_image.degenerate.pole (Sec. 3.2 (n = (0, 0, 1), excluded by the paper))
+ * Emitted forms, proved with proofs.engine.decide before emission:
+ *   radius, branch 1 (otherwise) = proofs.point_images.horizon_radius() on [0 < l < 1, m real]: holds
+ */
+int cat_horizon_radius(double l, double m, double *radius);
+
 /* END DECLARATIONS */
 
 #ifdef __cplusplus

@@ -15,7 +15,16 @@ import math
 import numpy
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["sphere_parameters", "perspective_parameters", "spherical_projection", "lift"]
+__all__ = [
+    "sphere_parameters",
+    "perspective_parameters",
+    "spherical_projection",
+    "lift",
+    "line_image_conic",
+    "line_image_foci",
+    "dual_parameters",
+    "horizon_radius",
+]
 
 
 def _param(function: str, name: str, value: float) -> float:
@@ -394,3 +403,344 @@ def lift(
     valid = _mask(finite & cond_valid, q.shape[:-1], S_0, S_1, S_2)
     S = _pack(valid, S_0, S_1, S_2)
     return S, valid
+
+
+def line_image_conic(
+    l: float,
+    m: float,
+    n: ArrayLike,
+) -> tuple[NDArray[numpy.float64], NDArray[numpy.bool_]]:
+    """the conic C_n, the image of the great circle with normal n (the line image, Section 3.2).
+
+    Image points (u, v) of the sphere points orthogonal to n satisfy (u, v, 1) C_n (u, v, 1)^T = 0. C_n is
+    returned exactly as derived (proofs.line_images.conic(), not rescaled) for the unit normal n/|n|: a normal
+    of any nonzero finite length is normalised (not rejected). A zero or non-finite normal raises ValueError
+    in numpy; in C its status is CAT_NO_FINITE_IMAGE (zero) or CAT_NONFINITE_INPUT (NaN, inf), its batch flag
+    0.
+
+    Args:
+        l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1.
+        m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0.
+        n: normals (n_x, n_y, n_z) of planes through the viewpoint; any nonzero length (normalised), shape
+            (..., 3).
+
+    Returns:
+        C: the line-image conic C_n (row-major 3x3: C[3*i + j] in C), shape (..., 3, 3); NaN exactly where
+            valid is False.
+        valid: boolean, shape (...): C is finite and valid (input finite, n != 0, no vanishing
+            denominator, no overflow).
+
+    Raises:
+        ValueError: unless l, m are finite real scalars and: l must lie in [0, 1]; l + m must be nonzero
+            (every point would image to the origin); or if n does not have shape (..., 3); or unless every
+            point of n is finite and n != 0
+
+    Claims (each runs to "holds" before emission): line_image.two_routes (Sec. 3.2), line_image.points_project
+    (Sec. 3.2).
+
+    Proved with proofs.engine.decide before emission:
+
+    * C, branch 1 (otherwise) = proofs.line_images.conic() at n/|n| on [n_x^2 + n_y^2 + n_z^2 = 1; 0 < l <
+      1, m real; n_scale > 0 arbitrary]: holds
+
+    Numerics:
+    * C branch 1: C_n at the unit normal n/|n|: n scaled by a power of two (exact), each entry a quadratic
+      form in n divided by |n|^2 (no square root); 1 - l^2 as (1 - l)(1 + l), l^2 n_x^2 + l^2 n_z^2 -
+      n_x^2 as l^2 n_z^2 - (1 - l^2) n_x^2
+    """
+    l = _param("line_image_conic", "l", l)
+    m = _param("line_image_conic", "m", m)
+    if not ((l >= 0) and (l <= 1)):
+        raise ValueError(
+            "line_image_conic: invalid parameters: l must lie in [0, 1] "
+            f"(got l={l!r}, m={m!r})"
+        )
+    if not (l + m != 0):
+        raise ValueError(
+            "line_image_conic: invalid parameters: l + m must be nonzero (every point would image to the "
+            "origin) "
+            f"(got l={l!r}, m={m!r})"
+        )
+    n = _points("line_image_conic", "n", n, 3)
+    n_x = n[..., 0]
+    n_y = n[..., 1]
+    n_z = n[..., 2]
+    with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
+        n_max = functools.reduce(numpy.maximum, [abs(n_x), abs(n_y), abs(n_z)])
+        n_scale = numpy.exp2(numpy.floor(numpy.log2(n_max)))
+        u = n_x/n_scale
+        v = n_y/n_scale
+        w = n_z/n_scale
+        k = l + m
+        l2 = numpy.square(l)
+        lp2 = (1 - l)*(l + 1)
+        s_n = numpy.square(u) + numpy.square(v) + numpy.square(w)
+        t_1 = numpy.square(w)
+        t_2 = l2*t_1
+        t_3 = u/s_n
+        t_4 = -lp2*t_3*v
+        t_5 = k*w
+        t_6 = t_3*t_5
+        t_7 = t_5*v/s_n
+        C_0 = (-lp2*numpy.square(u) + t_2)/s_n
+        C_1 = t_4
+        C_2 = t_6
+        C_3 = t_4
+        C_4 = (-lp2*numpy.square(v) + t_2)/s_n
+        C_5 = t_7
+        C_6 = t_6
+        C_7 = t_7
+        C_8 = -numpy.square(k)*t_1/s_n
+        cond_valid = numpy.not_equal(n_max, 0)
+    finite = numpy.isfinite(n).all(axis=-1)
+    bad = ~(finite & (numpy.not_equal(n_max, 0)))
+    if bad.any():
+        raise ValueError(
+            "line_image_conic: every point of n must be finite and n != 0 "
+            f"(got {int(bad.sum())} invalid of {bad.size})"
+        )
+    valid = _mask(finite & cond_valid, n.shape[:-1], C_0, C_1, C_2, C_3, C_4, C_5, C_6, C_7, C_8)
+    C = _pack(valid, C_0, C_1, C_2, C_3, C_4, C_5, C_6, C_7, C_8)
+    C = C.reshape((*n.shape[:-1], 3, 3))
+    return C, valid
+
+
+def line_image_foci(
+    l: float,
+    m: float,
+    n: ArrayLike,
+) -> tuple[NDArray[numpy.float64], NDArray[numpy.bool_]]:
+    """the two foci of the line image C_n (Section 3.2; Lemma 3: s_{l',m'}(n), the dual projection).
+
+    The foci of C_n are the image and the antipodal image of n under the dual projection s_{l',m'}, l' =
+    sqrt(1 - l^2), m' = l + m - l' (Lemma 3). n of any nonzero finite length (normalised: only its direction
+    matters); a zero or non-finite normal raises ValueError in numpy, and in C has status CAT_NO_FINITE_IMAGE
+    (zero) or CAT_NONFINITE_INPUT, batch flag 0. A focus at infinity (l' |n| = +-n_z: a parabolic line image)
+    makes the point invalid (both foci NaN). At l = 0 (a double line) the foci are the limit of the formula.
+
+    Args:
+        l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1.
+        m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0.
+        n: normals (n_x, n_y, n_z) of planes through the viewpoint; any nonzero length (normalised), shape
+            (..., 3).
+
+    Returns:
+        F: the two foci (F[0] = (l + m) n_xy/(l' - n_z), F[1] = -(l + m) n_xy/(l' + n_z), n unit; row-
+            major 2x2: focus i at F[2*i + 0..1]), shape (..., 2, 2); NaN exactly where valid is False.
+        valid: boolean, shape (...): F is finite and valid (input finite, n != 0, no vanishing
+            denominator, no overflow).
+
+    Raises:
+        ValueError: unless l, m are finite real scalars and: l must lie in [0, 1]; l + m must be nonzero
+            (every point would image to the origin); or if n does not have shape (..., 3); or unless every
+            point of n is finite and n != 0
+
+    Claims (each runs to "holds" before emission): line_image.foci_collinear_with_centre (Sec. 3.2 (after Eq.
+    (3))), lemma3.foci_are_dual_projection (Sec. 4, Lemma 3).
+
+    Proved with proofs.engine.decide before emission:
+
+    * F, branch 1 (where (w < 4*l_dual*r_n) & (4*w > l_dual*r_n)) = the foci of proofs.line_images.foci()
+      at n/|n| on [n_x^2 + n_y^2 + n_z^2 = 1; 0 < l < 1, m real; n_scale > 0 arbitrary]: holds
+    * F, branch 2 (where (-4*w > l_dual*r_n) & (-w < 4*l_dual*r_n)) = the foci of
+      proofs.line_images.foci() at n/|n| on [n_x^2 + n_y^2 + n_z^2 = 1; 0 < l < 1, m real; n_scale > 0
+      arbitrary]: holds
+    * F, branch 3 (otherwise) = the foci of proofs.line_images.foci() at n/|n| on [n_x^2 + n_y^2 + n_z^2 =
+      1; 0 < l < 1, m real; n_scale > 0 arbitrary]: holds
+    * the foci pair of proofs.line_images.foci() = ((l + m) n_xy, l' -/+ n_z), l' = sqrt(1 - l^2)
+      (same_pair) on [n_x^2 + n_y^2 + n_z^2 = 1; 0 < l < 1, m real]: holds
+
+    Numerics:
+    * F branch 1: l' r/4 < n_z < 4 l' r: l' r - n_z = (l' rho - l n_z)(l' rho + l n_z)/(l' r + n_z), which
+      cancels only where the focus is ill-conditioned (near infinity); n_xy/(l' rho - l n_z) first, so
+      that nothing underflows near the axis (at l = 0: (n_xy/rho)(r + n_z)/rho)
+    * F branch 2: l' r/4 < -n_z < 4 l' r: l' r + n_z = (l' rho + l n_z)(l' rho - l n_z)/(l' r - n_z)
+    * F branch 3: elsewhere l' r -/+ n_z loses less than 1 bit
+    """
+    l = _param("line_image_foci", "l", l)
+    m = _param("line_image_foci", "m", m)
+    if not ((l >= 0) and (l <= 1)):
+        raise ValueError(
+            "line_image_foci: invalid parameters: l must lie in [0, 1] "
+            f"(got l={l!r}, m={m!r})"
+        )
+    if not (l + m != 0):
+        raise ValueError(
+            "line_image_foci: invalid parameters: l + m must be nonzero (every point would image to the "
+            "origin) "
+            f"(got l={l!r}, m={m!r})"
+        )
+    n = _points("line_image_foci", "n", n, 3)
+    n_x = n[..., 0]
+    n_y = n[..., 1]
+    n_z = n[..., 2]
+    with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
+        n_max = functools.reduce(numpy.maximum, [abs(n_x), abs(n_y), abs(n_z)])
+        n_scale = numpy.exp2(numpy.floor(numpy.log2(n_max)))
+        u = n_x/n_scale
+        v = n_y/n_scale
+        w = n_z/n_scale
+        rho = numpy.hypot(u, v)
+        r_n = numpy.hypot(rho, w)
+        k = l + m
+        lp2 = (1 - l)*(l + 1)
+        l_dual = numpy.sqrt(lp2)
+        d_minus = -l*w + l_dual*rho
+        d_plus = l*w + l_dual*rho
+        t_1 = l_dual*r_n
+        t_2 = t_1 + w
+        t_3 = k*t_2/d_plus
+        t_5 = (1/4)*t_1
+        t_6 = 4*t_1
+        t_7 = numpy.less(w, t_6)
+        t_8 = numpy.logical_and(t_7, numpy.greater(w, t_5))
+        t_9 = -w
+        t_10 = t_1 + t_9
+        t_11 = k/t_10
+        t_12 = k/t_2
+        t_13 = -t_12*u
+        t_14 = k*t_10/d_minus
+        t_15 = numpy.logical_and(numpy.greater(w, -t_6), numpy.less(w, -t_5))
+        t_16 = -t_12*v
+        t_17 = 4*w
+        t_18 = numpy.not_equal(d_minus, 0)
+        t_19 = numpy.not_equal(d_plus, 0)
+        t_20 = numpy.not_equal(t_2, 0)
+        t_21 = numpy.not_equal(t_10, 0)
+        F_0 = numpy.where(t_8, t_3*(u/d_minus), t_11*u)
+        F_1 = numpy.where(t_8, t_3*(v/d_minus), t_11*v)
+        F_2 = numpy.where(t_8, t_13, numpy.where(t_15, -t_14*u/d_plus, t_13))
+        F_3 = numpy.where(t_8, t_16, numpy.where(t_15, -t_14*v/d_plus, t_16))
+        t_22 = numpy.logical_and(numpy.less(t_9, t_6), numpy.greater(-t_17, t_1))
+        t_23 = numpy.logical_and(t_18, numpy.logical_and(t_19, t_21))
+        t_24 = numpy.where(t_22, t_23, numpy.logical_and(t_20, t_21))
+        t_25 = numpy.logical_and(t_18, numpy.logical_and(t_19, t_20))
+        t_26 = numpy.where(numpy.logical_and(t_7, numpy.less(t_1, t_17)), t_25, t_24)
+        cond_valid = numpy.logical_and(t_26, numpy.not_equal(n_max, 0))
+    finite = numpy.isfinite(n).all(axis=-1)
+    bad = ~(finite & (numpy.not_equal(n_max, 0)))
+    if bad.any():
+        raise ValueError(
+            "line_image_foci: every point of n must be finite and n != 0 "
+            f"(got {int(bad.sum())} invalid of {bad.size})"
+        )
+    valid = _mask(finite & cond_valid, n.shape[:-1], F_0, F_1, F_2, F_3)
+    F = _pack(valid, F_0, F_1, F_2, F_3)
+    F = F.reshape((*n.shape[:-1], 2, 2))
+    return F, valid
+
+
+def dual_parameters(
+    l: float,
+    m: float,
+) -> tuple[float, float]:
+    """(l', m') of the dual sphere model: l + m = l' + m', l^2 + l'^2 = 1, l' >= 0 (Lemma 3).
+
+    The foci of line images under s_{l,m} are images under s_{l',m'}; the duality is an involution.
+
+    Args:
+        l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1.
+        m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0.
+
+    Returns:
+        l_dual: l' = sqrt(1 - l^2).
+        m_dual: m' = l + m - l'.
+
+    Raises:
+        ValueError: unless l, m are finite real scalars and: l must lie in [0, 1]; l + m must be nonzero
+            (every point would image to the origin); or if a result overflows
+
+    Claims (each runs to "holds" before emission): lemma3.foci_are_dual_projection (Sec. 4, Lemma 3),
+    theorem2.involution (Sec. 4, Theorem 2).
+
+    Proved with proofs.engine.decide before emission:
+
+    * l_dual, branch 1 (otherwise) = lemma3 l' on [0 < l < 1, m real]: holds
+    * m_dual, branch 1 (otherwise) = lemma3 m' on [0 < l < 1, m real]: holds
+
+    Numerics:
+    * l_dual branch 1: 1 - l^2 as (1 - l)(1 + l)
+    """
+    l = _param("dual_parameters", "l", l)
+    m = _param("dual_parameters", "m", m)
+    if not ((l >= 0) and (l <= 1)):
+        raise ValueError(
+            "dual_parameters: invalid parameters: l must lie in [0, 1] "
+            f"(got l={l!r}, m={m!r})"
+        )
+    if not (l + m != 0):
+        raise ValueError(
+            "dual_parameters: invalid parameters: l + m must be nonzero (every point would image to the "
+            "origin) "
+            f"(got l={l!r}, m={m!r})"
+        )
+    with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
+        t_0 = numpy.sqrt((1 - l)*(l + 1))
+        l_dual_value = t_0
+        m_dual_value = l + m - t_0
+        cond_valid = True
+    result = (float(l_dual_value), float(m_dual_value))
+    if not (cond_valid and all(math.isfinite(v) for v in result)):
+        raise ValueError(
+            "dual_parameters: the result is not finite (overflow) "
+            f"(got l={l!r}, m={m!r})"
+        )
+    return result
+
+
+def horizon_radius(
+    l: float,
+    m: float,
+) -> float:
+    """radius |l + m|/l of the horizon, the image of the equator z = 0 (Section 3.1).
+
+    The image of the fronto-parallel great circle (n = (0, 0, 1)) is the circle of this radius.
+
+    Args:
+        l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1.
+        m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0.
+
+    Returns:
+        radius: the horizon radius.
+
+    Raises:
+        ValueError: unless l, m are finite real scalars and: l must lie in [0, 1]; l + m must be nonzero
+            (every point would image to the origin); l must be > 0 (l = 0, a perspective camera, has no
+            finite horizon); or if a result overflows
+
+    Claims (each runs to "holds" before emission): line_image.degenerate.pole (Sec. 3.2 (n = (0, 0, 1),
+    excluded by the paper)).
+
+    Proved with proofs.engine.decide before emission:
+
+    * radius, branch 1 (otherwise) = proofs.point_images.horizon_radius() on [0 < l < 1, m real]: holds
+    """
+    l = _param("horizon_radius", "l", l)
+    m = _param("horizon_radius", "m", m)
+    if not ((l >= 0) and (l <= 1)):
+        raise ValueError(
+            "horizon_radius: invalid parameters: l must lie in [0, 1] "
+            f"(got l={l!r}, m={m!r})"
+        )
+    if not (l + m != 0):
+        raise ValueError(
+            "horizon_radius: invalid parameters: l + m must be nonzero (every point would image to the "
+            "origin) "
+            f"(got l={l!r}, m={m!r})"
+        )
+    if not (l > 0):
+        raise ValueError(
+            "horizon_radius: invalid parameters: l must be > 0 (l = 0, a perspective camera, has no finite "
+            "horizon) "
+            f"(got l={l!r}, m={m!r})"
+        )
+    with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
+        radius_value = abs(l + m)/l
+        cond_valid = True
+    result = (float(radius_value),)
+    if not (cond_valid and all(math.isfinite(v) for v in result)):
+        raise ValueError(
+            "horizon_radius: the result is not finite (overflow) "
+            f"(got l={l!r}, m={m!r})"
+        )
+    return result[0]
