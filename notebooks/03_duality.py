@@ -46,24 +46,15 @@ from proofs import lemma2_sphere_equivalence as lemma2
 from proofs import lemma3_foci_duality as lemma3
 from proofs import line_images as li
 from proofs import symbols as S
-from proofs.registry import CLAIMS, QUANTITIES, load_all
+from proofs.registry import QUANTITIES, load_all
+from proofs.report import claims_table
 
 load_all()
 
 
 def show_claims(*ids):
-    """Run registered claims and show their verdicts as a table (each must hold: this is a lecture)."""
-    rows = ["| claim | paper | statement | verdict | certificate | s |", "|---|---|---|---|---|---|"]
-    for cid in ids:
-        c = CLAIMS[cid]
-        v = c.run()
-        assert v.holds, (cid, v.verdict, v.certificate.detail)
-        extra = f"; labelling: {v.labelling}" if v.labelling else ""
-        rows.append(
-            f"| `{cid}` | {c.where} | {c.statement} | **{v.verdict}**{extra} "
-            f"| {v.certificate.kind} | {v.seconds:.2f} |"
-        )
-    display(Markdown("\n".join(rows)))
+    """Run registered claims and show their verdicts (each must hold: this is a lecture)."""
+    display(Markdown(claims_table(ids, require_holds=True)))
 
 
 def show(label, expr):

@@ -47,20 +47,15 @@ from proofs import calibrate
 from proofs import calibration_section5 as sec5
 from proofs import lemma2_sphere_equivalence as lemma2
 from proofs import symbols as S
-from proofs.registry import CLAIMS, load_all
+from proofs.registry import load_all
+from proofs.report import claims_table
 
 load_all()
 
 
 def show_claims(*ids):
-    """Run registered claims and show their verdicts as a table (each must hold: this is a lecture)."""
-    rows = ["| claim | paper | statement | verdict | s |", "|---|---|---|---|---|"]
-    for cid in ids:
-        c = CLAIMS[cid]
-        v = c.run()
-        assert v.holds, (cid, v.verdict, v.certificate.detail)
-        rows.append(f"| `{cid}` | {c.where} | {c.statement} | **{v.verdict}** | {v.seconds:.2f} |")
-    display(Markdown("\n".join(rows)))
+    """Run registered claims and show their verdicts (each must hold: this is a lecture)."""
+    display(Markdown(claims_table(ids, require_holds=True)))
 
 
 # %% [markdown]

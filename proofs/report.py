@@ -261,3 +261,23 @@ def _row(r: dict[str, Any]) -> str:
         f"| `{r['id']}` | {_cell(r.get('where'))} | {printed_cell} | **{r['verdict']}** | {shown} "
         f"| {_cell(r.get('reason'))}{conv} | {cert} |"
     )
+
+
+def claims_table(ids: list[str] | tuple[str, ...], require_holds: bool = False) -> str:
+    """Run registered claims and return their verdicts as a Markdown table (used by the lectures).
+
+    With ``require_holds`` a claim that does not hold raises ``AssertionError`` (a lecture must not show
+    a broken result silently).
+    """
+    rows = ["| claim | paper | statement | verdict | certificate | s |", "|---|---|---|---|---|---|"]
+    for cid in ids:
+        c = CLAIMS[cid]
+        v = c.run()
+        if require_holds and not v.holds:
+            raise AssertionError(f"{cid}: {v.verdict}: {v.certificate.detail}")
+        extra = f"; labelling: {v.labelling}" if v.labelling else ""
+        rows.append(
+            f"| `{cid}` | {c.where} | {c.statement} | **{v.verdict}**{extra} "
+            f"| {v.certificate.kind} | {v.seconds:.2f} |"
+        )
+    return "\n".join(rows)
