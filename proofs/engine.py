@@ -11,7 +11,12 @@ reduced to a finite list of scalar *residuals* that vanish exactly when the rela
 Each residual is a rational function in the domain's symbols and in square roots of them. The engine
 replaces every square root (and absolute value) by an auxiliary symbol ``a`` with the polynomial side
 relation ``a^2 D - N = 0`` (for ``sqrt(N/D)``), adds the domain's own side relations (``|n| = 1``, ...),
-and decides:
+and decides. Square factors are pulled out of radicands as ``|f|``; when every factor of a radicand has
+a sign known on the domain (from sympy's assumptions or the domain's stated positivity hypotheses,
+e.g. ``1 - l > 0`` for ``0 < l < 1``), each factor gets its own symbol, so that ``sqrt(f g)`` and
+``sqrt(f) sqrt(g)`` are recognised as equal; ``|f|`` becomes ``+-f`` when the sign is known, else a
+symbol ``b`` with ``b^2 = f^2``. Each rewrite is exact for the principal values, so a proof for all
+values of the symbols satisfying the relations covers the principal branch.
 
 ``holds``
     every residual numerator reduces to zero modulo a Groebner basis of the side relations. The
