@@ -15,6 +15,13 @@ The *emitted* expressions are numerically rewritten forms, each proved equal to 
   ``(l^2 rho^2 - (1 - l^2) z^2)/(l r + z)``; at ``l = 1`` and ``z > 0`` by ``rho^2/(r + z)``, evaluated as
   ``(x/rho)(r + z)/rho`` with ``rho = hypot(x, y)`` so that nothing underflows. The antipodal image
   (``l r + z``) is treated symmetrically;
+* ``projection_jacobian``: the derivatives of the image ``spherical_projection_pair(l, m)[0]`` with respect
+  to ``X`` and ``(l, m)`` (sympy ``diff`` of the source), with the same scaling (``J_X`` carries
+  ``1/X_scale``: degree -1) and the same three forms of ``E = 1/(l r - z)``; ``r - l z`` as
+  ``(rho^2 + (1 - l^2) z^2)/(r + l z)`` where ``l r - z`` is rewritten, ``dq_x/dx`` as
+  ``k E^2 (l y^2 - z (r - l z))/r`` (not ``k E (1 - l x^2 E/r)``, which cancels near the horizon), and
+  ``z + m r`` as ``(m + 1) r - rho^2/(r + z)`` for ``z > r/2``, ``(m - 1) r + rho^2/(r - z)`` for
+  ``z < -r/2``;
 * ``lift``: the sphere point below the projection centre ``(0, 0, l)`` on the line through the image point
   ``(q, -m)``; the root is chosen by the sign of ``l + m`` so that no sum cancels, and its height is
   written as ``(l^2 rho^2 - k^2)/(l rho^2 + |k| sqrt(D))`` (``k = l + m``), which cancels only where the
@@ -215,6 +222,120 @@ def _spherical_projection() -> FunctionSpec:
         locals=locals_,
         point_nonzero=((X_max, "X != 0"),),
         outputs=(q_out, a_out),
+    )
+
+
+def _projection_jacobian() -> FunctionSpec:
+    Q1, _ = spherical_projection_pair(S.l, S.m)
+    image = (Q1[0] / Q1[2], Q1[1] / Q1[2])
+    point, params = (S.x, S.y, S.z), (S.l, S.m)
+    src_X = tuple(sp.diff(q, s) for q in image for s in point)
+    src_lm = tuple(sp.diff(q, s) for q in image for s in params)
+
+    x, y, z = X_INPUT.code
+    X_max, u, v, w, rho, r, k, lp2, N = sp.symbols("X_max u v w rho r_X k lp2 N", real=True)
+    X_scale = sp.Symbol("X_scale", positive=True)
+    scaled = scale_factor(X_scale)
+    d_gen = domain("X / X_scale, sphere model", SPACE, SPHERE_LM, scaled)
+    d_l1 = domain("X / X_scale, parabolic sphere model", SPACE, SPHERE_L1, scaled)
+    locals_ = (
+        Local(X_max, sp.Max(sp.Abs(x), sp.Abs(y), sp.Abs(z)), "max |X_i|"),
+        Local(X_scale, exp2(sp.floor(log2(X_max))), "a power of two near max |X_i| (exact scaling: J_X is "
+              "homogeneous of degree -1 in X, J_lm of degree 0)", True),
+        Local(u, x / X_scale, "X / X_scale: max |component| in [1, 2)"),
+        Local(v, y / X_scale),
+        Local(w, z / X_scale),
+        Local(rho, hypot(u, v), "distance to the axis"),
+        Local(r, hypot(rho, w), "|X| (scaled)"),
+        Local(k, l + m),
+        Local(lp2, (1 - l) * (1 + l), "1 - l^2 without cancellation"),
+        Local(N, l**2 * rho**2 - lp2 * w**2, "l^2 r^2 - z^2 = (l r - z)(l r + z) without r"),
+    )
+    axis = sp.Eq(l, 1)
+    near_q = (4 * w > l * r) & (w < 4 * l * r)
+
+    def entries(E: sp.Expr, s: sp.Expr) -> tuple[sp.Expr, ...]:
+        """J_X from E = 1/(l r - z) and s = r - l z (of the scaled X).
+
+        dq_x/dx = k E (1 - l x^2 E/r) would cancel (near the horizon at l ~ 1) where the derivative does
+        not vanish; with r (l r - z) - l x^2 = l y^2 - z (r - l z) it is k E^2 (l y^2 - z s)/r, which
+        cancels only near its own zero (z s ~ l y^2). Likewise d q/dz = k (x, y) E^2 s/r.
+        """
+        c = k * E * E / r / X_scale
+        jx = (c * (l * v**2 - w * s), -c * (l * u * v), c * (u * s),
+              -c * (l * u * v), c * (l * u**2 - w * s), c * (v * s))
+        return jx
+
+    def jlm(E: sp.Expr, zmr: sp.Expr) -> tuple[sp.Expr, ...]:
+        """J_lm from E and zmr = z + m r: dq/dl = u E - k u r E^2 = -u (z + m r) E^2, dq/dm = u E."""
+        return tuple(e for ui in (u, v) for e in (-ui * E * zmr * E, ui * E))
+
+    # l r - z and r - l z both cancel near the axis when l is close to 1 (z > 0):
+    # r - l z = (rho^2 + (1 - l^2) z^2)/(r + l z) (at l = 1: rho^2/(r + z))
+    s_pos = (rho**2 + lp2 * w**2) / (r + l * w)
+    jx_axis = entries(UE(UE((r + w) / rho) / rho), UE(rho / (r + w)) * rho)
+    jx_near = entries((l * r + w) / N, s_pos)
+    jx_far = entries(1 / (l * r - w), r - l * w)
+
+    def proofs(src: tuple[sp.Expr, ...], what: str, parabolic: bool) -> tuple[Proof, ...]:
+        if parabolic:
+            return (Proof(what, src, d_l1, at=((S.l, 1),)),)
+        return (Proof(what, src, d_gen),)
+
+    what_X = "d/dX of the image (X/W, Y/W) of s_{l,m}"
+    what_lm = "d/d(l, m) of the image (X/W, Y/W) of s_{l,m}"
+    n_axis = ("l = 1, z > 0: r - z = rho^2/(r + z), rho by hypot; dq_x/dx = k E^2 (l y^2 - z (r - l z))/r "
+              "(E = 1/(l r - z)) for all branches: it cancels only near its zero")
+    n_near = ("l r/4 < z < 4 l r: l r - z = (l^2 r^2 - z^2)/(l r + z), r - l z = "
+              "(rho^2 + (1 - l^2) z^2)/(r + l z): no cancellation")
+    n_far = "elsewhere (|z| <= l r/4 or >= 4 l r) l r - z and r - l z lose < 1 bit"
+    jx_out = Output("J_X", "dq/dX (row-major 2x3: J_X[3*i + j] = d q_i/d X_j in C)", (
+        Branch(axis & (w > 0), jx_axis, proofs(src_X, what_X, True), nonzero=(rho,), note=n_axis),
+        Branch(near_q, jx_near, proofs(src_X, what_X, False), nonzero=(N,), note=n_near),
+        Branch(sp.true, jx_far, proofs(src_X, what_X, False), nonzero=(l * r - w,), note=n_far),
+    ), size=6, shape=(2, 3))
+    # z + m r cancels near the axis when m is close to -1 (z > 0) or to 1 (z < 0), where it does not vanish
+    # in relative terms: there z + m r = (m + 1) r - rho^2/(r + z), resp. (m - 1) r + rho^2/(r - z)
+    E_axis, E_near, E_far = UE(UE((r + w) / rho) / rho), (l * r + w) / N, 1 / (l * r - w)
+    zmr_up = (m + 1) * r - UE(rho / (r + w)) * rho
+    zmr_down = (m - 1) * r + UE(rho / (r - w)) * rho
+    up, down = 2 * w > r, 2 * w < -r
+    pl, pf = proofs(src_lm, what_lm, True), proofs(src_lm, what_lm, False)
+    n_up = "z > r/2: z + m r = (m + 1) r - rho^2/(r + z) (no cancellation at m = -1 near the axis)"
+    jlm_doc = "dq/d(l, m) (row-major 2x2: J_lm[2*i + 0] = d q_i/dl, J_lm[2*i + 1] = d q_i/dm)"
+    jlm_out = Output("J_lm", jlm_doc, (
+        Branch(axis & (w > 0) & up, jlm(E_axis, zmr_up), pl, nonzero=(rho,), note=n_up),
+        Branch(axis & (w > 0), jlm(E_axis, w + m * r), pl, nonzero=(rho,)),
+        Branch(near_q & up, jlm(E_near, zmr_up), pf, nonzero=(N,)),
+        Branch(near_q, jlm(E_near, w + m * r), pf, nonzero=(N,)),
+        Branch(up, jlm(E_far, zmr_up), pf, nonzero=(l * r - w,)),
+        Branch(down, jlm(E_far, zmr_down), pf, nonzero=(l * r - w,),
+               note="z < -r/2: z + m r = (m - 1) r + rho^2/(r - z) (no cancellation at m = 1 near the axis)"),
+        Branch(sp.true, jlm(E_far, w + m * r), pf, nonzero=(l * r - w,),
+               note="elsewhere z + m r cancels only near its zero"),
+    ), size=4, shape=(2, 2))
+    return FunctionSpec(
+        name="projection_jacobian",
+        summary="the Jacobian of the image q of s_{l,m} with respect to the scene point X and to (l, m)",
+        doc=(
+            "q = (l + m) (x, y)/(l r - z), r = |X| (spherical_projection); J_X = dq/dX (2x3), "
+            "J_lm = dq/d(l, m) (2x2), derived by differentiating proofs.lemma2_sphere_equivalence."
+            "spherical_projection_pair(l, m)[0]. A point without a finite image (l r - z = 0, X = 0) or "
+            "whose Jacobian overflows is invalid (NaN, flag 0)."
+        ),
+        claims=(
+            "lemma2.3d.equivalence",
+            "theorem1.elliptic.equivalence",
+            "theorem1.parabolic.equivalence",
+            "theorem1.hyperbolic.equivalence",
+            "theorem1.perspective.equivalence",
+        ),
+        params=(L_PARAM, M_PARAM),
+        checks=LM_CHECKS,
+        point=X_INPUT,
+        locals=locals_,
+        point_nonzero=((X_max, "X != 0"),),
+        outputs=(jx_out, jlm_out),
     )
 
 
@@ -475,5 +596,5 @@ def _horizon_radius() -> FunctionSpec:
 @functools.cache
 def specs() -> tuple[FunctionSpec, ...]:
     """The specs of the generated library, in output order."""
-    return (_sphere_parameters(), _perspective_parameters(), _spherical_projection(), _lift(),
-            _line_image_conic(), _line_image_foci(), _dual_parameters(), _horizon_radius())
+    return (_sphere_parameters(), _perspective_parameters(), _spherical_projection(), _projection_jacobian(),
+            _lift(), _line_image_conic(), _line_image_foci(), _dual_parameters(), _horizon_radius())

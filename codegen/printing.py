@@ -113,9 +113,21 @@ def _shorten(
     """
     extra: list[tuple[sp.Symbol, sp.Basic]] = []
     while len(printer.doprint(expr)) > room and expr.args:
-        args = [a for a in expr.args if a.args and not isinstance(a, sp.logic.boolalg.BooleanAtom)]
-        if not args:
-            break
+        # a Piecewise is cut inside its pieces (an expression-condition pair is not a value)
+        parts = [a for pair in expr.args for a in pair.args] if isinstance(expr, sp.Piecewise) else expr.args
+        args = [a for a in parts if a.args and not isinstance(a, sp.logic.boolalg.BooleanAtom)]
+        if not args:  # only names left: split the tail of a long Piecewise / And / Or (same operations)
+            if isinstance(expr, sp.Piecewise) and len(expr.args) > 2:
+                head, rest = expr.args[0], sp.Piecewise(*expr.args[1:])
+            elif isinstance(expr, (sp.And, sp.Or)) and len(expr.args) > 2:
+                head, rest = None, expr.func(*expr.args[1:])
+            else:
+                break
+            sub, rest_short = _shorten(printer, rest, room, fresh)
+            t = next(fresh)
+            extra += [*sub, (t, rest_short)]
+            expr = sp.Piecewise(head, (t, True)) if head is not None else expr.func(expr.args[0], t)
+            continue
         big = max(args, key=lambda a: len(printer.doprint(a)))
         sub, big_short = _shorten(printer, big, room, fresh)
         t = next(fresh)

@@ -176,7 +176,7 @@ def _points(rng: np.random.Generator, n: int, d: int) -> np.ndarray:
     return P
 
 
-@pytest.mark.parametrize("name", ["spherical_projection", "lift"])
+@pytest.mark.parametrize("name", ["spherical_projection", "projection_jacobian", "lift"])
 def test_c_and_numpy_agree(clib, name):
     ffi, lib = clib
     spec, rng, identical = SPECS[name], np.random.default_rng(5), 0
@@ -189,9 +189,11 @@ def test_c_and_numpy_agree(clib, name):
         for mk in spec.masks:
             assert np.array_equal(c_out[mk], np_out[mk]), (name, l, m, mk)
         for o in spec.outputs:
-            assert _ulp_diff(c_out[o.name], np_out[o.name]) <= 2, (name, l, m, o.name)
-            identical += np.array_equal(c_out[o.name], np_out[o.name], equal_nan=True)
-            assert np.all(np.isnan(np_out[o.name]) == ~np_out[o.mask][..., None])  # NaN only with valid False
+            flat = np_out[o.name].reshape(len(P), -1) if o.size else np_out[o.name]
+            assert _ulp_diff(c_out[o.name], flat) <= 2, (name, l, m, o.name)
+            identical += np.array_equal(c_out[o.name], flat, equal_nan=True)
+            nan = np.isnan(np_out[o.name]).reshape(len(P), -1)
+            assert np.all(nan == ~np_out[o.mask][..., None])  # NaN only with valid False
     print(f"\n{name}: C and numpy bit-identical in {identical} of 5 parameter sets x outputs")
 
 
@@ -253,11 +255,14 @@ LINE_FUNCTIONS = ("line_image_conic", "line_image_foci")
 
 
 def test_catalog_functions():
-    assert list(SPECS) == ["sphere_parameters", "perspective_parameters", "spherical_projection", "lift",
-                           "line_image_conic", "line_image_foci", "dual_parameters", "horizon_radius"]
-    assert sum(s.point is not None for s in SPECS.values()) == 4  # 4 + 8 C functions (scalar and _batch)
+    assert list(SPECS) == ["sphere_parameters", "perspective_parameters", "spherical_projection",
+                           "projection_jacobian", "lift", "line_image_conic", "line_image_foci",
+                           "dual_parameters", "horizon_radius"]
+    assert sum(s.point is not None for s in SPECS.values()) == 5  # 4 + 10 C functions (scalar and _batch)
     header = (GEN_DIR / "catadioptric.h").read_text()
-    assert len(re.findall(r"^int (cat_\w+)\(.*\);$", header, re.M)) == 12
+    assert len(re.findall(r"^int (cat_\w+)\(.*\);$", header, re.M)) == 14
+    assert "int cat_projection_jacobian_batch(double l, double m, size_t n, const double *X, double *J_X, " \
+           "double *J_lm, unsigned char *valid);" in header
     assert "int cat_line_image_conic_batch(double l, double m, size_t count, const double *n" in header
 
 

@@ -115,7 +115,9 @@ class Source:
             ref = reference(self.value, key)
             kap: list[float] = []
             if ref is not None:
-                g = reference(self.grad, key, [abs(f) for f in ref for _ in range(self.npoint)]) or []
+                # an exactly vanishing component has kappa 0: its terms need not converge
+                lows = [abs(f) if f != 0 else mp.inf for f in ref for _ in range(self.npoint)]
+                g = reference(self.grad, key, lows) or []
                 for i, f in enumerate(ref):
                     terms = g[i * self.npoint : (i + 1) * self.npoint]
                     kap.append(0.0 if f == 0 else float(sum(abs(t) for t in terms) / abs(f)))
@@ -123,20 +125,27 @@ class Source:
         return self._cache[key]
 
 
-def check(name: str, impl: str, results: list[tuple[float, float]]) -> None:
-    """Record and assert: results are (ulp error, kappa) per valid component."""
+def check(
+    name: str, impl: str, results: list[tuple[float, float]], bound_well: float = BOUND_WELL,
+    slope: float = BOUND_SLOPE,
+) -> None:
+    """Record and assert: results are (ulp error, kappa) per valid component.
+
+    ``bound_well``, ``slope``: the bound ``bound_well + slope kappa`` (BOUND_WELL, BOUND_SLOPE unless a
+    function states its own).
+    """
     errs = np.array([e for e, _ in results])
     kap = np.array([k for _, k in results])
     assert len(errs), f"{name}: no valid point"
     well = kap <= KAPPA_WELL
     WORST_ULP.setdefault(name, {})[impl] = float(errs.max())
     WORST_ULP_WELL.setdefault(name, {})[impl] = float(errs[well].max()) if well.any() else 0.0
-    i = int(np.argmax(errs / (BOUND_WELL + BOUND_SLOPE * kap)))
     print(f"\n{name} [{impl}]: worst {errs.max():.2f} ulp over {len(errs)} components; well conditioned "
           f"(kappa <= {KAPPA_WELL:g}, {well.sum()} of them): worst {WORST_ULP_WELL[name][impl]:.2f} ulp; "
           f"max kappa {kap.max():.3g}")
-    assert WORST_ULP_WELL[name][impl] <= BOUND_WELL
-    assert errs[i] <= BOUND_WELL + BOUND_SLOPE * kap[i], f"{name} [{impl}]: {errs[i]} ulp at kappa {kap[i]}"
+    i = int(np.argmax(errs / (bound_well + slope * kap)))
+    assert WORST_ULP_WELL[name][impl] <= bound_well
+    assert errs[i] <= bound_well + slope * kap[i], f"{name} [{impl}]: {errs[i]} ulp at kappa {kap[i]}"
 
 
 # -- inputs --------------------------------------------------------------------------------------------------
@@ -280,6 +289,111 @@ def test_spherical_projection_accuracy(clib):
         check("spherical_projection (antipodal)", impl, res_a[impl])
 
 
+# The Jacobian: ~20 rounded operations per entry on the longest path (hypot twice, l r - z or its conjugate
+# form, E^2, r - l z, the products and quotients), no cancellation in the rewritten forms: 12 ulp where
+# well conditioned (seen <= 9.6).
+BOUND_WELL_JACOBIAN = 12.0
+# Any input: the ill-conditioned factor (l r - z near the cone) enters squared, and its terms (rho^2, z^2)
+# carry the rounding of rho as well: error <= 12 + 4 kappa ulp.
+BOUND_SLOPE_JACOBIAN = 4.0
+
+
+def jacobian_points(rng: np.random.Generator, l: float) -> np.ndarray:
+    """Scene points for the Jacobian: like :func:`scene_points`, in the range where E^2 = 1/(l r - z)^2 of
+    the scaled point is a normal double (|X| in 1e-100..1e100, distance to the axis >= 1e-60 |X|)."""
+    pts = [_directions(rng, 30) * 10.0 ** rng.uniform(-100, 100, size=(30, 1))]
+    n = 16  # near the axis, both sides
+    phi, d = rng.uniform(0, 2 * np.pi, n), 10.0 ** rng.uniform(-60, -1, n)
+    side = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+    pts.append(np.stack([d * np.cos(phi), d * np.sin(phi), side], axis=1) * 10.0 ** rng.uniform(-50, 50))
+    phi, z = rng.uniform(0, 2 * np.pi, 8), rng.choice([-1, 1], 8) * 10.0 ** rng.uniform(-100, -1, 8)
+    pts.append(np.stack([np.cos(phi), np.sin(phi), z], 1))  # near the horizon z = 0
+    if 0 < l < 1:  # near the cone l r = z (the image and its derivative go to infinity)
+        e = 10.0 ** rng.uniform(-8, -2, 8) * rng.choice([-1, 1], 8)
+        phi = rng.uniform(0, 2 * np.pi, 8)
+        rr = math.sqrt(1 - l * l) * (1 + e)
+        pts.append(np.stack([rr * np.cos(phi), rr * np.sin(phi), np.full(8, l)], 1))
+    pts.append(np.array([[0.0, 0.0, -3.0], [1.0, 2.0, 2.0], [3.0, 0.0, 0.0], [0.0, -2.0, 1e-30]]))
+    return np.concatenate(pts)
+
+
+def _jacobian_source() -> tuple[list[sp.Expr], list[sp.Expr]]:
+    """(image, its Jacobian (dq/dX row-major, then dq/d(l, m) row-major)) from the certified source."""
+    Q1, _ = spherical_projection_pair(S.l, S.m)
+    image = [Q1[0] / Q1[2], Q1[1] / Q1[2]]
+    jac = [sp.diff(q, v) for q in image for v in (S.x, S.y, S.z)]
+    jac += [sp.diff(q, v) for q in image for v in (S.l, S.m)]
+    return image, jac
+
+
+LM_JACOBIAN = ((0.0, 1.0), (1.0, 0.7), (1.0, -2.5), (0.5, 0.25), (0.9, -0.4), (1 - 2.0**-30, 0.5))
+
+
+def test_projection_jacobian_accuracy(clib):
+    ffi, lib = clib
+    spec = SPECS["projection_jacobian"]
+    _, jac = _jacobian_source()
+    src = Source(jac, (S.l, S.m, S.x, S.y, S.z), (S.x, S.y, S.z))
+    rng = np.random.default_rng(RNG_SEED)
+    res: dict[str, list[tuple[float, float]]] = {"C": [], "numpy": []}
+    for l, m in LM_JACOBIAN:
+        X = jacobian_points(rng, l)
+        status, c_out = cbuild.call_batch(ffi, lib, spec, (l, m), X)
+        assert status == 0
+        JX, Jlm, valid = cnp.projection_jacobian(l, m, X)
+        assert JX.shape == (len(X), 2, 3) and Jlm.shape == (len(X), 2, 2)
+        assert np.array_equal(c_out["valid"], valid)
+        c_all = np.concatenate([c_out["J_X"], c_out["J_lm"]], axis=1)
+        np_all = np.concatenate([JX.reshape(-1, 6), Jlm.reshape(-1, 4)], axis=1)
+        for impl, (vv, ok) in (("C", (c_all, c_out["valid"])), ("numpy", (np_all, valid))):
+            _compare("projection_jacobian", impl, src, (l, m), X, vv, ok, res[impl])
+    for impl in res:
+        check("projection_jacobian", impl, res[impl], BOUND_WELL_JACOBIAN, BOUND_SLOPE_JACOBIAN)
+
+
+def test_projection_jacobian_finite_differences():
+    """A second witness, independent of sympy's derivative: central differences of the image at >= 80 digits.
+
+    They agree with the differentiated source to 30 digits, and with the generated numpy to 1e-13 of the
+    largest entry where the point is not within 1e-3 |X| of the cone l r = z (there the Jacobian is
+    ill-conditioned; its accuracy is asserted against kappa by test_projection_jacobian_accuracy).
+    """
+    image, jac = _jacobian_source()
+    args = (S.l, S.m, S.x, S.y, S.z)
+    q = sp.lambdify(args, image, modules="mpmath")
+    exact = sp.lambdify(args, jac, modules="mpmath")
+    checked = 0
+    rng = np.random.default_rng(RNG_SEED + 1)
+    for l, m in LM_JACOBIAN:
+        X = jacobian_points(rng, l)[::5]
+        JX, Jlm, valid = cnp.projection_jacobian(l, m, X)
+        for pt, jx, jlm, ok in zip(X, JX, Jlm, valid, strict=True):
+            if not ok:
+                continue
+            with mp.workdps(100 + int(4 * 0.302 * max(abs(math.frexp(c)[1]) for c in pt))):
+                base = [_mp(a) for a in (l, m, *pt)]
+                r = mp.norm(base[2:])
+                D = abs(base[0] * r - base[4])  # the scale on which q varies: h << D, error O((h/D)^2)
+                fd = []
+                for j in (2, 3, 4, 0, 1):  # x, y, z, then l (D varies by r dl), m (q is linear in m)
+                    h = mp.mpf(10) ** -25 * (min(r, D) if j >= 2 else D / r if j == 0 else 1)
+                    up, down = list(base), list(base)
+                    up[j] += h
+                    down[j] -= h
+                    fd.append([(a - b) / (2 * h) for a, b in zip(q(*up), q(*down), strict=True)])
+                # fd[j][i] = d q_i / d v_j
+                expect = [fd[j][i] for i in range(2) for j in range(3)] + [fd[j][i] for i in range(2)
+                                                                           for j in (3, 4)]
+                scale = max(abs(e) for e in expect)
+                for s_, e in zip(exact(*base), expect, strict=True):
+                    assert abs(s_ - e) <= mp.mpf(10) ** -30 * scale, (l, m, pt)
+                if D > mp.mpf(10) ** -3 * r:
+                    checked += 1
+                    for g, e in zip([*jx.ravel(), *jlm.ravel()], expect, strict=True):
+                        assert abs(_mp(g) - e) <= 1e-13 * scale, (l, m, pt)
+    assert checked >= 20
+
+
 def test_lift_accuracy(clib):
     ffi, lib = clib
     spec = SPECS["lift"]
@@ -320,7 +434,8 @@ BAD_LM = [(math.nan, 1.0), (0.5, math.nan), (math.inf, 1.0), (0.5, -math.inf), (
 @pytest.mark.parametrize("l, m", BAD_LM)
 def test_invalid_camera_parameters(clib, l, m):
     ffi, lib = clib
-    for name, pt in (("spherical_projection", [1.0, 2.0, 3.0]), ("lift", [1.0, 2.0])):
+    for name, pt in (("spherical_projection", [1.0, 2.0, 3.0]), ("projection_jacobian", [1.0, 2.0, 3.0]),
+                     ("lift", [1.0, 2.0])):
         with pytest.raises(ValueError, match=rf"{name}: (invalid parameters|parameter [lm] must be finite)"):
             getattr(cnp, name)(l, m, pt)
         assert cbuild.call_scalar(ffi, lib, SPECS[name], (l, m), pt)[0] == lib.CAT_INVALID_PARAMETERS
@@ -365,6 +480,23 @@ def test_invalid_points_are_masked_never_silent(clib):
     q, qa, valid, valid_a = cnp.spherical_projection(1.0, 1.0, [1e-300, 0.0, 1e300])  # |q| = 4e600: overflow
     assert not valid and valid_a and np.isnan(q).all() and np.isfinite(qa).all()
     assert cbuild.call_scalar(ffi, lib, SPECS["spherical_projection"], (1.0, 1.0), [1e-300, 0, 1e300])[0] == 2
+    for l, m in ((0.0, 1.0), (0.5, 1.0), (1.0, 1.0)):  # the Jacobian: invalid exactly where the projection is
+        JX, Jlm, valid = cnp.projection_jacobian(l, m, X)
+        assert valid.tolist() == [False, False, False, False, True]
+        assert np.isnan(JX[:4]).all() and np.isnan(Jlm[:4]).all() and np.isfinite(JX[4]).all()
+        status, out = cbuild.call_batch(ffi, lib, SPECS["projection_jacobian"], (l, m), X)
+        assert status == 0 and out["valid"].tolist() == valid.tolist() and np.isnan(out["J_X"][:4]).all()
+        codes = [cbuild.call_scalar(ffi, lib, SPECS["projection_jacobian"], (l, m), x)[0] for x in X]
+        assert codes == [lib.CAT_NO_FINITE_IMAGE] + [lib.CAT_NONFINITE_INPUT] * 3 + [lib.CAT_OK]
+    for l, pt in ((1.0, [0.0, 0.0, 5.0]), (0.0, [4.0, 0.0, 0.0]), (0.6, [0.8, 0.0, 0.6])):  # l r = z
+        JX, Jlm, valid = cnp.projection_jacobian(l, 1.0, pt)
+        assert not valid and np.isnan(JX).all() and np.isnan(Jlm).all()
+        status, out = cbuild.call_scalar(ffi, lib, SPECS["projection_jacobian"], (l, 1.0), pt)
+        assert status == lib.CAT_NO_FINITE_IMAGE and all(map(math.isnan, out["J_X"] + out["J_lm"]))
+    JX, _, valid = cnp.projection_jacobian(1.0, 1.0, [1e-300, 0.0, 1e300])  # |dq/dx| ~ 1e900: overflow
+    assert not valid and np.isnan(JX).all()
+    JX, Jlm, valid = cnp.projection_jacobian(0.5, 1.0, [[[1.0, 2.0, 3.0]] * 4] * 2)
+    assert JX.shape == (2, 4, 2, 3) and Jlm.shape == (2, 4, 2, 2) and valid.shape == (2, 4) and valid.all()
     S_, valid = cnp.lift(0.5, 1.0, [[np.nan, 0], [0, np.inf], [0, 0]])
     assert valid.tolist() == [False, False, True] and np.isnan(S_[:2]).all() and S_[2].tolist() == [0, 0, -1]
     q, _, valid, _ = cnp.spherical_projection(0.5, 1.0, np.ones((0, 3)))

@@ -193,6 +193,201 @@ int cat_spherical_projection_batch(double l, double m, size_t n, const double *X
     return status;
 }
 
+static int cat_projection_jacobian_check(double l, double m)
+{
+    if (!(isfinite(l) && isfinite(m))) return CAT_INVALID_PARAMETERS;
+    if (!(l >= 0 && l <= 1)) return CAT_INVALID_PARAMETERS; /* l must lie in [0, 1] */
+    if (!(l + m != 0)) return CAT_INVALID_PARAMETERS; /* l + m must be nonzero (every point would image to the origin) */
+    return CAT_OK;
+}
+
+static int cat_projection_jacobian_point(double l, double m, const double *X, double *J_X, double *J_lm)
+{
+    const double x = X[0];
+    const double y = X[1];
+    const double z = X[2];
+    if (!(isfinite(x) && isfinite(y) && isfinite(z))) {
+        J_X[0] = NAN;
+        J_X[1] = NAN;
+        J_X[2] = NAN;
+        J_X[3] = NAN;
+        J_X[4] = NAN;
+        J_X[5] = NAN;
+        J_lm[0] = NAN;
+        J_lm[1] = NAN;
+        J_lm[2] = NAN;
+        J_lm[3] = NAN;
+        return CAT_NONFINITE_INPUT;
+    }
+    {
+        const double X_max = fmax(fabs(x), fmax(fabs(y), fabs(z)));
+        const double X_scale = exp2(floor(log2(X_max)));
+        const double u = x/X_scale;
+        const double v = y/X_scale;
+        const double w = z/X_scale;
+        const double rho = hypot(u, v);
+        const double r_X = hypot(rho, w);
+        const double k = l + m;
+        const double lp2 = (1 - l)*(l + 1);
+        const double N = pow(l, 2)*pow(rho, 2) - lp2*pow(w, 2);
+        const double t_0 = k/(X_scale*r_X);
+        const double t_2 = r_X + w;
+        const double t_3 = (t_2/rho)/rho;
+        const double t_4 = pow(t_3, 2);
+        const double t_5 = l*pow(v, 2);
+        const double t_6 = rho/t_2;
+        const double t_7 = -rho*t_6*w;
+        const int t_8 = l == 1;
+        const int t_9 = w > 0;
+        const int t_10 = t_8 && t_9;
+        const double t_11 = l*w;
+        const double t_12 = (lp2*pow(w, 2) + pow(rho, 2))/(r_X + t_11);
+        const double t_13 = -t_12*w;
+        const double t_14 = l*r_X;
+        const double t_15 = t_14 + w;
+        const double t_16 = pow(t_15, 2)/pow(N, 2);
+        const double t_17 = t_0*t_16;
+        const int t_18 = w > (1.0/4.0)*t_14;
+        const int t_19 = w < 4*t_14;
+        const int t_20 = t_18 && t_19;
+        const double t_21 = r_X - t_11;
+        const double t_22 = -t_21*w;
+        const double t_23 = -w;
+        const double t_24 = t_14 + t_23;
+        const double t_26 = t_0/pow(t_24, 2);
+        const double t_27 = l*t_0*v;
+        const double t_28 = t_16*u;
+        const double t_29 = u/pow(t_24, 2);
+        const double t_30 = ((t_10) ? (-t_27*t_4*u) : (((t_20) ? (-t_27*t_28) : (-t_27*t_29))));
+        const double t_31 = rho*t_0;
+        const double t_32 = t_4*t_6;
+        const double t_33 = t_0*t_12;
+        const double t_34 = t_0*t_21;
+        const double t_35 = l*pow(u, 2);
+        const double t_36 = t_16*v;
+        const double t_37 = v/pow(t_24, 2);
+        const double t_38 = r_X*(m + 1) - rho*t_6;
+        const double t_39 = pow(t_3, 2)*t_38;
+        const double t_40 = 2*w;
+        const int t_41 = r_X < t_40;
+        const int t_42 = t_41 && t_8 && t_9;
+        const double t_43 = m*r_X + w;
+        const double t_44 = t_43*u;
+        const int t_45 = t_18 && t_19 && t_41;
+        const double t_46 = r_X*(m - 1) + rho*(rho/(r_X + t_23));
+        const int t_47 = r_X < -t_40;
+        const int t_48 = t_8 && t_9 && (t_41 || t_8) && (t_41 || t_9) && (t_8 || t_9);
+        const double t_49 = t_15/N;
+        const int t_50 = t_18 && t_19 && (t_18 || t_19) && (t_18 || t_41) && (t_19 || t_41);
+        const double t_52 = t_43*v;
+        const int t_53 = rho != 0;
+        const int t_54 = 4*w > t_14;
+        const int t_55 = N != 0;
+        const int t_56 = ((t_19 && t_54) ? (t_55) : (t_24 != 0));
+        const int t_57 = t_40 > r_X;
+        const double t_58 = t_0*t_4*(t_5 + t_7);
+        const double J_X_0 = ((t_10) ? (t_58) : (((t_20) ? (t_17*(t_13 + t_5)) : (t_26*(t_22 + t_5)))));
+        const double J_X_1 = t_30;
+        const double J_X_2 = ((t_10) ? (t_31*t_32*u) : (((t_20) ? (t_28*t_33) : (t_29*t_34))));
+        const double J_X_3 = t_30;
+        const double t_59 = t_0*t_4*(t_35 + t_7);
+        const double J_X_4 = ((t_10) ? (t_59) : (((t_20) ? (t_17*(t_13 + t_35)) : (t_26*(t_22 + t_35)))));
+        const double J_X_5 = ((t_10) ? (t_31*t_32*v) : (((t_20) ? (t_33*t_36) : (t_34*t_37))));
+        const double t_60 = -t_44/pow(t_24, 2);
+        const double t_61 = -t_28*t_38;
+        const double t_62 = -t_16*t_44;
+        const double t_63 = -t_29*t_38;
+        const double t_64 = -t_29*t_46;
+        const double t_65 = -t_4*t_44;
+        const double t_66 = -t_39*u;
+        const double t_67 = ((t_20) ? (t_62) : (((t_41) ? (t_63) : (((t_47) ? (t_64) : (t_60))))));
+        const double t_68 = ((t_45) ? (t_61) : (t_67));
+        const double t_69 = ((t_10) ? (t_65) : (t_68));
+        const double J_lm_0 = ((t_42) ? (t_66) : (t_69));
+        const double J_lm_1 = ((t_48) ? (t_3*u) : (((t_50) ? (t_49*u) : (u/t_24))));
+        const double t_70 = -t_52/pow(t_24, 2);
+        const double t_71 = -t_36*t_38;
+        const double t_72 = -t_16*t_52;
+        const double t_73 = -t_37*t_38;
+        const double t_74 = -t_37*t_46;
+        const double t_75 = -t_4*t_52;
+        const double t_76 = -t_39*v;
+        const double t_77 = ((t_20) ? (t_72) : (((t_41) ? (t_73) : (((t_47) ? (t_74) : (t_70))))));
+        const double t_78 = ((t_45) ? (t_71) : (t_77));
+        const double t_79 = ((t_10) ? (t_75) : (t_78));
+        const double J_lm_2 = ((t_42) ? (t_76) : (t_79));
+        const double J_lm_3 = ((t_48) ? (t_3*v) : (((t_50) ? (t_49*v) : (v/t_24))));
+        const int t_80 = ((t_10) ? (t_53) : (((t_19 && t_54 && t_57) ? (t_55) : (t_56))));
+        const int t_81 = ((t_57 && t_8 && t_9) ? (t_53) : (t_80));
+        const int cond_valid = t_81 && ((t_10) ? (t_53) : (t_56)) && X_max != 0;
+        const int ok_valid = cond_valid && isfinite(J_X_0) && isfinite(J_X_1) && isfinite(J_X_2) && isfinite(J_X_3) && isfinite(J_X_4) && isfinite(J_X_5) && isfinite(J_lm_0) && isfinite(J_lm_1) && isfinite(J_lm_2) && isfinite(J_lm_3);
+        J_X[0] = ok_valid ? J_X_0 : NAN;
+        J_X[1] = ok_valid ? J_X_1 : NAN;
+        J_X[2] = ok_valid ? J_X_2 : NAN;
+        J_X[3] = ok_valid ? J_X_3 : NAN;
+        J_X[4] = ok_valid ? J_X_4 : NAN;
+        J_X[5] = ok_valid ? J_X_5 : NAN;
+        J_lm[0] = ok_valid ? J_lm_0 : NAN;
+        J_lm[1] = ok_valid ? J_lm_1 : NAN;
+        J_lm[2] = ok_valid ? J_lm_2 : NAN;
+        J_lm[3] = ok_valid ? J_lm_3 : NAN;
+        return ok_valid ? CAT_OK : CAT_NO_FINITE_IMAGE;
+    }
+}
+
+/*
+ * cat_projection_jacobian -- the Jacobian of the image q of s_{l,m} with respect to the scene point X and to
+ * (l, m). Documented in catadioptric.h. Claims: lemma2.3d.equivalence, theorem1.elliptic.equivalence,
+ * theorem1.parabolic.equivalence, theorem1.hyperbolic.equivalence, theorem1.perspective.equivalence.
+ */
+int cat_projection_jacobian(double l, double m, const double X[3], double J_X[6], double J_lm[4])
+{
+    const int status = cat_projection_jacobian_check(l, m);
+    if (status != CAT_OK) {
+        J_X[0] = NAN;
+        J_X[1] = NAN;
+        J_X[2] = NAN;
+        J_X[3] = NAN;
+        J_X[4] = NAN;
+        J_X[5] = NAN;
+        J_lm[0] = NAN;
+        J_lm[1] = NAN;
+        J_lm[2] = NAN;
+        J_lm[3] = NAN;
+        return status;
+    }
+    return cat_projection_jacobian_point(l, m, X, J_X, J_lm);
+}
+
+/*
+ * cat_projection_jacobian_batch -- the Jacobian of the image q of s_{l,m} with respect to the scene point X
+ * and to (l, m). Documented in catadioptric.h. Claims: lemma2.3d.equivalence, theorem1.elliptic.equivalence,
+ * theorem1.parabolic.equivalence, theorem1.hyperbolic.equivalence, theorem1.perspective.equivalence.
+ */
+int cat_projection_jacobian_batch(double l, double m, size_t n, const double *X, double *J_X, double *J_lm, unsigned char *valid)
+{
+    const int status = cat_projection_jacobian_check(l, m);
+    size_t i;
+    for (i = 0; i < n; ++i) {
+        if (status != CAT_OK) {
+            J_X[6 * i + 0] = NAN;
+            J_X[6 * i + 1] = NAN;
+            J_X[6 * i + 2] = NAN;
+            J_X[6 * i + 3] = NAN;
+            J_X[6 * i + 4] = NAN;
+            J_X[6 * i + 5] = NAN;
+            J_lm[4 * i + 0] = NAN;
+            J_lm[4 * i + 1] = NAN;
+            J_lm[4 * i + 2] = NAN;
+            J_lm[4 * i + 3] = NAN;
+            valid[i] = 0;
+        } else {
+            valid[i] = (unsigned char)(cat_projection_jacobian_point(l, m, &X[3 * i], &J_X[6 * i], &J_lm[4 * i]) == CAT_OK);
+        }
+    }
+    return status;
+}
+
 static int cat_lift_check(double l, double m)
 {
     if (!(isfinite(l) && isfinite(m))) return CAT_INVALID_PARAMETERS;

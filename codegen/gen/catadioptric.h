@@ -174,6 +174,94 @@ int cat_spherical_projection(double l, double m, const double X[3], double q[2],
 int cat_spherical_projection_batch(double l, double m, size_t n, const double *X, double *q, double *q_antipodal, unsigned char *valid, unsigned char *valid_antipodal);
 
 /*
+ * cat_projection_jacobian -- the Jacobian of the image q of s_{l,m} with respect to the scene point X and to
+ * (l, m).
+ *
+ * q = (l + m) (x, y)/(l r - z), r = |X| (spherical_projection); J_X = dq/dX (2x3), J_lm = dq/d(l, m) (2x2),
+ * derived by differentiating proofs.lemma2_sphere_equivalence.spherical_projection_pair(l, m)[0]. A point
+ * without a finite image (l r - z = 0, X = 0) or whose Jacobian overflows is invalid (NaN, flag 0).
+ *
+ *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
+ *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0
+ *   X: scene points (x, y, z), 3 doubles
+ *   J_X: out, dq/dX (row-major 2x3: J_X[3*i + j] = d q_i/d X_j in C) (6 doubles)
+ *   J_lm: out, dq/d(l, m) (row-major 2x2: J_lm[2*i + 0] = d q_i/dl, J_lm[2*i + 1] = d q_i/dm) (4 doubles)
+ *
+ * Returns CAT_INVALID_PARAMETERS unless l, m are finite and: l must lie in [0, 1]; l + m must be nonzero
+ * (every point would image to the origin); CAT_NONFINITE_INPUT if X has a NaN or inf; CAT_NO_FINITE_IMAGE if
+ * J_X is not finite or not valid (X != 0, a vanishing denominator, an overflow); else CAT_OK. Outputs are NaN
+ * exactly where they are reported invalid.
+ *
+ * Claims it rests on (each runs to "holds" before emission):
+ *   lemma2.3d.equivalence (Sec. 3, Extension to three dimensions)
+ *   theorem1.elliptic.equivalence (Sec. 3, Theorem 1, case 1)
+ *   theorem1.parabolic.equivalence (Sec. 3, Theorem 1, case 2)
+ *   theorem1.hyperbolic.equivalence (Sec. 3, Theorem 1, case 3)
+ *   theorem1.perspective.equivalence (Sec. 3, Theorem 1, case 4)
+ * Emitted forms, proved with proofs.engine.decide before emission:
+ *   J_X, branch 1 (where Eq(l, 1) & (w > 0)) = d/dX of the image (X/W, Y/W) of s_{l,m}, at l = 1 on [(x, y,
+ *       z) != 0; m real; X_scale > 0 arbitrary]: holds
+ *   J_X, branch 2 (where (w < 4*l*r_X) & (4*w > l*r_X)) = d/dX of the image (X/W, Y/W) of s_{l,m} on [(x, y,
+ *       z) != 0; 0 < l < 1, m real; X_scale > 0 arbitrary]: holds
+ *   J_X, branch 3 (otherwise) = d/dX of the image (X/W, Y/W) of s_{l,m} on [(x, y, z) != 0; 0 < l < 1, m
+ *       real; X_scale > 0 arbitrary]: holds
+ *   J_lm, branch 1 (where Eq(l, 1) & (w > 0) & (2*w > r_X)) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m},
+ *       at l = 1 on [(x, y, z) != 0; m real; X_scale > 0 arbitrary]: holds
+ *   J_lm, branch 2 (where Eq(l, 1) & (w > 0)) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at l = 1 on
+ *       [(x, y, z) != 0; m real; X_scale > 0 arbitrary]: holds
+ *   J_lm, branch 3 (where (2*w > r_X) & (w < 4*l*r_X) & (4*w > l*r_X)) = d/d(l, m) of the image (X/W, Y/W) of
+ *       s_{l,m} on [(x, y, z) != 0; 0 < l < 1, m real; X_scale > 0 arbitrary]: holds
+ *   J_lm, branch 4 (where (w < 4*l*r_X) & (4*w > l*r_X)) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m} on
+ *       [(x, y, z) != 0; 0 < l < 1, m real; X_scale > 0 arbitrary]: holds
+ *   J_lm, branch 5 (where 2*w > r_X) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m} on [(x, y, z) != 0; 0 < l
+ *       < 1, m real; X_scale > 0 arbitrary]: holds
+ *   J_lm, branch 6 (where 2*w < -r_X) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m} on [(x, y, z) != 0; 0 <
+ *       l < 1, m real; X_scale > 0 arbitrary]: holds
+ *   J_lm, branch 7 (otherwise) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m} on [(x, y, z) != 0; 0 < l < 1,
+ *       m real; X_scale > 0 arbitrary]: holds
+ * Numerics:
+ *   J_X branch 1: l = 1, z > 0: r - z = rho^2/(r + z), rho by hypot; dq_x/dx = k E^2 (l y^2 - z (r - l z))/r
+ *       (E = 1/(l r - z)) for all branches: it cancels only near its zero
+ *   J_X branch 2: l r/4 < z < 4 l r: l r - z = (l^2 r^2 - z^2)/(l r + z), r - l z = (rho^2 + (1 - l^2)
+ *       z^2)/(r + l z): no cancellation
+ *   J_X branch 3: elsewhere (|z| <= l r/4 or >= 4 l r) l r - z and r - l z lose < 1 bit
+ *   J_lm branch 1: z > r/2: z + m r = (m + 1) r - rho^2/(r + z) (no cancellation at m = -1 near the axis)
+ *   J_lm branch 6: z < -r/2: z + m r = (m - 1) r + rho^2/(r - z) (no cancellation at m = 1 near the axis)
+ *   J_lm branch 7: elsewhere z + m r cancels only near its zero
+ */
+int cat_projection_jacobian(double l, double m, const double X[3], double J_X[6], double J_lm[4]);
+
+/*
+ * cat_projection_jacobian_batch -- the Jacobian of the image q of s_{l,m} with respect to the scene point X
+ * and to (l, m).
+ *
+ * q = (l + m) (x, y)/(l r - z), r = |X| (spherical_projection); J_X = dq/dX (2x3), J_lm = dq/d(l, m) (2x2),
+ * derived by differentiating proofs.lemma2_sphere_equivalence.spherical_projection_pair(l, m)[0]. A point
+ * without a finite image (l r - z = 0, X = 0) or whose Jacobian overflows is invalid (NaN, flag 0).
+ *
+ *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
+ *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0
+ *   n: number of points; X: n*3 doubles, point i = (x, y, z) at X[3*i + 0..2]
+ *   J_X: out, dq/dX (row-major 2x3: J_X[3*i + j] = d q_i/d X_j in C) (n*6 doubles); its validity is valid
+ *   J_lm: out, dq/d(l, m) (row-major 2x2: J_lm[2*i + 0] = d q_i/dl, J_lm[2*i + 1] = d q_i/dm) (n*4 doubles);
+ *       its validity is valid
+ *   valid: n flags, one per point: 1 where J_X, J_lm is finite and valid, else 0 (and J_X, J_lm NaN)
+ *
+ * Returns CAT_INVALID_PARAMETERS (all outputs NaN, all flags 0) unless l, m are finite and: l must lie in [0,
+ * 1]; l + m must be nonzero (every point would image to the origin); otherwise CAT_OK, with each point's
+ * status in valid.
+ *
+ * Claims it rests on (each runs to "holds" before emission):
+ *   lemma2.3d.equivalence (Sec. 3, Extension to three dimensions)
+ *   theorem1.elliptic.equivalence (Sec. 3, Theorem 1, case 1)
+ *   theorem1.parabolic.equivalence (Sec. 3, Theorem 1, case 2)
+ *   theorem1.hyperbolic.equivalence (Sec. 3, Theorem 1, case 3)
+ *   theorem1.perspective.equivalence (Sec. 3, Theorem 1, case 4)
+ * The batch form of cat_projection_jacobian; the proofs of the emitted forms are listed there.
+ */
+int cat_projection_jacobian_batch(double l, double m, size_t n, const double *X, double *J_X, double *J_lm, unsigned char *valid);
+
+/*
  * cat_lift -- the sphere point S that s_{l,m} maps to the image point q (Section 3.1).
  *
  * Of the two points of the unit sphere on the line through B = (0, 0, l) and (q_x, q_y, -m), both with image

@@ -19,6 +19,7 @@ __all__ = [
     "sphere_parameters",
     "perspective_parameters",
     "spherical_projection",
+    "projection_jacobian",
     "lift",
     "line_image_conic",
     "line_image_foci",
@@ -311,6 +312,224 @@ def spherical_projection(
     q = _pack(valid, q_0, q_1)
     q_antipodal = _pack(valid_antipodal, q_antipodal_0, q_antipodal_1)
     return q, q_antipodal, valid, valid_antipodal
+
+
+def projection_jacobian(
+    l: float,
+    m: float,
+    X: ArrayLike,
+) -> tuple[NDArray[numpy.float64], NDArray[numpy.float64], NDArray[numpy.bool_]]:
+    """the Jacobian of the image q of s_{l,m} with respect to the scene point X and to (l, m).
+
+    q = (l + m) (x, y)/(l r - z), r = |X| (spherical_projection); J_X = dq/dX (2x3), J_lm = dq/d(l, m) (2x2),
+    derived by differentiating proofs.lemma2_sphere_equivalence.spherical_projection_pair(l, m)[0]. A point
+    without a finite image (l r - z = 0, X = 0) or whose Jacobian overflows is invalid (NaN, flag 0).
+
+    Args:
+        l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1.
+        m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0.
+        X: scene points (x, y, z), shape (..., 3).
+
+    Returns:
+        J_X: dq/dX (row-major 2x3: J_X[3*i + j] = d q_i/d X_j in C), shape (..., 2, 3); NaN exactly where
+            valid is False.
+        J_lm: dq/d(l, m) (row-major 2x2: J_lm[2*i + 0] = d q_i/dl, J_lm[2*i + 1] = d q_i/dm), shape (...,
+            2, 2); NaN exactly where valid is False.
+        valid: boolean, shape (...): J_X, J_lm is finite and valid (input finite, X != 0, no vanishing
+            denominator, no overflow).
+
+    Raises:
+        ValueError: unless l, m are finite real scalars and: l must lie in [0, 1]; l + m must be nonzero
+            (every point would image to the origin); or if X does not have shape (..., 3)
+
+    Claims (each runs to "holds" before emission): lemma2.3d.equivalence (Sec. 3, Extension to three
+    dimensions), theorem1.elliptic.equivalence (Sec. 3, Theorem 1, case 1), theorem1.parabolic.equivalence
+    (Sec. 3, Theorem 1, case 2), theorem1.hyperbolic.equivalence (Sec. 3, Theorem 1, case 3),
+    theorem1.perspective.equivalence (Sec. 3, Theorem 1, case 4).
+
+    Proved with proofs.engine.decide before emission:
+
+    * J_X, branch 1 (where Eq(l, 1) & (w > 0)) = d/dX of the image (X/W, Y/W) of s_{l,m}, at l = 1 on [(x,
+      y, z) != 0; m real; X_scale > 0 arbitrary]: holds
+    * J_X, branch 2 (where (w < 4*l*r_X) & (4*w > l*r_X)) = d/dX of the image (X/W, Y/W) of s_{l,m} on
+      [(x, y, z) != 0; 0 < l < 1, m real; X_scale > 0 arbitrary]: holds
+    * J_X, branch 3 (otherwise) = d/dX of the image (X/W, Y/W) of s_{l,m} on [(x, y, z) != 0; 0 < l < 1, m
+      real; X_scale > 0 arbitrary]: holds
+    * J_lm, branch 1 (where Eq(l, 1) & (w > 0) & (2*w > r_X)) = d/d(l, m) of the image (X/W, Y/W) of
+      s_{l,m}, at l = 1 on [(x, y, z) != 0; m real; X_scale > 0 arbitrary]: holds
+    * J_lm, branch 2 (where Eq(l, 1) & (w > 0)) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at l = 1
+      on [(x, y, z) != 0; m real; X_scale > 0 arbitrary]: holds
+    * J_lm, branch 3 (where (2*w > r_X) & (w < 4*l*r_X) & (4*w > l*r_X)) = d/d(l, m) of the image (X/W,
+      Y/W) of s_{l,m} on [(x, y, z) != 0; 0 < l < 1, m real; X_scale > 0 arbitrary]: holds
+    * J_lm, branch 4 (where (w < 4*l*r_X) & (4*w > l*r_X)) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}
+      on [(x, y, z) != 0; 0 < l < 1, m real; X_scale > 0 arbitrary]: holds
+    * J_lm, branch 5 (where 2*w > r_X) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m} on [(x, y, z) != 0;
+      0 < l < 1, m real; X_scale > 0 arbitrary]: holds
+    * J_lm, branch 6 (where 2*w < -r_X) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m} on [(x, y, z) != 0;
+      0 < l < 1, m real; X_scale > 0 arbitrary]: holds
+    * J_lm, branch 7 (otherwise) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m} on [(x, y, z) != 0; 0 < l
+      < 1, m real; X_scale > 0 arbitrary]: holds
+
+    Numerics:
+    * J_X branch 1: l = 1, z > 0: r - z = rho^2/(r + z), rho by hypot; dq_x/dx = k E^2 (l y^2 - z (r - l
+      z))/r (E = 1/(l r - z)) for all branches: it cancels only near its zero
+    * J_X branch 2: l r/4 < z < 4 l r: l r - z = (l^2 r^2 - z^2)/(l r + z), r - l z = (rho^2 + (1 - l^2)
+      z^2)/(r + l z): no cancellation
+    * J_X branch 3: elsewhere (|z| <= l r/4 or >= 4 l r) l r - z and r - l z lose < 1 bit
+    * J_lm branch 1: z > r/2: z + m r = (m + 1) r - rho^2/(r + z) (no cancellation at m = -1 near the
+      axis)
+    * J_lm branch 6: z < -r/2: z + m r = (m - 1) r + rho^2/(r - z) (no cancellation at m = 1 near the
+      axis)
+    * J_lm branch 7: elsewhere z + m r cancels only near its zero
+    """
+    l = _param("projection_jacobian", "l", l)
+    m = _param("projection_jacobian", "m", m)
+    if not ((l >= 0) and (l <= 1)):
+        raise ValueError(
+            "projection_jacobian: invalid parameters: l must lie in [0, 1] "
+            f"(got l={l!r}, m={m!r})"
+        )
+    if not (l + m != 0):
+        raise ValueError(
+            "projection_jacobian: invalid parameters: l + m must be nonzero (every point would image to "
+            "the origin) "
+            f"(got l={l!r}, m={m!r})"
+        )
+    X = _points("projection_jacobian", "X", X, 3)
+    x = X[..., 0]
+    y = X[..., 1]
+    z = X[..., 2]
+    with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
+        X_max = functools.reduce(numpy.maximum, [abs(x), abs(y), abs(z)])
+        X_scale = numpy.exp2(numpy.floor(numpy.log2(X_max)))
+        u = x/X_scale
+        v = y/X_scale
+        w = z/X_scale
+        rho = numpy.hypot(u, v)
+        r_X = numpy.hypot(rho, w)
+        k = l + m
+        lp2 = (1 - l)*(l + 1)
+        N = numpy.square(l)*numpy.square(rho) - lp2*numpy.square(w)
+        t_0 = k/(X_scale*r_X)
+        t_2 = r_X + w
+        t_3 = (t_2/rho)/rho
+        t_4 = numpy.square(t_3)
+        t_5 = l*numpy.square(v)
+        t_6 = rho/t_2
+        t_7 = -rho*t_6*w
+        t_8 = numpy.equal(l, 1)
+        t_9 = numpy.greater(w, 0)
+        t_10 = numpy.logical_and(t_8, t_9)
+        t_11 = l*w
+        t_12 = (lp2*numpy.square(w) + numpy.square(rho))/(r_X + t_11)
+        t_13 = -t_12*w
+        t_14 = l*r_X
+        t_15 = t_14 + w
+        t_16 = numpy.square(t_15)/numpy.square(N)
+        t_17 = t_0*t_16
+        t_18 = numpy.greater(w, (1/4)*t_14)
+        t_19 = numpy.less(w, 4*t_14)
+        t_20 = numpy.logical_and(t_18, t_19)
+        t_21 = r_X - t_11
+        t_22 = -t_21*w
+        t_23 = -w
+        t_24 = t_14 + t_23
+        t_26 = t_0/numpy.square(t_24)
+        t_27 = l*t_0*v
+        t_28 = t_16*u
+        t_29 = u/numpy.square(t_24)
+        t_30 = numpy.where(t_10, -t_27*t_4*u, numpy.where(t_20, -t_27*t_28, -t_27*t_29))
+        t_31 = rho*t_0
+        t_32 = t_4*t_6
+        t_33 = t_0*t_12
+        t_34 = t_0*t_21
+        t_35 = l*numpy.square(u)
+        t_36 = t_16*v
+        t_37 = v/numpy.square(t_24)
+        t_38 = r_X*(m + 1) - rho*t_6
+        t_39 = numpy.square(t_3)*t_38
+        t_40 = 2*w
+        t_41 = numpy.less(r_X, t_40)
+        t_42 = numpy.logical_and(t_41, numpy.logical_and(t_8, t_9))
+        t_43 = m*r_X + w
+        t_44 = t_43*u
+        t_45 = numpy.logical_and(t_18, numpy.logical_and(t_19, t_41))
+        t_46 = r_X*(m - 1) + rho*(rho/(r_X + t_23))
+        t_47 = numpy.less(r_X, -t_40)
+        t_58 = numpy.logical_or(t_41, t_8)
+        t_59 = numpy.logical_or(t_41, t_9)
+        t_60 = numpy.logical_or(t_8, t_9)
+        t_61 = numpy.logical_and(t_59, numpy.logical_and(t_60, numpy.logical_and(t_8, t_9)))
+        t_48 = numpy.logical_and(t_58, t_61)
+        t_49 = t_15/N
+        t_62 = numpy.logical_or(t_18, t_19)
+        t_63 = numpy.logical_or(t_18, t_41)
+        t_64 = numpy.logical_or(t_19, t_41)
+        t_65 = numpy.logical_and(t_19, numpy.logical_and(t_62, numpy.logical_and(t_63, t_64)))
+        t_50 = numpy.logical_and(t_18, t_65)
+        t_52 = t_43*v
+        t_53 = numpy.not_equal(rho, 0)
+        t_54 = numpy.greater(4*w, t_14)
+        t_55 = numpy.not_equal(N, 0)
+        t_56 = numpy.where(numpy.logical_and(t_19, t_54), t_55, numpy.not_equal(t_24, 0))
+        t_57 = numpy.greater(t_40, r_X)
+        t_66 = t_0*t_4*(t_5 + t_7)
+        J_X_0 = numpy.where(t_10, t_66, numpy.where(t_20, t_17*(t_13 + t_5), t_26*(t_22 + t_5)))
+        J_X_1 = t_30
+        J_X_2 = numpy.where(t_10, t_31*t_32*u, numpy.where(t_20, t_28*t_33, t_29*t_34))
+        J_X_3 = t_30
+        t_67 = t_0*t_4*(t_35 + t_7)
+        J_X_4 = numpy.where(t_10, t_67, numpy.where(t_20, t_17*(t_13 + t_35), t_26*(t_22 + t_35)))
+        J_X_5 = numpy.where(t_10, t_31*t_32*v, numpy.where(t_20, t_33*t_36, t_34*t_37))
+        t_68 = -t_44/numpy.square(t_24)
+        t_69 = -t_28*t_38
+        t_70 = -t_16*t_44
+        t_71 = -t_29*t_38
+        t_72 = -t_29*t_46
+        t_73 = -t_4*t_44
+        t_74 = -t_39*u
+        t_75 = numpy.where(t_20, t_70, numpy.where(t_41, t_71, numpy.where(t_47, t_72, t_68)))
+        t_76 = numpy.where(t_45, t_69, t_75)
+        t_77 = numpy.where(t_10, t_73, t_76)
+        J_lm_0 = numpy.where(t_42, t_74, t_77)
+        J_lm_1 = numpy.where(t_48, t_3*u, numpy.where(t_50, t_49*u, u/t_24))
+        t_78 = -t_52/numpy.square(t_24)
+        t_79 = -t_36*t_38
+        t_80 = -t_16*t_52
+        t_81 = -t_37*t_38
+        t_82 = -t_37*t_46
+        t_83 = -t_4*t_52
+        t_84 = -t_39*v
+        t_85 = numpy.where(t_20, t_80, numpy.where(t_41, t_81, numpy.where(t_47, t_82, t_78)))
+        t_86 = numpy.where(t_45, t_79, t_85)
+        t_87 = numpy.where(t_10, t_83, t_86)
+        J_lm_2 = numpy.where(t_42, t_84, t_87)
+        J_lm_3 = numpy.where(t_48, t_3*v, numpy.where(t_50, t_49*v, v/t_24))
+        t_88 = numpy.where(numpy.logical_and(t_19, numpy.logical_and(t_54, t_57)), t_55, t_56)
+        t_89 = numpy.where(t_10, t_53, t_88)
+        t_90 = numpy.where(numpy.logical_and(t_57, numpy.logical_and(t_8, t_9)), t_53, t_89)
+        t_91 = numpy.where(t_10, t_53, t_56)
+        cond_valid = numpy.logical_and(t_90, numpy.logical_and(t_91, numpy.not_equal(X_max, 0)))
+    finite = numpy.isfinite(X).all(axis=-1)
+    valid = _mask(
+        finite & cond_valid,
+        X.shape[:-1],
+        J_X_0,
+        J_X_1,
+        J_X_2,
+        J_X_3,
+        J_X_4,
+        J_X_5,
+        J_lm_0,
+        J_lm_1,
+        J_lm_2,
+        J_lm_3,
+    )
+    J_X = _pack(valid, J_X_0, J_X_1, J_X_2, J_X_3, J_X_4, J_X_5)
+    J_X = J_X.reshape((*X.shape[:-1], 2, 3))
+    J_lm = _pack(valid, J_lm_0, J_lm_1, J_lm_2, J_lm_3)
+    J_lm = J_lm.reshape((*X.shape[:-1], 2, 2))
+    return J_X, J_lm, valid
 
 
 def lift(
