@@ -67,6 +67,15 @@ X_INPUT = PointInput("X", (S.x, S.y, S.z), ("x", "y", "z"), "scene points (x, y,
 Q_INPUT = PointInput("q", (S.x, S.y), ("q_x", "q_y"), "image points (q_x, q_y)")
 
 l, m, eps, p, f = L_PARAM.code, M_PARAM.code, EPS_PARAM.code, P_PARAM.code, F_PARAM.code
+#: The claims that certify s_{l,m} as the projection of every central catadioptric camera.
+PROJECTION_CLAIMS = (
+    "lemma2.3d.equivalence",
+    "theorem1.elliptic.equivalence",
+    "theorem1.parabolic.equivalence",
+    "theorem1.hyperbolic.equivalence",
+    "theorem1.perspective.equivalence",
+)
+
 LM_CHECKS = (
     Check(sp.And(l >= 0, l <= 1), "l must lie in [0, 1]"),
     Check(sp.Ne(l + m, 0), "l + m must be nonzero (every point would image to the origin)"),
@@ -209,13 +218,7 @@ def _spherical_projection() -> FunctionSpec:
             "has no finite image where l r - z = 0 (antipodal: l r + z = 0), where X = 0, or where the "
             "result overflows."
         ),
-        claims=(
-            "lemma2.3d.equivalence",
-            "theorem1.elliptic.equivalence",
-            "theorem1.parabolic.equivalence",
-            "theorem1.hyperbolic.equivalence",
-            "theorem1.perspective.equivalence",
-        ),
+        claims=PROJECTION_CLAIMS,
         params=(L_PARAM, M_PARAM),
         checks=LM_CHECKS,
         point=X_INPUT,
@@ -323,13 +326,7 @@ def _projection_jacobian() -> FunctionSpec:
             "spherical_projection_pair(l, m)[0]. A point without a finite image (l r - z = 0, X = 0) or "
             "whose Jacobian overflows is invalid (NaN, flag 0)."
         ),
-        claims=(
-            "lemma2.3d.equivalence",
-            "theorem1.elliptic.equivalence",
-            "theorem1.parabolic.equivalence",
-            "theorem1.hyperbolic.equivalence",
-            "theorem1.perspective.equivalence",
-        ),
+        claims=PROJECTION_CLAIMS,
         params=(L_PARAM, M_PARAM),
         checks=LM_CHECKS,
         point=X_INPUT,

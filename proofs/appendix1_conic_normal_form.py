@@ -165,8 +165,7 @@ def hyperbola_foci() -> tuple[sp.Matrix, sp.Matrix]:
     D_ELLIPSE,
 )
 def ellipse_eccentricity() -> sp.Expr:
-    F1, F2 = ellipse_foci()
-    return sp.simplify(sp.Abs(F1[0] - F2[0]) / (2 * A_AX))
+    return _eccentricity(ellipse_foci())
 
 
 @quantity(
@@ -177,5 +176,10 @@ def ellipse_eccentricity() -> sp.Expr:
     D_HYPERBOLA,
 )
 def hyperbola_eccentricity() -> sp.Expr:
-    F1, F2 = hyperbola_foci()
+    return _eccentricity(hyperbola_foci())
+
+
+def _eccentricity(foci: tuple[sp.Matrix, sp.Matrix]) -> sp.Expr:
+    """|F1F2| / (2a) for foci (u, 0, 1) on the x axis of a conic with semi-axis a along it."""
+    F1, F2 = foci
     return sp.simplify(sp.Abs(F1[0] - F2[0]) / (2 * A_AX))
