@@ -52,7 +52,7 @@ from proofs.line_images import D_N, conic, foci
 from proofs.point_images import horizon_radius, lift_pair
 from proofs.theorem1_projective_equivalence import DOMAIN, sphere_parameters
 
-from .spec import Branch, Check, Fact, FunctionSpec, Local, Output, Param, PointInput, Proof
+from .spec import Branch, Check, Fact, FastPath, FunctionSpec, Local, Output, Param, PointInput, Proof
 
 UE = sp.UnevaluatedExpr
 
@@ -210,6 +210,8 @@ def _spherical_projection() -> FunctionSpec:
                nonzero=(l * r + w,), note="elsewhere l r + z loses less than 1 bit"),
     ), size=2, mask="valid_antipodal")
     return FunctionSpec(
+        fast=_spherical_projection_fast(image, antipodal),
+        returned_masks=("valid",),
         name="spherical_projection",
         summary="s_{l,m}(X): the image q and the antipodal image of scene points X (Lemma 2, Theorem 1)",
         doc=(
@@ -226,6 +228,62 @@ def _spherical_projection() -> FunctionSpec:
         point_nonzero=((X_max, "X != 0"),),
         outputs=(q_out, a_out),
     )
+
+
+def _spherical_projection_fast(image: tuple[sp.Expr, ...], antipodal: tuple[sp.Expr, ...]) -> FastPath:
+    """The batch form of s_{l,m}: one square root, one division, no branch (selects only).
+
+    With ``P = l r + |z|`` and ``N = l^2 rho^2 - (1 - l^2) z^2 = (l r - |z|)(l r + |z|)``, the two
+    denominators ``l r -/+ z`` are ``P`` and ``N/P`` (which one depends on the sign of z), so with the single
+    quotient ``G = k/(P N)``: ``k/P = N G`` and ``k P/N = P^2 G``. ``N`` cancels only near the cone
+    ``l r = |z|`` where the image itself is ill-conditioned (and in ``N G`` the rounding of N cancels).
+    """
+    x, y, z = X_INPUT.code
+    rho2, zz, r2, r, a, P, N, k, G = sp.symbols("rho2 zz r2 r a P N k G", real=True)
+    good, bad = sp.symbols("g_P g_N", real=True)
+    dom = domain("sphere model", SPACE, SPHERE_LM)
+    locals_ = (
+        Local(rho2, x**2 + y**2, "x^2 + y^2"),
+        Local(zz, z**2),
+        Local(r2, rho2 + zz, "|X|^2"),
+        Local(r, sp.sqrt(r2), "|X|"),
+        Local(a, sp.Abs(z), "|z|"),
+        Local(P, l * r + a, "l r + |z|: no cancellation"),
+        Local(N, l**2 * rho2 + (l - 1) * (l + 1) * zz, "(l r - |z|)(l r + |z|) without r"),
+        Local(k, l + m),
+        Local(G, k / (P * N), "the one division"),
+        # named, so that the products are formed in this order: each factor and result is normal
+        Local(good, N * G, "k/P"),
+        Local(bad, P**2 * G, "k P/N"),
+    )
+    pos = z > 0
+    src_q, src_a = "the image (X/W, Y/W) of s_{l,m}", "the antipodal image of s_{l,m}"
+    q_out = Output("q", "the image the mirror forms", (
+        Branch(pos, (x * bad, y * bad), (Proof(src_q, image, dom, at=((a, z),)),), nonzero=(N, P),
+               note="z > 0: l r - z = N/P"),
+        Branch(sp.true, (x * good, y * good), (Proof(src_q, image, dom, at=((a, -z),)),), nonzero=(N, P),
+               note="z <= 0: l r - z = P"),
+    ), size=2)
+    a_out = Output("q_antipodal", "the antipodal image (r -> -r)", (
+        Branch(pos, (-x * good, -y * good), (Proof(src_a, antipodal, dom, at=((a, z),)),), nonzero=(N, P),
+               note="z > 0: l r + z = P"),
+        Branch(sp.true, (-x * bad, -y * bad), (Proof(src_a, antipodal, dom, at=((a, -z),)),),
+               nonzero=(N, P), note="z <= 0: l r + z = N/P"),
+    ), size=2, mask="valid_antipodal")
+    lo, hi = sp.Integer(2) ** -400, sp.Integer(2) ** 400
+    guard = (rho2 >= lo) & (r2 <= hi) & (P >= sp.Integer(2) ** -300) & (sp.Abs(N) >= lo)
+    param_guard = ((sp.Abs(l + m) >= sp.Integer(2) ** -100) & (sp.Abs(l + m) <= sp.Integer(2) ** 100)
+                   & (sp.Eq(l, 0) | (l >= sp.Integer(2) ** -100)))
+    note = (
+        "Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, and 2^-400 <= rho^2, |X|^2 <= 2^400, "
+        "P >= 2^-300, |N| >= 2^-400 (then X != 0 and no denominator vanishes). These bounds keep every "
+        "intermediate normal: r in [2^-200, 2^200], P in [2^-300, 2^201], |N| in [2^-400, 2^401], P N in "
+        "[2^-700, 2^602], |G| in [2^-702, 2^800]; N G = k/P and P^2 G = k P/N lie in [2^-801, 2^701], so "
+        "nothing overflows and only a result below 2^-1022 (a genuinely subnormal image coordinate) "
+        "underflows; squares that underflow (x^2 < 2^-1022) perturb rho^2 or N by at most 2^-622 of "
+        "their value. Elsewhere the careful form (scaled, hypot) is used."
+    )
+    return FastPath(locals=locals_, outputs=(q_out, a_out), guard=guard, param_guard=param_guard, note=note)
 
 
 def _projection_jacobian() -> FunctionSpec:
@@ -478,6 +536,7 @@ def _line_image_conic() -> FunctionSpec:
         point_nonzero=((n_max, "n != 0"),),
         outputs=(out,),
         strict_point=True,
+        returned_masks=(),
     )
 
 
@@ -543,6 +602,7 @@ def _line_image_foci() -> FunctionSpec:
         outputs=(out,),
         facts=facts,
         strict_point=True,
+        returned_masks=(),
     )
 
 

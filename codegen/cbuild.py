@@ -15,7 +15,7 @@ from .generate import GEN_DIR
 from .spec import FunctionSpec
 
 #: The compiler flags the generated C must build with (warnings are errors).
-FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-fno-math-errno", "-shared", "-fPIC")
+FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O3", "-fno-math-errno", "-shared", "-fPIC")
 
 
 def compile_library(out_dir: Path, gen_dir: Path = GEN_DIR, cc: str = "gcc") -> Path:

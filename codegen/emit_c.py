@@ -12,7 +12,7 @@ from __future__ import annotations
 import textwrap
 
 from .lowering import Lowered, branch_notes
-from .printing import CPrinter, block
+from .printing import CPrinter, FastCPrinter, block
 
 WIDTH = 110
 STATUS = (
@@ -225,6 +225,8 @@ def _point_functions(lw: Lowered, printer: CPrinter) -> list[str]:
     out += [f"        {ln}" for ln in _nan_fill(lw, masks=masks[1:])]
     out += ["        return status;", "    }", f"    return cat_{s.name}_point({call});", "}", ""]
 
+    if lw.fast is not None:
+        return out + _fast_batch(lw, printer)
     n = len(pt.symbols)
     kcall = ", ".join(params + [f"&{pt.name}[{n} * i]"]
                       + [f"&{o.name}[{o.width} * i]" for o in s.outputs] + [f"&{mk}[i]" for mk in masks[1:]])
@@ -236,6 +238,57 @@ def _point_functions(lw: Lowered, printer: CPrinter) -> list[str]:
     out += ["        } else {",
             f"            {masks[0]}[i] = (unsigned char)(cat_{s.name}_point({kcall}) == CAT_OK);",
             "        }", "    }", "    return status;", "}"]
+    return out
+
+
+CHUNK = "CAT_BATCH_CHUNK"
+
+
+def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
+    """The batch entry point with a fast form: per chunk of points, a branch-free loop (which gcc
+    vectorises at -O3) computes every point by the fast form and records whether it may keep it; the
+    others are recomputed by the careful kernel, ``cat_<name>_point``."""
+    s, fast = lw.spec, lw.fast
+    assert s.point is not None and fast is not None
+    pt, masks = s.point, s.masks
+    params = [p.name for p in s.params]
+    d = len(pt.symbols)
+    fp = FastCPrinter()
+    ind = " " * 16
+    body = block(fp, fast.locals, fast.targets, lambda name: WIDTH - len(ind) - len(name) - 17)
+    out = _short_doc(lw, batch=True) + [signature(lw, batch=True), "{",
+                                        f"    const int status = cat_{s.name}_check({', '.join(params)});",
+                                        "    size_t i0;", "    if (status != CAT_OK) {",
+                                        f"        for (i0 = 0; i0 < {count_name(lw)}; ++i0) {{"]
+    out += [f"            {ln}" for ln in _nan_fill(lw, index="i0", masks=masks)]
+    out += ["        }", "        return status;", "    }"]
+    out += [f"    for (i0 = 0; i0 < {count_name(lw)}; i0 += {CHUNK}) {{",
+            f"        const size_t len = {count_name(lw)} - i0 < {CHUNK} ? {count_name(lw)} - i0 : {CHUNK};",
+            f"        double ok[{CHUNK}]; /* 1: the fast values stand (a double: vectorises with them) */",
+            "        size_t i, n_fast = 0;",
+            f"        if ({fp.doprint(fast.param_guard)}) {{",
+            f"            const double *restrict {pt.name}_c = {pt.name} + {d} * i0;"]
+    out += [f"            double *restrict {o.name}_c = {o.name} + {o.width} * i0;" for o in s.outputs]
+    out += ["            for (i = 0; i < len; ++i) {"]
+    out += [f"{ind}const double {n} = {pt.name}_c[{d} * i + {j}];" for j, n in enumerate(pt.names)]
+    out += [f"{ind}const {'int' if ln.boolean else 'double'} {ln.name} = {ln.code};" for ln in body]
+    for o in s.outputs:
+        out += [f"{ind}{o.name}_c[{o.width} * i + {j}] = {c};" for j, c in enumerate(lw.components[o.name])]
+    out += [f"{ind}ok[i] = {fast.ok} ? 1.0 : 0.0; /* the guard implies finite outputs (see the header) */",
+            "            }",
+            "            for (i = 0; i < len; ++i) n_fast += ok[i] != 0;",
+            "        }",
+            "        if (n_fast == len) {"]
+    out += [f"            memset({mk} + i0, 1, len);" for mk in masks]
+    kcall = ", ".join(params + [f"&{pt.name}[{d} * j]"]
+                      + [f"&{o.name}[{o.width} * j]" for o in s.outputs] + [f"&{mk}[j]" for mk in masks[1:]])
+    out += ["        } else {", "            for (i = 0; i < len; ++i) {",
+            "                const size_t j = i0 + i;",
+            "                if (n_fast > 0 && ok[i] != 0) {"]
+    out += [f"                    {mk}[j] = 1;" for mk in masks]
+    out += ["                } else {",
+            f"                    {masks[0]}[j] = (unsigned char)(cat_{s.name}_point({kcall}) == CAT_OK);",
+            "                }", "            }", "        }", "    }", "    return status;", "}"]
     return out
 
 
@@ -293,7 +346,11 @@ def source(functions: list[Lowered], first_line: str) -> str:
     lines = [first_line]
     lines += _comment(["catadioptric.c -- implementation of catadioptric.h (see there for the status codes). "
                        "Compile with -fno-math-errno; no -ffast-math (the numerics rely on IEEE semantics)."])
-    lines += ['#include "catadioptric.h"', "", "#include <math.h>", "#include <stddef.h>", ""]
+    lines += ['#include "catadioptric.h"', ""]
+    lines += ["#include <math.h>", "#include <stddef.h>", "#include <string.h>", ""]
+    if any(lw.fast is not None for lw in functions):
+        lines += ["/* points per chunk of a batch with a fast form (its flags live on the stack) */",
+                  f"#define {CHUNK} 256", ""]
     for lw in functions:
         lines += _check_function(lw, printer) + [""]
         if lw.spec.point is not None:

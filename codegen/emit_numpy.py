@@ -19,6 +19,11 @@ WIDTH = 110
 
 HELPERS = '''
 
+#: points per chunk of a function with a batch fast form (its temporaries stay in cache)
+_CHUNK = 8192
+#: what a function with ``return_masks`` returns: outputs (float) and masks (bool)
+_Arrays = tuple[NDArray[numpy.float64] | NDArray[numpy.bool_], ...]
+
 def _param(function: str, name: str, value: float) -> float:
     """A parameter as a finite Python float, or ValueError."""
     if numpy.ndim(value) != 0:
@@ -75,8 +80,13 @@ def _docstring(lw: Lowered, indent: str) -> list[str]:
         for mk in s.masks:
             outs = ", ".join(o.name for o in s.outputs_of(mk))
             why = "; ".join(d for _, d in s.point_nonzero)
+            hidden = s.returned_masks is not None and mk not in s.returned_masks
             rets.append(f"{mk}: boolean, shape (...): {outs} is finite and valid (input finite"
-                        + (f", {why}" if why else "") + ", no vanishing denominator, no overflow).")
+                        + (f", {why}" if why else "") + ", no vanishing denominator, no overflow)"
+                        + (" -- returned only with return_masks=True." if hidden else "."))
+        if s.returned_masks is not None:
+            args.append("return_masks: also return the masks not returned by default (all outputs, then "
+                        f"every mask: {', '.join(s.masks)}).")
     checks = "; ".join(m for _, m in lw.checks)
     many = len(s.params) > 1
     params = ", ".join(p.name for p in s.params)
@@ -156,6 +166,11 @@ def _function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     else:
         rtypes = ["float"] * len(s.outputs)
     rtype = rtypes[0] if len(rtypes) == 1 else f"tuple[{', '.join(rtypes)}]"
+    if s.point is not None and s.returned_masks is not None:
+        args += ["*", "return_masks: bool = False"]
+        n_short = len(s.outputs) + len(s.returned_masks)
+        short = rtypes[:len(s.outputs)] + ["NDArray[numpy.bool_]"] * len(s.returned_masks)
+        rtype = f"{short[0]} | _Arrays" if n_short == 1 else "_Arrays"
     out = [f"def {s.name}(", *[f"{ind}{a}," for a in args], f") -> {rtype}:"]
     out += _docstring(lw, ind)
     for p in s.params:
@@ -167,10 +182,10 @@ def _function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     if s.point is not None:
         pt = s.point
         out.append(f'{ind}{pt.name} = _points("{s.name}", "{pt.name}", {pt.name}, {len(pt.symbols)})')
-        out += [f"{ind}{n} = {pt.name}[..., {i}]" for i, n in enumerate(pt.names)]
-    out.append(f'{ind}with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf')
-    room = lambda name: WIDTH - len(ind2) - len(name) - 3  # noqa: E731
-    out += [f"{ind2}{ln.name} = {ln.code}" for ln in block(printer, lw.locals, lw.targets, room)]
+    else:
+        out.append(f'{ind}with numpy.errstate(all="ignore"):  # tested below: no silent NaN or inf')
+        room = lambda name: WIDTH - len(ind2) - len(name) - 3  # noqa: E731
+        out += [f"{ind2}{ln.name} = {ln.code}" for ln in block(printer, lw.locals, lw.targets, room)]
     if s.point is None:
         vals = [c for o in s.outputs for c in lw.components[o.name]]
         floats = ", ".join(f"float({v})" for v in vals) + ("," if len(vals) == 1 else "")
@@ -179,7 +194,32 @@ def _function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
         out += _raise(ind2, f"{s.name}: ", "the result is not finite (overflow)", got)
         out += [f"{ind}return result" + ("[0]" if len(vals) == 1 else "")]
         return out
+    if lw.fast is not None:
+        return out + _fast_driver(lw, printer)
+    out += _careful_body(lw, printer, ind)
+    return out + _returns(lw, ind)
+
+
+def _returns(lw: Lowered, ind: str) -> list[str]:
+    """The return statement(s): every output and the returned masks (all masks with ``return_masks``)."""
+    s = lw.spec
+    full = [o.name for o in s.outputs] + list(s.masks)
+    if s.returned_masks is None:
+        return [f"{ind}return {', '.join(full)}"]
+    short = [o.name for o in s.outputs] + list(s.returned_masks)
+    return [f"{ind}if return_masks:", f"{ind}    return {', '.join(full)}", f"{ind}return {', '.join(short)}"]
+
+
+def _careful_body(lw: Lowered, printer: NumpyPrinter, ind: str) -> list[str]:
+    """From validated points ``pt`` of shape (..., d): every output (packed, NaN where invalid) and mask."""
+    s = lw.spec
+    assert s.point is not None
+    ind2 = ind + "    "
     pt = s.point
+    out = [f"{ind}{n} = {pt.name}[..., {i}]" for i, n in enumerate(pt.names)]
+    out.append(f'{ind}with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf')
+    room = lambda name: WIDTH - len(ind2) - len(name) - 3  # noqa: E731
+    out += [f"{ind2}{ln.name} = {ln.code}" for ln in block(printer, lw.locals, lw.targets, room)]
     shape = f"{pt.name}.shape[:-1]"
     out.append(f"{ind}finite = numpy.isfinite({pt.name}).all(axis=-1)")
     if s.strict_point:
@@ -195,6 +235,63 @@ def _function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
         out += _call(ind, f"{o.name} = _pack", [o.mask, *lw.components[o.name]])
         if o.shape is not None:
             out.append(f"{ind}{o.name} = {o.name}.reshape((*{shape}, {', '.join(map(str, o.shape))}))")
+    return out
+
+
+def _fast_driver(lw: Lowered, printer: NumpyPrinter) -> list[str]:
+    """The public function of a spec with a fast form: chunks of points through ``_<name>_fast``, the
+    points it leaves through ``_<name>_careful``."""
+    s, fast = lw.spec, lw.fast
+    assert s.point is not None and fast is not None
+    ind, pt = "    ", s.point
+    d = len(pt.symbols)
+    params = [p.name for p in s.params]
+    out = [f"{ind}shape = {pt.name}.shape[:-1]", f"{ind}flat = {pt.name}.reshape(-1, {d})",
+           f"{ind}count = flat.shape[0]"]
+    out += [f"{ind}{o.name} = numpy.empty((count, {o.width}))" for o in s.outputs]
+    out += [f"{ind}{mk} = numpy.zeros(count, dtype=bool)" for mk in s.masks]
+    out += [f"{ind}if {python_condition(fast.param_guard)}:",
+            f"{ind}    for start in range(0, count, _CHUNK):",
+            f"{ind}        part = slice(start, start + _CHUNK)"]
+    args = [*params, "flat[part]", *[f"{o.name}[part]" for o in s.outputs]]
+    out += _call(ind + "        ", f"ok = _{s.name}_fast", args)
+    out += [f"{ind}        {mk}[part] = ok" for mk in s.masks]
+    out += [f"{ind}rest = numpy.flatnonzero(~{s.masks[0]})", f"{ind}if rest.size:"]
+    targets = ", ".join([f"{o.name}[rest]" for o in s.outputs] + [f"{mk}[rest]" for mk in s.masks])
+    out += [f"{ind}    ({targets}) = (", f"{ind}        _{s.name}_careful({', '.join(params)}, flat[rest])",
+            f"{ind}    )"]
+    for o in s.outputs:
+        dims = ", ".join(map(str, o.shape or (o.width,)))
+        out.append(f"{ind}{o.name} = {o.name}.reshape((*shape, {dims}))")
+    out += [f"{ind}{mk} = {mk}.reshape(shape)" for mk in s.masks]
+    out += _returns(lw, ind)
+    return out
+
+
+def _fast_functions(lw: Lowered, printer: NumpyPrinter) -> list[str]:
+    """``_<name>_fast`` (the branch-free form on a chunk) and ``_<name>_careful`` (the careful form)."""
+    s, fast = lw.spec, lw.fast
+    assert s.point is not None and fast is not None
+    ind, ind2, pt = "    ", "        ", s.point
+    params = [f"{p.name}: float" for p in s.params]
+    outs = [f"{o.name}: NDArray[numpy.float64]" for o in s.outputs]
+    pts = f"{pt.name}: NDArray[numpy.float64]"
+    out = ["", "", f"def _{s.name}_fast(", *[f"{ind}{a}," for a in [*params, pts, *outs]],
+           ") -> NDArray[numpy.bool_]:",
+           f'{ind}"""The batch fast form of {s.name} on a chunk of points: writes every output and',
+           f'{ind}returns where the values stand (elsewhere the careful form decides). See {s.name}."""']
+    out += [f"{ind}{n} = {pt.name}[:, {i}]" for i, n in enumerate(pt.names)]
+    out.append(f'{ind}with numpy.errstate(all="ignore"):  # the guard below rejects what over- or underflows')
+    room = lambda name: WIDTH - len(ind2) - len(name) - 3  # noqa: E731
+    out += [f"{ind2}{ln.name} = {ln.code}" for ln in block(printer, fast.locals, fast.targets, room)]
+    for o in s.outputs:
+        out += [f"{ind}{o.name}[:, {j}] = {c}" for j, c in enumerate(lw.components[o.name])]
+    out += [f"{ind}return numpy.asarray({fast.ok}, dtype=bool)"]
+    rtypes = ["NDArray[numpy.float64]"] * len(s.outputs) + ["NDArray[numpy.bool_]"] * len(s.masks)
+    out += ["", "", f"def _{s.name}_careful(", *[f"{ind}{a}," for a in [*params, pts]],
+            f") -> tuple[{', '.join(rtypes)}]:",
+            f'{ind}"""{s.name} by the careful form on points of shape (n, {len(pt.symbols)})."""']
+    out += _careful_body(lw, printer, ind)
     out += [f"{ind}return {', '.join([o.name for o in s.outputs] + list(s.masks))}"]
     return out
 
@@ -212,6 +309,8 @@ def module(functions: list[Lowered], first_line: str) -> str:
     bodies: list[str] = []
     for lw in functions:
         bodies += ["", "", *_function(lw, printer)]
+        if lw.fast is not None:
+            bodies += _fast_functions(lw, printer)
     imports = sorted(m for m in printer.module_imports if m != "numpy")
     head = [
         first_line,

@@ -13,8 +13,19 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy.logic.boolalg import ITE, Boolean
 
-from .spec import Branch, FunctionSpec, Output
+from .spec import Branch, FunctionSpec, Local, Output
 from .verify import Evidence
+
+
+@dataclass(frozen=True)
+class LoweredFast:
+    """The batch fast form ready to print: its intermediate values, the output components (same names as
+    the careful form's) and ``ok``, the condition (besides finiteness) for a point to take it."""
+
+    locals: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    targets: tuple[tuple[str, sp.Basic], ...]
+    param_guard: sp.Basic
+    ok: str
 
 
 @dataclass(frozen=True)
@@ -29,6 +40,7 @@ class Lowered:
     components: dict[str, tuple[str, ...]]
     conditions: dict[str, str]
     unused_params: tuple[str, ...]
+    fast: LoweredFast | None = None
 
     @property
     def name(self) -> str:
@@ -58,15 +70,64 @@ def _piecewise(pieces: list[tuple[sp.Basic, sp.Basic]]) -> sp.Basic:
     return sp.Piecewise(*pieces)
 
 
-def lower(spec: FunctionSpec, evidence: Evidence) -> Lowered:
-    """Assemble the Piecewise outputs and the mask conditions, drop unused intermediates."""
+def _factored(pieces: list[tuple[sp.Basic, sp.Basic]]) -> sp.Basic:
+    """``Piecewise((f a, c), (f b, True))`` as ``f Piecewise((a, c), (b, True))`` for factors ``f`` common to
+    every piece: the same operations on the same operands (a select, then one product), fewer of them."""
+    factors = [sp.Mul.make_args(e) for e, _ in pieces]
+    common = [f for f in factors[0] if all(f in fs for fs in factors[1:])]
+    if len(pieces) < 2 or not common:
+        return _piecewise(pieces)
+    rest = []
+    for (_, c), fs in zip(pieces, factors, strict=True):
+        left = list(fs)
+        for f in common:
+            left.remove(f)
+        rest.append((sp.Mul(*left), c))
+    return sp.Mul(*common, sp.Piecewise(*rest))  # values (a lone Symbol would look like a truth value)
+
+
+def _outputs(
+    outputs: tuple[Output, ...], factor: bool = False
+) -> tuple[list[tuple[str, sp.Basic]], dict[str, tuple[str, ...]]]:
     targets: list[tuple[str, sp.Basic]] = []
     components: dict[str, tuple[str, ...]] = {}
-    for out in spec.outputs:
+    for out in outputs:
         names = component_names(out)
         components[out.name] = names
         for i, name in enumerate(names):
-            targets.append((name, sp.sympify(_piecewise([(b.exprs[i], b.when) for b in out.branches]))))
+            pieces = [(b.exprs[i], b.when) for b in out.branches]
+            targets.append((name, sp.sympify(_factored(pieces) if factor else _piecewise(pieces))))
+    return targets, components
+
+
+def _needed(
+    locals_: tuple[Local, ...], targets: list[tuple[str, sp.Basic]]
+) -> list[tuple[sp.Symbol, sp.Expr]]:
+    """The intermediates some target (or a kept later intermediate) uses, in order."""
+    needed: set[sp.Symbol] = set().union(*[sp.sympify(e).free_symbols for _, e in targets])
+    kept: list[tuple[sp.Symbol, sp.Expr]] = []
+    for loc in reversed(locals_):
+        if loc.symbol in needed:
+            e = sp.sympify(loc.expr)
+            kept.append((loc.symbol, e))
+            needed |= e.free_symbols
+    return list(reversed(kept))
+
+
+def _lower_fast(spec: FunctionSpec) -> LoweredFast | None:
+    fast = spec.fast
+    if fast is None:
+        return None
+    targets, _ = _outputs(fast.outputs, factor=True)
+    parts = [fast.guard] + [_piecewise([(_validity(b), b.when) for b in o.branches]) for o in fast.outputs]
+    targets.append(("fast_ok", sp.sympify(sp.And(*parts))))
+    return LoweredFast(tuple(_needed(fast.locals, targets)), tuple(targets), sp.sympify(fast.param_guard),
+                       "fast_ok")
+
+
+def lower(spec: FunctionSpec, evidence: Evidence) -> Lowered:
+    """Assemble the Piecewise outputs and the mask conditions, drop unused intermediates."""
+    targets, components = _outputs(spec.outputs)
     conditions: dict[str, str] = {}
     for mask in spec.masks:
         parts = [sp.Ne(e, 0) for e, _ in spec.point_nonzero]
@@ -75,28 +136,30 @@ def lower(spec: FunctionSpec, evidence: Evidence) -> Lowered:
         conditions[mask] = f"cond_{mask}"
         targets.append((conditions[mask], sp.sympify(sp.And(*parts))))
 
-    # keep the intermediates some target (or a kept later intermediate) uses
-    needed: set[sp.Symbol] = set().union(*[sp.sympify(e).free_symbols for _, e in targets])
-    kept: list[tuple[sp.Symbol, sp.Expr]] = []
-    for loc in reversed(spec.locals):
-        if loc.symbol in needed:
-            e = sp.sympify(loc.expr)
-            kept.append((loc.symbol, e))
-            needed |= e.free_symbols
+    kept = _needed(spec.locals, targets)
+    needed = set().union(*[sp.sympify(e).free_symbols for _, e in [*targets, *kept]])
     unused = tuple(p.name for p in spec.params if p.code not in needed)
     return Lowered(
         spec=spec,
         evidence=evidence,
-        locals=tuple(reversed(kept)),
+        locals=tuple(kept),
         targets=tuple(targets),
         checks=tuple((sp.sympify(c.condition), c.message) for c in spec.checks),
         components=components,
         conditions=conditions,
         unused_params=unused,
+        fast=_lower_fast(spec),
     )
 
 
 def branch_notes(lw: Lowered) -> list[str]:
     """The numerical rationale of every branch that has one (for the doc comments)."""
     outs = lw.spec.outputs
-    return [f"{o.name} branch {i + 1}: {b.note}" for o in outs for i, b in enumerate(o.branches) if b.note]
+    notes = [f"{o.name} branch {i + 1}: {b.note}" for o in outs for i, b in enumerate(o.branches) if b.note]
+    if lw.spec.fast is not None:
+        fo = lw.spec.fast.outputs
+        notes += [f"batch fast form, {o.name} branch {i + 1}: {b.note}"
+                  for o in fo for i, b in enumerate(o.branches) if b.note]
+        if lw.spec.fast.note:
+            notes.append(f"batch fast form: {lw.spec.fast.note}")
+    return notes

@@ -21,6 +21,17 @@ from sympy.printing.precedence import precedence
 from sympy.printing.pycode import PythonCodePrinter
 
 
+def power_of_two(expr: sp.Rational, style: str) -> str | None:
+    """``2^e`` for a large power of two (|e| > 64) as a literal: ``0x1pe`` (C) or ``2.0**e`` (Python);
+    None for any other number (printed as usual)."""
+    v = sp.Rational(expr)
+    for num, den, sign in ((v.p, v.q, -1), (v.q, v.p, 1)):
+        if num == 1 and den > 1 and den & (den - 1) == 0 and den.bit_length() > 64:
+            e = sign * (den.bit_length() - 1)
+            return f"0x1p{e}" if style == "c" else f"2.0**{e}"
+    return None
+
+
 class CPrinter(C99CodePrinter):
     """C99 printer: one-line ternaries, integer booleans."""
 
@@ -38,6 +49,23 @@ class CPrinter(C99CodePrinter):
         for e, c in reversed(init):
             out = f"(({self._print(c)}) ? ({self._print(e)}) : ({out}))"
         return out
+
+
+class FastCPrinter(CPrinter):
+    """C99 printer for a vectorised loop body: ``&``, ``|`` on 0/1 truth values (no short circuit, so no
+    control flow for the vectoriser to give up on), powers of two as hexadecimal literals."""
+
+    def _print_And(self, expr: sp.Basic) -> str:
+        return " & ".join(f"({self._print(a)})" for a in expr.args)
+
+    def _print_Or(self, expr: sp.Basic) -> str:
+        return " | ".join(f"({self._print(a)})" for a in expr.args)
+
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        return power_of_two(expr, "c") or super()._print_Rational(expr)
+
+    def _print_Integer(self, expr: sp.Integer) -> str:
+        return power_of_two(expr, "c") or super()._print_Integer(expr)
 
 
 class NumpyPrinter(NumPyPrinter):
@@ -66,6 +94,12 @@ class NumpyPrinter(NumPyPrinter):
     def _print_Or(self, expr: sp.Basic) -> str:
         return self._logical("logical_or", expr.args)
 
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        return power_of_two(expr, "py") or super()._print_Rational(expr)
+
+    def _print_Integer(self, expr: sp.Integer) -> str:
+        return power_of_two(expr, "py") or super()._print_Integer(expr)
+
     def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
         if expr.exp == 2:
             return f"{self._module_format('numpy.square')}({self._print(expr.base)})"
@@ -74,9 +108,19 @@ class NumpyPrinter(NumPyPrinter):
         return super()._print_Pow(expr, rational=rational)
 
 
+class _PythonPrinter(PythonCodePrinter):
+    """Plain Python, with large powers of two as ``2.0**e``."""
+
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        return power_of_two(expr, "py") or super()._print_Rational(expr)
+
+    def _print_Integer(self, expr: sp.Integer) -> str:
+        return power_of_two(expr, "py") or super()._print_Integer(expr)
+
+
 def python_condition(cond: sp.Basic) -> str:
     """A condition on scalar parameters as plain Python (``l >= 0 and l <= 1``)."""
-    return PythonCodePrinter().doprint(cond)
+    return _PythonPrinter().doprint(cond)
 
 
 @dataclass(frozen=True)

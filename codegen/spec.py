@@ -91,7 +91,9 @@ class Proof:
     """Obligation: the branch's expressions equal ``source`` on ``domain``, after substituting ``at``.
 
     Decided with ``proofs.engine.decide("equal", source, emitted, domain)``; ``at`` pins symbols
-    (e.g. ``l = 1`` for a branch used only at ``l = 1``) in both sides first.
+    (e.g. ``l = 1`` for a branch used only at ``l = 1``) in both sides first. A pinned *local* whose
+    value is ``Abs(t)`` may be pinned to ``t`` (or ``-t``) in a branch whose condition says ``t > 0``
+    (or, after such a branch, in the next one, where ``t <= 0``); the pin replaces the local's value.
     """
 
     what: str
@@ -151,6 +153,27 @@ class Fact:
 
 
 @dataclass(frozen=True)
+class FastPath:
+    """A branch-free form of the per-point computation, for the batch entry points (vectorisable).
+
+    ``locals`` are computed from the point's components and the parameters (no scaling, no ``hypot``);
+    ``outputs`` mirror the function's outputs (same names, sizes and masks) and their branches become
+    selects (both sides computed, no control flow), each proved equal to its source like any branch.
+    A point takes the fast form only where ``param_guard`` (parameters only) and ``guard`` hold and every
+    branch's ``nonzero``/``positive`` condition holds; then every mask is 1. Any other point is computed by
+    the careful form (the function's own branches). ``guard`` must keep every intermediate and every
+    output finite and normal (no finiteness test is spent in the loop) and imply the function's
+    ``point_nonzero`` conditions; ``note`` gives that argument, and the tests probe the guard's edges.
+    """
+
+    locals: tuple[Local, ...]
+    outputs: tuple[Output, ...]
+    guard: sp.Basic
+    param_guard: sp.Basic = sp.true
+    note: str = ""
+
+
+@dataclass(frozen=True)
 class FunctionSpec:
     """A generated function (``name`` in numpy, ``cat_<name>`` in C).
 
@@ -172,6 +195,10 @@ class FunctionSpec:
     #: numpy raises ValueError (instead of masking) if any point is non-finite or fails ``point_nonzero``;
     #: the C functions report such a point by its status / flag as usual
     strict_point: bool = False
+    #: a vectorisable form for the batch functions where it is accurate (see :class:`FastPath`)
+    fast: FastPath | None = None
+    #: the masks numpy returns by default (None: all); the others with ``return_masks=True``
+    returned_masks: tuple[str, ...] | None = None
 
     def to_proofs(self) -> dict[sp.Symbol, sp.Symbol]:
         """code symbol -> :mod:`proofs` symbol, for every parameter and point component."""

@@ -17,6 +17,7 @@ Any failure raises :class:`RefusedError` naming the function, the obligation and
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import sympy as sp
@@ -25,7 +26,7 @@ from sympy.codegen.cfunctions import hypot
 from proofs.engine import Verdict, decide
 from proofs.registry import CLAIMS, load_all
 
-from .spec import Branch, FunctionSpec, Output, Proof
+from .spec import Branch, FunctionSpec, Local, Output, Proof
 
 
 class RefusedError(Exception):
@@ -59,11 +60,23 @@ def _strip(e: sp.Expr) -> sp.Expr:
     return e.replace(lambda a: isinstance(a, hypot), lambda a: sp.sqrt(a.args[0] ** 2 + a.args[1] ** 2))
 
 
-def proof_form(spec: FunctionSpec, expr: sp.Expr) -> sp.Expr:
-    """``expr`` in the :mod:`proofs` symbols: intermediate values substituted, arbitrary scales kept."""
+def proof_form(
+    spec: FunctionSpec,
+    expr: sp.Expr,
+    locals_: Sequence[Local] | None = None,
+    pins: dict[sp.Symbol, sp.Expr] | None = None,
+) -> sp.Expr:
+    """``expr`` in the :mod:`proofs` symbols: intermediate values substituted, arbitrary scales kept.
+
+    ``locals_``: the intermediate values (default: the spec's own); ``pins``: locals replaced by the given
+    value instead of their definition (e.g. ``|z| -> z`` in a branch used where ``z > 0``).
+    """
+    pins = pins or {}
     out = _strip(sp.sympify(expr))
-    for loc in reversed(spec.locals):
-        if not loc.arbitrary_positive:
+    for loc in reversed(spec.locals if locals_ is None else tuple(locals_)):
+        if loc.symbol in pins:
+            out = out.xreplace({loc.symbol: pins[loc.symbol]})
+        elif not loc.arbitrary_positive:
             out = out.xreplace({loc.symbol: _strip(loc.expr)})
     return _strip(out).xreplace(spec.to_proofs())
 
@@ -73,11 +86,50 @@ def _branch_label(out: Output, i: int, br: Branch) -> str:
     return f"{out.name}, branch {i + 1} ({cond})"
 
 
-def _covers(spec: FunctionSpec, br: Branch, pr: Proof) -> bool:
-    """Whether ``pr`` proves ``br`` wherever it is used: every pinned symbol is fixed by ``br.when``."""
-    fixed = {c for c in sp.And.make_args(br.when) if isinstance(c, sp.Eq)}
+def _facts(out: Output, i: int) -> set[sp.Basic]:
+    """What is known where branch ``i`` is used: its conjuncts, and the negation of each earlier branch
+    whose condition is a single relation."""
+    br = out.branches[i]
+    facts = set(sp.And.make_args(br.when))
+    for prev in out.branches[:i]:
+        if isinstance(prev.when, sp.core.relational.Relational):
+            facts.add(sp.Not(prev.when))
+    return facts
+
+
+def _pin_justified(loc: Local, value: sp.Expr, facts: set[sp.Basic]) -> bool:
+    """``loc = |t|`` may be pinned to ``t`` where ``t > 0`` (or ``>= 0``) and to ``-t`` where ``t <= 0``."""
+    if not isinstance(loc.expr, sp.Abs):
+        return False
+    t = loc.expr.args[0]
+    if value == t:
+        return sp.Gt(t, 0) in facts or sp.Ge(t, 0) in facts
+    if value == -t:
+        return sp.Lt(t, 0) in facts or sp.Le(t, 0) in facts
+    return False
+
+
+def _split_pins(pr: Proof, locals_: Sequence[Local]) -> tuple[dict[sp.Symbol, sp.Expr], dict]:
+    """``pr.at`` as (pins of intermediate values, substitutions of proof symbols)."""
+    local_syms = {loc.symbol for loc in locals_}
+    pins = {k: v for k, v in pr.at if k in local_syms}
+    return pins, {k: v for k, v in pr.at if k not in local_syms}
+
+
+def _covers(spec: FunctionSpec, out: Output, i: int, pr: Proof, locals_: Sequence[Local]) -> bool:
+    """Whether ``pr`` proves branch ``i`` of ``out`` wherever it is used: every pinned parameter is fixed by
+    the branch's condition (``Eq``), every pinned intermediate value is justified by a sign it states."""
+    facts = _facts(out, i)
+    fixed = {c for c in facts if isinstance(c, sp.Eq)}
     back = {v: k for k, v in spec.to_proofs().items()}
-    return all(sp.Eq(back.get(sym, sym), val) in fixed for sym, val in pr.at)
+    by_symbol = {loc.symbol: loc for loc in locals_}
+    for sym, val in pr.at:
+        if sym in by_symbol:
+            if not _pin_justified(by_symbol[sym], val, facts):
+                return False
+        elif sp.Eq(back.get(sym, sym), val) not in fixed:
+            return False
+    return True
 
 
 def check_structure(spec: FunctionSpec) -> None:
@@ -108,7 +160,33 @@ def check_structure(spec: FunctionSpec) -> None:
             raise RefusedError(f"{where} point condition {expr} uses undefined symbols")
     if not spec.claims:
         raise RefusedError(f"{where} names no claim")
-    for out in spec.outputs:
+    _check_outputs(spec, spec.outputs, spec.locals, known, where)
+    if spec.fast is not None:
+        fast = spec.fast
+        if spec.point is None:
+            raise RefusedError(f"{where} a fast path needs a point input")
+        fknown = params | point
+        for loc in fast.locals:
+            free = loc.expr.free_symbols
+            if not free <= fknown:
+                raise RefusedError(f"{where} fast local {loc.symbol} uses undefined symbols {free - fknown}")
+            if loc.arbitrary_positive:
+                raise RefusedError(f"{where} the fast path has no arbitrary scale")
+            fknown.add(loc.symbol)
+        shape = [(o.name, o.width, o.mask) for o in spec.outputs]
+        if [(o.name, o.width, o.mask) for o in fast.outputs] != shape:
+            raise RefusedError(f"{where} the fast path's outputs must mirror {shape}")
+        if not fast.param_guard.free_symbols <= params:
+            raise RefusedError(f"{where} the fast path's parameter guard uses non-parameter symbols")
+        if not fast.guard.free_symbols <= fknown:
+            raise RefusedError(f"{where} the fast path's guard uses undefined symbols")
+        _check_outputs(spec, fast.outputs, fast.locals, fknown, f"{where} fast path:")
+
+
+def _check_outputs(
+    spec: FunctionSpec, outputs: Sequence[Output], locals_: Sequence[Local], known: set[sp.Symbol], where: str
+) -> None:
+    for out in outputs:
         if not out.branches or out.branches[-1].when != sp.true:
             raise RefusedError(f"{where} output {out.name}: the last branch must be the catch-all (True)")
         for i, br in enumerate(out.branches):
@@ -122,7 +200,7 @@ def check_structure(spec: FunctionSpec) -> None:
             for pr in br.proofs:
                 if len(pr.source) != out.width:
                     raise RefusedError(f"{where} {label}: source of {pr.what!r} has the wrong size")
-            if not any(_covers(spec, br, pr) for pr in br.proofs):
+            if not any(_covers(spec, out, i, pr, locals_) for pr in br.proofs):
                 raise RefusedError(f"{where} {label}: its proofs pin symbols its condition does not fix; "
                                    "a proof at l = 1 covers only a branch used where l == 1")
             for e in (*br.exprs, *br.nonzero, *br.positive, br.when):
@@ -143,12 +221,30 @@ def verify(spec: FunctionSpec) -> Evidence:
                 "refusing to emit"
             )
         ev.claims.append((cid, CLAIMS[cid].where))
-    for out in spec.outputs:
+    ev.proofs += _prove_outputs(spec, spec.outputs, spec.locals, "")
+    if spec.fast is not None:
+        ev.proofs += _prove_outputs(spec, spec.fast.outputs, spec.fast.locals, "batch fast form: ")
+    for fact in spec.facts:
+        v = decide(fact.relation, fact.lhs, fact.rhs, fact.domain)
+        if v.verdict != "holds":
+            raise RefusedError(
+                f"{spec.name}: fact {fact.what!r} is {v.verdict} ({v.certificate.detail}); refusing to emit"
+            )
+        ev.proofs.append(f"{fact.what} ({fact.relation}) on [{fact.domain.description}]: holds")
+    return ev
+
+
+def _prove_outputs(
+    spec: FunctionSpec, outputs: Sequence[Output], locals_: Sequence[Local], prefix: str
+) -> list[str]:
+    """Prove every branch of ``outputs`` equal to its sources; the evidence lines, or RefusedError."""
+    lines = []
+    for out in outputs:
         for i, br in enumerate(out.branches):
-            label = _branch_label(out, i, br)
-            emitted = [proof_form(spec, e) for e in br.exprs]
+            label = prefix + _branch_label(out, i, br)
             for pr in br.proofs:
-                at = dict(pr.at)
+                pins, at = _split_pins(pr, locals_)
+                emitted = [proof_form(spec, e, locals_, pins) for e in br.exprs]
                 lhs = [sp.sympify(e).subs(at) for e in pr.source]
                 rhs = [e.subs(at) for e in emitted]
                 try:
@@ -162,12 +258,5 @@ def verify(spec: FunctionSpec) -> Evidence:
                         f"{v.verdict} ({v.certificate.detail}); refusing to emit"
                     )
                 pinned = "".join(f", at {k} = {val}" for k, val in pr.at)
-                ev.proofs.append(f"{label} = {pr.what}{pinned} on [{pr.domain.description}]: holds")
-    for fact in spec.facts:
-        v = decide(fact.relation, fact.lhs, fact.rhs, fact.domain)
-        if v.verdict != "holds":
-            raise RefusedError(
-                f"{spec.name}: fact {fact.what!r} is {v.verdict} ({v.certificate.detail}); refusing to emit"
-            )
-        ev.proofs.append(f"{fact.what} ({fact.relation}) on [{fact.domain.description}]: holds")
-    return ev
+                lines.append(f"{label} = {pr.what}{pinned} on [{pr.domain.description}]: holds")
+    return lines

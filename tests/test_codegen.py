@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import re
 import shutil
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -184,7 +185,8 @@ def test_c_and_numpy_agree(clib, name):
         P = _points(rng, 400, len(spec.point.symbols))
         status, c_out = cbuild.call_batch(ffi, lib, spec, (l, m), P)
         names = [o.name for o in spec.outputs] + list(spec.masks)
-        np_out = dict(zip(names, getattr(cnp, name)(l, m, P), strict=True))
+        full = {"return_masks": True} if spec.returned_masks is not None else {}
+        np_out = dict(zip(names, getattr(cnp, name)(l, m, P, **full), strict=True))
         assert status == 0
         for mk in spec.masks:
             assert np.array_equal(c_out[mk], np_out[mk]), (name, l, m, mk)
@@ -244,9 +246,28 @@ def test_c_header_declares_status_codes(clib):
 
 
 def test_build_flags_are_strict():
-    flags = "-std=c99 -Wall -Wextra -Werror -pedantic -O2 -fno-math-errno -shared -fPIC"
+    flags = "-std=c99 -Wall -Wextra -Werror -pedantic -O3 -fno-math-errno -shared -fPIC"
     assert " ".join(cbuild.FLAGS) == flags
     assert Path(cbuild.__file__).parent / "gen" == GEN_DIR
+
+
+def test_fast_batch_loop_vectorises(tmp_path):
+    """The speed of the batch projection rests on gcc vectorising its fast loop with the documented flags
+    (-O3 -fno-math-errno); without -fno-math-errno the sqrt stays a libm call and the loop is scalar."""
+    src = (GEN_DIR / "catadioptric.c").read_text().splitlines()
+    start = next(i for i, ln in enumerate(src) if ln.startswith("int cat_spherical_projection_batch("))
+    loop = next(i for i in range(start, len(src)) if "for (i = 0; i < len; ++i) {" in src[i]) + 1
+
+    def vectorised(*flags: str) -> bool:
+        cmd = ["gcc", "-std=c99", *flags, "-fopt-info-vec-optimized", f"-I{GEN_DIR}", "-c",
+               str(GEN_DIR / "catadioptric.c"), "-o", str(tmp_path / "c.o")]
+        done = subprocess.run(cmd, capture_output=True, text=True, check=True)
+        return f"catadioptric.c:{loop}:" in done.stderr and "loop vectorized" in done.stderr.split(
+            f"catadioptric.c:{loop}:", 1)[1].split("\n", 1)[0]
+
+    flags = [f for f in cbuild.FLAGS if f not in ("-shared", "-fPIC")]
+    assert vectorised(*flags)
+    assert not vectorised(*[f for f in flags if f != "-fno-math-errno"])
 
 
 # -- line images, foci, dual parameters, horizon ------------------------------------------------------------
@@ -278,7 +299,7 @@ def test_line_functions_c_and_numpy_agree(clib, name):
     for l, m in ((0.0, 1.5), (0.37, -2.0), (0.9, 0.25), (1.0, 0.4), (1.0, -1.7)):
         N = _normals(rng, 300)
         status, c_out = cbuild.call_batch(ffi, lib, spec, (l, m), N)
-        val, valid = getattr(cnp, name)(l, m, N)
+        val, valid = getattr(cnp, name)(l, m, N, return_masks=True)
         assert status == 0 and val.shape == (300, *o.shape) and np.array_equal(c_out["valid"], valid)
         assert _ulp_diff(c_out[o.name], val.reshape(300, o.width)) <= 2, (name, l, m)
         assert np.all(np.isnan(val) == ~valid[:, None, None])
@@ -291,14 +312,14 @@ def test_line_image_conic_contains_the_line_image():
     rng = np.random.default_rng(11)
     for l, m in ((0.5, 1.0), (1.0, 0.3), (0.8, -2.0)):
         n = rng.normal(size=3) * 7.0
-        C, valid = cnp.line_image_conic(l, m, n)
+        C, valid = cnp.line_image_conic(l, m, n, return_masks=True)
         assert valid and C.shape == (3, 3) and np.array_equal(C, C.T)
         e = np.cross(n, rng.normal(size=(50, 3)))  # sphere directions orthogonal to n
-        q, _, ok, _ = cnp.spherical_projection(l, m, e)
+        q, _, ok = cnp.spherical_projection(l, m, e)
         Q = np.concatenate([q[ok], np.ones((ok.sum(), 1))], axis=1)
         scale = np.abs(C).max() * (Q**2).sum(axis=1)
         assert np.all(np.abs(np.einsum("ni,ij,nj->n", Q, C, Q)) <= 1e-12 * scale)
-    assert cnp.line_image_conic(0.5, 1.0, [0.0, 0.0, 4.0])[0].tolist() == [[0.25, 0, 0], [0, 0.25, 0],
+    assert cnp.line_image_conic(0.5, 1.0, [0.0, 0.0, 4.0]).tolist() == [[0.25, 0, 0], [0, 0.25, 0],
                                                                          [0, 0, -2.25]]
 
 
@@ -306,12 +327,17 @@ def test_line_image_foci_are_the_dual_projection():
     rng = np.random.default_rng(12)
     for l, m in ((0.5, 1.0), (0.9, -2.0), (0.2, 0.3)):
         N = _normals(rng, 100)
-        F, valid = cnp.line_image_foci(l, m, N)
+        F, valid = cnp.line_image_foci(l, m, N, return_masks=True)
         ld, md = cnp.dual_parameters(l, m)
-        q, qa, v1, v2 = cnp.spherical_projection(ld, md, N)
+        q, qa, v1, v2 = cnp.spherical_projection(ld, md, N, return_masks=True)
         assert np.array_equal(valid, v1 & v2)
-        np.testing.assert_allclose(F[valid, 0], q[valid], rtol=1e-13, atol=0)
-        np.testing.assert_allclose(F[valid, 1], qa[valid], rtol=1e-13, atol=0)
+        # both sides are rounded evaluations: near the cone l' r = +-n_z (the image of a parabola's far
+        # focus) the condition number l' r/|l' r -+ n_z| amplifies their rounding (seen: 900 ulp at 4e3)
+        r = np.linalg.norm(N, axis=1)
+        for got, want, sign in ((F[:, 0], q, -1), (F[:, 1], qa, 1)):
+            kappa = 1 + ld * r / np.abs(ld * r + sign * N[:, 2])
+            err = np.abs(got - want).max(axis=1) / np.abs(want).max(axis=1)
+            assert np.all(err[valid] <= 1e-14 * kappa[valid])
 
 
 def test_line_functions_invalid_inputs(clib):
@@ -331,7 +357,8 @@ def test_line_functions_invalid_inputs(clib):
             with pytest.raises(ValueError, match=bad_param):
                 fn(l, m, [1.0, 2.0, 3.0])
             assert cbuild.call_scalar(ffi, lib, spec, (l, m), [1, 2, 3])[0] == lib.CAT_INVALID_PARAMETERS
-    F, valid = cnp.line_image_foci(1.0, 1.0, [[1.0, 2.0, 0.0], [1.0, 2.0, 4.0]])  # n_z = 0 at l = 1: parabola
+    # n_z = 0 at l = 1: a parabola
+    F, valid = cnp.line_image_foci(1.0, 1.0, [[1.0, 2.0, 0.0], [1.0, 2.0, 4.0]], return_masks=True)
     assert valid.tolist() == [False, True] and np.isnan(F[0]).all()
     assert F[1].tolist() == [[-0.5, -1], [-0.5, -1]]
     assert cbuild.call_scalar(ffi, lib, SPECS["line_image_foci"], (1.0, 1.0), [1, 2, 0])[0] == 2

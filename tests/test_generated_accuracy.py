@@ -279,7 +279,7 @@ def test_spherical_projection_accuracy(clib):
         X = scene_points(rng, l)
         status, c_out = cbuild.call_batch(ffi, lib, spec, (l, m), X)
         assert status == 0
-        q, qa, valid, valid_a = cnp.spherical_projection(l, m, X)
+        q, qa, valid, valid_a = cnp.spherical_projection(l, m, X, return_masks=True)
         c_all = (c_out["q"], c_out["valid"], c_out["q_antipodal"], c_out["valid_antipodal"])
         for impl, (qq, vv, qqa, vva) in (("C", c_all), ("numpy", (q, valid, qa, valid_a))):
             _compare("spherical_projection", impl, image, (l, m), X, qq, vv, res[impl])
@@ -420,7 +420,7 @@ def test_lift_inverts_the_projection():
     for l, m in LM_LIFT:
         Q = rng.normal(size=(200, 2)) * 3
         S_, valid = cnp.lift(l, m, Q)
-        q, _, qvalid, _ = cnp.spherical_projection(l, m, S_)
+        q, _, qvalid = cnp.spherical_projection(l, m, S_)
         assert valid.all() and qvalid.all()
         np.testing.assert_allclose(q, Q, rtol=1e-13, atol=1e-13 * abs(l + m))
 
@@ -470,14 +470,15 @@ def test_invalid_points_are_masked_never_silent(clib):
     ffi, lib = clib
     X = np.array([[0.0, 0.0, 0.0], [np.nan, 1, 1], [1, np.inf, 1], [1, 1, -np.inf], [1.0, 2.0, 2.0]])
     for l, m in ((0.0, 1.0), (0.5, 1.0), (1.0, 1.0)):
-        q, qa, valid, valid_a = cnp.spherical_projection(l, m, X)
+        q, qa, valid, valid_a = cnp.spherical_projection(l, m, X, return_masks=True)
         assert valid.tolist() == valid_a.tolist() == [False, False, False, False, True]
         assert np.isnan(q[:4]).all() and np.isfinite(q[4]).all() and np.isnan(qa[:4]).all()
         status, out = cbuild.call_batch(ffi, lib, SPECS["spherical_projection"], (l, m), X)
         assert status == 0 and out["valid"].tolist() == valid.tolist()
         codes = [cbuild.call_scalar(ffi, lib, SPECS["spherical_projection"], (l, m), x)[0] for x in X]
         assert codes == [lib.CAT_NO_FINITE_IMAGE] + [lib.CAT_NONFINITE_INPUT] * 3 + [lib.CAT_OK]
-    q, qa, valid, valid_a = cnp.spherical_projection(1.0, 1.0, [1e-300, 0.0, 1e300])  # |q| = 4e600: overflow
+    # |q| = 4e600: overflow
+    q, qa, valid, valid_a = cnp.spherical_projection(1.0, 1.0, [1e-300, 0.0, 1e300], return_masks=True)
     assert not valid and valid_a and np.isnan(q).all() and np.isfinite(qa).all()
     assert cbuild.call_scalar(ffi, lib, SPECS["spherical_projection"], (1.0, 1.0), [1e-300, 0, 1e300])[0] == 2
     for l, m in ((0.0, 1.0), (0.5, 1.0), (1.0, 1.0)):  # the Jacobian: invalid exactly where the projection is
@@ -499,9 +500,9 @@ def test_invalid_points_are_masked_never_silent(clib):
     assert JX.shape == (2, 4, 2, 3) and Jlm.shape == (2, 4, 2, 2) and valid.shape == (2, 4) and valid.all()
     S_, valid = cnp.lift(0.5, 1.0, [[np.nan, 0], [0, np.inf], [0, 0]])
     assert valid.tolist() == [False, False, True] and np.isnan(S_[:2]).all() and S_[2].tolist() == [0, 0, -1]
-    q, _, valid, _ = cnp.spherical_projection(0.5, 1.0, np.ones((0, 3)))
+    q, _, valid = cnp.spherical_projection(0.5, 1.0, np.ones((0, 3)))
     assert q.shape == (0, 2) and valid.shape == (0,)
-    q, _, valid, _ = cnp.spherical_projection(0.5, 1.0, [[[1.0, 2.0, 3.0]] * 4] * 2)
+    q, _, valid = cnp.spherical_projection(0.5, 1.0, [[[1.0, 2.0, 3.0]] * 4] * 2)
     assert q.shape == (2, 4, 2) and valid.shape == (2, 4) and valid.all()
 
 
@@ -548,7 +549,7 @@ def _line_function_accuracy(clib, name: str, exprs: Sequence[sp.Expr]) -> None:
         Nrm = normals(rng, l)
         status, c_out = cbuild.call_batch(ffi, lib, spec, (l, m), Nrm)
         assert status == 0
-        val, valid = getattr(cnp, name)(l, m, Nrm)
+        val, valid = getattr(cnp, name)(l, m, Nrm, return_masks=True)
         assert np.array_equal(c_out["valid"], valid)
         for impl, (vv, ok) in (("C", (c_out[spec.outputs[0].name], c_out["valid"])),
                                ("numpy", (val.reshape(-1, width), valid))):

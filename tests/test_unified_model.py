@@ -16,7 +16,7 @@ def test_projection_matches_cv2_omnidir(l, m):
     xi, gamma = to_omnidir(l, m)
     rng = np.random.default_rng(3)
     X = rng.normal(size=(500, 3))
-    q, _, valid, _ = gen.spherical_projection(l, m, X)
+    q, _, valid = gen.spherical_projection(l, m, X)
     K = np.array([[gamma, 0.0, 0.0], [0.0, gamma, 0.0], [0.0, 0.0, 1.0]])
     rvec = np.array([[np.pi], [0.0], [0.0]])  # our frame -> OpenCV's: rotation by pi about x
     img, _ = cv2.omnidir.projectPoints(X.reshape(-1, 1, 3), rvec, np.zeros((3, 1)), K, xi, np.zeros((1, 4)))

@@ -7,6 +7,10 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <string.h>
+
+/* points per chunk of a batch with a fast form (its flags live on the stack) */
+#define CAT_BATCH_CHUNK 256
 
 static int cat_sphere_parameters_check(double eps, double p)
 {
@@ -177,17 +181,73 @@ int cat_spherical_projection(double l, double m, const double X[3], double q[2],
 int cat_spherical_projection_batch(double l, double m, size_t n, const double *X, double *q, double *q_antipodal, unsigned char *valid, unsigned char *valid_antipodal)
 {
     const int status = cat_spherical_projection_check(l, m);
-    size_t i;
-    for (i = 0; i < n; ++i) {
-        if (status != CAT_OK) {
-            q[2 * i + 0] = NAN;
-            q[2 * i + 1] = NAN;
-            q_antipodal[2 * i + 0] = NAN;
-            q_antipodal[2 * i + 1] = NAN;
-            valid[i] = 0;
-            valid_antipodal[i] = 0;
+    size_t i0;
+    if (status != CAT_OK) {
+        for (i0 = 0; i0 < n; ++i0) {
+            q[2 * i0 + 0] = NAN;
+            q[2 * i0 + 1] = NAN;
+            q_antipodal[2 * i0 + 0] = NAN;
+            q_antipodal[2 * i0 + 1] = NAN;
+            valid[i0] = 0;
+            valid_antipodal[i0] = 0;
+        }
+        return status;
+    }
+    for (i0 = 0; i0 < n; i0 += CAT_BATCH_CHUNK) {
+        const size_t len = n - i0 < CAT_BATCH_CHUNK ? n - i0 : CAT_BATCH_CHUNK;
+        double ok[CAT_BATCH_CHUNK]; /* 1: the fast values stand (a double: vectorises with them) */
+        size_t i, n_fast = 0;
+        if ((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100) & ((l == 0) | (l >= 0x1p-100))) {
+            const double *restrict X_c = X + 3 * i0;
+            double *restrict q_c = q + 2 * i0;
+            double *restrict q_antipodal_c = q_antipodal + 2 * i0;
+            for (i = 0; i < len; ++i) {
+                const double x = X_c[3 * i + 0];
+                const double y = X_c[3 * i + 1];
+                const double z = X_c[3 * i + 2];
+                const double rho2 = pow(x, 2) + pow(y, 2);
+                const double zz = pow(z, 2);
+                const double r2 = rho2 + zz;
+                const double r = sqrt(r2);
+                const double a = fabs(z);
+                const double P = a + l*r;
+                const double N = pow(l, 2)*rho2 + zz*(l - 1)*(l + 1);
+                const double k = l + m;
+                const double G = k/(N*P);
+                const double g_P = G*N;
+                const double g_N = G*pow(P, 2);
+                const int t_0 = z > 0;
+                const double t_1 = ((t_0) ? (g_N) : (g_P));
+                const double t_2 = ((t_0) ? (g_P) : (g_N));
+                const double q_0 = t_1*x;
+                const double q_1 = t_1*y;
+                const double q_antipodal_0 = -t_2*x;
+                const double q_antipodal_1 = -t_2*y;
+                const int t_3 = fabs(N) >= 0x1p-400;
+                const int t_4 = rho2 >= 0x1p-400;
+                const int t_5 = P >= 0x1p-300;
+                const int fast_ok = (t_3) & (t_4) & (t_5) & (r2 <= 0x1p400) & (N != 0) & (P != 0);
+                q_c[2 * i + 0] = q_0;
+                q_c[2 * i + 1] = q_1;
+                q_antipodal_c[2 * i + 0] = q_antipodal_0;
+                q_antipodal_c[2 * i + 1] = q_antipodal_1;
+                ok[i] = fast_ok ? 1.0 : 0.0; /* the guard implies finite outputs (see the header) */
+            }
+            for (i = 0; i < len; ++i) n_fast += ok[i] != 0;
+        }
+        if (n_fast == len) {
+            memset(valid + i0, 1, len);
+            memset(valid_antipodal + i0, 1, len);
         } else {
-            valid[i] = (unsigned char)(cat_spherical_projection_point(l, m, &X[3 * i], &q[2 * i], &q_antipodal[2 * i], &valid_antipodal[i]) == CAT_OK);
+            for (i = 0; i < len; ++i) {
+                const size_t j = i0 + i;
+                if (n_fast > 0 && ok[i] != 0) {
+                    valid[j] = 1;
+                    valid_antipodal[j] = 1;
+                } else {
+                    valid[j] = (unsigned char)(cat_spherical_projection_point(l, m, &X[3 * j], &q[2 * j], &q_antipodal[2 * j], &valid_antipodal[j]) == CAT_OK);
+                }
+            }
         }
     }
     return status;

@@ -132,6 +132,14 @@ int cat_perspective_parameters(double f, double *l, double *m);
  *       z) != 0; 0 < l < 1, m real; X_scale > 0 arbitrary]: holds
  *   q_antipodal, branch 3 (otherwise) = the antipodal image of s_{l,m} on [(x, y, z) != 0; 0 < l < 1, m real;
  *       X_scale > 0 arbitrary]: holds
+ *   batch fast form: q, branch 1 (where z > 0) = the image (X/W, Y/W) of s_{l,m}, at a = z on [(x, y, z) !=
+ *       0; 0 < l < 1, m real]: holds
+ *   batch fast form: q, branch 2 (otherwise) = the image (X/W, Y/W) of s_{l,m}, at a = -z on [(x, y, z) != 0;
+ *       0 < l < 1, m real]: holds
+ *   batch fast form: q_antipodal, branch 1 (where z > 0) = the antipodal image of s_{l,m}, at a = z on [(x,
+ *       y, z) != 0; 0 < l < 1, m real]: holds
+ *   batch fast form: q_antipodal, branch 2 (otherwise) = the antipodal image of s_{l,m}, at a = -z on [(x, y,
+ *       z) != 0; 0 < l < 1, m real]: holds
  * Numerics:
  *   q branch 1: l = 1, z > 0: r - z = rho^2/(r + z), rho by hypot (no cancellation near the axis)
  *   q branch 2: l r/4 < z < 4 l r: l r - z = (l^2 r^2 - z^2)/(l r + z), no cancellation
@@ -139,6 +147,17 @@ int cat_perspective_parameters(double f, double *l, double *m);
  *   q_antipodal branch 1: l = 1, z < 0: r + z = rho^2/(r - z)
  *   q_antipodal branch 2: l r/4 < -z < 4 l r: l r + z = (l^2 r^2 - z^2)/(l r - z)
  *   q_antipodal branch 3: elsewhere l r + z loses less than 1 bit
+ *   batch fast form, q branch 1: z > 0: l r - z = N/P
+ *   batch fast form, q branch 2: z <= 0: l r - z = P
+ *   batch fast form, q_antipodal branch 1: z > 0: l r + z = P
+ *   batch fast form, q_antipodal branch 2: z <= 0: l r + z = N/P
+ *   batch fast form: Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, and 2^-400 <= rho^2, |X|^2
+ *       <= 2^400, P >= 2^-300, |N| >= 2^-400 (then X != 0 and no denominator vanishes). These bounds keep
+ *       every intermediate normal: r in [2^-200, 2^200], P in [2^-300, 2^201], |N| in [2^-400, 2^401], P N in
+ *       [2^-700, 2^602], |G| in [2^-702, 2^800]; N G = k/P and P^2 G = k P/N lie in [2^-801, 2^701], so
+ *       nothing overflows and only a result below 2^-1022 (a genuinely subnormal image coordinate)
+ *       underflows; squares that underflow (x^2 < 2^-1022) perturb rho^2 or N by at most 2^-622 of their
+ *       value. Elsewhere the careful form (scaled, hypot) is used.
  */
 int cat_spherical_projection(double l, double m, const double X[3], double q[2], double q_antipodal[2], unsigned char *valid_antipodal);
 

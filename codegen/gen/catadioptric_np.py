@@ -28,6 +28,11 @@ __all__ = [
 ]
 
 
+#: points per chunk of a function with a batch fast form (its temporaries stay in cache)
+_CHUNK = 8192
+#: what a function with ``return_masks`` returns: outputs (float) and masks (bool)
+_Arrays = tuple[NDArray[numpy.float64] | NDArray[numpy.bool_], ...]
+
 def _param(function: str, name: str, value: float) -> float:
     """A parameter as a finite Python float, or ValueError."""
     if numpy.ndim(value) != 0:
@@ -122,7 +127,7 @@ def sphere_parameters(
             "sphere_parameters: invalid parameters: p must be > 0 "
             f"(got eps={eps!r}, p={p!r})"
         )
-    with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
+    with numpy.errstate(all="ignore"):  # tested below: no silent NaN or inf
         t_0 = 2*eps/(numpy.square(eps) + 1)
         t_1 = numpy.less_equal(eps, 1)
         t_2 = 2/(eps + 1.0/eps)
@@ -171,7 +176,7 @@ def perspective_parameters(
             "perspective_parameters: invalid parameters: f (the focal length) must be > 0 "
             f"(got f={f!r})"
         )
-    with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
+    with numpy.errstate(all="ignore"):  # tested below: no silent NaN or inf
         l_value = 0
         m_value = f
         cond_valid = True
@@ -188,7 +193,9 @@ def spherical_projection(
     l: float,
     m: float,
     X: ArrayLike,
-) -> tuple[NDArray[numpy.float64], NDArray[numpy.float64], NDArray[numpy.bool_], NDArray[numpy.bool_]]:
+    *,
+    return_masks: bool = False,
+) -> _Arrays:
     """s_{l,m}(X): the image q and the antipodal image of scene points X (Lemma 2, Theorem 1).
 
     Central projection of X = (x, y, z) to the unit sphere, then from (0, 0, l) to the plane z = -m: q = (l +
@@ -199,6 +206,8 @@ def spherical_projection(
         l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1.
         m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0.
         X: scene points (x, y, z), shape (..., 3).
+        return_masks: also return the masks not returned by default (all outputs, then every mask: valid,
+            valid_antipodal).
 
     Returns:
         q: the image the mirror forms, shape (..., 2); NaN exactly where valid is False.
@@ -207,7 +216,7 @@ def spherical_projection(
         valid: boolean, shape (...): q is finite and valid (input finite, X != 0, no vanishing
             denominator, no overflow).
         valid_antipodal: boolean, shape (...): q_antipodal is finite and valid (input finite, X != 0, no
-            vanishing denominator, no overflow).
+            vanishing denominator, no overflow) -- returned only with return_masks=True.
 
     Raises:
         ValueError: unless l, m are finite real scalars and: l must lie in [0, 1]; l + m must be nonzero
@@ -232,6 +241,14 @@ def spherical_projection(
       [(x, y, z) != 0; 0 < l < 1, m real; X_scale > 0 arbitrary]: holds
     * q_antipodal, branch 3 (otherwise) = the antipodal image of s_{l,m} on [(x, y, z) != 0; 0 < l < 1, m
       real; X_scale > 0 arbitrary]: holds
+    * batch fast form: q, branch 1 (where z > 0) = the image (X/W, Y/W) of s_{l,m}, at a = z on [(x, y, z)
+      != 0; 0 < l < 1, m real]: holds
+    * batch fast form: q, branch 2 (otherwise) = the image (X/W, Y/W) of s_{l,m}, at a = -z on [(x, y, z)
+      != 0; 0 < l < 1, m real]: holds
+    * batch fast form: q_antipodal, branch 1 (where z > 0) = the antipodal image of s_{l,m}, at a = z on
+      [(x, y, z) != 0; 0 < l < 1, m real]: holds
+    * batch fast form: q_antipodal, branch 2 (otherwise) = the antipodal image of s_{l,m}, at a = -z on
+      [(x, y, z) != 0; 0 < l < 1, m real]: holds
 
     Numerics:
     * q branch 1: l = 1, z > 0: r - z = rho^2/(r + z), rho by hypot (no cancellation near the axis)
@@ -240,6 +257,17 @@ def spherical_projection(
     * q_antipodal branch 1: l = 1, z < 0: r + z = rho^2/(r - z)
     * q_antipodal branch 2: l r/4 < -z < 4 l r: l r + z = (l^2 r^2 - z^2)/(l r - z)
     * q_antipodal branch 3: elsewhere l r + z loses less than 1 bit
+    * batch fast form, q branch 1: z > 0: l r - z = N/P
+    * batch fast form, q branch 2: z <= 0: l r - z = P
+    * batch fast form, q_antipodal branch 1: z > 0: l r + z = P
+    * batch fast form, q_antipodal branch 2: z <= 0: l r + z = N/P
+    * batch fast form: Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, and 2^-400 <= rho^2,
+      |X|^2 <= 2^400, P >= 2^-300, |N| >= 2^-400 (then X != 0 and no denominator vanishes). These bounds
+      keep every intermediate normal: r in [2^-200, 2^200], P in [2^-300, 2^201], |N| in [2^-400, 2^401],
+      P N in [2^-700, 2^602], |G| in [2^-702, 2^800]; N G = k/P and P^2 G = k P/N lie in [2^-801, 2^701],
+      so nothing overflows and only a result below 2^-1022 (a genuinely subnormal image coordinate)
+      underflows; squares that underflow (x^2 < 2^-1022) perturb rho^2 or N by at most 2^-622 of their
+      value. Elsewhere the careful form (scaled, hypot) is used.
     """
     l = _param("spherical_projection", "l", l)
     m = _param("spherical_projection", "m", m)
@@ -255,6 +283,86 @@ def spherical_projection(
             f"(got l={l!r}, m={m!r})"
         )
     X = _points("spherical_projection", "X", X, 3)
+    shape = X.shape[:-1]
+    flat = X.reshape(-1, 3)
+    count = flat.shape[0]
+    q = numpy.empty((count, 2))
+    q_antipodal = numpy.empty((count, 2))
+    valid = numpy.zeros(count, dtype=bool)
+    valid_antipodal = numpy.zeros(count, dtype=bool)
+    if (abs(l + m) >= 2.0**-100) and (abs(l + m) <= 2.0**100) and ((l == 0) or (l >= 2.0**-100)):
+        for start in range(0, count, _CHUNK):
+            part = slice(start, start + _CHUNK)
+            ok = _spherical_projection_fast(l, m, flat[part], q[part], q_antipodal[part])
+            valid[part] = ok
+            valid_antipodal[part] = ok
+    rest = numpy.flatnonzero(~valid)
+    if rest.size:
+        (q[rest], q_antipodal[rest], valid[rest], valid_antipodal[rest]) = (
+            _spherical_projection_careful(l, m, flat[rest])
+        )
+    q = q.reshape((*shape, 2))
+    q_antipodal = q_antipodal.reshape((*shape, 2))
+    valid = valid.reshape(shape)
+    valid_antipodal = valid_antipodal.reshape(shape)
+    if return_masks:
+        return q, q_antipodal, valid, valid_antipodal
+    return q, q_antipodal, valid
+
+
+def _spherical_projection_fast(
+    l: float,
+    m: float,
+    X: NDArray[numpy.float64],
+    q: NDArray[numpy.float64],
+    q_antipodal: NDArray[numpy.float64],
+) -> NDArray[numpy.bool_]:
+    """The batch fast form of spherical_projection on a chunk of points: writes every output and
+    returns where the values stand (elsewhere the careful form decides). See spherical_projection."""
+    x = X[:, 0]
+    y = X[:, 1]
+    z = X[:, 2]
+    with numpy.errstate(all="ignore"):  # the guard below rejects what over- or underflows
+        rho2 = numpy.square(x) + numpy.square(y)
+        zz = numpy.square(z)
+        r2 = rho2 + zz
+        r = numpy.sqrt(r2)
+        a = abs(z)
+        P = a + l*r
+        N = numpy.square(l)*rho2 + zz*(l - 1)*(l + 1)
+        k = l + m
+        G = k/(N*P)
+        g_P = G*N
+        g_N = G*numpy.square(P)
+        t_0 = numpy.greater(z, 0)
+        t_1 = numpy.where(t_0, g_N, g_P)
+        t_2 = numpy.where(t_0, g_P, g_N)
+        q_0 = t_1*x
+        q_1 = t_1*y
+        q_antipodal_0 = -t_2*x
+        q_antipodal_1 = -t_2*y
+        t_3 = numpy.greater_equal(abs(N), 2.0**-400)
+        t_4 = numpy.greater_equal(rho2, 2.0**-400)
+        t_5 = numpy.greater_equal(P, 2.0**-300)
+        t_6 = numpy.less_equal(r2, 2.0**400)
+        t_7 = numpy.not_equal(N, 0)
+        t_8 = numpy.not_equal(P, 0)
+        t_9 = numpy.logical_and(t_5, numpy.logical_and(t_6, numpy.logical_and(t_7, t_8)))
+        t_10 = numpy.logical_and(t_4, t_9)
+        fast_ok = numpy.logical_and(t_10, t_3)
+    q[:, 0] = q_0
+    q[:, 1] = q_1
+    q_antipodal[:, 0] = q_antipodal_0
+    q_antipodal[:, 1] = q_antipodal_1
+    return numpy.asarray(fast_ok, dtype=bool)
+
+
+def _spherical_projection_careful(
+    l: float,
+    m: float,
+    X: NDArray[numpy.float64],
+) -> tuple[NDArray[numpy.float64], NDArray[numpy.float64], NDArray[numpy.bool_], NDArray[numpy.bool_]]:
+    """spherical_projection by the careful form on points of shape (n, 3)."""
     x = X[..., 0]
     y = X[..., 1]
     z = X[..., 2]
@@ -628,7 +736,9 @@ def line_image_conic(
     l: float,
     m: float,
     n: ArrayLike,
-) -> tuple[NDArray[numpy.float64], NDArray[numpy.bool_]]:
+    *,
+    return_masks: bool = False,
+) -> NDArray[numpy.float64] | _Arrays:
     """the conic C_n, the image of the great circle with normal n (the line image, Section 3.2).
 
     Image points (u, v) of the sphere points orthogonal to n satisfy (u, v, 1) C_n (u, v, 1)^T = 0. C_n is
@@ -642,12 +752,13 @@ def line_image_conic(
         m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0.
         n: normals (n_x, n_y, n_z) of planes through the viewpoint; any nonzero length (normalised), shape
             (..., 3).
+        return_masks: also return the masks not returned by default (all outputs, then every mask: valid).
 
     Returns:
         C: the line-image conic C_n (row-major 3x3: C[3*i + j] in C), shape (..., 3, 3); NaN exactly where
             valid is False.
         valid: boolean, shape (...): C is finite and valid (input finite, n != 0, no vanishing
-            denominator, no overflow).
+            denominator, no overflow) -- returned only with return_masks=True.
 
     Raises:
         ValueError: unless l, m are finite real scalars and: l must lie in [0, 1]; l + m must be nonzero
@@ -721,14 +832,18 @@ def line_image_conic(
     valid = _mask(finite & cond_valid, n.shape[:-1], C_0, C_1, C_2, C_3, C_4, C_5, C_6, C_7, C_8)
     C = _pack(valid, C_0, C_1, C_2, C_3, C_4, C_5, C_6, C_7, C_8)
     C = C.reshape((*n.shape[:-1], 3, 3))
-    return C, valid
+    if return_masks:
+        return C, valid
+    return C
 
 
 def line_image_foci(
     l: float,
     m: float,
     n: ArrayLike,
-) -> tuple[NDArray[numpy.float64], NDArray[numpy.bool_]]:
+    *,
+    return_masks: bool = False,
+) -> NDArray[numpy.float64] | _Arrays:
     """the two foci of the line image C_n (Section 3.2; Lemma 3: s_{l',m'}(n), the dual projection).
 
     The foci of C_n are the image and the antipodal image of n under the dual projection s_{l',m'}, l' =
@@ -742,12 +857,13 @@ def line_image_foci(
         m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0.
         n: normals (n_x, n_y, n_z) of planes through the viewpoint; any nonzero length (normalised), shape
             (..., 3).
+        return_masks: also return the masks not returned by default (all outputs, then every mask: valid).
 
     Returns:
         F: the two foci (F[0] = (l + m) n_xy/(l' - n_z), F[1] = -(l + m) n_xy/(l' + n_z), n unit; row-
             major 2x2: focus i at F[2*i + 0..1]), shape (..., 2, 2); NaN exactly where valid is False.
         valid: boolean, shape (...): F is finite and valid (input finite, n != 0, no vanishing
-            denominator, no overflow).
+            denominator, no overflow) -- returned only with return_masks=True.
 
     Raises:
         ValueError: unless l, m are finite real scalars and: l must lie in [0, 1]; l + m must be nonzero
@@ -846,7 +962,9 @@ def line_image_foci(
     valid = _mask(finite & cond_valid, n.shape[:-1], F_0, F_1, F_2, F_3)
     F = _pack(valid, F_0, F_1, F_2, F_3)
     F = F.reshape((*n.shape[:-1], 2, 2))
-    return F, valid
+    if return_masks:
+        return F, valid
+    return F
 
 
 def dual_parameters(
@@ -893,7 +1011,7 @@ def dual_parameters(
             "origin) "
             f"(got l={l!r}, m={m!r})"
         )
-    with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
+    with numpy.errstate(all="ignore"):  # tested below: no silent NaN or inf
         t_0 = numpy.sqrt((1 - l)*(l + 1))
         l_dual_value = t_0
         m_dual_value = l + m - t_0
@@ -953,7 +1071,7 @@ def horizon_radius(
             "horizon) "
             f"(got l={l!r}, m={m!r})"
         )
-    with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
+    with numpy.errstate(all="ignore"):  # tested below: no silent NaN or inf
         radius_value = abs(l + m)/l
         cond_valid = True
     result = (float(radius_value),)
