@@ -85,8 +85,11 @@ def main() -> None:
     rng = np.random.default_rng(1)
     tmp = Path(tempfile.mkdtemp())
     ffi, lib = cbuild.load(cbuild.compile_library(tmp))
+    # the same source with the host's vector width (AVX2/AVX-512 where present); still -std=c99, so no
+    # floating-point contraction: identical results
+    _, lib_native = cbuild.load(cbuild.compile_library(tmp / "native", extra=("-march=native",)))
 
-    def c_batch(l: float, m: float, X: np.ndarray, out: dict) -> None:
+    def c_batch(l: float, m: float, X: np.ndarray, out: dict, lib: object = lib) -> None:
         n = len(X)
         lib.cat_spherical_projection_batch(
             l,
@@ -108,6 +111,7 @@ def main() -> None:
     cases = [("random, l=0.8", 0.8, 0.9, Xr), ("near axis, l=1", 1.0, 1.5, Xa)]
     acc: dict[str, list[float]] = {
         "C batch (generated)": [],
+        "C batch, -march=native": [],
         "numpy (generated)": [],
         "numpy (hand-written)": [],
     }
@@ -124,6 +128,8 @@ def main() -> None:
         }
         c_batch(l, m, np.ascontiguousarray(X), out)
         acc["C batch (generated)"].append(ulp_error(out["q"], ref))
+        c_batch(l, m, np.ascontiguousarray(X), out, lib_native)
+        acc["C batch, -march=native"].append(ulp_error(out["q"], ref))
         acc["numpy (generated)"].append(ulp_error(gen.spherical_projection(l, m, X)[0], ref))
         with np.errstate(all="ignore"):
             acc["numpy (hand-written)"].append(ulp_error(hand_numpy(l, m, X), ref))
@@ -155,6 +161,9 @@ def main() -> None:
 
         timings = {
             "C batch (generated)": best_time(lambda X=X, out=out: c_batch(0.8, 0.9, X, out), repeats),
+            "C batch, -march=native": best_time(
+                lambda X=X, out=out: c_batch(0.8, 0.9, X, out, lib_native), repeats
+            ),
             "numpy (generated)": best_time(lambda X=X: gen.spherical_projection(0.8, 0.9, X), repeats),
             "numpy (hand-written)": best_time(lambda X=X: hand_numpy(0.8, 0.9, X), repeats),
             "copy of the same bytes": best_time(copy, repeats),

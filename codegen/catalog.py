@@ -51,8 +51,24 @@ from proofs.lemma3_foci_duality import dual
 from proofs.line_images import D_N, conic, foci
 from proofs.point_images import horizon_radius, lift_pair
 from proofs.theorem1_projective_equivalence import DOMAIN, sphere_parameters
+from proofs.unified_model import gamma as U_GAMMA
+from proofs.unified_model import unified_gamma, unified_xi
+from proofs.unified_model import xi as U_XI
 
-from .spec import Branch, Check, Fact, FastPath, FunctionSpec, Local, Output, Param, PointInput, Proof
+from .spec import (
+    Branch,
+    Check,
+    Fact,
+    FastPath,
+    FunctionSpec,
+    Local,
+    Output,
+    Param,
+    PointInput,
+    Proof,
+    code_symbol,
+)
+from .verify import RefusedError
 
 UE = sp.UnevaluatedExpr
 
@@ -629,6 +645,62 @@ def _dual_parameters() -> FunctionSpec:
     )
 
 
+def _omnidir_parameters() -> FunctionSpec:
+    dom = domain("sphere model", SPHERE_LM)
+    return FunctionSpec(
+        name="omnidir_parameters",
+        summary="(xi, gamma) of OpenCV's unified camera model (cv2.omnidir) for s_{l,m}",
+        doc=(
+            "Solved (proofs.unified_model), not from the paper: cv2.omnidir images X_cv = (x, -y, -z) (the "
+            "frame rotated by pi about x) at (gamma x_s/(z_s + xi), gamma y_s/(z_s + xi)) = (q_x, -q_y); "
+            "in pixels its camera matrix K = [[gamma s_u, 0, c_u], [0, gamma s_v, c_v], [0, 0, 1]] for "
+            "s_u, s_v pixels per unit of the image plane. A negative gamma (l + m < 0) is valid "
+            "s_{l,m} but OpenCV's calibration assumes gamma > 0."
+        ),
+        claims=("unified.equivalence",),
+        params=(L_PARAM, M_PARAM),
+        checks=LM_CHECKS,
+        outputs=(
+            Output("xi", "OpenCV's xi (the projection centre (0, 0, -xi) in its frame)", (
+                Branch(sp.true, (l,), (Proof("proofs.unified_model.unified_xi()", (unified_xi(),), dom),)),
+            )),
+            Output("gamma", "OpenCV's generalised focal length (before pixel scaling)", (
+                Branch(sp.true, (l + m,),
+                       (Proof("proofs.unified_model.unified_gamma()", (unified_gamma(),), dom),)),
+            )),
+        ),
+    )
+
+
+def _sphere_from_omnidir() -> FunctionSpec:
+    xi_c, gamma_c = code_symbol("xi"), code_symbol("gamma")
+    sol = sp.solve([sp.Eq(unified_xi(), U_XI), sp.Eq(unified_gamma(), U_GAMMA)], [S.l, S.m], dict=True)
+    if len(sol) != 1:
+        raise RefusedError(f"sphere_from_omnidir: expected one (l, m) for (xi, gamma), got {sol}")
+    dom = domain("unified model", Factor((U_XI, U_GAMMA), lambda rng: {
+        U_XI: sp.Rational(rng.randint(1, 99), 100), U_GAMMA: sp.Rational(rng.randint(-99, 99) or 1, 10)},
+        "0 < xi < 1, gamma real"))
+    return FunctionSpec(
+        name="sphere_from_omnidir",
+        summary="(l, m) of the sphere model for OpenCV's (xi, gamma): the inverse of omnidir_parameters",
+        doc="l = xi, m = gamma - xi, from solving omnidir_parameters (frames as there).",
+        claims=("unified.equivalence",),
+        params=(Param(U_XI, "xi", "OpenCV's xi, 0 <= xi <= 1"),
+                Param(U_GAMMA, "gamma", "OpenCV's generalised focal length (before pixel scaling), != 0")),
+        checks=(Check(sp.And(xi_c >= 0, xi_c <= 1), "xi must lie in [0, 1] (the sphere model's l)"),
+                Check(sp.Ne(gamma_c, 0), "gamma must be nonzero")),
+        outputs=(
+            Output("l", "height of the projection centre", (
+                Branch(sp.true, (xi_c,), (Proof("l solved from (xi, gamma)", (sol[0][S.l],), dom),)),
+            )),
+            Output("m", "image plane z = -m", (
+                Branch(sp.true, (gamma_c - xi_c,),
+                       (Proof("m solved from (xi, gamma)", (sol[0][S.m],), dom),)),
+            )),
+        ),
+    )
+
+
 def _horizon_radius() -> FunctionSpec:
     return FunctionSpec(
         name="horizon_radius",
@@ -654,4 +726,5 @@ def _horizon_radius() -> FunctionSpec:
 def specs() -> tuple[FunctionSpec, ...]:
     """The specs of the generated library, in output order."""
     return (_sphere_parameters(), _perspective_parameters(), _spherical_projection(), _projection_jacobian(),
-            _lift(), _line_image_conic(), _line_image_foci(), _dual_parameters(), _horizon_radius())
+            _lift(), _line_image_conic(), _line_image_foci(), _dual_parameters(), _horizon_radius(),
+            _omnidir_parameters(), _sphere_from_omnidir())

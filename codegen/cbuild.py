@@ -18,14 +18,19 @@ from .spec import FunctionSpec
 FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O3", "-fno-math-errno", "-shared", "-fPIC")
 
 
-def compile_library(out_dir: Path, gen_dir: Path = GEN_DIR, cc: str = "gcc") -> Path:
-    """Build ``gen_dir/catadioptric.c`` into ``out_dir/libcatadioptric.so`` (reused if already there)."""
+def compile_library(
+    out_dir: Path, gen_dir: Path = GEN_DIR, cc: str = "gcc", extra: Sequence[str] = ()
+) -> Path:
+    """Build ``gen_dir/catadioptric.c`` into ``out_dir/libcatadioptric.so`` (reused if already there).
+
+    ``extra``: flags after :data:`FLAGS` (e.g. ``-march=native`` in the benchmark).
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
     lib = out_dir / "libcatadioptric.so"
     src = gen_dir / "catadioptric.c"
     if lib.exists() and lib.stat().st_mtime >= src.stat().st_mtime:
         return lib
-    cmd = [cc, *FLAGS, f"-I{gen_dir}", "-o", str(lib), str(src), "-lm"]
+    cmd = [cc, *FLAGS, *extra, f"-I{gen_dir}", "-o", str(lib), str(src), "-lm"]
     done = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if done.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{done.stdout}{done.stderr}")

@@ -278,10 +278,10 @@ LINE_FUNCTIONS = ("line_image_conic", "line_image_foci")
 def test_catalog_functions():
     assert list(SPECS) == ["sphere_parameters", "perspective_parameters", "spherical_projection",
                            "projection_jacobian", "lift", "line_image_conic", "line_image_foci",
-                           "dual_parameters", "horizon_radius"]
-    assert sum(s.point is not None for s in SPECS.values()) == 5  # 4 + 10 C functions (scalar and _batch)
+                           "dual_parameters", "horizon_radius", "omnidir_parameters", "sphere_from_omnidir"]
+    assert sum(s.point is not None for s in SPECS.values()) == 5  # 6 + 10 C functions (scalar and _batch)
     header = (GEN_DIR / "catadioptric.h").read_text()
-    assert len(re.findall(r"^int (cat_\w+)\(.*\);$", header, re.M)) == 14
+    assert len(re.findall(r"^int (cat_\w+)\(.*\);$", header, re.M)) == 16
     assert "int cat_projection_jacobian_batch(double l, double m, size_t n, const double *X, double *J_X, " \
            "double *J_lm, unsigned char *valid);" in header
     assert "int cat_line_image_conic_batch(double l, double m, size_t count, const double *n" in header

@@ -823,3 +823,65 @@ int cat_horizon_radius(double l, double m, double *radius)
         return ok_valid ? CAT_OK : CAT_NO_FINITE_IMAGE;
     }
 }
+
+static int cat_omnidir_parameters_check(double l, double m)
+{
+    if (!(isfinite(l) && isfinite(m))) return CAT_INVALID_PARAMETERS;
+    if (!(l >= 0 && l <= 1)) return CAT_INVALID_PARAMETERS; /* l must lie in [0, 1] */
+    if (!(l + m != 0)) return CAT_INVALID_PARAMETERS; /* l + m must be nonzero (every point would image to the origin) */
+    return CAT_OK;
+}
+
+/*
+ * cat_omnidir_parameters -- (xi, gamma) of OpenCV's unified camera model (cv2.omnidir) for s_{l,m}.
+ * Documented in catadioptric.h. Claims: unified.equivalence.
+ */
+int cat_omnidir_parameters(double l, double m, double *xi, double *gamma)
+{
+    const int status = cat_omnidir_parameters_check(l, m);
+    if (status != CAT_OK) {
+        *xi = NAN;
+        *gamma = NAN;
+        return status;
+    }
+    {
+        const double xi_value = l;
+        const double gamma_value = l + m;
+        const int cond_valid = 1;
+        const int ok_valid = cond_valid && isfinite(xi_value) && isfinite(gamma_value);
+        *xi = ok_valid ? xi_value : NAN;
+        *gamma = ok_valid ? gamma_value : NAN;
+        return ok_valid ? CAT_OK : CAT_NO_FINITE_IMAGE;
+    }
+}
+
+static int cat_sphere_from_omnidir_check(double xi, double gamma)
+{
+    if (!(isfinite(xi) && isfinite(gamma))) return CAT_INVALID_PARAMETERS;
+    if (!(xi >= 0 && xi <= 1)) return CAT_INVALID_PARAMETERS; /* xi must lie in [0, 1] (the sphere model's l) */
+    if (!(gamma != 0)) return CAT_INVALID_PARAMETERS; /* gamma must be nonzero */
+    return CAT_OK;
+}
+
+/*
+ * cat_sphere_from_omnidir -- (l, m) of the sphere model for OpenCV's (xi, gamma): the inverse of
+ * omnidir_parameters. Documented in catadioptric.h. Claims: unified.equivalence.
+ */
+int cat_sphere_from_omnidir(double xi, double gamma, double *l, double *m)
+{
+    const int status = cat_sphere_from_omnidir_check(xi, gamma);
+    if (status != CAT_OK) {
+        *l = NAN;
+        *m = NAN;
+        return status;
+    }
+    {
+        const double l_value = xi;
+        const double m_value = gamma - xi;
+        const int cond_valid = 1;
+        const int ok_valid = cond_valid && isfinite(l_value) && isfinite(m_value);
+        *l = ok_valid ? l_value : NAN;
+        *m = ok_valid ? m_value : NAN;
+        return ok_valid ? CAT_OK : CAT_NO_FINITE_IMAGE;
+    }
+}

@@ -514,6 +514,54 @@ int cat_dual_parameters(double l, double m, double *l_dual, double *m_dual);
  */
 int cat_horizon_radius(double l, double m, double *radius);
 
+/*
+ * cat_omnidir_parameters -- (xi, gamma) of OpenCV's unified camera model (cv2.omnidir) for s_{l,m}.
+ *
+ * Solved (proofs.unified_model), not from the paper: cv2.omnidir images X_cv = (x, -y, -z) (the frame rotated
+ * by pi about x) at (gamma x_s/(z_s + xi), gamma y_s/(z_s + xi)) = (q_x, -q_y); in pixels its camera matrix K
+ * = [[gamma s_u, 0, c_u], [0, gamma s_v, c_v], [0, 0, 1]] for s_u, s_v pixels per unit of the image plane. A
+ * negative gamma (l + m < 0) is valid s_{l,m} but OpenCV's calibration assumes gamma > 0.
+ *
+ *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
+ *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0
+ *   xi: out, OpenCV's xi (the projection centre (0, 0, -xi) in its frame)
+ *   gamma: out, OpenCV's generalised focal length (before pixel scaling)
+ *
+ * Returns CAT_INVALID_PARAMETERS unless l, m are finite and: l must lie in [0, 1]; l + m must be nonzero
+ * (every point would image to the origin); CAT_NO_FINITE_IMAGE if a result overflows; else CAT_OK. On failure
+ * the outputs are NaN.
+ *
+ * Claims it rests on (each runs to "holds" before emission):
+ *   unified.equivalence (cv2.omnidir (not in the paper))
+ * Emitted forms, proved with proofs.engine.decide before emission:
+ *   xi, branch 1 (otherwise) = proofs.unified_model.unified_xi() on [0 < l < 1, m real]: holds
+ *   gamma, branch 1 (otherwise) = proofs.unified_model.unified_gamma() on [0 < l < 1, m real]: holds
+ */
+int cat_omnidir_parameters(double l, double m, double *xi, double *gamma);
+
+/*
+ * cat_sphere_from_omnidir -- (l, m) of the sphere model for OpenCV's (xi, gamma): the inverse of
+ * omnidir_parameters.
+ *
+ * l = xi, m = gamma - xi, from solving omnidir_parameters (frames as there).
+ *
+ *   xi: OpenCV's xi, 0 <= xi <= 1
+ *   gamma: OpenCV's generalised focal length (before pixel scaling), != 0
+ *   l: out, height of the projection centre
+ *   m: out, image plane z = -m
+ *
+ * Returns CAT_INVALID_PARAMETERS unless xi, gamma are finite and: xi must lie in [0, 1] (the sphere model's
+ * l); gamma must be nonzero; CAT_NO_FINITE_IMAGE if a result overflows; else CAT_OK. On failure the outputs
+ * are NaN.
+ *
+ * Claims it rests on (each runs to "holds" before emission):
+ *   unified.equivalence (cv2.omnidir (not in the paper))
+ * Emitted forms, proved with proofs.engine.decide before emission:
+ *   l, branch 1 (otherwise) = l solved from (xi, gamma) on [0 < xi < 1, gamma real]: holds
+ *   m, branch 1 (otherwise) = m solved from (xi, gamma) on [0 < xi < 1, gamma real]: holds
+ */
+int cat_sphere_from_omnidir(double xi, double gamma, double *l, double *m);
+
 /* END DECLARATIONS */
 
 #ifdef __cplusplus

@@ -25,6 +25,8 @@ __all__ = [
     "line_image_foci",
     "dual_parameters",
     "horizon_radius",
+    "omnidir_parameters",
+    "sphere_from_omnidir",
 ]
 
 
@@ -1081,3 +1083,111 @@ def horizon_radius(
             f"(got l={l!r}, m={m!r})"
         )
     return result[0]
+
+
+def omnidir_parameters(
+    l: float,
+    m: float,
+) -> tuple[float, float]:
+    """(xi, gamma) of OpenCV's unified camera model (cv2.omnidir) for s_{l,m}.
+
+    Solved (proofs.unified_model), not from the paper: cv2.omnidir images X_cv = (x, -y, -z) (the frame
+    rotated by pi about x) at (gamma x_s/(z_s + xi), gamma y_s/(z_s + xi)) = (q_x, -q_y); in pixels its camera
+    matrix K = [[gamma s_u, 0, c_u], [0, gamma s_v, c_v], [0, 0, 1]] for s_u, s_v pixels per unit of the image
+    plane. A negative gamma (l + m < 0) is valid s_{l,m} but OpenCV's calibration assumes gamma > 0.
+
+    Args:
+        l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1.
+        m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0.
+
+    Returns:
+        xi: OpenCV's xi (the projection centre (0, 0, -xi) in its frame).
+        gamma: OpenCV's generalised focal length (before pixel scaling).
+
+    Raises:
+        ValueError: unless l, m are finite real scalars and: l must lie in [0, 1]; l + m must be nonzero
+            (every point would image to the origin); or if a result overflows
+
+    Claims (each runs to "holds" before emission): unified.equivalence (cv2.omnidir (not in the paper)).
+
+    Proved with proofs.engine.decide before emission:
+
+    * xi, branch 1 (otherwise) = proofs.unified_model.unified_xi() on [0 < l < 1, m real]: holds
+    * gamma, branch 1 (otherwise) = proofs.unified_model.unified_gamma() on [0 < l < 1, m real]: holds
+    """
+    l = _param("omnidir_parameters", "l", l)
+    m = _param("omnidir_parameters", "m", m)
+    if not ((l >= 0) and (l <= 1)):
+        raise ValueError(
+            "omnidir_parameters: invalid parameters: l must lie in [0, 1] "
+            f"(got l={l!r}, m={m!r})"
+        )
+    if not (l + m != 0):
+        raise ValueError(
+            "omnidir_parameters: invalid parameters: l + m must be nonzero (every point would image to the "
+            "origin) "
+            f"(got l={l!r}, m={m!r})"
+        )
+    with numpy.errstate(all="ignore"):  # tested below: no silent NaN or inf
+        xi_value = l
+        gamma_value = l + m
+        cond_valid = True
+    result = (float(xi_value), float(gamma_value))
+    if not (cond_valid and all(math.isfinite(v) for v in result)):
+        raise ValueError(
+            "omnidir_parameters: the result is not finite (overflow) "
+            f"(got l={l!r}, m={m!r})"
+        )
+    return result
+
+
+def sphere_from_omnidir(
+    xi: float,
+    gamma: float,
+) -> tuple[float, float]:
+    """(l, m) of the sphere model for OpenCV's (xi, gamma): the inverse of omnidir_parameters.
+
+    l = xi, m = gamma - xi, from solving omnidir_parameters (frames as there).
+
+    Args:
+        xi: OpenCV's xi, 0 <= xi <= 1.
+        gamma: OpenCV's generalised focal length (before pixel scaling), != 0.
+
+    Returns:
+        l: height of the projection centre.
+        m: image plane z = -m.
+
+    Raises:
+        ValueError: unless xi, gamma are finite real scalars and: xi must lie in [0, 1] (the sphere
+            model's l); gamma must be nonzero; or if a result overflows
+
+    Claims (each runs to "holds" before emission): unified.equivalence (cv2.omnidir (not in the paper)).
+
+    Proved with proofs.engine.decide before emission:
+
+    * l, branch 1 (otherwise) = l solved from (xi, gamma) on [0 < xi < 1, gamma real]: holds
+    * m, branch 1 (otherwise) = m solved from (xi, gamma) on [0 < xi < 1, gamma real]: holds
+    """
+    xi = _param("sphere_from_omnidir", "xi", xi)
+    gamma = _param("sphere_from_omnidir", "gamma", gamma)
+    if not ((xi >= 0) and (xi <= 1)):
+        raise ValueError(
+            "sphere_from_omnidir: invalid parameters: xi must lie in [0, 1] (the sphere model's l) "
+            f"(got xi={xi!r}, gamma={gamma!r})"
+        )
+    if not (gamma != 0):
+        raise ValueError(
+            "sphere_from_omnidir: invalid parameters: gamma must be nonzero "
+            f"(got xi={xi!r}, gamma={gamma!r})"
+        )
+    with numpy.errstate(all="ignore"):  # tested below: no silent NaN or inf
+        l_value = xi
+        m_value = gamma - xi
+        cond_valid = True
+    result = (float(l_value), float(m_value))
+    if not (cond_valid and all(math.isfinite(v) for v in result)):
+        raise ValueError(
+            "sphere_from_omnidir: the result is not finite (overflow) "
+            f"(got xi={xi!r}, gamma={gamma!r})"
+        )
+    return result
