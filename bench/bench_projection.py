@@ -6,8 +6,10 @@ Entries, all measured in the same run: the generated C batch function (compiled 
 codegen.cbuild.FLAGS), the generated numpy function, a plain hand-written numpy implementation of
 (l+m)(x, y)/(l r - z), and a plain copy of the same number of bytes (the memory-bandwidth baseline:
 24 bytes read and 34 written per point, as the C batch does). Ratios are against the fastest entry.
-The accuracy column is the worst error in ULP against a 60-digit mpmath evaluation, on random points
-and on points near the axis with l = 1 (where the direct form cancels).
+The accuracy column is the worst error in ULP against a 60-digit mpmath evaluation, on random
+well-conditioned points (condition number <= 4) and on points near the axis with l = 1 (where the
+direct form cancels). The C library is built twice from the same source: with codegen.cbuild.FLAGS
+(portable x86-64: SSE2 vectors) and with -march=native added (the host's vector width).
 """
 
 from __future__ import annotations
@@ -102,8 +104,11 @@ def main() -> None:
             ffi.from_buffer("unsigned char[]", out["va"]),
         )
 
-    # accuracy: random points (hyperbolic l) and near-axis points with l = 1
-    Xr = rng.normal(size=(2000, 3))
+    # accuracy: random well-conditioned points (hyperbolic l; kappa = 1 + (l r + |z|)/|l r - z| <= 4, i.e.
+    # away from the cone l r = z where the image goes to infinity) and near-axis points with l = 1
+    Xr = rng.normal(size=(6000, 3))
+    rr = np.linalg.norm(Xr, axis=1)
+    Xr = Xr[1 + (0.8 * rr + np.abs(Xr[:, 2])) / np.abs(0.8 * rr - Xr[:, 2]) <= 4][:2000]
     # z > 0 near the axis: l r - z cancels in the direct form when l = 1
     Xa = np.column_stack(
         [rng.normal(size=2000) * 1e-7, rng.normal(size=2000) * 1e-7, np.abs(rng.normal(size=2000))]

@@ -275,29 +275,29 @@ def _spherical_projection_fast(image: tuple[sp.Expr, ...], antipodal: tuple[sp.E
     pos = z > 0
     src_q, src_a = "the image (X/W, Y/W) of s_{l,m}", "the antipodal image of s_{l,m}"
     q_out = Output("q", "the image the mirror forms", (
-        Branch(pos, (x * bad, y * bad), (Proof(src_q, image, dom, at=((a, z),)),), nonzero=(N, P),
+        Branch(pos, (x * bad, y * bad), (Proof(src_q, image, dom, at=((a, z),)),),
                note="z > 0: l r - z = N/P"),
-        Branch(sp.true, (x * good, y * good), (Proof(src_q, image, dom, at=((a, -z),)),), nonzero=(N, P),
+        Branch(sp.true, (x * good, y * good), (Proof(src_q, image, dom, at=((a, -z),)),),
                note="z <= 0: l r - z = P"),
     ), size=2)
     a_out = Output("q_antipodal", "the antipodal image (r -> -r)", (
-        Branch(pos, (-x * good, -y * good), (Proof(src_a, antipodal, dom, at=((a, z),)),), nonzero=(N, P),
+        Branch(pos, (-x * good, -y * good), (Proof(src_a, antipodal, dom, at=((a, z),)),),
                note="z > 0: l r + z = P"),
         Branch(sp.true, (-x * bad, -y * bad), (Proof(src_a, antipodal, dom, at=((a, -z),)),),
-               nonzero=(N, P), note="z <= 0: l r + z = N/P"),
+               note="z <= 0: l r + z = N/P"),
     ), size=2, mask="valid_antipodal")
     lo, hi = sp.Integer(2) ** -400, sp.Integer(2) ** 400
     guard = (rho2 >= lo) & (r2 <= hi) & (P >= sp.Integer(2) ** -300) & (sp.Abs(N) >= lo)
     param_guard = ((sp.Abs(l + m) >= sp.Integer(2) ** -100) & (sp.Abs(l + m) <= sp.Integer(2) ** 100)
                    & (sp.Eq(l, 0) | (l >= sp.Integer(2) ** -100)))
     note = (
-        "Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, and 2^-400 <= rho^2, |X|^2 <= 2^400, "
-        "P >= 2^-300, |N| >= 2^-400 (then X != 0 and no denominator vanishes). These bounds keep every "
-        "intermediate normal: r in [2^-200, 2^200], P in [2^-300, 2^201], |N| in [2^-400, 2^401], P N in "
-        "[2^-700, 2^602], |G| in [2^-702, 2^800]; N G = k/P and P^2 G = k P/N lie in [2^-801, 2^701], so "
-        "nothing overflows and only a result below 2^-1022 (a genuinely subnormal image coordinate) "
-        "underflows; squares that underflow (x^2 < 2^-1022) perturb rho^2 or N by at most 2^-622 of "
-        "their value. Elsewhere the careful form (scaled, hypot) is used."
+        "Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, and 2^-400 <= rho^2, |X|^2 <= "
+        "2^400, P >= 2^-300, |N| >= 2^-400 (then X != 0 and neither denominator P nor N/P vanishes). "
+        "These bounds keep every intermediate normal: r in [2^-200, 2^200], P in [2^-300, 2^201], |N| in "
+        "[2^-400, 2^401], P N in [2^-700, 2^602], |G| in [2^-702, 2^800]; N G = k/P and P^2 G = k P/N lie"
+        " in [2^-801, 2^701], so nothing overflows and only a result below 2^-1022 (a genuinely subnormal"
+        " image coordinate) underflows; squares that underflow (x^2 < 2^-1022) perturb rho^2 or N by at "
+        "most 2^-622 of their value. Elsewhere the careful form (scaled, hypot) is used."
     )
     return FastPath(locals=locals_, outputs=(q_out, a_out), guard=guard, param_guard=param_guard, note=note)
 

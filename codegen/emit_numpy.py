@@ -46,7 +46,7 @@ def _points(function: str, name: str, value: ArrayLike, n: int) -> NDArray[numpy
         raise ValueError(f"{function}: {name} must be real numbers, got dtype {a.dtype}")
     if a.ndim == 0 or a.shape[-1] != n:
         raise ValueError(f"{function}: {name} must have shape (..., {n}), got {a.shape}")
-    return a.astype(numpy.float64)
+    return numpy.asarray(a, dtype=numpy.float64)  # no copy if already float64 (never written to)
 
 
 def _mask(ok: ArrayLike, shape: tuple[int, ...], *components: ArrayLike) -> NDArray[numpy.bool_]:

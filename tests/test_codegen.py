@@ -150,6 +150,78 @@ def test_generator_refuses_a_proof_pinned_outside_its_branch():
     verify(FunctionSpec(spec.name, spec.summary, spec.doc, spec.claims, spec.params, (), (guarded,)))
 
 
+def _with_fast_outputs(transform):
+    """The real spherical_projection spec with its fast form's q output rewritten by ``transform``."""
+    import dataclasses
+
+    spec = SPECS["spherical_projection"]
+    fast = spec.fast
+    q_out = fast.outputs[0]
+    fast2 = dataclasses.replace(fast, outputs=(dataclasses.replace(q_out, branches=transform(q_out.branches)),
+                                               *fast.outputs[1:]))
+    return dataclasses.replace(spec, fast=fast2)
+
+
+def test_generator_refuses_a_wrong_fast_form():
+    import dataclasses
+
+    def swap(branches):  # the z > 0 and z <= 0 forms exchanged (each is right on the other side)
+        b1, b2 = branches
+        return (dataclasses.replace(b1, exprs=b2.exprs), dataclasses.replace(b2, exprs=b1.exprs))
+
+    with pytest.raises(RefusedError, match=r"batch fast form: q, branch 1 \(where z > 0\) is not proved"):
+        verify(_with_fast_outputs(swap))
+
+
+def test_generator_refuses_an_unjustified_pin_in_the_fast_form():
+    import dataclasses
+
+    def pin_everywhere(branches):  # |z| -> z also in the branch used where z <= 0
+        b1, b2 = branches
+        return (b1, dataclasses.replace(b2, proofs=b1.proofs))
+
+    with pytest.raises(RefusedError, match="pin symbols its condition does not fix"):
+        verify(_with_fast_outputs(pin_everywhere))
+
+
+def test_fast_form_guard_edges(clib):
+    """Points at the edges of the fast form's guard, on both sides: the batch (fast form where the guard
+    holds) agrees with the scalar function (the careful form) to a few ulp, and every value is finite."""
+    ffi, lib = clib
+    spec = SPECS["spherical_projection"]
+    rng = np.random.default_rng(11)
+    pts = []
+    for e in (-200.5, -199.5, 199.5, 200.5):  # |X| = 2^e: r^2 around 2^-400 / 2^400
+        pts += list(_directions(rng, 20) * 2.0**e)
+    for e in (-200.5, -199.5):  # rho^2 around 2^-400 with |X| ~ 1
+        d = _directions(rng, 20)
+        pts += list(np.column_stack([d[:, 0] * 2.0**e, d[:, 1] * 2.0**e, np.sign(d[:, 2])]))
+    pts = np.array(pts)
+    checked = 0
+    for l, m in ((0.5, 1.0), (1.0, 0.5), (2.0**-100, 1.0), (2.0**-101, 1.0), (0.0, 1.0), (0.5, 2.0**99),
+                 (0.5, 2.0**101), (0.0, 2.0**-99), (0.0, 2.0**-101)):
+        status, batch = cbuild.call_batch(ffi, lib, spec, (l, m), pts)
+        assert status == 0
+        q, qa, v, va = cnp.spherical_projection(l, m, pts, return_masks=True)
+        for i, pt in enumerate(pts):
+            st, one = cbuild.call_scalar(ffi, lib, spec, (l, m), pt)
+            assert bool(batch["valid"][i]) == (st == lib.CAT_OK) == v[i]
+            if st == lib.CAT_OK:
+                r = np.linalg.norm(pt)
+                with np.errstate(divide="ignore"):  # kappa of q: near the cone l r = z it grows
+                    kappa = 1 + (l * r + abs(pt[2])) / abs(l * r - pt[2])
+                for got in (batch["q"][i], q[i]):
+                    assert np.all(np.isfinite(got))
+                    assert _ulp_diff(got, np.array(one["q"])) <= 8 + 4 * kappa, (l, m, pt)
+                checked += 1
+    assert checked > 500
+
+
+def _directions(rng: np.random.Generator, n: int) -> np.ndarray:
+    v = rng.normal(size=(n, 3))
+    return v / np.linalg.norm(v, axis=1, keepdims=True)
+
+
 def test_generator_refuses_unproved_branch():
     spec = _spec_l(2 * eps / (1 + eps**2))
     bare = Output("l", "no proof", (Branch(sp.true, (2 * eps / (1 + eps**2),), ()),))

@@ -224,9 +224,7 @@ int cat_spherical_projection_batch(double l, double m, size_t n, const double *X
                 const double q_antipodal_0 = -t_2*x;
                 const double q_antipodal_1 = -t_2*y;
                 const int t_3 = fabs(N) >= 0x1p-400;
-                const int t_4 = rho2 >= 0x1p-400;
-                const int t_5 = P >= 0x1p-300;
-                const int fast_ok = (t_3) & (t_4) & (t_5) & (r2 <= 0x1p400) & (N != 0) & (P != 0);
+                const int fast_ok = (t_3) & (P >= 0x1p-300) & (rho2 >= 0x1p-400) & (r2 <= 0x1p400);
                 q_c[2 * i + 0] = q_0;
                 q_c[2 * i + 1] = q_1;
                 q_antipodal_c[2 * i + 0] = q_antipodal_0;

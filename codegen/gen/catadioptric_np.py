@@ -57,7 +57,7 @@ def _points(function: str, name: str, value: ArrayLike, n: int) -> NDArray[numpy
         raise ValueError(f"{function}: {name} must be real numbers, got dtype {a.dtype}")
     if a.ndim == 0 or a.shape[-1] != n:
         raise ValueError(f"{function}: {name} must have shape (..., {n}), got {a.shape}")
-    return a.astype(numpy.float64)
+    return numpy.asarray(a, dtype=numpy.float64)  # no copy if already float64 (never written to)
 
 
 def _mask(ok: ArrayLike, shape: tuple[int, ...], *components: ArrayLike) -> NDArray[numpy.bool_]:
@@ -264,12 +264,12 @@ def spherical_projection(
     * batch fast form, q_antipodal branch 1: z > 0: l r + z = P
     * batch fast form, q_antipodal branch 2: z <= 0: l r + z = N/P
     * batch fast form: Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, and 2^-400 <= rho^2,
-      |X|^2 <= 2^400, P >= 2^-300, |N| >= 2^-400 (then X != 0 and no denominator vanishes). These bounds
-      keep every intermediate normal: r in [2^-200, 2^200], P in [2^-300, 2^201], |N| in [2^-400, 2^401],
-      P N in [2^-700, 2^602], |G| in [2^-702, 2^800]; N G = k/P and P^2 G = k P/N lie in [2^-801, 2^701],
-      so nothing overflows and only a result below 2^-1022 (a genuinely subnormal image coordinate)
-      underflows; squares that underflow (x^2 < 2^-1022) perturb rho^2 or N by at most 2^-622 of their
-      value. Elsewhere the careful form (scaled, hypot) is used.
+      |X|^2 <= 2^400, P >= 2^-300, |N| >= 2^-400 (then X != 0 and neither denominator P nor N/P vanishes).
+      These bounds keep every intermediate normal: r in [2^-200, 2^200], P in [2^-300, 2^201], |N| in
+      [2^-400, 2^401], P N in [2^-700, 2^602], |G| in [2^-702, 2^800]; N G = k/P and P^2 G = k P/N lie in
+      [2^-801, 2^701], so nothing overflows and only a result below 2^-1022 (a genuinely subnormal image
+      coordinate) underflows; squares that underflow (x^2 < 2^-1022) perturb rho^2 or N by at most 2^-622
+      of their value. Elsewhere the careful form (scaled, hypot) is used.
     """
     l = _param("spherical_projection", "l", l)
     m = _param("spherical_projection", "m", m)
@@ -347,11 +347,7 @@ def _spherical_projection_fast(
         t_4 = numpy.greater_equal(rho2, 2.0**-400)
         t_5 = numpy.greater_equal(P, 2.0**-300)
         t_6 = numpy.less_equal(r2, 2.0**400)
-        t_7 = numpy.not_equal(N, 0)
-        t_8 = numpy.not_equal(P, 0)
-        t_9 = numpy.logical_and(t_5, numpy.logical_and(t_6, numpy.logical_and(t_7, t_8)))
-        t_10 = numpy.logical_and(t_4, t_9)
-        fast_ok = numpy.logical_and(t_10, t_3)
+        fast_ok = numpy.logical_and(t_3, numpy.logical_and(t_4, numpy.logical_and(t_5, t_6)))
     q[:, 0] = q_0
     q[:, 1] = q_1
     q_antipodal[:, 0] = q_antipodal_0
