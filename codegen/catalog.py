@@ -45,6 +45,10 @@ import sympy as sp
 from sympy.codegen.cfunctions import exp2, hypot, log2
 
 from proofs import symbols as S
+from proofs.calibration_section5 import EQ4_SUMS, N_CIRCLES, eq4_moment_solution, moments_of
+from proofs.calibration_section5 import EX as EQ4_EX
+from proofs.calibration_section5 import EY as EQ4_EY
+from proofs.calibration_section5 import MEAN as EQ4_MEAN
 from proofs.domains import PLANE, SPACE, SPHERE_L1, SPHERE_LM, UNIT_N, Factor, domain
 from proofs.lemma2_sphere_equivalence import spherical_projection_pair
 from proofs.lemma3_foci_duality import dual
@@ -66,6 +70,7 @@ from .spec import (
     Param,
     PointInput,
     Proof,
+    Reduction,
     code_symbol,
 )
 from .verify import RefusedError
@@ -701,6 +706,72 @@ def _sphere_from_omnidir() -> FunctionSpec:
     )
 
 
+def _moments_factor() -> Factor:
+    """Exact moments of 4 random rational circles (consistent by construction: S_xx S_yy >= S_xy^2 ...)."""
+    syms = (*[sym for sym, _ in EQ4_SUMS], *EQ4_MEAN, N_CIRCLES)
+
+    def sample(rng: random.Random) -> dict[sp.Symbol, sp.Rational]:
+        q = lambda: sp.Rational(rng.randint(-50, 50), rng.randint(1, 9))  # noqa: E731
+        return moments_of([q() for _ in range(4)], [q() for _ in range(4)],
+                          [sp.Rational(rng.randint(1, 60), rng.randint(1, 9)) ** 2 for _ in range(4)])
+
+    return Factor(syms, sample, "centred moments of n circles")
+
+
+def _parabolic_calibration() -> FunctionSpec:
+    cxm, cym, u_src = eq4_moment_solution()
+    S_xx, S_xy, S_yy, T_x, T_y, B_sum = (sym for sym, _ in EQ4_SUMS)
+    det, ccx, ccy, u, h2 = sp.symbols("det cc_x cc_y u h2", real=True)
+    dom = domain("centred moments", _moments_factor())
+    what = "the solved normal equations of Eq. (4) (calibration_section5.eq4_moment_solution)"
+    centre_src = (EQ4_MEAN[0] + cxm, EQ4_MEAN[1] + cym)
+    f_src = sp.sqrt(u_src - cxm**2 - cym**2) / 2
+    return FunctionSpec(
+        name="parabolic_calibration",
+        summary="image centre and focal length of a parabolic camera from the circles of >= 3 line images "
+                "(Section 5, Eq. (4))",
+        doc=(
+            "The closed form of Eq. (4): minimises sum_i (|d_i - c|^2 + 4 f^2 - r_i^2)^2 over the image "
+            "centre c and the focal length f (the horizon radius is 2 f), for circles i with centres d_i and "
+            "radii r_i (pixels; in practice fitted to the images of >= 3 lines of two or more directions). "
+            "With u = |c|^2 + 4 f^2 it is a linear least-squares problem; solved by its normal equations in "
+            "coordinates centred on the mean circle centre (a 2x2 system and u = mean(r^2 - |d - mean|^2)), "
+            "then f = sqrt(u - |c'|^2)/2. Degenerate data (collinear centres: det = 0; u <= |c'|^2: no real "
+            "f) is reported; nearly collinear centres give an ill-conditioned but finite answer."
+        ),
+        claims=("calibration.eq4.linear", "calibration.eq4.normal_equations", "calibration.eq4.moments",
+                "calibration.eq4.translation", "calibration.eq4.recovers"),
+        params=(),
+        checks=(),
+        point=PointInput("circles", tuple(code_symbol(n) for n in ("d_x", "d_y", "r")), ("d_x", "d_y", "r"),
+                         "circles (centre d_x, d_y; radius r)"),
+        reduction=Reduction(
+            centred=("d_x", "d_y"), means=EQ4_MEAN, deviations=(EQ4_EX, EQ4_EY), sums=EQ4_SUMS,
+            count=N_CIRCLES, min_count=3,
+            failure="the circle centres are collinear (det = 0: the lines are parallel or concurrent in "
+                    "space) or there is no real focal length (u <= |c'|^2: not the line images of one "
+                    "parabolic camera, or too much noise)",
+        ),
+        locals=(
+            Local(det, S_xx * S_yy - S_xy**2, "determinant of the centred 2x2 normal equations"),
+            Local(ccx, (S_xy * T_y - S_yy * T_x) / (2 * det), "c_x - mean_x"),
+            Local(ccy, (S_xy * T_x - S_xx * T_y) / (2 * det), "c_y - mean_y"),
+            Local(u, B_sum / N_CIRCLES, "|c'|^2 + 4 f^2"),
+            Local(h2, u - ccx**2 - ccy**2, "4 f^2"),
+        ),
+        outputs=(
+            Output("centre", "the image centre (c_x, c_y)", (
+                Branch(sp.true, (EQ4_MEAN[0] + ccx, EQ4_MEAN[1] + ccy), (Proof(what, centre_src, dom),),
+                       nonzero=(det,)),
+            ), size=2),
+            Output("f", "the focal length f (the paper's; the horizon radius is 2 f)", (
+                Branch(sp.true, (sp.sqrt(h2) / 2,), (Proof(what, (f_src,), dom),), nonzero=(det,),
+                       positive=(h2,)),
+            )),
+        ),
+    )
+
+
 def _horizon_radius() -> FunctionSpec:
     return FunctionSpec(
         name="horizon_radius",
@@ -727,4 +798,4 @@ def specs() -> tuple[FunctionSpec, ...]:
     """The specs of the generated library, in output order."""
     return (_sphere_parameters(), _perspective_parameters(), _spherical_projection(), _projection_jacobian(),
             _lift(), _line_image_conic(), _line_image_foci(), _dual_parameters(), _horizon_radius(),
-            _omnidir_parameters(), _sphere_from_omnidir())
+            _omnidir_parameters(), _sphere_from_omnidir(), _parabolic_calibration())

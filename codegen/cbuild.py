@@ -85,3 +85,14 @@ def call_scalar(
     status = getattr(lib, f"cat_{spec.name}")(*args, *outs.values(), *flags.values())
     result: dict[str, Any] = {k: list(v) for k, v in outs.items()} | {k: bool(v[0]) for k, v in flags.items()}
     return status, result
+
+
+def call_reduction(ffi: Any, lib: Any, spec: FunctionSpec, points: Any) -> tuple[int, dict[str, Any]]:
+    """Call ``cat_<name>`` of a fit over a point set (``spec.reduction``); return its status and outputs."""
+    import numpy as np
+
+    assert spec.point is not None and spec.reduction is not None
+    pts = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, len(spec.point.symbols))
+    outs = {o.name: ffi.new(f"double[{o.width}]") for o in spec.outputs}
+    status = getattr(lib, f"cat_{spec.name}")(pts.shape[0], ffi.from_buffer("double[]", pts), *outs.values())
+    return status, {k: list(v) for k, v in outs.items()}

@@ -13,6 +13,7 @@ import textwrap
 
 from .lowering import Lowered, branch_notes
 from .printing import CPrinter, FastCPrinter, block
+from .spec import code_symbol
 
 WIDTH = 110
 STATUS = (
@@ -23,6 +24,8 @@ STATUS = (
      "or X = 0) or a result overflows: the outputs concerned are NaN"),
     ("CAT_NONFINITE_INPUT", 3, "the point input contains a NaN or an infinity: every output of the point is "
      "NaN and every validity flag 0"),
+    ("CAT_DEGENERATE", 4, "a fit over a set of points (cat_parabolic_calibration): the data determine no "
+     "finite real solution (see the function); the outputs are NaN"),
 )
 BEGIN, END = "/* BEGIN DECLARATIONS */", "/* END DECLARATIONS */"
 
@@ -58,6 +61,10 @@ def _out_decl(name: str, size: int | None, batch: bool) -> str:
 def signature(lw: Lowered, batch: bool = False) -> str:
     s = lw.spec
     args = [f"double {p.name}" for p in s.params]
+    if s.reduction is not None and s.point is not None:
+        args += ["size_t count", f"const double *{s.point.name}"]
+        args += [_out_decl(o.name, o.size, False) for o in s.outputs]
+        return f"int cat_{s.name}({', '.join(args)})"
     if s.point is not None:
         n = len(s.point.symbols)
         if batch:
@@ -83,8 +90,30 @@ def _kernel_signature(lw: Lowered) -> str:
 # -- documentation ----------------------------------------------------------------------------------------
 
 
+def _reduction_doc(lw: Lowered) -> list[str]:
+    s, red = lw.spec, lw.spec.reduction
+    assert s.point is not None and red is not None
+    pt, d = s.point, len(lw.spec.point.symbols)
+    paras = [f"cat_{s.name} -- {s.summary}.", "", s.doc, ""]
+    paras.append(f"  count: number of {pt.name} (at least {red.min_count}); {pt.name}: count*{d} doubles, "
+                 f"item i = ({', '.join(pt.names)}) at {pt.name}[{d}*i + 0..{d - 1}]")
+    for o in s.outputs:
+        shape = "" if o.size is None else f" ({o.size} doubles)"
+        paras.append(f"  {o.name}: out, {o.doc}{shape}")
+    paras += ["", f"Returns CAT_INVALID_PARAMETERS if count < {red.min_count}; CAT_NONFINITE_INPUT if an "
+                  f"input is NaN or inf; CAT_DEGENERATE if {red.failure}, or if a result overflows; else "
+                  "CAT_OK. On failure every output is NaN.", ""]
+    paras += ["Claims it rests on (each runs to \"holds\" before emission):"]
+    paras += [f"  {cid} ({where})" for cid, where in lw.evidence.claims]
+    paras += ["Emitted forms, proved with proofs.engine.decide before emission:"]
+    paras += [f"  {line}" for line in lw.evidence.proofs]
+    return _comment(paras)
+
+
 def _doc(lw: Lowered, batch: bool) -> list[str]:
     s = lw.spec
+    if s.reduction is not None:
+        return _reduction_doc(lw)
     name = f"cat_{s.name}_batch" if batch else f"cat_{s.name}"
     paras = [f"{name} -- {s.summary}.", "", s.doc, ""]
     for p in s.params:
@@ -292,6 +321,46 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
     return out
 
 
+def _reduction_function(lw: Lowered, printer: CPrinter) -> list[str]:
+    """A fit over a set of points: the means of the centred components, then the sums of the per-point
+    terms in the deviations, then the closed form."""
+    s, red = lw.spec, lw.spec.reduction
+    assert s.point is not None and red is not None
+    pt, d = s.point, len(s.point.symbols)
+    ind, ind2 = "    ", "        "
+    means = [m.name for m in red.means]
+    sums = [sym.name for sym, _ in red.sums]
+    out = _short_doc(lw, batch=False) + [signature(lw), "{", f"{ind}size_t i;"]
+    out += [f"{ind}double {n} = 0;" for n in means + sums]
+    nan = [f"{ind2}{ln}" for ln in _nan_fill(lw)]
+    out += [f"{ind}if (count < {red.min_count}) {{", *nan, f"{ind2}return CAT_INVALID_PARAMETERS;",
+            f"{ind}}}"]
+    out += [f"{ind}for (i = 0; i < count; ++i) {{"]
+    out += [f"{ind2}const double {n} = {pt.name}[{d} * i + {j}];" for j, n in enumerate(pt.names)]
+    out += [f"{ind2}if (!({_finite(pt.names)})) {{", *[f"    {ln}" for ln in nan],
+            f"{ind2}    return CAT_NONFINITE_INPUT;", f"{ind2}}}"]
+    idx = {n: j for j, n in enumerate(pt.names)}
+    out += [f"{ind2}{m} += {c};" for m, c in zip(means, red.centred, strict=True)]
+    out += [f"{ind}}}"] + [f"{ind}{m} /= (double)count;" for m in means]
+    out += [f"{ind}for (i = 0; i < count; ++i) {{"]
+    out += [f"{ind2}const double {dev.name} = {pt.name}[{d} * i + {idx[c]}] - {m};"
+            for dev, c, m in zip(red.deviations, red.centred, means, strict=True)]
+    used = set().union(*[t.free_symbols for _, t in red.sums])
+    out += [f"{ind2}const double {n} = {pt.name}[{d} * i + {j}];" for j, n in enumerate(pt.names)
+            if n not in red.centred and code_symbol(n) in used]
+    terms = [(f"term_{sym.name}", term) for sym, term in red.sums]
+    lines = block(printer, (), terms, lambda name: WIDTH - len(ind2) - len(name) - 17)
+    out += [f"{ind2}const double {ln.name} = {ln.code};" for ln in lines]
+    out += [f"{ind2}{n} += term_{n};" for n in sums]
+    out += [f"{ind}}}", f"{ind}{{", f"{ind2}const double {red.count.name} = (double)count;"]
+    out += _compute(lw, printer, ind2)
+    mk = s.masks[0]
+    out.append(_ok_line(lw, mk, ind2))
+    out += _write_group(lw, mk, f"ok_{mk}", ind2)
+    out += [f"{ind2}return ok_{mk} ? CAT_OK : CAT_DEGENERATE;", f"{ind}}}", "}"]
+    return out
+
+
 def _parameter_function(lw: Lowered, printer: CPrinter) -> list[str]:
     s = lw.spec
     params = ", ".join(p.name for p in s.params)
@@ -334,7 +403,7 @@ def header(functions: list[Lowered], first_line: str) -> str:
     lines += ["};", ""]
     for lw in functions:
         lines += _doc(lw, batch=False) + [signature(lw) + ";", ""]
-        if lw.spec.point is not None:
+        if lw.spec.point is not None and lw.spec.reduction is None:
             lines += _doc(lw, batch=True) + [signature(lw, batch=True) + ";", ""]
     lines += [END, "", "#ifdef __cplusplus", "}", "#endif", "", "#endif /* CATADIOPTRIC_H */", ""]
     return "\n".join(lines)
@@ -352,6 +421,9 @@ def source(functions: list[Lowered], first_line: str) -> str:
         lines += ["/* points per chunk of a batch with a fast form (its flags live on the stack) */",
                   f"#define {CHUNK} 256", ""]
     for lw in functions:
+        if lw.spec.reduction is not None:
+            lines += _reduction_function(lw, printer) + [""]
+            continue
         lines += _check_function(lw, printer) + [""]
         if lw.spec.point is not None:
             lines += _point_functions(lw, printer)

@@ -14,6 +14,7 @@ import sympy as sp
 
 from .lowering import Lowered, branch_notes
 from .printing import NumpyPrinter, block, python_condition
+from .spec import code_symbol
 
 WIDTH = 110
 
@@ -134,7 +135,8 @@ def _raise(indent: str, prefix: str, message: str, got: str) -> list[str]:
             cur = ""
         cur += word + " "
     chunks.append(cur)
-    lits = [f"{indent}    {json.dumps(c)}" for c in chunks] + [f'{indent}    f"(got {got})"']
+    tail = f'f"(got {got})"' if "{" in got else json.dumps(f"(got {got})")
+    lits = [f"{indent}    {json.dumps(c)}" for c in chunks] + [f"{indent}    {tail}"]
     return [f"{indent}raise ValueError(", *lits, f"{indent})"]
 
 
@@ -156,8 +158,71 @@ def _call(indent: str, head: str, args: list[str]) -> list[str]:
     return [f"{indent}{head}(", *[f"{indent}    {a}," for a in args], f"{indent})"]
 
 
+def _reduction_function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
+    """A fit over a set of points: validation, the means and centred sums, the closed form, ValueError."""
+    s, red = lw.spec, lw.spec.reduction
+    assert s.point is not None and red is not None
+    ind, ind2, pt = "    ", "        ", s.point
+    d = len(pt.symbols)
+    rtypes = ["NDArray[numpy.float64]" if o.size else "float" for o in s.outputs]
+    out = [f"def {s.name}({pt.name}: ArrayLike) -> tuple[{', '.join(rtypes)}]:"]
+    body = [*textwrap.wrap(f"{s.summary[0].upper()}{s.summary[1:]}.", WIDTH - 7), ""]
+    body += textwrap.wrap(s.doc, WIDTH - 4) + ["", "Args:"]
+    body += textwrap.wrap(f"{pt.name}: {pt.doc}, shape (n, {d}) with n >= {red.min_count}.", WIDTH - 8,
+                          initial_indent="    ", subsequent_indent="        ")
+    body += ["", "Returns:"]
+    for o in s.outputs:
+        shape = f", shape ({o.size},)" if o.size else ""
+        body += textwrap.wrap(f"{o.name}: {o.doc}{shape}.", WIDTH - 8, initial_indent="    ",
+                              subsequent_indent="        ")
+    body += ["", "Raises:"]
+    body += textwrap.wrap(f"ValueError: if {pt.name} is not of shape (n, {d}) with n >= {red.min_count}, has "
+                          f"a NaN or inf, or if {red.failure}.", WIDTH - 8, initial_indent="    ",
+                          subsequent_indent="        ")
+    body += ["", *textwrap.wrap("Claims (each runs to \"holds\" before emission): "
+                                + ", ".join(cid for cid, _ in lw.evidence.claims) + ".", WIDTH - 4), "",
+             "Proved with proofs.engine.decide before emission:"]
+    for line in lw.evidence.proofs:
+        body += textwrap.wrap(line, WIDTH - 8, initial_indent="* ", subsequent_indent="  ")
+    body = [ln.replace("\\", "\\\\") for ln in body]
+    out += [f'{ind}"""{body[0]}'] + [f"{ind}{ln}".rstrip() for ln in body[1:]] + [f'{ind}"""']
+    out.append(f'{ind}{pt.name} = _points("{s.name}", "{pt.name}", {pt.name}, {d})')
+    out += [f"{ind}if {pt.name}.ndim != 2 or {pt.name}.shape[0] < {red.min_count}:"]
+    out += _raise(ind2, f"{s.name}: ", f"{pt.name} must have shape (n, {d}) with n >= {red.min_count}",
+                  f"shape {{{pt.name}.shape}}")
+    out += [f"{ind}if not numpy.isfinite({pt.name}).all():"]
+    out += _raise(ind2, f"{s.name}: ", f"{pt.name} must be finite", "NaN or inf")
+    idx = {n: j for j, n in enumerate(pt.names)}
+    pairs = list(zip(red.means, red.centred, strict=True))
+    out += [f"{ind}{m.name} = float(numpy.mean({pt.name}[:, {idx[c]}]))" for m, c in pairs]
+    out += [f"{ind}{dev.name} = {pt.name}[:, {idx[c]}] - {m.name}"
+            for dev, c, m in zip(red.deviations, red.centred, red.means, strict=True)]
+    used = set().union(*[t.free_symbols for _, t in red.sums])
+    out += [f"{ind}{n} = {pt.name}[:, {j}]" for j, n in enumerate(pt.names)
+            if n not in red.centred and code_symbol(n) in used]
+    room = lambda name: WIDTH - len(ind2) - len(name) - 3  # noqa: E731
+    terms = [(f"term_{sym.name}", term) for sym, term in red.sums]
+    out.append(f'{ind}with numpy.errstate(all="ignore"):  # tested below: no silent NaN or inf')
+    out += [f"{ind2}{ln.name} = {ln.code}" for ln in block(printer, (), terms, room)]
+    out += [f"{ind2}{sym.name} = float(numpy.sum(term_{sym.name}))" for sym, _ in red.sums]
+    out.append(f"{ind2}{red.count.name} = float({pt.name}.shape[0])")
+    out += [f"{ind2}{ln.name} = {ln.code}" for ln in block(printer, lw.locals, lw.targets, room)]
+    vals = [c for o in s.outputs for c in lw.components[o.name]]
+    finite = f"all(math.isfinite(v) for v in ({', '.join(vals)}))"
+    out += [f"{ind}if not ({lw.conditions[s.masks[0]]} and {finite}):"]
+    out += _raise(ind2, f"{s.name}: ", red.failure, "no finite real solution")
+    rets = []
+    for o in s.outputs:
+        comps = lw.components[o.name]
+        rets.append(f"numpy.array([{', '.join(comps)}])" if o.size else f"float({comps[0]})")
+    out.append(f"{ind}return {', '.join(rets)}")
+    return out
+
+
 def _function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     s = lw.spec
+    if s.reduction is not None:
+        return _reduction_function(lw, printer)
     ind, ind2 = "    ", "        "
     args = [f"{p.name}: float" for p in s.params]
     if s.point is not None:

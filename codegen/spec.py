@@ -174,6 +174,27 @@ class FastPath:
 
 
 @dataclass(frozen=True)
+class Reduction:
+    """A function of a whole set of points through sums (a least-squares fit), not a map per point.
+
+    The point components named in ``centred`` are replaced by their deviations from their means
+    (``means``: the mean symbols, ``deviations``: the deviation symbols, same order); ``sums`` pairs each
+    sum symbol with its per-point term, written in the deviations and the other point components (their
+    ``code`` symbols); ``count`` is the number of points as a number, at least ``min_count``. The locals
+    and outputs are expressions in the parameters, means, sums and count. ``failure`` says what a failed
+    validity condition means for the data (the error message).
+    """
+
+    centred: tuple[str, ...]
+    means: tuple[sp.Symbol, ...]
+    deviations: tuple[sp.Symbol, ...]
+    sums: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    count: sp.Symbol
+    min_count: int
+    failure: str
+
+
+@dataclass(frozen=True)
 class FunctionSpec:
     """A generated function (``name`` in numpy, ``cat_<name>`` in C).
 
@@ -199,6 +220,8 @@ class FunctionSpec:
     fast: FastPath | None = None
     #: the masks numpy returns by default (None: all); the others with ``return_masks=True``
     returned_masks: tuple[str, ...] | None = None
+    #: a function of the whole point set through sums (see :class:`Reduction`)
+    reduction: Reduction | None = None
 
     def to_proofs(self) -> dict[sp.Symbol, sp.Symbol]:
         """code symbol -> :mod:`proofs` symbol, for every parameter and point component."""

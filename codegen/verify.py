@@ -26,7 +26,7 @@ from sympy.codegen.cfunctions import hypot
 from proofs.engine import Verdict, decide
 from proofs.registry import CLAIMS, load_all
 
-from .spec import Branch, FunctionSpec, Local, Output, Proof
+from .spec import Branch, FunctionSpec, Local, Output, Proof, code_symbol
 
 
 class RefusedError(Exception):
@@ -139,6 +139,20 @@ def check_structure(spec: FunctionSpec) -> None:
     point = set(spec.point.code) if spec.point else set()
     known = params | point
     names = [p.name for p in spec.params] + (list(spec.point.names) if spec.point else [])
+    if spec.reduction is not None:
+        red = spec.reduction
+        if spec.point is None or spec.fast is not None or spec.point_nonzero:
+            raise RefusedError(f"{where} a reduction needs a point input, no fast form, no point condition")
+        sizes = {len(red.means), len(red.centred), len(red.deviations)}
+        if not set(red.centred) <= set(spec.point.names) or len(sizes) != 1:
+            raise RefusedError(f"{where} the centred components must be point components, one mean each")
+        per_point = (point - {code_symbol(n) for n in red.centred}) | set(red.deviations)
+        for sym, term in red.sums:
+            if not term.free_symbols <= per_point:
+                raise RefusedError(f"{where} the term of {sym} uses {term.free_symbols - per_point}")
+        known = params | set(red.means) | {sym for sym, _ in red.sums} | {red.count}
+        names += [s_.name for s_ in (*red.means, *red.deviations, red.count)]
+        names += [s_.name for s_, _ in red.sums]
     for loc in spec.locals:
         free = loc.expr.free_symbols
         if not free <= known:

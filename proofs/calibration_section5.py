@@ -609,16 +609,17 @@ PXS = sp.symbols(f"p_x1:{NC + 1}", real=True)
 PYS = sp.symbols(f"p_y1:{NC + 1}", real=True)
 u_ = sp.Symbol("u", real=True)
 
+CIRCLES3 = Factor(
+    (*DXS, *DYS, *RS),
+    lambda rng: {
+        **{s: _q(rng, -5, 5) for s in (*DXS, *DYS)},
+        **{s: _q(rng, 0.1, 6) for s in RS},
+    },
+    "d_i real, r_i > 0",
+)
 D_CIRCLES = domain(
     "three circles, image centre, focal length",
-    Factor(
-        (*DXS, *DYS, *RS),
-        lambda rng: {
-            **{s: _q(rng, -5, 5) for s in (*DXS, *DYS)},
-            **{s: _q(rng, 0.1, 6) for s in RS},
-        },
-        "d_i real, r_i > 0",
-    ),
+    CIRCLES3,
     CENTRE,
     FOCAL,
     Factor((u_,), lambda rng: {u_: _q(rng, 0, 9)}, "u real"),
@@ -721,6 +722,111 @@ claim(
     D_LINES3,
     lambda: eq4_closed_form(*exact_circles(list(zip(PXS, PYS, strict=True)))),
     lambda: sp.Matrix([cx, cy, f]),
+)
+
+
+# Eq. (4) for any number of circles: the normal equations in centred moments.
+# One circle, centred on the mean of the centres: (e_x, e_y) = d - mean(d), radius r.
+EX, EY, RC = sp.symbols("e_x e_y r", real=True)
+MEAN = sp.symbols("mean_x mean_y", real=True)
+N_CIRCLES = sp.Symbol("n_circles", positive=True)
+#: the sums over the circles (symbol, per-circle term); b = r^2 - |e|^2 is the right-hand side of a row
+EQ4_SUMS = (
+    (sp.Symbol("S_xx", real=True), EX**2),
+    (sp.Symbol("S_xy", real=True), EX * EY),
+    (sp.Symbol("S_yy", real=True), EY**2),
+    (sp.Symbol("T_x", real=True), EX * (RC**2 - EX**2 - EY**2)),
+    (sp.Symbol("T_y", real=True), EY * (RC**2 - EX**2 - EY**2)),
+    (sp.Symbol("B_sum", real=True), RC**2 - EX**2 - EY**2),
+)
+
+
+def _as_moments(entry: sp.Expr) -> sp.Expr:
+    """sum_i entry(e_i, r_i) in the moments: ``entry`` written in the span of the per-circle terms, 1
+    (summing to n) and e_x, e_y (summing to 0 after centring); an entry outside the span is an error."""
+    basis = [t for _, t in EQ4_SUMS] + [sp.S.One, EX, EY]
+    sums = [sym for sym, _ in EQ4_SUMS] + [N_CIRCLES, sp.S.Zero, sp.S.Zero]
+    coeffs = sp.symbols(f"k_0:{len(basis)}")
+    gens = (EX, EY, RC)
+    eqs = sp.Poly(sp.expand(entry - sum(c * t for c, t in zip(coeffs, basis, strict=True))), *gens).coeffs()
+    sol = sp.solve(eqs, coeffs, dict=True)
+    if len(sol) != 1:
+        raise AssertionError(f"{entry} is not a combination of the Eq. (4) moments")
+    return sp.expand(sum(sol[0].get(c, 0) * m for c, m in zip(coeffs, sums, strict=True)))
+
+
+@functools.cache
+def eq4_moment_solution() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """``(c_x, c_y, u)`` minimising Eq. (4) over any number of circles, in the centred moments.
+
+    Rows ``a_i = (-2 e_x, -2 e_y, 1)``, right-hand sides ``b_i = r_i^2 - |e_i|^2`` of Eq. (4) in centred
+    coordinates (a translation of the data translates ``c`` and leaves ``f``: claim
+    ``calibration.eq4.translation``); ``A^T A = sum a_i a_i^T`` and ``A^T b = sum a_i b_i`` are mapped to
+    the moments; the 3x3 normal equations are solved. The centre is ``mean + (c_x, c_y)``,
+    ``f = sqrt(u - c_x^2 - c_y^2)/2``.
+    """
+    A, b = eq4_system([EX], [EY], [RC**2])
+    a = A.row(0).T
+    AtA = (a * a.T).applyfunc(_as_moments)
+    Atb = (a * b[0]).applyfunc(_as_moments)
+    X = sp.symbols("X_0:3")
+    sol = sp.solve(list(AtA * sp.Matrix(X) - Atb), X, dict=True)
+    if len(sol) != 1:
+        raise AssertionError(f"normal equations of Eq. (4): expected one solution, got {sol}")
+    return tuple(sp.factor(sol[0][x]) for x in X)
+
+
+def moments_of(ddx: Sequence[sp.Expr], ddy: Sequence[sp.Expr], rr2: Sequence[sp.Expr]) -> dict:
+    """The centred moments (and means, count) of explicit circle data."""
+    n = len(ddx)
+    mx, my = sum(ddx) / n, sum(ddy) / n
+    out: dict[sp.Symbol, sp.Expr] = {N_CIRCLES: sp.Integer(n), MEAN[0]: mx, MEAN[1]: my}
+    for sym, term in EQ4_SUMS:
+        out[sym] = sum(term.subs({EX: ddx[i] - mx, EY: ddy[i] - my, RC**2: rr2[i]}) for i in range(n))
+    return out
+
+
+def _moment_form_on_exact_circles() -> tuple[sp.Matrix, sp.Matrix]:
+    cxm, cym, u = eq4_moment_solution()
+    sub = moments_of(*exact_circles(list(zip(PXS, PYS, strict=True))))
+    got = sp.Matrix([(MEAN[0] + cxm).subs(sub), (MEAN[1] + cym).subs(sub), u.subs(sub)])
+    # u = |c'|^2 + 4 f^2 with c' = c - mean: with the first two rows, f^2 = (u - |c'|^2)/4
+    want = sp.Matrix([cx, cy, (cx - sub[MEAN[0]]) ** 2 + (cy - sub[MEAN[1]]) ** 2 + 4 * f**2])
+    return got, want
+
+
+claim(
+    "calibration.eq4.moments",
+    "Sec. 5, Eq. (4) (any number of circles)",
+    "the normal equations of Eq. (4) in the centred moments S_xx, S_xy, S_yy, T_x, T_y, B of n circles, "
+    "solved for (c'_x, c'_y, u): on the exact circles of 3 lines, mean + c' is the image centre and "
+    "u = |c'|^2 + 4 f^2 (so f = sqrt(u - |c'|^2)/2)",
+    "equal",
+    D_LINES3,
+    lambda: _moment_form_on_exact_circles()[0],
+    lambda: _moment_form_on_exact_circles()[1],
+)
+
+
+def _translated_objective() -> tuple[sp.Expr, sp.Expr]:
+    tx, ty = MEAN
+    rr2 = [r**2 for r in RS]
+    moved = eq4_objective([d - tx for d in DXS], [d - ty for d in DYS], rr2).subs(
+        {cx: cx - tx, cy: cy - ty}, simultaneous=True
+    )
+    return sp.expand(moved), sp.expand(eq4_objective(DXS, DYS, rr2))
+
+
+claim(
+    "calibration.eq4.translation",
+    "Sec. 5, Eq. (4)",
+    "Eq. (4) is invariant under translating the circle centres and the image centre together (so it may "
+    "be solved in coordinates centred on the mean of the circle centres)",
+    "equal",
+    domain("three circles, image centre, a translation", CIRCLES3, CENTRE, FOCAL,
+           Factor(MEAN, lambda rng: {MEAN[0]: _q(rng, -5, 5), MEAN[1]: _q(rng, -5, 5)}, "t real")),
+    lambda: _translated_objective()[0],
+    lambda: _translated_objective()[1],
 )
 
 

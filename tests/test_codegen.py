@@ -58,8 +58,8 @@ def test_committed_files_are_complete():
     header = (GEN_DIR / "catadioptric.h").read_text()
     source = (GEN_DIR / "catadioptric.c").read_text()
     module = (GEN_DIR / "catadioptric_np.py").read_text()
-    expected = sorted([f"cat_{s.name}" for s in SPECS.values()]
-                      + [f"cat_{s.name}_batch" for s in SPECS.values() if s.point is not None])
+    batched = [s for s in SPECS.values() if s.point is not None and s.reduction is None]
+    expected = sorted([f"cat_{s.name}" for s in SPECS.values()] + [f"cat_{s.name}_batch" for s in batched])
     assert sorted(re.findall(r"^int (cat_\w+)\(.*\);$", header, re.M)) == expected
     assert sorted(re.findall(r"^int (cat_\w+)\(.*\)$", source, re.M)) == expected
     assert sorted(re.findall(r"^def ([a-z]\w*)\(", module, re.M)) == sorted(SPECS)
@@ -350,10 +350,12 @@ LINE_FUNCTIONS = ("line_image_conic", "line_image_foci")
 def test_catalog_functions():
     assert list(SPECS) == ["sphere_parameters", "perspective_parameters", "spherical_projection",
                            "projection_jacobian", "lift", "line_image_conic", "line_image_foci",
-                           "dual_parameters", "horizon_radius", "omnidir_parameters", "sphere_from_omnidir"]
-    assert sum(s.point is not None for s in SPECS.values()) == 5  # 6 + 10 C functions (scalar and _batch)
+                           "dual_parameters", "horizon_radius", "omnidir_parameters", "sphere_from_omnidir",
+                           "parabolic_calibration"]
+    # 5 functions of points (scalar and _batch), 6 of parameters, 1 fit over a point set: 17 C functions
+    assert sum(s.point is not None and s.reduction is None for s in SPECS.values()) == 5
     header = (GEN_DIR / "catadioptric.h").read_text()
-    assert len(re.findall(r"^int (cat_\w+)\(.*\);$", header, re.M)) == 16
+    assert len(re.findall(r"^int (cat_\w+)\(.*\);$", header, re.M)) == 17
     assert "int cat_projection_jacobian_batch(double l, double m, size_t n, const double *X, double *J_X, " \
            "double *J_lm, unsigned char *valid);" in header
     assert "int cat_line_image_conic_batch(double l, double m, size_t count, const double *n" in header

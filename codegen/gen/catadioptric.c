@@ -883,3 +883,80 @@ int cat_sphere_from_omnidir(double xi, double gamma, double *l, double *m)
         return ok_valid ? CAT_OK : CAT_NO_FINITE_IMAGE;
     }
 }
+
+/*
+ * cat_parabolic_calibration -- image centre and focal length of a parabolic camera from the circles of >= 3
+ * line images (Section 5, Eq. (4)). Documented in catadioptric.h. Claims: calibration.eq4.linear,
+ * calibration.eq4.normal_equations, calibration.eq4.moments, calibration.eq4.translation,
+ * calibration.eq4.recovers.
+ */
+int cat_parabolic_calibration(size_t count, const double *circles, double centre[2], double *f)
+{
+    size_t i;
+    double mean_x = 0;
+    double mean_y = 0;
+    double S_xx = 0;
+    double S_xy = 0;
+    double S_yy = 0;
+    double T_x = 0;
+    double T_y = 0;
+    double B_sum = 0;
+    if (count < 3) {
+        centre[0] = NAN;
+        centre[1] = NAN;
+        *f = NAN;
+        return CAT_INVALID_PARAMETERS;
+    }
+    for (i = 0; i < count; ++i) {
+        const double d_x = circles[3 * i + 0];
+        const double d_y = circles[3 * i + 1];
+        const double r = circles[3 * i + 2];
+        if (!(isfinite(d_x) && isfinite(d_y) && isfinite(r))) {
+            centre[0] = NAN;
+            centre[1] = NAN;
+            *f = NAN;
+            return CAT_NONFINITE_INPUT;
+        }
+        mean_x += d_x;
+        mean_y += d_y;
+    }
+    mean_x /= (double)count;
+    mean_y /= (double)count;
+    for (i = 0; i < count; ++i) {
+        const double e_x = circles[3 * i + 0] - mean_x;
+        const double e_y = circles[3 * i + 1] - mean_y;
+        const double r = circles[3 * i + 2];
+        const double t_0 = pow(e_x, 2);
+        const double t_1 = pow(e_y, 2);
+        const double t_2 = pow(r, 2) - t_0 - t_1;
+        const double term_S_xx = t_0;
+        const double term_S_xy = e_x*e_y;
+        const double term_S_yy = t_1;
+        const double term_T_x = e_x*t_2;
+        const double term_T_y = e_y*t_2;
+        const double term_B_sum = t_2;
+        S_xx += term_S_xx;
+        S_xy += term_S_xy;
+        S_yy += term_S_yy;
+        T_x += term_T_x;
+        T_y += term_T_y;
+        B_sum += term_B_sum;
+    }
+    {
+        const double n_circles = (double)count;
+        const double det = S_xx*S_yy - pow(S_xy, 2);
+        const double cc_x = (1.0/2.0)*(S_xy*T_y - S_yy*T_x)/det;
+        const double cc_y = (1.0/2.0)*(-S_xx*T_y + S_xy*T_x)/det;
+        const double u = B_sum/n_circles;
+        const double h2 = -pow(cc_x, 2) - pow(cc_y, 2) + u;
+        const double centre_0 = cc_x + mean_x;
+        const double centre_1 = cc_y + mean_y;
+        const double f_value = (1.0/2.0)*sqrt(h2);
+        const int cond_valid = h2 > 0 && det != 0;
+        const int ok_valid = cond_valid && isfinite(centre_0) && isfinite(centre_1) && isfinite(f_value);
+        centre[0] = ok_valid ? centre_0 : NAN;
+        centre[1] = ok_valid ? centre_1 : NAN;
+        *f = ok_valid ? f_value : NAN;
+        return ok_valid ? CAT_OK : CAT_DEGENERATE;
+    }
+}

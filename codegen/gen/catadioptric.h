@@ -14,6 +14,8 @@
  *       0) or a result overflows: the outputs concerned are NaN
  *   CAT_NONFINITE_INPUT = 3: the point input contains a NaN or an infinity: every output of the point is NaN
  *       and every validity flag 0
+ *   CAT_DEGENERATE = 4: a fit over a set of points (cat_parabolic_calibration): the data determine no finite
+ *       real solution (see the function); the outputs are NaN
  *
  * A function of points has a scalar form (one point: returns the point's status) and a _batch form (n points,
  * row-major arrays; returns CAT_OK or CAT_INVALID_PARAMETERS and writes one unsigned char flag per point: 1
@@ -35,7 +37,8 @@ enum cat_status {
     CAT_OK = 0,
     CAT_INVALID_PARAMETERS = 1,
     CAT_NO_FINITE_IMAGE = 2,
-    CAT_NONFINITE_INPUT = 3
+    CAT_NONFINITE_INPUT = 3,
+    CAT_DEGENERATE = 4
 };
 
 /*
@@ -561,6 +564,42 @@ int cat_omnidir_parameters(double l, double m, double *xi, double *gamma);
  *   m, branch 1 (otherwise) = m solved from (xi, gamma) on [0 < xi < 1, gamma real]: holds
  */
 int cat_sphere_from_omnidir(double xi, double gamma, double *l, double *m);
+
+/*
+ * cat_parabolic_calibration -- image centre and focal length of a parabolic camera from the circles of >= 3
+ * line images (Section 5, Eq. (4)).
+ *
+ * The closed form of Eq. (4): minimises sum_i (|d_i - c|^2 + 4 f^2 - r_i^2)^2 over the image centre c and the
+ * focal length f (the horizon radius is 2 f), for circles i with centres d_i and radii r_i (pixels; in
+ * practice fitted to the images of >= 3 lines of two or more directions). With u = |c|^2 + 4 f^2 it is a
+ * linear least-squares problem; solved by its normal equations in coordinates centred on the mean circle
+ * centre (a 2x2 system and u = mean(r^2 - |d - mean|^2)), then f = sqrt(u - |c'|^2)/2. Degenerate data
+ * (collinear centres: det = 0; u <= |c'|^2: no real f) is reported; nearly collinear centres give an
+ * ill-conditioned but finite answer.
+ *
+ *   count: number of circles (at least 3); circles: count*3 doubles, item i = (d_x, d_y, r) at circles[3*i +
+ *       0..2]
+ *   centre: out, the image centre (c_x, c_y) (2 doubles)
+ *   f: out, the focal length f (the paper's; the horizon radius is 2 f)
+ *
+ * Returns CAT_INVALID_PARAMETERS if count < 3; CAT_NONFINITE_INPUT if an input is NaN or inf; CAT_DEGENERATE
+ * if the circle centres are collinear (det = 0: the lines are parallel or concurrent in space) or there is no
+ * real focal length (u <= |c'|^2: not the line images of one parabolic camera, or too much noise), or if a
+ * result overflows; else CAT_OK. On failure every output is NaN.
+ *
+ * Claims it rests on (each runs to "holds" before emission):
+ *   calibration.eq4.linear (Sec. 5, Eq. (4))
+ *   calibration.eq4.normal_equations (Sec. 5, Eq. (4))
+ *   calibration.eq4.moments (Sec. 5, Eq. (4) (any number of circles))
+ *   calibration.eq4.translation (Sec. 5, Eq. (4))
+ *   calibration.eq4.recovers (Sec. 5, Eq. (4) (three spheres give (c_x, c_y, f)))
+ * Emitted forms, proved with proofs.engine.decide before emission:
+ *   centre, branch 1 (otherwise) = the solved normal equations of Eq. (4)
+ *       (calibration_section5.eq4_moment_solution) on [centred moments of n circles]: holds
+ *   f, branch 1 (otherwise) = the solved normal equations of Eq. (4)
+ *       (calibration_section5.eq4_moment_solution) on [centred moments of n circles]: holds
+ */
+int cat_parabolic_calibration(size_t count, const double *circles, double centre[2], double *f);
 
 /* END DECLARATIONS */
 

@@ -27,6 +27,7 @@ __all__ = [
     "horizon_radius",
     "omnidir_parameters",
     "sphere_from_omnidir",
+    "parabolic_calibration",
 ]
 
 
@@ -1187,3 +1188,89 @@ def sphere_from_omnidir(
             f"(got xi={xi!r}, gamma={gamma!r})"
         )
     return result
+
+
+def parabolic_calibration(circles: ArrayLike) -> tuple[NDArray[numpy.float64], float]:
+    """Image centre and focal length of a parabolic camera from the circles of >= 3 line images (Section 5,
+    Eq. (4)).
+
+    The closed form of Eq. (4): minimises sum_i (|d_i - c|^2 + 4 f^2 - r_i^2)^2 over the image centre c and
+    the focal length f (the horizon radius is 2 f), for circles i with centres d_i and radii r_i (pixels; in
+    practice fitted to the images of >= 3 lines of two or more directions). With u = |c|^2 + 4 f^2 it is a
+    linear least-squares problem; solved by its normal equations in coordinates centred on the mean circle
+    centre (a 2x2 system and u = mean(r^2 - |d - mean|^2)), then f = sqrt(u - |c'|^2)/2. Degenerate data
+    (collinear centres: det = 0; u <= |c'|^2: no real f) is reported; nearly collinear centres give an ill-
+    conditioned but finite answer.
+
+    Args:
+        circles: circles (centre d_x, d_y; radius r), shape (n, 3) with n >= 3.
+
+    Returns:
+        centre: the image centre (c_x, c_y), shape (2,).
+        f: the focal length f (the paper's; the horizon radius is 2 f).
+
+    Raises:
+        ValueError: if circles is not of shape (n, 3) with n >= 3, has a NaN or inf, or if the circle
+            centres are collinear (det = 0: the lines are parallel or concurrent in space) or there is no
+            real focal length (u <= |c'|^2: not the line images of one parabolic camera, or too much
+            noise).
+
+    Claims (each runs to "holds" before emission): calibration.eq4.linear, calibration.eq4.normal_equations,
+    calibration.eq4.moments, calibration.eq4.translation, calibration.eq4.recovers.
+
+    Proved with proofs.engine.decide before emission:
+    * centre, branch 1 (otherwise) = the solved normal equations of Eq. (4)
+      (calibration_section5.eq4_moment_solution) on [centred moments of n circles]: holds
+    * f, branch 1 (otherwise) = the solved normal equations of Eq. (4)
+      (calibration_section5.eq4_moment_solution) on [centred moments of n circles]: holds
+    """
+    circles = _points("parabolic_calibration", "circles", circles, 3)
+    if circles.ndim != 2 or circles.shape[0] < 3:
+        raise ValueError(
+            "parabolic_calibration: circles must have shape (n, 3) with n >= 3 "
+            f"(got shape {circles.shape})"
+        )
+    if not numpy.isfinite(circles).all():
+        raise ValueError(
+            "parabolic_calibration: circles must be finite "
+            "(got NaN or inf)"
+        )
+    mean_x = float(numpy.mean(circles[:, 0]))
+    mean_y = float(numpy.mean(circles[:, 1]))
+    e_x = circles[:, 0] - mean_x
+    e_y = circles[:, 1] - mean_y
+    r = circles[:, 2]
+    with numpy.errstate(all="ignore"):  # tested below: no silent NaN or inf
+        t_0 = numpy.square(e_x)
+        t_1 = numpy.square(e_y)
+        t_2 = numpy.square(r) - t_0 - t_1
+        term_S_xx = t_0
+        term_S_xy = e_x*e_y
+        term_S_yy = t_1
+        term_T_x = e_x*t_2
+        term_T_y = e_y*t_2
+        term_B_sum = t_2
+        S_xx = float(numpy.sum(term_S_xx))
+        S_xy = float(numpy.sum(term_S_xy))
+        S_yy = float(numpy.sum(term_S_yy))
+        T_x = float(numpy.sum(term_T_x))
+        T_y = float(numpy.sum(term_T_y))
+        B_sum = float(numpy.sum(term_B_sum))
+        n_circles = float(circles.shape[0])
+        det = S_xx*S_yy - numpy.square(S_xy)
+        cc_x = (1/2)*(S_xy*T_y - S_yy*T_x)/det
+        cc_y = (1/2)*(-S_xx*T_y + S_xy*T_x)/det
+        u = B_sum/n_circles
+        h2 = -numpy.square(cc_x) - numpy.square(cc_y) + u
+        centre_0 = cc_x + mean_x
+        centre_1 = cc_y + mean_y
+        f_value = (1/2)*numpy.sqrt(h2)
+        cond_valid = numpy.logical_and(numpy.greater(h2, 0), numpy.not_equal(det, 0))
+    if not (cond_valid and all(math.isfinite(v) for v in (centre_0, centre_1, f_value))):
+        raise ValueError(
+            "parabolic_calibration: the circle centres are collinear (det = 0: the lines are parallel or "
+            "concurrent in space) or there is no real focal length (u <= |c'|^2: not the line images of "
+            "one parabolic camera, or too much noise) "
+            "(got no finite real solution)"
+        )
+    return numpy.array([centre_0, centre_1]), float(f_value)
