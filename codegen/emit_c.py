@@ -291,10 +291,12 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
                                         f"        for (i0 = 0; i0 < {count_name(lw)}; ++i0) {{"]
     out += [f"            {ln}" for ln in _nan_fill(lw, index="i0", masks=masks)]
     out += ["        }", "        return status;", "    }"]
-    out += [f"    for (i0 = 0; i0 < {count_name(lw)}; i0 += {CHUNK}) {{",
+    out += [f"    double ok[{CHUNK}]; /* 1: the fast values stand (a double: vectorises with them) */",
+            "    memset(ok, 0, sizeof ok);",
+            f"    for (i0 = 0; i0 < {count_name(lw)}; i0 += {CHUNK}) {{",
             f"        const size_t len = {count_name(lw)} - i0 < {CHUNK} ? {count_name(lw)} - i0 : {CHUNK};",
-            f"        double ok[{CHUNK}]; /* 1: the fast values stand (a double: vectorises with them) */",
-            "        size_t i, n_fast = 0;",
+            "        size_t i;",
+            "        int ran_fast = 0, all_fast = 0;",
             f"        if ({fp.doprint(fast.param_guard)}) {{",
             f"            const double *restrict {pt.name}_c = {pt.name} + {d} * i0;"]
     out += [f"            double *restrict {o.name}_c = {o.name} + {o.width} * i0;" for o in s.outputs]
@@ -305,15 +307,17 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
         out += [f"{ind}{o.name}_c[{o.width} * i + {j}] = {c};" for j, c in enumerate(lw.components[o.name])]
     out += [f"{ind}ok[i] = {fast.ok} ? 1.0 : 0.0; /* the guard implies finite outputs (see the header) */",
             "            }",
-            "            for (i = 0; i < len; ++i) n_fast += ok[i] != 0;",
+            "            /* every flag 1: all equal to the first (one memcmp), and the first is 1 */",
+            "            all_fast = ok[0] != 0 && memcmp(ok, ok + 1, (len - 1) * sizeof ok[0]) == 0;",
+            "            ran_fast = 1;",
             "        }",
-            "        if (n_fast == len) {"]
+            "        if (all_fast) {"]
     out += [f"            memset({mk} + i0, 1, len);" for mk in masks]
     kcall = ", ".join(params + [f"&{pt.name}[{d} * j]"]
                       + [f"&{o.name}[{o.width} * j]" for o in s.outputs] + [f"&{mk}[j]" for mk in masks[1:]])
     out += ["        } else {", "            for (i = 0; i < len; ++i) {",
             "                const size_t j = i0 + i;",
-            "                if (n_fast > 0 && ok[i] != 0) {"]
+            "                if (ran_fast && ok[i] != 0) {"]
     out += [f"                    {mk}[j] = 1;" for mk in masks]
     out += ["                } else {",
             f"                    {masks[0]}[j] = (unsigned char)(cat_{s.name}_point({kcall}) == CAT_OK);",

@@ -217,6 +217,31 @@ def test_fast_form_guard_edges(clib):
     assert checked > 500
 
 
+def test_fast_batch_chunks_mix_fast_and_careful_points(clib):
+    """Chunks (256 points in C, 8192 in numpy) where some points fail the guard: a single point, a chunk
+    boundary, an all-careful chunk; the batch agrees with the scalar function point by point."""
+    ffi, lib = clib
+    spec = SPECS["spherical_projection"]
+    rng = np.random.default_rng(13)
+    careful = np.array([[0.0, 0.0, 1.0], [1e-300, 0.0, 1.0], [1e250, 1.0, 1.0], [0.0, 0.0, 0.0]])
+    for n in (1, 255, 256, 257, 600):
+        for where in (0, n - 1, n // 2):
+            pts = rng.normal(size=(n, 3))
+            pts[where] = careful[(n + where) % len(careful)]
+            status, batch = cbuild.call_batch(ffi, lib, spec, (1.0, 0.5), pts)
+            q, _, v = cnp.spherical_projection(1.0, 0.5, pts)
+            for i in {0, where, n - 1}:
+                st, one = cbuild.call_scalar(ffi, lib, spec, (1.0, 0.5), pts[i])
+                assert bool(batch["valid"][i]) == (st == lib.CAT_OK) == bool(v[i]), (n, where, i)
+                if st == lib.CAT_OK:
+                    assert _ulp_diff(batch["q"][i], np.array(one["q"])) <= 16
+                    assert _ulp_diff(q[i], np.array(one["q"])) <= 16
+                else:
+                    assert np.isnan(batch["q"][i]).all() and np.isnan(q[i]).all()
+    status, batch = cbuild.call_batch(ffi, lib, spec, (1.0, 0.5), careful)  # no point takes the fast form
+    assert batch["valid"].tolist() == [False, True, True, False]
+
+
 def _directions(rng: np.random.Generator, n: int) -> np.ndarray:
     v = rng.normal(size=(n, 3))
     return v / np.linalg.norm(v, axis=1, keepdims=True)

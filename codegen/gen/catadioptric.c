@@ -193,10 +193,12 @@ int cat_spherical_projection_batch(double l, double m, size_t n, const double *X
         }
         return status;
     }
+    double ok[CAT_BATCH_CHUNK]; /* 1: the fast values stand (a double: vectorises with them) */
+    memset(ok, 0, sizeof ok);
     for (i0 = 0; i0 < n; i0 += CAT_BATCH_CHUNK) {
         const size_t len = n - i0 < CAT_BATCH_CHUNK ? n - i0 : CAT_BATCH_CHUNK;
-        double ok[CAT_BATCH_CHUNK]; /* 1: the fast values stand (a double: vectorises with them) */
-        size_t i, n_fast = 0;
+        size_t i;
+        int ran_fast = 0, all_fast = 0;
         if ((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100) & ((l == 0) | (l >= 0x1p-100))) {
             const double *restrict X_c = X + 3 * i0;
             double *restrict q_c = q + 2 * i0;
@@ -231,15 +233,17 @@ int cat_spherical_projection_batch(double l, double m, size_t n, const double *X
                 q_antipodal_c[2 * i + 1] = q_antipodal_1;
                 ok[i] = fast_ok ? 1.0 : 0.0; /* the guard implies finite outputs (see the header) */
             }
-            for (i = 0; i < len; ++i) n_fast += ok[i] != 0;
+            /* every flag 1: all equal to the first (one memcmp), and the first is 1 */
+            all_fast = ok[0] != 0 && memcmp(ok, ok + 1, (len - 1) * sizeof ok[0]) == 0;
+            ran_fast = 1;
         }
-        if (n_fast == len) {
+        if (all_fast) {
             memset(valid + i0, 1, len);
             memset(valid_antipodal + i0, 1, len);
         } else {
             for (i = 0; i < len; ++i) {
                 const size_t j = i0 + i;
-                if (n_fast > 0 && ok[i] != 0) {
+                if (ran_fast && ok[i] != 0) {
                     valid[j] = 1;
                     valid_antipodal[j] = 1;
                 } else {
