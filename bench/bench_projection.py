@@ -6,6 +6,8 @@ Entries, all measured in the same run: the generated C batch function (compiled 
 codegen.cbuild.FLAGS), the generated numpy function, a plain hand-written numpy implementation of
 (l+m)(x, y)/(l r - z), and a plain copy of the same number of bytes (the memory-bandwidth baseline:
 24 bytes read and 34 written per point, as the C batch does). Ratios are against the fastest entry.
+Two timing modes (see best_times): "warm" (each entry's runs back to back) and "interleaved" (rounds
+over all entries).
 The accuracy column is the worst error in ULP against a 60-digit mpmath evaluation, on random
 well-conditioned points (condition number <= 4) and on points near the axis with l = 1 (where the
 direct form cancels). The C library is built twice from the same source: with codegen.cbuild.FLAGS
@@ -18,6 +20,7 @@ import argparse
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import mpmath
@@ -71,12 +74,21 @@ def ulp_error(got: np.ndarray, ref: np.ndarray) -> float:
     return float(np.max(np.abs(g - r) / np.spacing(np.abs(r) + np.finfo(float).tiny)))
 
 
-def best_time(fn, repeats: int) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
+def best_times(entries: dict[str, Callable[[], object]], repeats: int, mode: str) -> dict[str, float]:
+    """Best wall time of each entry over ``repeats`` runs.
+
+    ``warm``: each entry's runs back to back (its data stays in the caches between runs: the best case of
+    every entry, the copy's most of all). ``interleaved``: rounds that run every entry once, so each run
+    starts after the others have used the caches (as inside a pipeline), and a slow spell of the shared
+    machine hits all entries alike.
+    """
+    best = dict.fromkeys(entries, float("inf"))
+    order = ([[name] * repeats for name in entries] if mode == "warm" else [list(entries)] * repeats)
+    for names in order:
+        for name in names:
+            t0 = time.perf_counter()
+            entries[name]()
+            best[name] = min(best[name], time.perf_counter() - t0)
     return best
 
 
@@ -145,10 +157,10 @@ def main() -> None:
     repeats = 5 if args.quick else 15
     print(f"compiler flags: {' '.join(cbuild.FLAGS)}")
     print(
-        f"{'N':>8} {'entry':<27} {'points/s':>12} {'ratio to fastest':>17} "
+        f"{'mode':<12} {'N':>8} {'entry':<27} {'points/s':>12} {'ratio to fastest':>17} "
         f"{'worst ULP (random; near axis l=1)':>36}"
     )
-    for n in sizes:
+    for mode, n in [(mode, n) for mode in ("warm", "interleaved") for n in sizes]:
         X = np.ascontiguousarray(rng.normal(size=(n, 3)))
         out = {
             "q": np.empty((n, 2)),
@@ -164,22 +176,21 @@ def main() -> None:
             dst[: n * 24] = src
             dst[n * 24 :] = src[: n * 10]
 
-        timings = {
-            "C batch (generated)": best_time(lambda X=X, out=out: c_batch(0.8, 0.9, X, out), repeats),
-            "C batch, -march=native": best_time(
-                lambda X=X, out=out: c_batch(0.8, 0.9, X, out, lib_native), repeats
-            ),
-            "numpy (generated)": best_time(lambda X=X: gen.spherical_projection(0.8, 0.9, X), repeats),
-            "numpy (hand-written)": best_time(lambda X=X: hand_numpy(0.8, 0.9, X), repeats),
-            "copy of the same bytes": best_time(copy, repeats),
+        entries: dict[str, Callable[[], object]] = {
+            "C batch (generated)": lambda X=X, out=out: c_batch(0.8, 0.9, X, out),
+            "C batch, -march=native": lambda X=X, out=out: c_batch(0.8, 0.9, X, out, lib_native),
+            "numpy (generated)": lambda X=X: gen.spherical_projection(0.8, 0.9, X),
+            "numpy (hand-written)": lambda X=X: hand_numpy(0.8, 0.9, X),
+            "copy of the same bytes": copy,
         }
         if have_cv2:
-            timings["cv2.omnidir.projectPoints"] = best_time(lambda X=X: cv2_projection(0.8, 0.9, X), repeats)
+            entries["cv2.omnidir.projectPoints"] = lambda X=X: cv2_projection(0.8, 0.9, X)
+        timings = best_times(entries, repeats, mode)
         fastest = min(timings.values())
         for name, t in sorted(timings.items(), key=lambda kv: kv[1]):
             a = acc.get(name)
             acc_s = f"{a[0]:.2g}; {a[1]:.2g}" if a else "-"
-            print(f"{n:>8} {name:<27} {n / t:>12.3g} {t / fastest:>17.2f} {acc_s:>36}")
+            print(f"{mode:<12} {n:>8} {name:<27} {n / t:>12.3g} {t / fastest:>17.2f} {acc_s:>36}")
 
 
 if __name__ == "__main__":

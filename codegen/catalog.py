@@ -261,7 +261,7 @@ def _spherical_projection_fast(image: tuple[sp.Expr, ...], antipodal: tuple[sp.E
     """
     x, y, z = X_INPUT.code
     rho2, zz, r2, r, a, P, N, k, G = sp.symbols("rho2 zz r2 r a P N k G", real=True)
-    good, bad = sp.symbols("g_P g_N", real=True)
+    good, bad, c_l = sp.symbols("g_P g_N c_l", real=True)
     dom = domain("sphere model", SPACE, SPHERE_LM)
     locals_ = (
         Local(rho2, x**2 + y**2, "x^2 + y^2"),
@@ -270,7 +270,8 @@ def _spherical_projection_fast(image: tuple[sp.Expr, ...], antipodal: tuple[sp.E
         Local(r, sp.sqrt(r2), "|X|"),
         Local(a, sp.Abs(z), "|z|"),
         Local(P, l * r + a, "l r + |z|: no cancellation"),
-        Local(N, l**2 * rho2 + (l - 1) * (l + 1) * zz, "(l r - |z|)(l r + |z|) without r"),
+        Local(c_l, (l - 1) * (l + 1), "l^2 - 1 (parameters only: once per call)"),
+        Local(N, l**2 * rho2 + c_l * zz, "(l r - |z|)(l r + |z|) without r"),
         Local(k, l + m),
         Local(G, k / (P * N), "the one division"),
         # named, so that the products are formed in this order: each factor and result is normal
@@ -292,13 +293,15 @@ def _spherical_projection_fast(image: tuple[sp.Expr, ...], antipodal: tuple[sp.E
                note="z <= 0: l r + z = N/P"),
     ), size=2, mask="valid_antipodal")
     lo, hi = sp.Integer(2) ** -400, sp.Integer(2) ** 400
-    guard = (rho2 >= lo) & (r2 <= hi) & (P >= sp.Integer(2) ** -300) & (sp.Abs(N) >= lo)
+    # (P >= 2^-300 follows: l r >= 2^-300 for l >= 2^-100, and for l = 0, P = |z| with z^2 = |N| >= 2^-400)
+    guard = (rho2 >= lo) & (r2 <= hi) & (sp.Abs(N) >= lo)
     param_guard = ((sp.Abs(l + m) >= sp.Integer(2) ** -100) & (sp.Abs(l + m) <= sp.Integer(2) ** 100)
                    & (sp.Eq(l, 0) | (l >= sp.Integer(2) ** -100)))
     note = (
         "Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, and 2^-400 <= rho^2, |X|^2 <= "
-        "2^400, P >= 2^-300, |N| >= 2^-400 (then X != 0 and neither denominator P nor N/P vanishes). "
-        "These bounds keep every intermediate normal: r in [2^-200, 2^200], P in [2^-300, 2^201], |N| in "
+        "2^400, |N| >= 2^-400 (then X != 0 and neither denominator P nor N/P vanishes; P >= 2^-300 "
+        "follows: l r >= 2^-300 if l >= 2^-100, and P = |z| >= 2^-200 if l = 0, where |N| = z^2). These "
+        "bounds keep every intermediate normal: r in [2^-200, 2^200], P in [2^-300, 2^201], |N| in "
         "[2^-400, 2^401], P N in [2^-700, 2^602], |G| in [2^-702, 2^800]; N G = k/P and P^2 G = k P/N lie"
         " in [2^-801, 2^701], so nothing overflows and only a result below 2^-1022 (a genuinely subnormal"
         " image coordinate) underflows; squares that underflow (x^2 < 2^-1022) perturb rho^2 or N by at "

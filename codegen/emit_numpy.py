@@ -8,6 +8,7 @@ says invalid).
 from __future__ import annotations
 
 import json
+import re
 import textwrap
 
 import sympy as sp
@@ -321,7 +322,7 @@ def _fast_driver(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     args = [*params, "flat[part]", *[f"{o.name}[part]" for o in s.outputs]]
     out += _call(ind + "        ", f"ok = _{s.name}_fast", args)
     out += [f"{ind}        {mk}[part] = ok" for mk in s.masks]
-    out += [f"{ind}rest = numpy.flatnonzero(~{s.masks[0]})", f"{ind}if rest.size:"]
+    out += [f"{ind}if not {s.masks[0]}.all():", f"{ind}    rest = numpy.flatnonzero(~{s.masks[0]})"]
     targets = ", ".join([f"{o.name}[rest]" for o in s.outputs] + [f"{mk}[rest]" for mk in s.masks])
     out += [f"{ind}    ({targets}) = (", f"{ind}        _{s.name}_careful({', '.join(params)}, flat[rest])",
             f"{ind}    )"]
@@ -348,9 +349,15 @@ def _fast_functions(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     out += [f"{ind}{n} = {pt.name}[:, {i}]" for i, n in enumerate(pt.names)]
     out.append(f'{ind}with numpy.errstate(all="ignore"):  # the guard below rejects what over- or underflows')
     room = lambda name: WIDTH - len(ind2) - len(name) - 3  # noqa: E731
-    out += [f"{ind2}{ln.name} = {ln.code}" for ln in block(printer, fast.locals, fast.targets, room)]
-    for o in s.outputs:
-        out += [f"{ind}{o.name}[:, {j}] = {c}" for j, c in enumerate(lw.components[o.name])]
+    column = {c: f"{o.name}[:, {j}]" for o in s.outputs for j, c in enumerate(lw.components[o.name])}
+    for ln in block(printer, fast.locals, fast.targets, room):
+        product = re.fullmatch(r"(\w+)\*(\w+)", ln.code)
+        if ln.name in column and product:  # straight into the output column: no temporary, no copy
+            out.append(f"{ind2}numpy.multiply({product[1]}, {product[2]}, out={column[ln.name]})")
+        elif ln.name in column:
+            out.append(f"{ind2}{column[ln.name]} = {ln.code}")
+        else:
+            out.append(f"{ind2}{ln.name} = {ln.code}")
     out += [f"{ind}return numpy.asarray({fast.ok}, dtype=bool)"]
     rtypes = ["NDArray[numpy.float64]"] * len(s.outputs) + ["NDArray[numpy.bool_]"] * len(s.masks)
     out += ["", "", f"def _{s.name}_careful(", *[f"{ind}{a}," for a in [*params, pts]],

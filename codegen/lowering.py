@@ -74,7 +74,8 @@ def _factored(pieces: list[tuple[sp.Basic, sp.Basic]]) -> sp.Basic:
     """``Piecewise((f a, c), (f b, True))`` as ``f Piecewise((a, c), (b, True))`` for factors ``f`` common to
     every piece: the same operations on the same operands (a select, then one product), fewer of them."""
     factors = [sp.Mul.make_args(e) for e, _ in pieces]
-    common = [f for f in factors[0] if all(f in fs for fs in factors[1:])]
+    # numbers (a sign) stay inside the select: negating the selected factor once serves every component
+    common = [f for f in factors[0] if not f.is_number and all(f in fs for fs in factors[1:])]
     if len(pieces) < 2 or not common:
         return _piecewise(pieces)
     rest = []

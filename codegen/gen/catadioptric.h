@@ -155,10 +155,11 @@ int cat_perspective_parameters(double f, double *l, double *m);
  *   batch fast form, q_antipodal branch 1: z > 0: l r + z = P
  *   batch fast form, q_antipodal branch 2: z <= 0: l r + z = N/P
  *   batch fast form: Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, and 2^-400 <= rho^2, |X|^2
- *       <= 2^400, P >= 2^-300, |N| >= 2^-400 (then X != 0 and neither denominator P nor N/P vanishes). These
- *       bounds keep every intermediate normal: r in [2^-200, 2^200], P in [2^-300, 2^201], |N| in [2^-400,
- *       2^401], P N in [2^-700, 2^602], |G| in [2^-702, 2^800]; N G = k/P and P^2 G = k P/N lie in [2^-801,
- *       2^701], so nothing overflows and only a result below 2^-1022 (a genuinely subnormal image coordinate)
+ *       <= 2^400, |N| >= 2^-400 (then X != 0 and neither denominator P nor N/P vanishes; P >= 2^-300 follows:
+ *       l r >= 2^-300 if l >= 2^-100, and P = |z| >= 2^-200 if l = 0, where |N| = z^2). These bounds keep
+ *       every intermediate normal: r in [2^-200, 2^200], P in [2^-300, 2^201], |N| in [2^-400, 2^401], P N in
+ *       [2^-700, 2^602], |G| in [2^-702, 2^800]; N G = k/P and P^2 G = k P/N lie in [2^-801, 2^701], so
+ *       nothing overflows and only a result below 2^-1022 (a genuinely subnormal image coordinate)
  *       underflows; squares that underflow (x^2 < 2^-1022) perturb rho^2 or N by at most 2^-622 of their
  *       value. Elsewhere the careful form (scaled, hypot) is used.
  */

@@ -265,10 +265,11 @@ def spherical_projection(
     * batch fast form, q_antipodal branch 1: z > 0: l r + z = P
     * batch fast form, q_antipodal branch 2: z <= 0: l r + z = N/P
     * batch fast form: Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, and 2^-400 <= rho^2,
-      |X|^2 <= 2^400, P >= 2^-300, |N| >= 2^-400 (then X != 0 and neither denominator P nor N/P vanishes).
-      These bounds keep every intermediate normal: r in [2^-200, 2^200], P in [2^-300, 2^201], |N| in
-      [2^-400, 2^401], P N in [2^-700, 2^602], |G| in [2^-702, 2^800]; N G = k/P and P^2 G = k P/N lie in
-      [2^-801, 2^701], so nothing overflows and only a result below 2^-1022 (a genuinely subnormal image
+      |X|^2 <= 2^400, |N| >= 2^-400 (then X != 0 and neither denominator P nor N/P vanishes; P >= 2^-300
+      follows: l r >= 2^-300 if l >= 2^-100, and P = |z| >= 2^-200 if l = 0, where |N| = z^2). These
+      bounds keep every intermediate normal: r in [2^-200, 2^200], P in [2^-300, 2^201], |N| in [2^-400,
+      2^401], P N in [2^-700, 2^602], |G| in [2^-702, 2^800]; N G = k/P and P^2 G = k P/N lie in [2^-801,
+      2^701], so nothing overflows and only a result below 2^-1022 (a genuinely subnormal image
       coordinate) underflows; squares that underflow (x^2 < 2^-1022) perturb rho^2 or N by at most 2^-622
       of their value. Elsewhere the careful form (scaled, hypot) is used.
     """
@@ -299,8 +300,8 @@ def spherical_projection(
             ok = _spherical_projection_fast(l, m, flat[part], q[part], q_antipodal[part])
             valid[part] = ok
             valid_antipodal[part] = ok
-    rest = numpy.flatnonzero(~valid)
-    if rest.size:
+    if not valid.all():
+        rest = numpy.flatnonzero(~valid)
         (q[rest], q_antipodal[rest], valid[rest], valid_antipodal[rest]) = (
             _spherical_projection_careful(l, m, flat[rest])
         )
@@ -332,27 +333,22 @@ def _spherical_projection_fast(
         r = numpy.sqrt(r2)
         a = abs(z)
         P = a + l*r
-        N = numpy.square(l)*rho2 + zz*(l - 1)*(l + 1)
+        c_l = (l - 1)*(l + 1)
+        N = c_l*zz + numpy.square(l)*rho2
         k = l + m
         G = k/(N*P)
         g_P = G*N
         g_N = G*numpy.square(P)
         t_0 = numpy.greater(z, 0)
         t_1 = numpy.where(t_0, g_N, g_P)
-        t_2 = numpy.where(t_0, g_P, g_N)
-        q_0 = t_1*x
-        q_1 = t_1*y
-        q_antipodal_0 = -t_2*x
-        q_antipodal_1 = -t_2*y
+        t_2 = numpy.where(t_0, -g_P, -g_N)
+        numpy.multiply(t_1, x, out=q[:, 0])
+        numpy.multiply(t_1, y, out=q[:, 1])
+        numpy.multiply(t_2, x, out=q_antipodal[:, 0])
+        numpy.multiply(t_2, y, out=q_antipodal[:, 1])
         t_3 = numpy.greater_equal(abs(N), 2.0**-400)
         t_4 = numpy.greater_equal(rho2, 2.0**-400)
-        t_5 = numpy.greater_equal(P, 2.0**-300)
-        t_6 = numpy.less_equal(r2, 2.0**400)
-        fast_ok = numpy.logical_and(t_3, numpy.logical_and(t_4, numpy.logical_and(t_5, t_6)))
-    q[:, 0] = q_0
-    q[:, 1] = q_1
-    q_antipodal[:, 0] = q_antipodal_0
-    q_antipodal[:, 1] = q_antipodal_1
+        fast_ok = numpy.logical_and(t_3, numpy.logical_and(t_4, numpy.less_equal(r2, 2.0**400)))
     return numpy.asarray(fast_ok, dtype=bool)
 
 
