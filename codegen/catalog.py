@@ -52,7 +52,16 @@ from proofs.calibration_section5 import MEAN as EQ4_MEAN
 from proofs.domains import PLANE, SPACE, SPHERE_L1, SPHERE_LM, UNIT_N, Factor, domain
 from proofs.lemma2_sphere_equivalence import spherical_projection_pair
 from proofs.lemma3_foci_duality import dual
-from proofs.line_images import D_N, conic, foci
+from proofs.line_images import (
+    D_N,
+    ELLIPSE_N,
+    HYPERBOLA_N,
+    axis_across_squared,
+    axis_along_squared,
+    center,
+    conic,
+    foci,
+)
 from proofs.point_images import horizon_radius, lift_pair
 from proofs.theorem1_projective_equivalence import DOMAIN, sphere_parameters
 from proofs.unified_model import gamma as U_GAMMA
@@ -564,6 +573,74 @@ def _line_image_conic() -> FunctionSpec:
     )
 
 
+def _line_image_axes() -> FunctionSpec:
+    cen = center()
+    along, across = axis_along_squared(), axis_across_squared()
+    locals_, n_max, (u, v, w, rho, r, _, _, _, n_scale) = _normal_locals()
+    locals_ = tuple(loc for loc in locals_ if loc.symbol.name not in ("a", "b", "c"))
+    k, l2, lp2, D, E = sp.symbols("k l2 lp2 D E", real=True)
+    locals_ += (
+        Local(k, l + m),
+        Local(l2, l * l, "l^2"),
+        Local(lp2, (1 - l) * (1 + l), "1 - l^2 without cancellation"),
+        Local(D, l2 * w**2 - lp2 * rho**2, "l^2 |n|^2 - n_x^2 - n_y^2 (scaled): > 0 ellipse, < 0 hyperbola"),
+        Local(E, l2 * w - lp2 * rho**2 / w, "D/n_z (scaled): for tiny n_z, where D underflows at l ~ 1"),
+    )
+    scale = scale_factor(n_scale)
+    d_all = domain("n / n_scale, unit normal, sphere model", UNIT_N, SPHERE_LM, scale)
+    d_ell = domain("n / n_scale, elliptic line image", ELLIPSE_N, scale)
+    d_hyp = domain("n / n_scale, hyperbolic line image", HYPERBOLA_N, scale)
+    a_src, b_src = sp.sqrt(sp.Abs(along)), sp.sqrt(sp.Abs(across))
+    what = "sqrt(|proofs.line_images.axis_along_squared()|), sqrt(|axis_across_squared()|)"
+    src_c = "proofs.line_images.center()"
+    perspective = sp.Eq(l, 0)
+    big_w = (sp.Abs(w) >= sp.Integer(2) ** -500) | sp.Eq(w, 0)
+    tiny = "0 < |n_z| < 2^-500 |n|: D = n_z E, so n_z/D = 1/E and |D| = |n_z| |E| (D would underflow)"
+    at0 = ((S.l, 0),)
+    persp = "l = 0: D = -rho^2, never formed (it underflows for a normal near the axis)"
+    centre_out = Output("centre", "the centre of C_n", (
+        Branch(perspective, (UE(u / rho) * (w * k / rho), UE(v / rho) * (w * k / rho)),
+               (Proof(src_c, (cen[0], cen[1]), d_all, at=at0),), nonzero=(rho,), note=persp),
+        Branch(big_w, (-u * w * k / D, -v * w * k / D), (Proof(src_c, (cen[0], cen[1]), d_all),),
+               nonzero=(D,), note="the direct form"),
+        Branch(sp.true, (-u * k / E, -v * k / E), (Proof(src_c, (cen[0], cen[1]), d_all),), nonzero=(E,),
+               note=tiny),
+    ), size=2)
+    axes_doc = ("(a, b): a along the line through the image centre (the major axis of an ellipse: claim "
+                "line_image.a_is_major), b across it (a hyperbola's conjugate semi-axis)")
+    both = (Proof(what, (a_src, b_src), d_ell), Proof(what, (a_src, b_src), d_hyp))
+    axes_out = Output("semi_axes", axes_doc, (
+        Branch(perspective, (sp.S.Zero, sp.Abs(k) * UE(r / rho)),
+               (Proof(what, (a_src, b_src), d_hyp, at=at0),), nonzero=(rho,), note=persp),
+        Branch(big_w, (l * sp.Abs(w) * sp.Abs(k) * r / sp.Abs(D), sp.Abs(k) * r / sp.sqrt(sp.Abs(D))), both,
+               nonzero=(D,), note="an ellipse (D > 0) or a hyperbola (D < 0); D = 0, a parabola: invalid"),
+        Branch(sp.true, (l * sp.Abs(k) * r / sp.Abs(E),
+                         sp.Abs(k) * r / (sp.sqrt(sp.Abs(w)) * sp.sqrt(sp.Abs(E)))),
+               both, nonzero=(E,), note=tiny),
+    ), size=2)
+    return FunctionSpec(
+        name="line_image_axes",
+        summary="centre and semi-axes of the line-image conic C_n (Section 3.2, Eq. (3), Appendix 1)",
+        doc=(
+            "For the unit normal n/|n| (a normal of any nonzero finite length is normalised; zero or "
+            "non-finite raises in numpy): the centre of C_n on the line through the image centre, and the "
+            "semi-axes a (along that line) and b (across it). A parabola (l^2 |n|^2 = n_x^2 + n_y^2, D = 0) "
+            "has neither: it is reported invalid. Degenerate images give a = 0: l = 0 (a perspective camera: "
+            "the image of a line is a line) and n_z = 0 with l < 1 (a double line through the image centre; "
+            "at l = 1 this is a parabola, invalid)."
+        ),
+        claims=("line_image.two_routes", "line_image.a_is_major", "line_image.foci_collinear_with_centre"),
+        params=(L_PARAM, M_PARAM),
+        checks=LM_CHECKS,
+        point=N_INPUT,
+        locals=locals_,
+        point_nonzero=((n_max, "n != 0"),),
+        outputs=(centre_out, axes_out),
+        strict_point=True,
+        returned_masks=(),
+    )
+
+
 def _line_image_foci() -> FunctionSpec:
     f1, f2 = foci()
     src1, src2 = (f1[0] / f1[2], f1[1] / f1[2]), (f2[0] / f2[2], f2[1] / f2[2])
@@ -800,5 +877,6 @@ def _horizon_radius() -> FunctionSpec:
 def specs() -> tuple[FunctionSpec, ...]:
     """The specs of the generated library, in output order."""
     return (_sphere_parameters(), _perspective_parameters(), _spherical_projection(), _projection_jacobian(),
-            _lift(), _line_image_conic(), _line_image_foci(), _dual_parameters(), _horizon_radius(),
+            _lift(), _line_image_conic(), _line_image_axes(), _line_image_foci(), _dual_parameters(),
+            _horizon_radius(),
             _omnidir_parameters(), _sphere_from_omnidir(), _parabolic_calibration())

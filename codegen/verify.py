@@ -26,6 +26,7 @@ from sympy.codegen.cfunctions import hypot
 from proofs.engine import Verdict, decide
 from proofs.registry import CLAIMS, load_all
 
+from .printing import power_of_two
 from .spec import Branch, FunctionSpec, Local, Output, Proof, code_symbol
 
 
@@ -81,8 +82,15 @@ def proof_form(
     return _strip(out).xreplace(spec.to_proofs())
 
 
+def _readable(e: sp.Basic) -> str:
+    """``sstr`` with large powers of two as ``2.0**e`` (not a 150-digit fraction)."""
+    e = sp.sympify(e)
+    reps = {r: sp.Symbol(lit) for r in e.atoms(sp.Rational) if (lit := power_of_two(r, "py"))}
+    return sp.sstr(e.xreplace(reps))
+
+
 def _branch_label(out: Output, i: int, br: Branch) -> str:
-    cond = "otherwise" if br.when == sp.true else f"where {sp.sstr(br.when)}"
+    cond = "otherwise" if br.when == sp.true else f"where {_readable(br.when)}"
     return f"{out.name}, branch {i + 1} ({cond})"
 
 

@@ -46,15 +46,41 @@ def _elliptic_image(rng):  # l, m and a unit n with n_x^2 + n_y^2 < l^2: the lin
     }
 
 
-D_N_ELLIPSE = domain(
-    "unit normal, sphere model, elliptic line image (n_x^2 + n_y^2 < l^2)",
-    Factor(
-        (nz, nx, ny, l, m),
-        _elliptic_image,
-        "|n| = 1, 0 < l < 1, n_x^2 + n_y^2 < l^2",
-        relations=(nx**2 + ny**2 + nz**2 - 1,),
-        positive=(l, 1 - l, 1 + l, l**2 - nx**2 - ny**2),
-    ),
+#: l, m and a unit n whose line image is an ellipse
+ELLIPSE_N = Factor(
+    (nz, nx, ny, l, m),
+    _elliptic_image,
+    "|n| = 1, 0 < l < 1, n_x^2 + n_y^2 < l^2",
+    relations=(nx**2 + ny**2 + nz**2 - 1,),
+    positive=(l, 1 - l, 1 + l, l**2 - nx**2 - ny**2),
+)
+D_N_ELLIPSE = domain("unit normal, sphere model, elliptic line image (n_x^2 + n_y^2 < l^2)", ELLIPSE_N)
+
+
+def _hyperbolic_image(rng):  # l, m and a unit n with l^2 < n_x^2 + n_y^2 < 1: the line image is a hyperbola
+    from .domains import _q, _sign
+
+    t = _q(rng, 0.05, 0.9)
+    v = t + (1 - t) * _q(rng, 0.05, 0.95)  # t < v < 1: rho = 2v/(1+v^2) > 2t/(1+t^2) = l
+    rho, cz = 2 * v / (1 + v * v), (1 - v * v) / (1 + v * v)
+    u = _q(rng, 0, 1)
+    c, s_ = (1 - u * u) / (1 + u * u), 2 * u / (1 + u * u)
+    return {
+        l: 2 * t / (1 + t * t),
+        m: _q(rng, -3, 4),
+        nx: _sign(rng) * rho * c,
+        ny: _sign(rng) * rho * s_,
+        nz: _sign(rng) * cz,
+    }
+
+
+#: l, m and a unit n (n_z != 0) whose line image is a hyperbola
+HYPERBOLA_N = Factor(
+    (nz, nx, ny, l, m),
+    _hyperbolic_image,
+    "|n| = 1, 0 < l < 1, l^2 < n_x^2 + n_y^2 < 1",
+    relations=(nx**2 + ny**2 + nz**2 - 1,),
+    positive=(l, 1 - l, 1 + l, nx**2 + ny**2 - l**2),
 )
 D_N_POINT = domain("image point, unit normal, sphere model", PLANE, UNIT_N, SPHERE_LM)
 

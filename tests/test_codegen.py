@@ -374,13 +374,14 @@ LINE_FUNCTIONS = ("line_image_conic", "line_image_foci")
 
 def test_catalog_functions():
     assert list(SPECS) == ["sphere_parameters", "perspective_parameters", "spherical_projection",
-                           "projection_jacobian", "lift", "line_image_conic", "line_image_foci",
+                           "projection_jacobian", "lift", "line_image_conic", "line_image_axes",
+                           "line_image_foci",
                            "dual_parameters", "horizon_radius", "omnidir_parameters", "sphere_from_omnidir",
                            "parabolic_calibration"]
-    # 5 functions of points (scalar and _batch), 6 of parameters, 1 fit over a point set: 17 C functions
-    assert sum(s.point is not None and s.reduction is None for s in SPECS.values()) == 5
+    # 6 functions of points (scalar and _batch), 6 of parameters, 1 fit over a point set: 19 C functions
+    assert sum(s.point is not None and s.reduction is None for s in SPECS.values()) == 6
     header = (GEN_DIR / "catadioptric.h").read_text()
-    assert len(re.findall(r"^int (cat_\w+)\(.*\);$", header, re.M)) == 17
+    assert len(re.findall(r"^int (cat_\w+)\(.*\);$", header, re.M)) == 19
     assert "int cat_projection_jacobian_batch(double l, double m, size_t n, const double *X, double *J_X, " \
            "double *J_lm, unsigned char *valid);" in header
     assert "int cat_line_image_conic_batch(double l, double m, size_t count, const double *n" in header
@@ -437,6 +438,48 @@ def test_line_image_foci_are_the_dual_projection():
             kappa = 1 + ld * r / np.abs(ld * r + sign * N[:, 2])
             err = np.abs(got - want).max(axis=1) / np.abs(want).max(axis=1)
             assert np.all(err[valid] <= 1e-14 * kappa[valid])
+
+
+def test_line_image_axes_against_conic_and_foci(clib):
+    """Centre and semi-axes against two other generated functions: the vertices c +- a e (and, for an
+    ellipse, c +- b e') lie on C_n, and the foci are 2 sqrt(a^2 -+ b^2) apart; C and numpy agree."""
+    ffi, lib = clib
+    spec = SPECS["line_image_axes"]
+    rng = np.random.default_rng(21)
+    kinds = set()
+    for l, m in ((0.5, 1.0), (0.9, -2.0), (0.2, 0.3), (1.0, 0.5)):
+        N = rng.normal(size=(200, 3))
+        N /= np.linalg.norm(N, axis=1, keepdims=True)
+        centre, axes, valid = cnp.line_image_axes(l, m, N, return_masks=True)
+        C = cnp.line_image_conic(l, m, N)
+        F, fvalid = cnp.line_image_foci(l, m, N, return_masks=True)
+        status, c_out = cbuild.call_batch(ffi, lib, spec, (l, m), N)
+        assert status == 0 and np.array_equal(c_out["valid"], valid)
+        assert _ulp_diff(c_out["centre"], centre) <= 2 and _ulp_diff(c_out["semi_axes"], axes) <= 2
+        for i in np.flatnonzero(valid & fvalid):
+            n, (a, b) = N[i], axes[i]
+            D = l * l - (n[0] ** 2 + n[1] ** 2)
+            if abs(D) < 1e-3 or abs(n[2]) < 1e-3:
+                continue  # near a parabola or a degenerate conic: ill-conditioned
+            e = n[:2] / np.hypot(n[0], n[1])
+            e_across = np.array([-e[1], e[0]])
+            scale = np.abs(C[i]).max() * (1 + a * a + np.dot(centre[i], centre[i]))
+            vertices = [centre[i] + a * e, centre[i] - a * e]
+            if D > 0:
+                vertices += [centre[i] + b * e_across, centre[i] - b * e_across]
+            for p_ in vertices:
+                h = np.array([*p_, 1.0])
+                assert abs(h @ C[i] @ h) <= 1e-10 * scale, (l, m, n, D)
+            gap2 = float(np.sum((F[i, 0] - F[i, 1]) ** 2))  # squared: at l = 1 (circles) a = b, gap 0
+            want2 = 4 * (a * a - b * b) if D > 0 else 4 * (a * a + b * b)
+            assert abs(gap2 - want2) <= 1e-10 * (a * a + b * b), (l, m, n, D)
+            kinds.add("ellipse" if D > 0 else "hyperbola")
+    assert kinds == {"ellipse", "hyperbola"}
+    # n = e_z: the horizon circle, a = b = |l + m|/l; a parabola: no centre, no axes (invalid, NaN)
+    centre, axes = cnp.line_image_axes(0.5, 1.0, [0.0, 0.0, 2.0])
+    assert axes.tolist() == [3.0, 3.0] and centre.tolist() == [0.0, 0.0]
+    centre, axes, valid = cnp.line_image_axes(0.6, 1.0, [0.6, 0.0, 0.8], return_masks=True)  # |n_xy| = l
+    assert not valid and np.isnan(axes).all() and np.isnan(centre).all()
 
 
 def test_line_functions_invalid_inputs(clib):

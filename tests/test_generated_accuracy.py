@@ -28,7 +28,7 @@ from codegen.gen import catadioptric_np as cnp
 from proofs import symbols as S
 from proofs.lemma2_sphere_equivalence import spherical_projection_pair
 from proofs.lemma3_foci_duality import dual
-from proofs.line_images import conic, foci
+from proofs.line_images import axis_across_squared, axis_along_squared, center, conic, foci
 from proofs.point_images import horizon_radius
 from proofs.theorem1_projective_equivalence import sphere_parameters
 
@@ -537,29 +537,46 @@ def _at_unit_normal(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
     return [sp.sympify(e).subs(unit, simultaneous=True) for e in exprs]
 
 
-def _line_function_accuracy(clib, name: str, exprs: Sequence[sp.Expr]) -> None:
+def _line_function_accuracy(clib, name: str, exprs: Sequence[sp.Expr], which: int = 0,
+                            label: str | None = None, bound_well: float = BOUND_WELL) -> None:
+    """Accuracy of output ``which`` of the line function ``name`` against ``exprs`` (at n/|n|)."""
     ffi, lib = clib
     spec = SPECS[name]
+    label = label or name
     args, point = (S.l, S.m, S.nx, S.ny, S.nz), (S.nx, S.ny, S.nz)
     src = Source(_at_unit_normal(exprs), args, point)
     rng = np.random.default_rng(RNG_SEED)
     res: dict[str, list[tuple[float, float]]] = {"C": [], "numpy": []}
-    width = spec.outputs[0].width
+    out = spec.outputs[which]
     for l, m in LM_LINES:
         Nrm = normals(rng, l)
         status, c_out = cbuild.call_batch(ffi, lib, spec, (l, m), Nrm)
         assert status == 0
-        val, valid = getattr(cnp, name)(l, m, Nrm, return_masks=True)
+        *vals, valid = getattr(cnp, name)(l, m, Nrm, return_masks=True)
         assert np.array_equal(c_out["valid"], valid)
-        for impl, (vv, ok) in (("C", (c_out[spec.outputs[0].name], c_out["valid"])),
-                               ("numpy", (val.reshape(-1, width), valid))):
-            _compare(name, impl, src, (l, m), Nrm, vv, ok, res[impl])
+        for impl, (vv, ok) in (("C", (c_out[out.name], c_out["valid"])),
+                               ("numpy", (vals[which].reshape(-1, out.width), valid))):
+            _compare(label, impl, src, (l, m), Nrm, vv, ok, res[impl])
     for impl in res:
-        check(name, impl, res[impl])
+        check(label, impl, res[impl], bound_well=bound_well)
 
 
 def test_line_image_conic_accuracy(clib):
     _line_function_accuracy(clib, "line_image_conic", list(conic()))
+
+
+# Centre and semi-axes: ~11 rounded operations on the longest path (hypot twice, the squares in D, D,
+# the products and the quotient, a square root for b), no cancellation except in D near a parabola (where
+# the problem is ill-conditioned): 6 ulp where well conditioned (seen <= 4.1).
+BOUND_WELL_AXES = 6.0
+
+
+def test_line_image_axes_accuracy(clib):
+    cen = center()
+    _line_function_accuracy(clib, "line_image_axes", [cen[0], cen[1]], 0, "line_image_axes (centre)",
+                            BOUND_WELL_AXES)
+    ab = [sp.sqrt(sp.Abs(axis_along_squared())), sp.sqrt(sp.Abs(axis_across_squared()))]
+    _line_function_accuracy(clib, "line_image_axes", ab, 1, "line_image_axes (semi-axes)", BOUND_WELL_AXES)
 
 
 def test_line_image_foci_accuracy(clib):

@@ -655,6 +655,108 @@ int cat_line_image_conic_batch(double l, double m, size_t count, const double *n
     return status;
 }
 
+static int cat_line_image_axes_check(double l, double m)
+{
+    if (!(isfinite(l) && isfinite(m))) return CAT_INVALID_PARAMETERS;
+    if (!(l >= 0 && l <= 1)) return CAT_INVALID_PARAMETERS; /* l must lie in [0, 1] */
+    if (!(l + m != 0)) return CAT_INVALID_PARAMETERS; /* l + m must be nonzero (every point would image to the origin) */
+    return CAT_OK;
+}
+
+static int cat_line_image_axes_point(double l, double m, const double *n, double *centre, double *semi_axes)
+{
+    const double n_x = n[0];
+    const double n_y = n[1];
+    const double n_z = n[2];
+    if (!(isfinite(n_x) && isfinite(n_y) && isfinite(n_z))) {
+        centre[0] = NAN;
+        centre[1] = NAN;
+        semi_axes[0] = NAN;
+        semi_axes[1] = NAN;
+        return CAT_NONFINITE_INPUT;
+    }
+    {
+        const double n_max = fmax(fabs(n_x), fmax(fabs(n_y), fabs(n_z)));
+        const double n_scale = exp2(floor(log2(n_max)));
+        const double u = n_x/n_scale;
+        const double v = n_y/n_scale;
+        const double w = n_z/n_scale;
+        const double rho = hypot(u, v);
+        const double r_n = hypot(rho, w);
+        const double k = l + m;
+        const double l2 = pow(l, 2);
+        const double lp2 = (1 - l)*(l + 1);
+        const double D = l2*pow(w, 2) - lp2*pow(rho, 2);
+        const double E = l2*w - lp2*pow(rho, 2)/w;
+        const double t_1 = k*w;
+        const double t_2 = t_1/rho;
+        const int t_3 = l == 0;
+        const double t_4 = t_1/D;
+        const double t_5 = fabs(w);
+        const int t_13 = t_5 >= 1.0/3273390607896141870013189696827599152216642046043064789483291368096133796404674554883270092325904157150886684127560071009217256545885393053328527589376.0;
+        const int t_6 = t_13 || w == 0;
+        const double t_7 = k/E;
+        const double t_8 = fabs(D);
+        const double t_9 = fabs(k);
+        const double t_10 = r_n*t_9;
+        const double t_11 = l*t_10;
+        const double t_12 = fabs(E);
+        const double centre_0 = ((t_3) ? (t_2*(u/rho)) : (((t_6) ? (-t_4*u) : (-t_7*u))));
+        const double centre_1 = ((t_3) ? (t_2*(v/rho)) : (((t_6) ? (-t_4*v) : (-t_7*v))));
+        const double semi_axes_0 = ((t_3) ? (0) : (((t_6) ? (t_11*t_5/t_8) : (t_11/t_12))));
+        const double t_14 = t_10/(sqrt(t_12)*sqrt(t_5));
+        const double semi_axes_1 = ((t_3) ? (t_9*(r_n/rho)) : (((t_6) ? (t_10/sqrt(t_8)) : (t_14))));
+        const int cond_valid = ((t_3) ? (rho != 0) : (((t_6) ? (D != 0) : (E != 0)))) && n_max != 0;
+        const int ok_valid = cond_valid && isfinite(centre_0) && isfinite(centre_1) && isfinite(semi_axes_0) && isfinite(semi_axes_1);
+        centre[0] = ok_valid ? centre_0 : NAN;
+        centre[1] = ok_valid ? centre_1 : NAN;
+        semi_axes[0] = ok_valid ? semi_axes_0 : NAN;
+        semi_axes[1] = ok_valid ? semi_axes_1 : NAN;
+        return ok_valid ? CAT_OK : CAT_NO_FINITE_IMAGE;
+    }
+}
+
+/*
+ * cat_line_image_axes -- centre and semi-axes of the line-image conic C_n (Section 3.2, Eq. (3), Appendix 1).
+ * Documented in catadioptric.h. Claims: line_image.two_routes, line_image.a_is_major,
+ * line_image.foci_collinear_with_centre.
+ */
+int cat_line_image_axes(double l, double m, const double n[3], double centre[2], double semi_axes[2])
+{
+    const int status = cat_line_image_axes_check(l, m);
+    if (status != CAT_OK) {
+        centre[0] = NAN;
+        centre[1] = NAN;
+        semi_axes[0] = NAN;
+        semi_axes[1] = NAN;
+        return status;
+    }
+    return cat_line_image_axes_point(l, m, n, centre, semi_axes);
+}
+
+/*
+ * cat_line_image_axes_batch -- centre and semi-axes of the line-image conic C_n (Section 3.2, Eq. (3),
+ * Appendix 1). Documented in catadioptric.h. Claims: line_image.two_routes, line_image.a_is_major,
+ * line_image.foci_collinear_with_centre.
+ */
+int cat_line_image_axes_batch(double l, double m, size_t count, const double *n, double *centre, double *semi_axes, unsigned char *valid)
+{
+    const int status = cat_line_image_axes_check(l, m);
+    size_t i;
+    for (i = 0; i < count; ++i) {
+        if (status != CAT_OK) {
+            centre[2 * i + 0] = NAN;
+            centre[2 * i + 1] = NAN;
+            semi_axes[2 * i + 0] = NAN;
+            semi_axes[2 * i + 1] = NAN;
+            valid[i] = 0;
+        } else {
+            valid[i] = (unsigned char)(cat_line_image_axes_point(l, m, &n[3 * i], &centre[2 * i], &semi_axes[2 * i]) == CAT_OK);
+        }
+    }
+    return status;
+}
+
 static int cat_line_image_foci_check(double l, double m)
 {
     if (!(isfinite(l) && isfinite(m))) return CAT_INVALID_PARAMETERS;

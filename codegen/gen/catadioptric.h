@@ -403,6 +403,97 @@ int cat_line_image_conic(double l, double m, const double n[3], double C[9]);
 int cat_line_image_conic_batch(double l, double m, size_t count, const double *n, double *C, unsigned char *valid);
 
 /*
+ * cat_line_image_axes -- centre and semi-axes of the line-image conic C_n (Section 3.2, Eq. (3), Appendix 1).
+ *
+ * For the unit normal n/|n| (a normal of any nonzero finite length is normalised; zero or non-finite raises
+ * in numpy): the centre of C_n on the line through the image centre, and the semi-axes a (along that line)
+ * and b (across it). A parabola (l^2 |n|^2 = n_x^2 + n_y^2, D = 0) has neither: it is reported invalid.
+ * Degenerate images give a = 0: l = 0 (a perspective camera: the image of a line is a line) and n_z = 0 with
+ * l < 1 (a double line through the image centre; at l = 1 this is a parabola, invalid).
+ *
+ *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
+ *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0
+ *   n: normals (n_x, n_y, n_z) of planes through the viewpoint; any nonzero length (normalised), 3 doubles
+ *   centre: out, the centre of C_n (2 doubles)
+ *   semi_axes: out, (a, b): a along the line through the image centre (the major axis of an ellipse: claim
+ *       line_image.a_is_major), b across it (a hyperbola's conjugate semi-axis) (2 doubles)
+ *
+ * Returns CAT_INVALID_PARAMETERS unless l, m are finite and: l must lie in [0, 1]; l + m must be nonzero
+ * (every point would image to the origin); CAT_NONFINITE_INPUT if n has a NaN or inf; CAT_NO_FINITE_IMAGE if
+ * centre is not finite or not valid (n != 0, a vanishing denominator, an overflow); else CAT_OK. Outputs are
+ * NaN exactly where they are reported invalid.
+ *
+ * Claims it rests on (each runs to "holds" before emission):
+ *   line_image.two_routes (Sec. 3.2)
+ *   line_image.a_is_major (Sec. 3.2 (after Eq. (3)) against Appendix 1)
+ *   line_image.foci_collinear_with_centre (Sec. 3.2 (after Eq. (3)))
+ * Emitted forms, proved with proofs.engine.decide before emission:
+ *   centre, branch 1 (where Eq(l, 0)) = proofs.line_images.center(), at l = 0 on [n_x^2 + n_y^2 + n_z^2 = 1;
+ *       0 < l < 1, m real; n_scale > 0 arbitrary]: holds
+ *   centre, branch 2 (where Eq(w, 0) | (Abs(w) >= 2.0**-500)) = proofs.line_images.center() on [n_x^2 + n_y^2
+ *       + n_z^2 = 1; 0 < l < 1, m real; n_scale > 0 arbitrary]: holds
+ *   centre, branch 3 (otherwise) = proofs.line_images.center() on [n_x^2 + n_y^2 + n_z^2 = 1; 0 < l < 1, m
+ *       real; n_scale > 0 arbitrary]: holds
+ *   semi_axes, branch 1 (where Eq(l, 0)) = sqrt(|proofs.line_images.axis_along_squared()|),
+ *       sqrt(|axis_across_squared()|), at l = 0 on [|n| = 1, 0 < l < 1, l^2 < n_x^2 + n_y^2 < 1; n_scale > 0
+ *       arbitrary]: holds
+ *   semi_axes, branch 2 (where Eq(w, 0) | (Abs(w) >= 2.0**-500)) =
+ *       sqrt(|proofs.line_images.axis_along_squared()|), sqrt(|axis_across_squared()|) on [|n| = 1, 0 < l <
+ *       1, n_x^2 + n_y^2 < l^2; n_scale > 0 arbitrary]: holds
+ *   semi_axes, branch 2 (where Eq(w, 0) | (Abs(w) >= 2.0**-500)) =
+ *       sqrt(|proofs.line_images.axis_along_squared()|), sqrt(|axis_across_squared()|) on [|n| = 1, 0 < l <
+ *       1, l^2 < n_x^2 + n_y^2 < 1; n_scale > 0 arbitrary]: holds
+ *   semi_axes, branch 3 (otherwise) = sqrt(|proofs.line_images.axis_along_squared()|),
+ *       sqrt(|axis_across_squared()|) on [|n| = 1, 0 < l < 1, n_x^2 + n_y^2 < l^2; n_scale > 0 arbitrary]:
+ *       holds
+ *   semi_axes, branch 3 (otherwise) = sqrt(|proofs.line_images.axis_along_squared()|),
+ *       sqrt(|axis_across_squared()|) on [|n| = 1, 0 < l < 1, l^2 < n_x^2 + n_y^2 < 1; n_scale > 0
+ *       arbitrary]: holds
+ * Numerics:
+ *   centre branch 1: l = 0: D = -rho^2, never formed (it underflows for a normal near the axis)
+ *   centre branch 2: the direct form
+ *   centre branch 3: 0 < |n_z| < 2^-500 |n|: D = n_z E, so n_z/D = 1/E and |D| = |n_z| |E| (D would
+ *       underflow)
+ *   semi_axes branch 1: l = 0: D = -rho^2, never formed (it underflows for a normal near the axis)
+ *   semi_axes branch 2: an ellipse (D > 0) or a hyperbola (D < 0); D = 0, a parabola: invalid
+ *   semi_axes branch 3: 0 < |n_z| < 2^-500 |n|: D = n_z E, so n_z/D = 1/E and |D| = |n_z| |E| (D would
+ *       underflow)
+ */
+int cat_line_image_axes(double l, double m, const double n[3], double centre[2], double semi_axes[2]);
+
+/*
+ * cat_line_image_axes_batch -- centre and semi-axes of the line-image conic C_n (Section 3.2, Eq. (3),
+ * Appendix 1).
+ *
+ * For the unit normal n/|n| (a normal of any nonzero finite length is normalised; zero or non-finite raises
+ * in numpy): the centre of C_n on the line through the image centre, and the semi-axes a (along that line)
+ * and b (across it). A parabola (l^2 |n|^2 = n_x^2 + n_y^2, D = 0) has neither: it is reported invalid.
+ * Degenerate images give a = 0: l = 0 (a perspective camera: the image of a line is a line) and n_z = 0 with
+ * l < 1 (a double line through the image centre; at l = 1 this is a parabola, invalid).
+ *
+ *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
+ *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0
+ *   count: number of points; n: count*3 doubles, point i = (n_x, n_y, n_z) at n[3*i + 0..2]
+ *   centre: out, the centre of C_n (count*2 doubles); its validity is valid
+ *   semi_axes: out, (a, b): a along the line through the image centre (the major axis of an ellipse: claim
+ *       line_image.a_is_major), b across it (a hyperbola's conjugate semi-axis) (count*2 doubles); its
+ *       validity is valid
+ *   valid: count flags, one per point: 1 where centre, semi_axes is finite and valid, else 0 (and centre,
+ *       semi_axes NaN)
+ *
+ * Returns CAT_INVALID_PARAMETERS (all outputs NaN, all flags 0) unless l, m are finite and: l must lie in [0,
+ * 1]; l + m must be nonzero (every point would image to the origin); otherwise CAT_OK, with each point's
+ * status in valid.
+ *
+ * Claims it rests on (each runs to "holds" before emission):
+ *   line_image.two_routes (Sec. 3.2)
+ *   line_image.a_is_major (Sec. 3.2 (after Eq. (3)) against Appendix 1)
+ *   line_image.foci_collinear_with_centre (Sec. 3.2 (after Eq. (3)))
+ * The batch form of cat_line_image_axes; the proofs of the emitted forms are listed there.
+ */
+int cat_line_image_axes_batch(double l, double m, size_t count, const double *n, double *centre, double *semi_axes, unsigned char *valid);
+
+/*
  * cat_line_image_foci -- the two foci of the line image C_n (Section 3.2; Lemma 3: s_{l',m'}(n), the dual
  * projection).
  *

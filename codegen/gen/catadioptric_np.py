@@ -22,6 +22,7 @@ __all__ = [
     "projection_jacobian",
     "lift",
     "line_image_conic",
+    "line_image_axes",
     "line_image_foci",
     "dual_parameters",
     "horizon_radius",
@@ -830,6 +831,144 @@ def line_image_conic(
     if return_masks:
         return C, valid
     return C
+
+
+def line_image_axes(
+    l: float,
+    m: float,
+    n: ArrayLike,
+    *,
+    return_masks: bool = False,
+) -> _Arrays:
+    """centre and semi-axes of the line-image conic C_n (Section 3.2, Eq. (3), Appendix 1).
+
+    For the unit normal n/|n| (a normal of any nonzero finite length is normalised; zero or non-finite raises
+    in numpy): the centre of C_n on the line through the image centre, and the semi-axes a (along that line)
+    and b (across it). A parabola (l^2 |n|^2 = n_x^2 + n_y^2, D = 0) has neither: it is reported invalid.
+    Degenerate images give a = 0: l = 0 (a perspective camera: the image of a line is a line) and n_z = 0 with
+    l < 1 (a double line through the image centre; at l = 1 this is a parabola, invalid).
+
+    Args:
+        l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1.
+        m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0.
+        n: normals (n_x, n_y, n_z) of planes through the viewpoint; any nonzero length (normalised), shape
+            (..., 3).
+        return_masks: also return the masks not returned by default (all outputs, then every mask: valid).
+
+    Returns:
+        centre: the centre of C_n, shape (..., 2); NaN exactly where valid is False.
+        semi_axes: (a, b): a along the line through the image centre (the major axis of an ellipse: claim
+            line_image.a_is_major), b across it (a hyperbola's conjugate semi-axis), shape (..., 2); NaN
+            exactly where valid is False.
+        valid: boolean, shape (...): centre, semi_axes is finite and valid (input finite, n != 0, no
+            vanishing denominator, no overflow) -- returned only with return_masks=True.
+
+    Raises:
+        ValueError: unless l, m are finite real scalars and: l must lie in [0, 1]; l + m must be nonzero
+            (every point would image to the origin); or if n does not have shape (..., 3); or unless every
+            point of n is finite and n != 0
+
+    Claims (each runs to "holds" before emission): line_image.two_routes (Sec. 3.2), line_image.a_is_major
+    (Sec. 3.2 (after Eq. (3)) against Appendix 1), line_image.foci_collinear_with_centre (Sec. 3.2 (after Eq.
+    (3))).
+
+    Proved with proofs.engine.decide before emission:
+
+    * centre, branch 1 (where Eq(l, 0)) = proofs.line_images.center(), at l = 0 on [n_x^2 + n_y^2 + n_z^2
+      = 1; 0 < l < 1, m real; n_scale > 0 arbitrary]: holds
+    * centre, branch 2 (where Eq(w, 0) | (Abs(w) >= 2.0**-500)) = proofs.line_images.center() on [n_x^2 +
+      n_y^2 + n_z^2 = 1; 0 < l < 1, m real; n_scale > 0 arbitrary]: holds
+    * centre, branch 3 (otherwise) = proofs.line_images.center() on [n_x^2 + n_y^2 + n_z^2 = 1; 0 < l < 1,
+      m real; n_scale > 0 arbitrary]: holds
+    * semi_axes, branch 1 (where Eq(l, 0)) = sqrt(|proofs.line_images.axis_along_squared()|),
+      sqrt(|axis_across_squared()|), at l = 0 on [|n| = 1, 0 < l < 1, l^2 < n_x^2 + n_y^2 < 1; n_scale > 0
+      arbitrary]: holds
+    * semi_axes, branch 2 (where Eq(w, 0) | (Abs(w) >= 2.0**-500)) =
+      sqrt(|proofs.line_images.axis_along_squared()|), sqrt(|axis_across_squared()|) on [|n| = 1, 0 < l <
+      1, n_x^2 + n_y^2 < l^2; n_scale > 0 arbitrary]: holds
+    * semi_axes, branch 2 (where Eq(w, 0) | (Abs(w) >= 2.0**-500)) =
+      sqrt(|proofs.line_images.axis_along_squared()|), sqrt(|axis_across_squared()|) on [|n| = 1, 0 < l <
+      1, l^2 < n_x^2 + n_y^2 < 1; n_scale > 0 arbitrary]: holds
+    * semi_axes, branch 3 (otherwise) = sqrt(|proofs.line_images.axis_along_squared()|),
+      sqrt(|axis_across_squared()|) on [|n| = 1, 0 < l < 1, n_x^2 + n_y^2 < l^2; n_scale > 0 arbitrary]:
+      holds
+    * semi_axes, branch 3 (otherwise) = sqrt(|proofs.line_images.axis_along_squared()|),
+      sqrt(|axis_across_squared()|) on [|n| = 1, 0 < l < 1, l^2 < n_x^2 + n_y^2 < 1; n_scale > 0
+      arbitrary]: holds
+
+    Numerics:
+    * centre branch 1: l = 0: D = -rho^2, never formed (it underflows for a normal near the axis)
+    * centre branch 2: the direct form
+    * centre branch 3: 0 < |n_z| < 2^-500 |n|: D = n_z E, so n_z/D = 1/E and |D| = |n_z| |E| (D would
+      underflow)
+    * semi_axes branch 1: l = 0: D = -rho^2, never formed (it underflows for a normal near the axis)
+    * semi_axes branch 2: an ellipse (D > 0) or a hyperbola (D < 0); D = 0, a parabola: invalid
+    * semi_axes branch 3: 0 < |n_z| < 2^-500 |n|: D = n_z E, so n_z/D = 1/E and |D| = |n_z| |E| (D would
+      underflow)
+    """
+    l = _param("line_image_axes", "l", l)
+    m = _param("line_image_axes", "m", m)
+    if not ((l >= 0) and (l <= 1)):
+        raise ValueError(
+            "line_image_axes: invalid parameters: l must lie in [0, 1] "
+            f"(got l={l!r}, m={m!r})"
+        )
+    if not (l + m != 0):
+        raise ValueError(
+            "line_image_axes: invalid parameters: l + m must be nonzero (every point would image to the "
+            "origin) "
+            f"(got l={l!r}, m={m!r})"
+        )
+    n = _points("line_image_axes", "n", n, 3)
+    n_x = n[..., 0]
+    n_y = n[..., 1]
+    n_z = n[..., 2]
+    with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
+        n_max = functools.reduce(numpy.maximum, [abs(n_x), abs(n_y), abs(n_z)])
+        n_scale = numpy.exp2(numpy.floor(numpy.log2(n_max)))
+        u = n_x/n_scale
+        v = n_y/n_scale
+        w = n_z/n_scale
+        rho = numpy.hypot(u, v)
+        r_n = numpy.hypot(rho, w)
+        k = l + m
+        l2 = numpy.square(l)
+        lp2 = (1 - l)*(l + 1)
+        D = l2*numpy.square(w) - lp2*numpy.square(rho)
+        E = l2*w - lp2*numpy.square(rho)/w
+        t_1 = k*w
+        t_2 = t_1/rho
+        t_3 = numpy.equal(l, 0)
+        t_4 = t_1/D
+        t_5 = abs(w)
+        t_6 = numpy.logical_or(numpy.equal(w, 0), numpy.greater_equal(t_5, 2.0**-500))
+        t_7 = k/E
+        t_8 = abs(D)
+        t_9 = abs(k)
+        t_10 = r_n*t_9
+        t_11 = l*t_10
+        t_12 = abs(E)
+        centre_0 = numpy.where(t_3, t_2*(u/rho), numpy.where(t_6, -t_4*u, -t_7*u))
+        centre_1 = numpy.where(t_3, t_2*(v/rho), numpy.where(t_6, -t_4*v, -t_7*v))
+        semi_axes_0 = numpy.where(t_3, 0, numpy.where(t_6, t_11*t_5/t_8, t_11/t_12))
+        t_13 = t_10/(numpy.sqrt(t_12)*numpy.sqrt(t_5))
+        semi_axes_1 = numpy.where(t_3, t_9*(r_n/rho), numpy.where(t_6, t_10/numpy.sqrt(t_8), t_13))
+        t_14 = numpy.where(t_6, numpy.not_equal(D, 0), numpy.not_equal(E, 0))
+        t_15 = numpy.where(t_3, numpy.not_equal(rho, 0), t_14)
+        cond_valid = numpy.logical_and(t_15, numpy.not_equal(n_max, 0))
+    finite = numpy.isfinite(n).all(axis=-1)
+    bad = ~(finite & (numpy.not_equal(n_max, 0)))
+    if bad.any():
+        raise ValueError(
+            "line_image_axes: every point of n must be finite and n != 0 "
+            f"(got {int(bad.sum())} invalid of {bad.size})"
+        )
+    valid = _mask(finite & cond_valid, n.shape[:-1], centre_0, centre_1, semi_axes_0, semi_axes_1)
+    centre = _pack(valid, centre_0, centre_1)
+    semi_axes = _pack(valid, semi_axes_0, semi_axes_1)
+    if return_masks:
+        return centre, semi_axes, valid
+    return centre, semi_axes
 
 
 def line_image_foci(
