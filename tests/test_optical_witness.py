@@ -7,11 +7,17 @@ Theorem 1's derivation, evaluated at 50 digits; the ray trace knows nothing of e
 from __future__ import annotations
 
 import random
+import tempfile
+from pathlib import Path
 
 import mpmath
+import numpy as np
 import pytest
 import sympy as sp
 
+from codegen import cbuild
+from codegen.catalog import specs
+from codegen.gen import catadioptric_np as cnp
 from proofs import optics
 from proofs import symbols as S
 from proofs.lemma2_sphere_equivalence import spherical_projection_pair
@@ -47,3 +53,35 @@ def test_trace_matches_derived_sphere_model(case):
                 worst = max(worst, (abs(u - traced[0]) + abs(v - traced[1])) / scale)
     print(f"{case}: worst relative disagreement trace vs derived model = {mpmath.nstr(worst, 3)}")
     assert worst < mpmath.mpf(10) ** -40
+
+
+@pytest.mark.parametrize("case", ["elliptic", "parabolic", "hyperbolic", "perspective"])
+def test_generated_code_matches_the_ray_trace(case):
+    """The generated functions (numpy and C): (l, m) from sphere_parameters / perspective_parameters, then
+    spherical_projection, against rays reflected off the mirror at 50 digits (no formula of the paper)."""
+    by_name = {s.name: s for s in specs()}
+    ffi, lib = cbuild.load(cbuild.compile_library(Path(tempfile.mkdtemp())))
+    rng = random.Random(CASE_SEED[case] + 10)
+    worst = 0.0
+    for _ in range(4):
+        eps = {"elliptic": rng.uniform(0.1, 0.9), "hyperbolic": rng.uniform(1.1, 4), "parabolic": 1.0}.get(
+            case, 1.0
+        )
+        p, f = rng.uniform(0.2, 2), rng.uniform(0.2, 2)
+        if case == "perspective":
+            mirror, (l_, m_) = optics.PlanarMirror(f), cnp.perspective_parameters(f)
+        else:
+            mirror, (l_, m_) = optics.ConicMirror(eps, 2 * p), cnp.sphere_parameters(eps, p)
+        with mpmath.workdps(50):
+            pts = list(optics.random_scene_points(rng, 8, mirror))
+            traced = [optics.trace(mirror, X).image for X in pts]
+        X = np.array([[float(c) for c in P] for P in pts])
+        q, _, valid = cnp.spherical_projection(l_, m_, X)
+        _, c_out = cbuild.call_batch(ffi, lib, by_name["spherical_projection"], (l_, m_), X)
+        assert valid.all() and c_out["valid"].all()
+        for got in (q, c_out["q"]):
+            for (u, v), t in zip(got, traced, strict=True):
+                scale = 1 + abs(float(t[0])) + abs(float(t[1]))
+                worst = max(worst, (abs(u - float(t[0])) + abs(v - float(t[1]))) / scale)
+    print(f"{case}: worst relative disagreement generated code vs ray trace = {worst:.2e}")
+    assert worst < 1e-13
