@@ -7,8 +7,6 @@ Theorem 1's derivation, evaluated at 50 digits; the ray trace knows nothing of e
 from __future__ import annotations
 
 import random
-import tempfile
-from pathlib import Path
 
 import mpmath
 import numpy as np
@@ -55,12 +53,17 @@ def test_trace_matches_derived_sphere_model(case):
     assert worst < mpmath.mpf(10) ** -40
 
 
+@pytest.fixture(scope="module")
+def clib(tmp_path_factory):
+    return cbuild.load(cbuild.compile_library(tmp_path_factory.mktemp("optics_c")))
+
+
 @pytest.mark.parametrize("case", ["elliptic", "parabolic", "hyperbolic", "perspective"])
-def test_generated_code_matches_the_ray_trace(case):
+def test_generated_code_matches_the_ray_trace(case, clib):
     """The generated functions (numpy and C): (l, m) from sphere_parameters / perspective_parameters, then
     spherical_projection, against rays reflected off the mirror at 50 digits (no formula of the paper)."""
     by_name = {s.name: s for s in specs()}
-    ffi, lib = cbuild.load(cbuild.compile_library(Path(tempfile.mkdtemp())))
+    ffi, lib = clib
     rng = random.Random(CASE_SEED[case] + 10)
     worst = 0.0
     for _ in range(4):
