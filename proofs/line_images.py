@@ -29,11 +29,13 @@ rho = sp.sqrt(nx**2 + ny**2)  # = sqrt(1 - n_z^2) on the unit sphere
 D_N = domain("unit normal, sphere model", UNIT_N, SPHERE_LM)
 
 
-def _elliptic_image(rng):  # l, m and a unit n with n_x^2 + n_y^2 < l^2: the line image is an ellipse
+def _line_image_sample(rng, hyperbolic: bool):
+    """l = 2t/(1+t^2) and a unit n with n_x^2 + n_y^2 = (2v/(1+v^2))^2: an ellipse for v < t, a hyperbola
+    for t < v < 1 (2v/(1+v^2) increases on (0, 1)). Exact rationals."""
     from .domains import _q, _sign
 
-    t = _q(rng, 0.05, 1)
-    v = _q(rng, 0, 1) * t  # rho = 2v/(1+v^2) < 2t/(1+t^2) = l
+    t = _q(rng, 0.05, 0.9) if hyperbolic else _q(rng, 0.05, 1)
+    v = t + (1 - t) * _q(rng, 0.05, 0.95) if hyperbolic else _q(rng, 0, 1) * t
     rho, cz = 2 * v / (1 + v * v), (1 - v * v) / (1 + v * v)
     u = _q(rng, 0, 1)
     c, s_ = (1 - u * u) / (1 + u * u), 2 * u / (1 + u * u)
@@ -44,6 +46,10 @@ def _elliptic_image(rng):  # l, m and a unit n with n_x^2 + n_y^2 < l^2: the lin
         ny: _sign(rng) * rho * s_,
         nz: _sign(rng) * cz,
     }
+
+
+def _elliptic_image(rng):  # l, m and a unit n with n_x^2 + n_y^2 < l^2: the line image is an ellipse
+    return _line_image_sample(rng, hyperbolic=False)
 
 
 #: l, m and a unit n whose line image is an ellipse
@@ -58,20 +64,7 @@ D_N_ELLIPSE = domain("unit normal, sphere model, elliptic line image (n_x^2 + n_
 
 
 def _hyperbolic_image(rng):  # l, m and a unit n with l^2 < n_x^2 + n_y^2 < 1: the line image is a hyperbola
-    from .domains import _q, _sign
-
-    t = _q(rng, 0.05, 0.9)
-    v = t + (1 - t) * _q(rng, 0.05, 0.95)  # t < v < 1: rho = 2v/(1+v^2) > 2t/(1+t^2) = l
-    rho, cz = 2 * v / (1 + v * v), (1 - v * v) / (1 + v * v)
-    u = _q(rng, 0, 1)
-    c, s_ = (1 - u * u) / (1 + u * u), 2 * u / (1 + u * u)
-    return {
-        l: 2 * t / (1 + t * t),
-        m: _q(rng, -3, 4),
-        nx: _sign(rng) * rho * c,
-        ny: _sign(rng) * rho * s_,
-        nz: _sign(rng) * cz,
-    }
+    return _line_image_sample(rng, hyperbolic=True)
 
 
 #: l, m and a unit n (n_z != 0) whose line image is a hyperbola
