@@ -68,6 +68,7 @@ from proofs.unified_model import gamma as U_GAMMA
 from proofs.unified_model import unified_gamma, unified_xi
 from proofs.unified_model import xi as U_XI
 
+from .devices import ScaledProduct as SP
 from .spec import (
     Branch,
     Check,
@@ -223,20 +224,26 @@ def _spherical_projection() -> FunctionSpec:
 
     src_q, src_a = "the image (X/W, Y/W) of s_{l,m}", "the antipodal image of s_{l,m}"
     q_out = Output("q", "the image the mirror forms", (
-        Branch(axis & (w > 0), (k * UE(u / rho) * (r + w) / rho, k * UE(v / rho) * (r + w) / rho),
+        Branch(axis & (w > 0),
+               (SP(x, k * (r + w) / rho, X_scale, rho), SP(y, k * (r + w) / rho, X_scale, rho)),
                proofs(image, src_q, True), nonzero=(rho,),
                note="l = 1, z > 0: r - z = rho^2/(r + z), rho by hypot (no cancellation near the axis)"),
-        Branch(near_q, (k * u * (l * r + w) / N, k * v * (l * r + w) / N), proofs(image, src_q, False),
+        Branch(near_q, (SP(x, k * (l * r + w) / N, X_scale), SP(y, k * (l * r + w) / N, X_scale)),
+               proofs(image, src_q, False),
                nonzero=(N,), note="l r/4 < z < 4 l r: l r - z = (l^2 r^2 - z^2)/(l r + z), no cancellation"),
-        Branch(sp.true, (k * u / (l * r - w), k * v / (l * r - w)), proofs(image, src_q, False),
+        Branch(sp.true, (SP(x, k / (l * r - w), X_scale), SP(y, k / (l * r - w), X_scale)),
+               proofs(image, src_q, False),
                nonzero=(l * r - w,), note="elsewhere (|z| <= l r/4 or >= 4 l r) l r - z loses < 1 bit"),
     ), size=2)
     a_out = Output("q_antipodal", "the antipodal image (r -> -r)", (
-        Branch(axis & (w < 0), (-k * UE(u / rho) * (r - w) / rho, -k * UE(v / rho) * (r - w) / rho),
+        Branch(axis & (w < 0),
+               (SP(x, -k * (r - w) / rho, X_scale, rho), SP(y, -k * (r - w) / rho, X_scale, rho)),
                proofs(antipodal, src_a, True), nonzero=(rho,), note="l = 1, z < 0: r + z = rho^2/(r - z)"),
-        Branch(near_a, (-k * u * (l * r - w) / N, -k * v * (l * r - w) / N), proofs(antipodal, src_a, False),
+        Branch(near_a, (SP(x, -k * (l * r - w) / N, X_scale), SP(y, -k * (l * r - w) / N, X_scale)),
+               proofs(antipodal, src_a, False),
                nonzero=(N,), note="l r/4 < -z < 4 l r: l r + z = (l^2 r^2 - z^2)/(l r - z)"),
-        Branch(sp.true, (-k * u / (l * r + w), -k * v / (l * r + w)), proofs(antipodal, src_a, False),
+        Branch(sp.true, (SP(x, -k / (l * r + w), X_scale), SP(y, -k / (l * r + w), X_scale)),
+               proofs(antipodal, src_a, False),
                nonzero=(l * r + w,), note="elsewhere l r + z loses less than 1 bit"),
     ), size=2, mask="valid_antipodal")
     return FunctionSpec(

@@ -272,6 +272,19 @@ def _point_functions(lw: Lowered, printer: CPrinter) -> list[str]:
 
 CHUNK = "CAT_BATCH_CHUNK"
 
+#: codegen.devices.ScaledProduct: a t/(d_1 d_2) from the scaled component a/d_1/d_2 where that is normal
+SCALED_PRODUCT_HELPER = [
+    "/* a t/(d1 d2) for a component a of a scaled input (codegen.devices.ScaledProduct): (a/d1/d2) t where",
+    " * a/d1/d2 is normal or a = 0, else a ((t/d2)/d1), which keeps the digits of a component far below the",
+    " * largest one. */",
+    "static double cat_scaled_product(double a, double t, double d1, double d2)",
+    "{",
+    "    const double scaled = (a/d1)/d2;",
+    "    return (a == 0 || fabs(scaled) >= 0x1p-1022) ? scaled*t : a*((t/d2)/d1);",
+    "}",
+    "",
+]
+
 
 def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
     """The batch entry point with a fast form: per chunk of points, a branch-free loop (which gcc
@@ -421,9 +434,11 @@ def source(functions: list[Lowered], first_line: str) -> str:
                        "Compile with -fno-math-errno; no -ffast-math (the numerics rely on IEEE semantics)."])
     lines += ['#include "catadioptric.h"', ""]
     lines += ["#include <math.h>", "#include <stddef.h>", "#include <string.h>", ""]
+    helper_at = len(lines)
     if any(lw.fast is not None for lw in functions):
         lines += ["/* points per chunk of a batch with a fast form (its flags live on the stack) */",
                   f"#define {CHUNK} 256", ""]
+    body_start = len(lines)
     for lw in functions:
         if lw.spec.reduction is not None:
             lines += _reduction_function(lw, printer) + [""]
@@ -434,4 +449,6 @@ def source(functions: list[Lowered], first_line: str) -> str:
         else:
             lines += _parameter_function(lw, printer)
         lines.append("")
+    if any("cat_scaled_product(" in ln for ln in lines[body_start:]):
+        lines[helper_at:helper_at] = SCALED_PRODUCT_HELPER
     return "\n".join(lines)

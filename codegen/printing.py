@@ -20,6 +20,8 @@ from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.precedence import precedence
 from sympy.printing.pycode import PythonCodePrinter
 
+from .devices import ScaledProduct
+
 
 def power_of_two(expr: sp.Rational, style: str) -> str | None:
     """``2^e`` for a large power of two (|e| > 64) as a literal: ``0x1pe`` (C) or ``2.0**e`` (Python);
@@ -35,6 +37,9 @@ def power_of_two(expr: sp.Rational, style: str) -> str | None:
 class CPrinter(C99CodePrinter):
     """C99 printer: one-line ternaries, integer booleans."""
 
+    def _print_ScaledProduct(self, expr: ScaledProduct) -> str:
+        return f"cat_scaled_product({', '.join(_scaled_product_args(self, expr))})"
+
     def _print_BooleanTrue(self, expr: sp.Basic) -> str:
         return "1"
 
@@ -49,6 +54,15 @@ class CPrinter(C99CodePrinter):
         for e, c in reversed(init):
             out = f"(({self._print(c)}) ? ({self._print(e)}) : ({out}))"
         return out
+
+
+def _scaled_product_args(printer: C99CodePrinter | NumPyPrinter, e: ScaledProduct) -> list[str]:
+    """``a, t, d_1, d_2`` for the generated helper (``d_2 = 1`` when there is one divisor: dividing by 1
+    is exact, so the helper's two forms round as the device's)."""
+    if len(e.args) > 4:
+        raise ValueError("ScaledProduct: at most two divisors")
+    args = [printer._print(a) for a in e.args]
+    return args + ["1.0"] * (4 - len(args))
 
 
 class FastCPrinter(CPrinter):
@@ -70,6 +84,9 @@ class FastCPrinter(CPrinter):
 
 class NumpyPrinter(NumPyPrinter):
     """numpy printer: ``numpy.where`` for Piecewise, binary logical ufuncs, the IEEE square and reciprocal."""
+
+    def _print_ScaledProduct(self, expr: ScaledProduct) -> str:
+        return f"_scaled_product({', '.join(_scaled_product_args(self, expr))})"
 
     def _print_Piecewise(self, expr: sp.Piecewise) -> str:
         *init, (last, cond) = expr.args

@@ -26,6 +26,7 @@ from sympy.codegen.cfunctions import hypot
 from proofs.engine import Verdict, decide
 from proofs.registry import CLAIMS, load_all
 
+from .devices import strip_devices
 from .printing import power_of_two
 from .spec import Branch, FunctionSpec, Local, Output, Proof, code_symbol
 
@@ -56,7 +57,9 @@ def run_claim(cid: str) -> Verdict:
 
 
 def _strip(e: sp.Expr) -> sp.Expr:
-    """Printing devices -> plain algebra: hypot(a, b) = sqrt(a^2 + b^2), UnevaluatedExpr(e) = e."""
+    """Printing devices -> plain algebra: hypot(a, b) = sqrt(a^2 + b^2), UnevaluatedExpr(e) = e,
+    :class:`~codegen.devices.ScaledProduct` = its algebraic value."""
+    e = strip_devices(e)
     e = e.replace(lambda a: isinstance(a, sp.UnevaluatedExpr), lambda a: a.args[0])
     return e.replace(lambda a: isinstance(a, hypot), lambda a: sp.sqrt(a.args[0] ** 2 + a.args[1] ** 2))
 

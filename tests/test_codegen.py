@@ -8,9 +8,12 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import mpmath
 import numpy as np
 import pytest
 import sympy as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import codegen.__main__ as cli
 import codegen.generate as generate
@@ -240,6 +243,54 @@ def test_fast_batch_chunks_mix_fast_and_careful_points(clib):
                     assert np.isnan(batch["q"][i]).all() and np.isnan(q[i]).all()
     status, batch = cbuild.call_batch(ffi, lib, spec, (1.0, 0.5), careful)  # no point takes the fast form
     assert batch["valid"].tolist() == [False, True, True, False]
+
+
+_coord = st.floats(allow_nan=False, allow_infinity=False, width=64)
+
+
+@settings(max_examples=150, deadline=None)
+@given(l_=st.sampled_from([0.0, 2.0**-101, 2.0**-99, 0.3, 0.8, 1 - 2.0**-40, 1.0]),
+       m_=st.floats(-1e3, 1e3), pts=st.lists(st.tuples(_coord, _coord, _coord), min_size=1, max_size=40))
+def test_fast_batch_agrees_with_the_careful_kernel(clib_fresh, l_, m_, pts):
+    """Property: for any finite points (hypothesis draws across the whole double range), the batch
+    (fast form where its guard holds) and the scalar function (careful form) agree on validity, and on
+    the value to within 8 + 4 kappa ulp (kappa: the condition number of q, large near the cone l r = z)."""
+    ffi, lib = clib_fresh
+    if l_ + m_ == 0:
+        return
+    spec = SPECS["spherical_projection"]
+    P = np.array(pts, dtype=float)
+    _, batch = cbuild.call_batch(ffi, lib, spec, (l_, m_), P)
+    q, _, v = cnp.spherical_projection(l_, m_, P)
+    assert np.array_equal(batch["valid"], v)
+    for i, pt in enumerate(P):
+        st_, one = cbuild.call_scalar(ffi, lib, spec, (l_, m_), pt)
+        assert bool(v[i]) == (st_ == lib.CAT_OK)
+        if v[i]:
+            kappa = _projection_kappa(l_, pt)
+            assert _ulp_diff(batch["q"][i], np.array(one["q"])) <= 8 + 4 * kappa
+            assert _ulp_diff(q[i], batch["q"][i]) == 0  # numpy and C: the same operations
+
+
+def _projection_kappa(l_: float, pt: np.ndarray) -> float:
+    """Componentwise condition number of q = k (x, y)/(l r - z) in (x, y, z), at 60 digits: for q_x,
+    |1 - l x^2/(r d)| + |l y^2/(r d)| + |z (l z/r - 1)/d| with d = l r - z (and q_y alike)."""
+    with mpmath.workdps(60):
+        x, y, z = (mpmath.mpf(float(c)) for c in pt)
+        L = mpmath.mpf(l_)
+        r = mpmath.sqrt(x * x + y * y + z * z)
+        d = L * r - z
+        if d == 0 or r == 0:
+            return math.inf
+        tz = abs(z * (L * z / r - 1) / d)
+        kx = abs(1 - L * x * x / (r * d)) + abs(L * y * y / (r * d)) + tz
+        ky = abs(1 - L * y * y / (r * d)) + abs(L * x * x / (r * d)) + tz
+        return float(max(kx, ky))
+
+
+@pytest.fixture(scope="module")
+def clib_fresh(tmp_path_factory):
+    return cbuild.load(cbuild.compile_library(tmp_path_factory.mktemp("fast_c")))
 
 
 def _directions(rng: np.random.Generator, n: int) -> np.ndarray:

@@ -289,6 +289,34 @@ def test_spherical_projection_accuracy(clib):
         check("spherical_projection (antipodal)", impl, res_a[impl])
 
 
+def test_spherical_projection_components_far_below_the_largest(clib):
+    """A component ~2^-1100 of the largest is subnormal after the careful form's scaling although its
+    image is normal (found by the property test: x = 2^33, y = 4.3e-300, z = 1 at l = 0 has
+    q_y = -4.3e-300, and the scaled form lost 24 ulp): the ScaledProduct device keeps its digits. Points
+    inside and outside the fast form's guard, through the scalar function (always the careful form), the
+    batch and numpy."""
+    ffi, lib = clib
+    spec = SPECS["spherical_projection"]
+    Q1, _ = spherical_projection_pair(S.l, S.m)
+    image = Source([Q1[0] / Q1[2], Q1[1] / Q1[2]], (S.l, S.m, S.x, S.y, S.z), (S.x, S.y, S.z))
+    pts = np.array([[8589934592.0, 4.302096007700748e-300, 1.0], [2.0**600, 1e-300, -1.0],
+                    [1e-300, 2.0**33, 1.0], [3.0, 1e-320, -1e10], [2.0**-30, 1e-310, 1.0]])
+    res: list[tuple[float, float]] = []
+    for l, m in ((0.0, 1.0), (0.5, 1.0), (1.0, 0.5), (0.9, -3.0)):
+        _, batch = cbuild.call_batch(ffi, lib, spec, (l, m), pts)
+        q, _, valid = cnp.spherical_projection(l, m, pts)
+        scalar = []
+        for pt in pts:
+            status, out = cbuild.call_scalar(ffi, lib, spec, (l, m), pt)
+            scalar.append(out["q"] if status == lib.CAT_OK else [math.nan, math.nan])
+        one = np.array(scalar)
+        for got, ok in ((batch["q"], batch["valid"]), (q, valid), (one, np.isfinite(one).all(axis=1))):
+            _compare("spherical_projection (far components)", "all", image, (l, m), pts, got, ok, res)
+    errs = [e for e, k in res if k <= KAPPA_WELL]
+    print(f"\nspherical_projection, components far below the largest: worst {max(errs):.2f} ulp (kappa <= 4)")
+    assert all(e <= BOUND_WELL + BOUND_SLOPE * k for e, k in res)
+
+
 # The Jacobian: ~20 rounded operations per entry on the longest path (hypot twice, l r - z or its conjugate
 # form, E^2, r - l z, the products and quotients), no cancellation in the rewritten forms: 12 ulp where
 # well conditioned (seen <= 9.6).

@@ -9,6 +9,15 @@
 #include <stddef.h>
 #include <string.h>
 
+/* a t/(d1 d2) for a component a of a scaled input (codegen.devices.ScaledProduct): (a/d1/d2) t where
+ * a/d1/d2 is normal or a = 0, else a ((t/d2)/d1), which keeps the digits of a component far below the
+ * largest one. */
+static double cat_scaled_product(double a, double t, double d1, double d2)
+{
+    const double scaled = (a/d1)/d2;
+    return (a == 0 || fabs(scaled) >= 0x1p-1022) ? scaled*t : a*((t/d2)/d1);
+}
+
 /* points per chunk of a batch with a fast form (its flags live on the stack) */
 #define CAT_BATCH_CHUNK 256
 
@@ -109,40 +118,50 @@ static int cat_spherical_projection_point(double l, double m, const double *X, d
         const double r_X = hypot(rho, w);
         const double k = l + m;
         const double N = pow(l, 2)*pow(rho, 2) + pow(w, 2)*(l - 1)*(l + 1);
-        const double t_1 = k/rho;
-        const double t_2 = t_1*(r_X + w);
-        const double t_3 = u/rho;
-        const int t_4 = l == 1;
-        const int t_5 = t_4 && w > 0;
-        const double t_6 = l*r_X;
-        const double t_7 = t_6 + w;
-        const double t_8 = k/N;
-        const double t_9 = t_7*t_8;
-        const double t_10 = (1.0/4.0)*t_6;
-        const double t_11 = 4*t_6;
-        const int t_12 = w < t_11;
-        const int t_13 = t_12 && w > t_10;
-        const double t_14 = -w;
-        const double t_15 = t_14 + t_6;
-        const double t_16 = k/t_15;
-        const double t_17 = v/rho;
-        const double t_18 = t_1*(r_X + t_14);
-        const int t_19 = t_4 && w < 0;
-        const double t_20 = t_15*t_8;
-        const int t_21 = w > -t_11 && w < -t_10;
-        const double t_22 = k/t_7;
-        const int t_23 = X_max != 0;
-        const int t_24 = rho != 0;
-        const double t_25 = 4*w;
-        const int t_26 = N != 0;
-        const double q_0 = ((t_5) ? (t_2*t_3) : (((t_13) ? (t_9*u) : (t_16*u))));
-        const double q_1 = ((t_5) ? (t_17*t_2) : (((t_13) ? (t_9*v) : (t_16*v))));
-        const double q_antipodal_0 = ((t_19) ? (-t_18*t_3) : (((t_21) ? (-t_20*u) : (-t_22*u))));
-        const double q_antipodal_1 = ((t_19) ? (-t_17*t_18) : (((t_21) ? (-t_20*v) : (-t_22*v))));
-        const int cond_valid = t_23 && ((t_5) ? (t_24) : (((t_12 && t_25 > t_6) ? (t_26) : (t_15 != 0))));
-        const int t_27 = ((t_11 > t_14 && t_25 < -t_6) ? (t_26) : (t_7 != 0));
-        const int t_28 = ((t_19) ? (t_24) : (t_27));
-        const int cond_valid_antipodal = t_23 && t_28;
+        const double t_0 = k/rho;
+        const double t_1 = t_0*(r_X + w);
+        const int t_2 = l == 1;
+        const int t_3 = t_2 && w > 0;
+        const double t_4 = l*r_X;
+        const double t_5 = t_4 + w;
+        const double t_6 = k/N;
+        const double t_7 = t_5*t_6;
+        const double t_8 = (1.0/4.0)*t_4;
+        const double t_9 = 4*t_4;
+        const int t_10 = w < t_9;
+        const int t_11 = t_10 && w > t_8;
+        const double t_12 = -w;
+        const double t_13 = t_12 + t_4;
+        const double t_14 = k/t_13;
+        const double t_15 = -t_0*(r_X + t_12);
+        const int t_16 = t_2 && w < 0;
+        const double t_17 = -t_13*t_6;
+        const int t_18 = w > -t_9 && w < -t_8;
+        const double t_19 = -k/t_5;
+        const int t_20 = X_max != 0;
+        const int t_21 = rho != 0;
+        const double t_22 = 4*w;
+        const int t_23 = N != 0;
+        const double t_24 = cat_scaled_product(x, t_14, X_scale, 1.0);
+        const double t_25 = cat_scaled_product(x, t_1, X_scale, rho);
+        const double t_26 = cat_scaled_product(x, t_7, X_scale, 1.0);
+        const double q_0 = ((t_3) ? (t_25) : (((t_11) ? (t_26) : (t_24))));
+        const double t_27 = cat_scaled_product(y, t_14, X_scale, 1.0);
+        const double t_28 = cat_scaled_product(y, t_1, X_scale, rho);
+        const double t_29 = cat_scaled_product(y, t_7, X_scale, 1.0);
+        const double q_1 = ((t_3) ? (t_28) : (((t_11) ? (t_29) : (t_27))));
+        const double t_30 = cat_scaled_product(x, t_15, X_scale, rho);
+        const double t_31 = cat_scaled_product(x, t_17, X_scale, 1.0);
+        const double t_32 = cat_scaled_product(x, t_19, X_scale, 1.0);
+        const double q_antipodal_0 = ((t_16) ? (t_30) : (((t_18) ? (t_31) : (t_32))));
+        const double t_33 = cat_scaled_product(y, t_15, X_scale, rho);
+        const double t_34 = cat_scaled_product(y, t_17, X_scale, 1.0);
+        const double t_35 = cat_scaled_product(y, t_19, X_scale, 1.0);
+        const double q_antipodal_1 = ((t_16) ? (t_33) : (((t_18) ? (t_34) : (t_35))));
+        const int cond_valid = t_20 && ((t_3) ? (t_21) : (((t_10 && t_22 > t_4) ? (t_23) : (t_13 != 0))));
+        const int t_36 = ((t_12 < t_9 && t_22 < -t_4) ? (t_23) : (t_5 != 0));
+        const int t_37 = ((t_16) ? (t_21) : (t_36));
+        const int cond_valid_antipodal = t_20 && t_37;
         const int ok_valid = cond_valid && isfinite(q_0) && isfinite(q_1);
         const int ok_valid_antipodal = cond_valid_antipodal && isfinite(q_antipodal_0) && isfinite(q_antipodal_1);
         q[0] = ok_valid ? q_0 : NAN;

@@ -62,6 +62,14 @@ def _points(function: str, name: str, value: ArrayLike, n: int) -> NDArray[numpy
     return numpy.asarray(a, dtype=numpy.float64)  # no copy if already float64 (never written to)
 
 
+def _scaled_product(a: ArrayLike, t: ArrayLike, d1: ArrayLike, d2: ArrayLike) -> NDArray[numpy.float64]:
+    """a t/(d1 d2) for a component a of a scaled input (codegen.devices.ScaledProduct): (a/d1/d2) t where
+    a/d1/d2 is normal or a = 0, else a ((t/d2)/d1), which keeps the digits of a component far below the
+    largest one."""
+    scaled = (a / d1) / d2
+    return numpy.where((a == 0) | (abs(scaled) >= 2.0**-1022), scaled * t, a * ((t / d2) / d1))
+
+
 def _mask(ok: ArrayLike, shape: tuple[int, ...], *components: ArrayLike) -> NDArray[numpy.bool_]:
     """ok and every component finite, as a fresh boolean array of the points' shape."""
     out = numpy.array(numpy.broadcast_to(ok, shape), dtype=bool)
@@ -372,44 +380,52 @@ def _spherical_projection_careful(
         r_X = numpy.hypot(rho, w)
         k = l + m
         N = numpy.square(l)*numpy.square(rho) + numpy.square(w)*(l - 1)*(l + 1)
-        t_1 = k/rho
-        t_2 = t_1*(r_X + w)
-        t_3 = u/rho
-        t_4 = numpy.equal(l, 1)
-        t_5 = numpy.logical_and(t_4, numpy.greater(w, 0))
-        t_6 = l*r_X
-        t_7 = t_6 + w
-        t_8 = k/N
-        t_9 = t_7*t_8
-        t_10 = (1/4)*t_6
-        t_11 = 4*t_6
-        t_12 = numpy.less(w, t_11)
-        t_13 = numpy.logical_and(t_12, numpy.greater(w, t_10))
-        t_14 = -w
-        t_15 = t_14 + t_6
-        t_16 = k/t_15
-        t_17 = v/rho
-        t_18 = t_1*(r_X + t_14)
-        t_19 = numpy.logical_and(t_4, numpy.less(w, 0))
-        t_20 = t_15*t_8
-        t_21 = numpy.logical_and(numpy.greater(w, -t_11), numpy.less(w, -t_10))
-        t_22 = k/t_7
-        t_23 = numpy.not_equal(X_max, 0)
-        t_24 = numpy.not_equal(rho, 0)
-        t_25 = 4*w
-        t_26 = numpy.not_equal(N, 0)
-        q_0 = numpy.where(t_5, t_2*t_3, numpy.where(t_13, t_9*u, t_16*u))
-        q_1 = numpy.where(t_5, t_17*t_2, numpy.where(t_13, t_9*v, t_16*v))
-        q_antipodal_0 = numpy.where(t_19, -t_18*t_3, numpy.where(t_21, -t_20*u, -t_22*u))
-        q_antipodal_1 = numpy.where(t_19, -t_17*t_18, numpy.where(t_21, -t_20*v, -t_22*v))
-        t_27 = numpy.logical_and(t_12, numpy.greater(t_25, t_6))
-        t_28 = numpy.where(t_27, t_26, numpy.not_equal(t_15, 0))
-        t_29 = numpy.where(t_5, t_24, t_28)
-        cond_valid = numpy.logical_and(t_23, t_29)
-        t_30 = numpy.logical_and(numpy.less(t_14, t_11), numpy.greater(-t_25, t_6))
-        t_31 = numpy.where(t_30, t_26, numpy.not_equal(t_7, 0))
-        t_32 = numpy.where(t_19, t_24, t_31)
-        cond_valid_antipodal = numpy.logical_and(t_23, t_32)
+        t_0 = k/rho
+        t_1 = t_0*(r_X + w)
+        t_2 = numpy.equal(l, 1)
+        t_3 = numpy.logical_and(t_2, numpy.greater(w, 0))
+        t_4 = l*r_X
+        t_5 = t_4 + w
+        t_6 = k/N
+        t_7 = t_5*t_6
+        t_8 = (1/4)*t_4
+        t_9 = 4*t_4
+        t_10 = numpy.less(w, t_9)
+        t_11 = numpy.logical_and(t_10, numpy.greater(w, t_8))
+        t_12 = -w
+        t_13 = t_12 + t_4
+        t_14 = k/t_13
+        t_15 = -t_0*(r_X + t_12)
+        t_16 = numpy.logical_and(t_2, numpy.less(w, 0))
+        t_17 = -t_13*t_6
+        t_18 = numpy.logical_and(numpy.greater(w, -t_9), numpy.less(w, -t_8))
+        t_19 = -k/t_5
+        t_20 = numpy.not_equal(X_max, 0)
+        t_21 = numpy.not_equal(rho, 0)
+        t_22 = 4*w
+        t_23 = numpy.not_equal(N, 0)
+        t_24 = _scaled_product(x, t_14, X_scale, 1.0)
+        t_25 = _scaled_product(x, t_1, X_scale, rho)
+        q_0 = numpy.where(t_3, t_25, numpy.where(t_11, _scaled_product(x, t_7, X_scale, 1.0), t_24))
+        t_26 = _scaled_product(y, t_14, X_scale, 1.0)
+        t_27 = _scaled_product(y, t_1, X_scale, rho)
+        q_1 = numpy.where(t_3, t_27, numpy.where(t_11, _scaled_product(y, t_7, X_scale, 1.0), t_26))
+        t_28 = _scaled_product(x, t_15, X_scale, rho)
+        t_29 = _scaled_product(x, t_17, X_scale, 1.0)
+        t_30 = _scaled_product(x, t_19, X_scale, 1.0)
+        q_antipodal_0 = numpy.where(t_16, t_28, numpy.where(t_18, t_29, t_30))
+        t_31 = _scaled_product(y, t_15, X_scale, rho)
+        t_32 = _scaled_product(y, t_17, X_scale, 1.0)
+        t_33 = _scaled_product(y, t_19, X_scale, 1.0)
+        q_antipodal_1 = numpy.where(t_16, t_31, numpy.where(t_18, t_32, t_33))
+        t_34 = numpy.logical_and(t_10, numpy.greater(t_22, t_4))
+        t_35 = numpy.where(t_34, t_23, numpy.not_equal(t_13, 0))
+        t_36 = numpy.where(t_3, t_21, t_35)
+        cond_valid = numpy.logical_and(t_20, t_36)
+        t_37 = numpy.logical_and(numpy.less(t_12, t_9), numpy.greater(-t_22, t_4))
+        t_38 = numpy.where(t_37, t_23, numpy.not_equal(t_5, 0))
+        t_39 = numpy.where(t_16, t_21, t_38)
+        cond_valid_antipodal = numpy.logical_and(t_20, t_39)
     finite = numpy.isfinite(X).all(axis=-1)
     valid = _mask(finite & cond_valid, X.shape[:-1], q_0, q_1)
     valid_antipodal = _mask(finite & cond_valid_antipodal, X.shape[:-1], q_antipodal_0, q_antipodal_1)

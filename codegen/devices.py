@@ -1,0 +1,48 @@
+"""Printing devices: sympy functions whose value is a plain algebraic expression but which the printers
+evaluate in a numerically chosen way. :func:`codegen.verify` proves the emitted forms with each device
+replaced by its :meth:`algebraic` value, so a device can change the rounding, never the mathematics.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+
+class ScaledProduct(sp.Function):
+    """``a t / (d_1 d_2 ...)`` (args ``a, t, d_1, d_2, ...``), for a component ``a`` of a scaled input.
+
+    Printed as ``(a/d_1/d_2...) t`` when ``a/d_1/d_2...`` is a normal double or ``a = 0``, else as
+    ``a (t/.../d_1)``:
+    a component far below the largest one (``x = 2^-1100 |X|``) is subnormal after scaling and would lose
+    its digits, while the result (``k x/(l r - z)``, large near the axis or the cone) can be normal. If both
+    forms underflow, so does the result.
+    """
+
+    @classmethod
+    def eval(cls, *args: sp.Basic) -> None:  # never evaluates: it is a way of computing, kept as written
+        if len(args) < 3:
+            raise ValueError("ScaledProduct(a, t, d_1, ...) needs at least one divisor")
+        return None
+
+    def _eval_is_real(self) -> bool | None:
+        return True if all(a.is_real for a in self.args) else None
+
+    def algebraic(self) -> sp.Expr:
+        a, t, *ds = self.args
+        return a * t / sp.Mul(*ds)
+
+    def forms(self) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+        """(the scaled component a/d_1/..., the first form, the second form), unevaluated in this order."""
+        a, t, *ds = self.args
+        scaled = a
+        for d in ds:
+            scaled = sp.UnevaluatedExpr(scaled / d)
+        small = t
+        for d in reversed(ds):
+            small = sp.UnevaluatedExpr(small / d)
+        return scaled, sp.UnevaluatedExpr(scaled * t), sp.UnevaluatedExpr(a * small)
+
+
+def strip_devices(e: sp.Basic) -> sp.Basic:
+    """Every device replaced by its algebraic value."""
+    return e.replace(lambda x: isinstance(x, ScaledProduct), lambda x: x.algebraic())
