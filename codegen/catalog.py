@@ -605,13 +605,14 @@ def _line_image_axes() -> FunctionSpec:
     tiny = "0 < |n_z| < 2^-500 |n|: D = n_z E, so n_z/D = 1/E and |D| = |n_z| |E| (D would underflow)"
     at0 = ((S.l, 0),)
     persp = "l = 0: D = -rho^2, never formed (it underflows for a normal near the axis)"
+    nx_, ny_, _ = N_INPUT.code
     centre_out = Output("centre", "the centre of C_n", (
-        Branch(perspective, (UE(u / rho) * (w * k / rho), UE(v / rho) * (w * k / rho)),
+        Branch(perspective, (SP(nx_, w * k / rho, n_scale, rho), SP(ny_, w * k / rho, n_scale, rho)),
                (Proof(src_c, (cen[0], cen[1]), d_all, at=at0),), nonzero=(rho,), note=persp),
-        Branch(big_w, (-u * w * k / D, -v * w * k / D), (Proof(src_c, (cen[0], cen[1]), d_all),),
-               nonzero=(D,), note="the direct form"),
-        Branch(sp.true, (-u * k / E, -v * k / E), (Proof(src_c, (cen[0], cen[1]), d_all),), nonzero=(E,),
-               note=tiny),
+        Branch(big_w, (SP(nx_, -w * k / D, n_scale), SP(ny_, -w * k / D, n_scale)),
+               (Proof(src_c, (cen[0], cen[1]), d_all),), nonzero=(D,), note="the direct form"),
+        Branch(sp.true, (SP(nx_, -k / E, n_scale), SP(ny_, -k / E, n_scale)),
+               (Proof(src_c, (cen[0], cen[1]), d_all),), nonzero=(E,), note=tiny),
     ), size=2)
     axes_doc = ("(a, b): a along the line through the image centre (the major axis of an ellipse: claim "
                 "line_image.a_is_major), b across it (a hyperbola's conjugate semi-axis)")
@@ -664,10 +665,12 @@ def _line_image_foci() -> FunctionSpec:
     dom = domain("n / n_scale, unit normal, sphere model", UNIT_N, SPHERE_LM, scale_factor(n_scale))
     near_1 = (4 * w > lp * r) & (w < 4 * lp * r)
     near_2 = (-4 * w > lp * r) & (-w < 4 * lp * r)
-    first = (k * u / (lp * r - w), k * v / (lp * r - w))
-    second = (-k * u / (lp * r + w), -k * v / (lp * r + w))
-    first_c = (k * UE(u / dm) * (lp * r + w) / dp, k * UE(v / dm) * (lp * r + w) / dp)
-    second_c = (-k * UE(u / dp) * (lp * r - w) / dm, -k * UE(v / dp) * (lp * r - w) / dm)
+    nx_, ny_, _ = N_INPUT.code
+    # ScaledProduct: n_x/n_scale can be subnormal while the focus coordinate is not
+    first = (SP(nx_, k / (lp * r - w), n_scale), SP(ny_, k / (lp * r - w), n_scale))
+    second = (SP(nx_, -k / (lp * r + w), n_scale), SP(ny_, -k / (lp * r + w), n_scale))
+    first_c = (SP(nx_, k * (lp * r + w) / dp, n_scale, dm), SP(ny_, k * (lp * r + w) / dp, n_scale, dm))
+    second_c = (SP(nx_, -k * (lp * r - w) / dm, n_scale, dp), SP(ny_, -k * (lp * r - w) / dm, n_scale, dp))
     proofs = (Proof("the foci of proofs.line_images.foci() at n/|n|", (*src1, *src2), dom),)
     out = Output("F", "the two foci (F[0] = (l + m) n_xy/(l' - n_z), F[1] = -(l + m) n_xy/(l' + n_z), "
                  "n unit; row-major 2x2: focus i at F[2*i + 0..1])", (

@@ -613,6 +613,35 @@ def test_line_image_foci_accuracy(clib):
     _line_function_accuracy(clib, "line_image_foci", cartesian)
 
 
+FAR_COMPONENTS = np.array([[8589934592.0, 4.302096007700748e-300, 1.0], [2.0**600, 1e-300, -1.0],
+                           [1e-300, 2.0**33, 1.0], [3.0, 1e-320, -1e10], [2.0**-30, 1e-310, 1.0],
+                           [1e-300, 1.0, 1e-300]])
+
+
+def test_line_functions_components_far_below_the_largest(clib):
+    """As for the projection: normals with a component ~2^-1000 of the largest, whose foci and conic
+    centre are nevertheless normal numbers (e.g. n = (2^600, 1e-300, -1) at l = 1: a focus at
+    (-, 1.5e-300)); before the ScaledProduct device these came out with no correct digit."""
+    ffi, lib = clib
+    f1, f2 = foci()
+    cen = center()
+    cases = (("line_image_foci", 0, [f1[0] / f1[2], f1[1] / f1[2], f2[0] / f2[2], f2[1] / f2[2]]),
+             ("line_image_axes", 0, [cen[0], cen[1]]))
+    res: list[tuple[float, float]] = []
+    for name, which, exprs in cases:
+        spec = SPECS[name]
+        src = Source(_at_unit_normal(exprs), (S.l, S.m, S.nx, S.ny, S.nz), (S.nx, S.ny, S.nz))
+        out = spec.outputs[which]
+        for l, m in ((0.0, 1.0), (0.5, 1.0), (1.0, 0.5), (0.9, -3.0)):
+            _, c_out = cbuild.call_batch(ffi, lib, spec, (l, m), FAR_COMPONENTS)
+            *vals, valid = getattr(cnp, name)(l, m, FAR_COMPONENTS, return_masks=True)
+            for got, ok in ((c_out[out.name], c_out["valid"]), (vals[which].reshape(-1, out.width), valid)):
+                _compare(f"{name} (far components)", "all", src, (l, m), FAR_COMPONENTS, got, ok, res)
+    worst = max(e for e, k in res if k <= KAPPA_WELL)
+    print(f"\nline functions, components far below the largest: worst {worst:.2f} ulp (kappa <= 4)")
+    assert all(e <= BOUND_WELL + BOUND_SLOPE * k for e, k in res)
+
+
 def _lm_values(rng: np.random.Generator) -> list[tuple[float, float]]:
     ls = [*rng.uniform(0, 1, 40), *10.0 ** rng.uniform(-300, 0, 20), 0.0, 1.0, 0.5, 1 - 2.0**-53, 2.0**-1074]
     out = []
