@@ -363,13 +363,15 @@ def _projection_jacobian() -> FunctionSpec:
         cancels only near its own zero (z s ~ l y^2). Likewise d q/dz = k (x, y) E^2 s/r.
         """
         c = k * E * E / r / X_scale
-        jx = (c * (l * v**2 - w * s), -c * (l * u * v), c * (u * s),
-              -c * (l * u * v), c * (l * u**2 - w * s), c * (v * s))
+        # x/X_scale, y/X_scale through ScaledProduct: a component far below the largest keeps its digits
+        uv = SP(x, SP(y, -c * l, X_scale), X_scale)
+        jx = (c * (l * v**2 - w * s), uv, SP(x, c * s, X_scale),
+              uv, c * (l * u**2 - w * s), SP(y, c * s, X_scale))
         return jx
 
     def jlm(E: sp.Expr, zmr: sp.Expr) -> tuple[sp.Expr, ...]:
         """J_lm from E and zmr = z + m r: dq/dl = u E - k u r E^2 = -u (z + m r) E^2, dq/dm = u E."""
-        return tuple(e for ui in (u, v) for e in (-ui * E * zmr * E, ui * E))
+        return tuple(e for xi in (x, y) for e in (SP(xi, -E * zmr * E, X_scale), SP(xi, E, X_scale)))
 
     # l r - z and r - l z both cancel near the axis when l is close to 1 (z > 0):
     # r - l z = (rho^2 + (1 - l^2) z^2)/(r + l z) (at l = 1: rho^2/(r + z))

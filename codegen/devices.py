@@ -11,8 +11,8 @@ import sympy as sp
 class ScaledProduct(sp.Function):
     """``a t / (d_1 d_2 ...)`` (args ``a, t, d_1, d_2, ...``), for a component ``a`` of a scaled input.
 
-    Printed as ``(a/d_1/d_2...) t`` when ``a/d_1/d_2...`` is a normal double or ``a = 0``, else as
-    ``a (t/.../d_1)``:
+    Printed as ``(a/d_1/d_2...) t`` when every partial quotient ``a/d_1``, ``a/d_1/d_2`` is a normal
+    double (or ``a = 0``), else as ``a (t/.../d_1)``:
     a component far below the largest one (``x = 2^-1100 |X|``) is subnormal after scaling and would lose
     its digits, while the result (``k x/(l r - z)``, large near the axis or the cone) can be normal. If both
     forms underflow, so does the result.

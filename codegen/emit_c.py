@@ -275,12 +275,14 @@ CHUNK = "CAT_BATCH_CHUNK"
 #: codegen.devices.ScaledProduct: a t/(d_1 d_2) from the scaled component a/d_1/d_2 where that is normal
 SCALED_PRODUCT_HELPER = [
     "/* a t/(d1 d2) for a component a of a scaled input (codegen.devices.ScaledProduct): (a/d1/d2) t where",
-    " * a/d1/d2 is normal or a = 0, else a ((t/d2)/d1), which keeps the digits of a component far below the",
-    " * largest one. */",
+    " * a/d1 and a/d1/d2 are normal (or a = 0), else a ((t/d2)/d1), which keeps the digits of a component",
+    " * far below the largest one. */",
     "static double cat_scaled_product(double a, double t, double d1, double d2)",
     "{",
-    "    const double scaled = (a/d1)/d2;",
-    "    return (a == 0 || fabs(scaled) >= 0x1p-1022) ? scaled*t : a*((t/d2)/d1);",
+    "    const double scaled1 = a/d1;",
+    "    const double scaled = scaled1/d2;",
+    "    const int normal = fabs(scaled1) >= 0x1p-1022 && fabs(scaled) >= 0x1p-1022;",
+    "    return (a == 0 || normal) ? scaled*t : a*((t/d2)/d1);",
     "}",
     "",
 ]

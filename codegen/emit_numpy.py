@@ -53,10 +53,12 @@ def _points(function: str, name: str, value: ArrayLike, n: int) -> NDArray[numpy
 
 def _scaled_product(a: ArrayLike, t: ArrayLike, d1: ArrayLike, d2: ArrayLike) -> NDArray[numpy.float64]:
     """a t/(d1 d2) for a component a of a scaled input (codegen.devices.ScaledProduct): (a/d1/d2) t where
-    a/d1/d2 is normal or a = 0, else a ((t/d2)/d1), which keeps the digits of a component far below the
-    largest one."""
-    scaled = (a / d1) / d2
-    return numpy.where((a == 0) | (abs(scaled) >= 2.0**-1022), scaled * t, a * ((t / d2) / d1))
+    a/d1 and a/d1/d2 are normal (or a = 0), else a ((t/d2)/d1), which keeps the digits of a component
+    far below the largest one."""
+    scaled1 = a / d1
+    scaled = scaled1 / d2
+    normal = (abs(scaled1) >= 2.0**-1022) & (abs(scaled) >= 2.0**-1022)
+    return numpy.where((a == 0) | normal, scaled * t, a * ((t / d2) / d1))
 
 
 def _mask(ok: ArrayLike, shape: tuple[int, ...], *components: ArrayLike) -> NDArray[numpy.bool_]:

@@ -12,7 +12,7 @@ import mpmath
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import codegen.__main__ as cli
@@ -248,7 +248,9 @@ def test_fast_batch_chunks_mix_fast_and_careful_points(clib):
 _coord = st.floats(allow_nan=False, allow_infinity=False, width=64)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150, deadline=None, derandomize=True)  # the same examples in every CI run
+@example(l_=0.0, m_=1.0, pts=[(8589934592.0, 4.302096007700748e-300, 1.0)])  # found: 24 ulp, scaled y
+@example(l_=1.0, m_=0.0, pts=[(1.0, 2.314552866211597e-298, 595055017128.0)])  # found: y/X_scale subnormal
 @given(l_=st.sampled_from([0.0, 2.0**-101, 2.0**-99, 0.3, 0.8, 1 - 2.0**-40, 1.0]),
        m_=st.floats(-1e3, 1e3), pts=st.lists(st.tuples(_coord, _coord, _coord), min_size=1, max_size=40))
 def test_fast_batch_agrees_with_the_careful_kernel(clib_fresh, l_, m_, pts):

@@ -642,6 +642,25 @@ def test_line_functions_components_far_below_the_largest(clib):
     assert all(e <= BOUND_WELL + BOUND_SLOPE * k for e, k in res)
 
 
+def test_projection_jacobian_components_far_below_the_largest(clib):
+    """The Jacobian at the same points (its entries take x/X_scale, y/X_scale through ScaledProduct too);
+    (4e180, 1e-300, -1) at l = 0 is left out: reported invalid there (E^2 overflows; see the README)."""
+    ffi, lib = clib
+    spec = SPECS["projection_jacobian"]
+    Q1, _ = spherical_projection_pair(S.l, S.m)
+    image = (Q1[0] / Q1[2], Q1[1] / Q1[2])
+    point = (S.x, S.y, S.z)
+    src = Source([sp.diff(q, v) for q in image for v in point], (S.l, S.m, *point), point)
+    pts = FAR_COMPONENTS[[0, 2, 3, 4]]
+    res: list[tuple[float, float]] = []
+    for l, m in ((0.0, 1.0), (0.5, 1.0), (1.0, 0.5)):
+        _, c_out = cbuild.call_batch(ffi, lib, spec, (l, m), pts)
+        JX, _, valid = cnp.projection_jacobian(l, m, pts)
+        for got, ok in ((c_out["J_X"], c_out["valid"]), (JX.reshape(len(pts), 6), valid)):
+            _compare("projection_jacobian (far components)", "all", src, (l, m), pts, got, ok, res)
+    assert all(e <= BOUND_WELL_JACOBIAN + BOUND_SLOPE_JACOBIAN * k for e, k in res)
+
+
 def _lm_values(rng: np.random.Generator) -> list[tuple[float, float]]:
     ls = [*rng.uniform(0, 1, 40), *10.0 ** rng.uniform(-300, 0, 20), 0.0, 1.0, 0.5, 1 - 2.0**-53, 2.0**-1074]
     out = []
