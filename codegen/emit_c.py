@@ -160,6 +160,11 @@ def _doc(lw: Lowered, batch: bool) -> list[str]:
     paras += [f"  {cid} ({where})" for cid, where in lw.evidence.claims]
     if batch:
         paras += [f"The batch form of cat_{s.name}; the proofs of the emitted forms are listed there."]
+        if lw.fast is not None:
+            paras += ["", f"Where the guard of the batch fast form holds (see cat_{s.name}), points are "
+                      "computed by that vectorised form: the values can differ from the scalar function's by "
+                      "a few ulp (both stay within the tested accuracy bounds) and equal the numpy module's "
+                      "bit for bit; the validity flags are the same."]
         return _comment(paras)
     paras += ["Emitted forms, proved with proofs.engine.decide before emission:"]
     paras += [f"  {line}" for line in lw.evidence.proofs]

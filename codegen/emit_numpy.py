@@ -123,6 +123,10 @@ def _docstring(lw: Lowered, indent: str) -> list[str]:
             body += textwrap.wrap(it, WIDTH - len(indent) - 4, initial_indent="    ",
                                   subsequent_indent="        ")
         body.append("")
+    if lw.fast is not None:
+        proofs.append("Points where the batch fast form's guard holds (see Numerics) are computed by that "
+                      "form, as in the C batch function (bit for bit); the C scalar function uses the "
+                      "careful form and can differ by a few ulp.")
     for para in proofs:
         body += textwrap.wrap(para, WIDTH - len(indent)) + [""]
     for line in lw.evidence.proofs:

@@ -193,6 +193,10 @@ int cat_spherical_projection(double l, double m, const double X[3], double q[2],
  *   theorem1.hyperbolic.equivalence (Sec. 3, Theorem 1, case 3)
  *   theorem1.perspective.equivalence (Sec. 3, Theorem 1, case 4)
  * The batch form of cat_spherical_projection; the proofs of the emitted forms are listed there.
+ *
+ * Where the guard of the batch fast form holds (see cat_spherical_projection), points are computed by that
+ * vectorised form: the values can differ from the scalar function's by a few ulp (both stay within the tested
+ * accuracy bounds) and equal the numpy module's bit for bit; the validity flags are the same.
  */
 int cat_spherical_projection_batch(double l, double m, size_t n, const double *X, double *q, double *q_antipodal, unsigned char *valid, unsigned char *valid_antipodal);
 

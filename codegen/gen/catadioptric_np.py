@@ -243,6 +243,9 @@ def spherical_projection(
 
     Proved with proofs.engine.decide before emission:
 
+    Points where the batch fast form's guard holds (see Numerics) are computed by that form, as in the C batch
+    function (bit for bit); the C scalar function uses the careful form and can differ by a few ulp.
+
     * q, branch 1 (where Eq(l, 1) & (w > 0)) = the image (X/W, Y/W) of s_{l,m}, at l = 1 on [(x, y, z) !=
       0; m real; X_scale > 0 arbitrary]: holds
     * q, branch 2 (where (w < 4*l*r_X) & (4*w > l*r_X)) = the image (X/W, Y/W) of s_{l,m} on [(x, y, z) !=
