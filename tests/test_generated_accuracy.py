@@ -644,7 +644,7 @@ def test_line_functions_components_far_below_the_largest(clib):
 
 def test_projection_jacobian_components_far_below_the_largest(clib):
     """The Jacobian at the same points (its entries take x/X_scale, y/X_scale through ScaledProduct too);
-    (4e180, 1e-300, -1) at l = 0 is left out: reported invalid there (E^2 overflows; see the README)."""
+    (2^600, 1e-300, -1) is left out: at l = 0 its dq/dl = -2^1200 overflows (invalid, rightly)."""
     ffi, lib = clib
     spec = SPECS["projection_jacobian"]
     Q1, _ = spherical_projection_pair(S.l, S.m)
