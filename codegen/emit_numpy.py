@@ -28,6 +28,8 @@ _Arrays = tuple[NDArray[numpy.float64] | NDArray[numpy.bool_], ...]
 
 def _param(function: str, name: str, value: float) -> float:
     """A parameter as a finite Python float, or ValueError."""
+    if type(value) is float and math.isfinite(value):  # the common case, without numpy's overhead
+        return value
     if numpy.ndim(value) != 0:
         raise ValueError(f"{function}: parameter {name} must be a scalar, got shape {numpy.shape(value)}")
     if numpy.iscomplexobj(value) or isinstance(value, (str, bytes)):
