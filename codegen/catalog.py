@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import functools
 import random
+from typing import Any
 
 import sympy as sp
 from sympy.codegen.cfunctions import exp2, hypot, log2
@@ -537,6 +538,13 @@ def _normal_locals() -> tuple[tuple[Local, ...], sp.Symbol, tuple[sp.Symbol, ...
     return locals_, n_max, (u, v, w, rho, r, a, b, c, n_scale)
 
 
+def _line_function(n_max: sp.Symbol, **fields: Any) -> FunctionSpec:
+    """A function of a plane normal n (l, m checked as for the projection): n is normalised, so a zero or
+    non-finite normal is an error in numpy, and the masks not asked for are returned on request only."""
+    return FunctionSpec(params=(L_PARAM, M_PARAM), checks=LM_CHECKS, point=N_INPUT,
+                        point_nonzero=((n_max, "n != 0"),), strict_point=True, returned_masks=(), **fields)
+
+
 def _line_image_conic() -> FunctionSpec:
     src = conic()
     locals_, n_max, (u, v, w, _, _, _, _, _, n_scale) = _normal_locals()
@@ -560,7 +568,8 @@ def _line_image_conic() -> FunctionSpec:
                     "quadratic form in n divided by |n|^2 (no square root); 1 - l^2 as (1 - l)(1 + l), "
                     "l^2 n_x^2 + l^2 n_z^2 - n_x^2 as l^2 n_z^2 - (1 - l^2) n_x^2"),
     ), size=9, shape=(3, 3))
-    return FunctionSpec(
+    return _line_function(
+        n_max,
         name="line_image_conic",
         summary="the conic C_n, the image of the great circle with normal n (the line image, Section 3.2)",
         doc=(
@@ -571,14 +580,8 @@ def _line_image_conic() -> FunctionSpec:
             "CAT_NONFINITE_INPUT (NaN, inf), its batch flag 0."
         ),
         claims=("line_image.two_routes", "line_image.points_project"),
-        params=(L_PARAM, M_PARAM),
-        checks=LM_CHECKS,
-        point=N_INPUT,
         locals=locals_,
-        point_nonzero=((n_max, "n != 0"),),
         outputs=(out,),
-        strict_point=True,
-        returned_masks=(),
     )
 
 
@@ -628,7 +631,8 @@ def _line_image_axes() -> FunctionSpec:
                          sp.Abs(k) * r / (sp.sqrt(sp.Abs(w)) * sp.sqrt(sp.Abs(E)))),
                both, nonzero=(E,), note=tiny),
     ), size=2)
-    return FunctionSpec(
+    return _line_function(
+        n_max,
         name="line_image_axes",
         summary="centre and semi-axes of the line-image conic C_n (Section 3.2, Eq. (3), Appendix 1)",
         doc=(
@@ -640,14 +644,8 @@ def _line_image_axes() -> FunctionSpec:
             "at l = 1 this is a parabola, invalid)."
         ),
         claims=("line_image.two_routes", "line_image.a_is_major", "line_image.foci_collinear_with_centre"),
-        params=(L_PARAM, M_PARAM),
-        checks=LM_CHECKS,
-        point=N_INPUT,
         locals=locals_,
-        point_nonzero=((n_max, "n != 0"),),
         outputs=(centre_out, axes_out),
-        strict_point=True,
-        returned_masks=(),
     )
 
 
@@ -694,7 +692,8 @@ def _line_image_foci() -> FunctionSpec:
         Fact("the foci pair of proofs.line_images.foci() = ((l + m) n_xy, l' -/+ n_z), l' = sqrt(1 - l^2)",
              "same_pair", foci(), simple, D_N),
     )
-    return FunctionSpec(
+    return _line_function(
+        n_max,
         name="line_image_foci",
         summary="the two foci of the line image C_n (Section 3.2; Lemma 3: s_{l',m'}(n), the dual "
                 "projection)",
@@ -707,15 +706,9 @@ def _line_image_foci() -> FunctionSpec:
             "invalid (both foci NaN). At l = 0 (a double line) the foci are the limit of the formula."
         ),
         claims=("line_image.foci_collinear_with_centre", "lemma3.foci_are_dual_projection"),
-        params=(L_PARAM, M_PARAM),
-        checks=LM_CHECKS,
-        point=N_INPUT,
         locals=locals_,
-        point_nonzero=((n_max, "n != 0"),),
         outputs=(out,),
         facts=facts,
-        strict_point=True,
-        returned_masks=(),
     )
 
 
@@ -892,3 +885,8 @@ def specs() -> tuple[FunctionSpec, ...]:
             _lift(), _line_image_conic(), _line_image_axes(), _line_image_foci(), _dual_parameters(),
             _horizon_radius(),
             _omnidir_parameters(), _sphere_from_omnidir(), _parabolic_calibration())
+
+
+def spec(name: str) -> FunctionSpec:
+    """The spec of the generated function ``name`` (KeyError if there is none)."""
+    return {s_.name: s_ for s_ in specs()}[name]

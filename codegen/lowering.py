@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import sympy as sp
-from sympy.logic.boolalg import ITE, Boolean
+from sympy.logic.boolalg import ITE
 
 from .spec import Branch, FunctionSpec, Local, Output
 from .verify import Evidence
@@ -58,11 +58,14 @@ def _validity(br: Branch) -> sp.Basic:
     return sp.And(*[sp.Ne(e, 0) for e in br.nonzero], *[e > 0 for e in br.positive])
 
 
-def _piecewise(pieces: list[tuple[sp.Basic, sp.Basic]]) -> sp.Basic:
-    """``Piecewise`` of expressions; nested ``ITE`` of truth values (which ``And`` accepts)."""
+def _piecewise(pieces: list[tuple[sp.Basic, sp.Basic]], truth: bool = False) -> sp.Basic:
+    """``Piecewise`` of values; with ``truth``, nested ``ITE`` of truth values (which ``And`` accepts).
+
+    Said by the caller, not guessed from the pieces: a lone Symbol is a sympy ``Boolean`` too.
+    """
     if len(pieces) == 1:
         return pieces[0][0]
-    if isinstance(pieces[0][0], Boolean):
+    if truth:
         out = pieces[-1][0]
         for e, c in reversed(pieces[:-1]):
             out = ITE(c, e, out)
@@ -84,7 +87,7 @@ def _factored(pieces: list[tuple[sp.Basic, sp.Basic]]) -> sp.Basic:
         for f in common:
             left.remove(f)
         rest.append((sp.Mul(*left), c))
-    return sp.Mul(*common, sp.Piecewise(*rest))  # values (a lone Symbol would look like a truth value)
+    return sp.Mul(*common, _piecewise(rest))
 
 
 def _outputs(
@@ -120,7 +123,8 @@ def _lower_fast(spec: FunctionSpec) -> LoweredFast | None:
     if fast is None:
         return None
     targets, _ = _outputs(fast.outputs, factor=True)
-    parts = [fast.guard] + [_piecewise([(_validity(b), b.when) for b in o.branches]) for o in fast.outputs]
+    parts = [fast.guard]
+    parts += [_piecewise([(_validity(b), b.when) for b in o.branches], truth=True) for o in fast.outputs]
     targets.append(("fast_ok", sp.sympify(sp.And(*parts))))
     return LoweredFast(tuple(_needed(fast.locals, targets)), tuple(targets), sp.sympify(fast.param_guard),
                        "fast_ok")
@@ -133,7 +137,7 @@ def lower(spec: FunctionSpec, evidence: Evidence) -> Lowered:
     for mask in spec.masks:
         parts = [sp.Ne(e, 0) for e, _ in spec.point_nonzero]
         for out in spec.outputs_of(mask):
-            parts.append(_piecewise([(_validity(b), b.when) for b in out.branches]))
+            parts.append(_piecewise([(_validity(b), b.when) for b in out.branches], truth=True))
         conditions[mask] = f"cond_{mask}"
         targets.append((conditions[mask], sp.sympify(sp.And(*parts))))
 

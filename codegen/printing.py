@@ -34,6 +34,18 @@ def power_of_two(expr: sp.Rational, style: str) -> str | None:
     return None
 
 
+class _PowerOfTwoLiterals:
+    """Large powers of two as exact literals (``0x1p-400``, ``2.0**-400``), not 120-digit fractions."""
+
+    literal_style = "py"
+
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        return power_of_two(expr, self.literal_style) or super()._print_Rational(expr)  # type: ignore[misc]
+
+    def _print_Integer(self, expr: sp.Integer) -> str:
+        return power_of_two(expr, self.literal_style) or super()._print_Integer(expr)  # type: ignore[misc]
+
+
 class CPrinter(C99CodePrinter):
     """C99 printer: one-line ternaries, integer booleans."""
 
@@ -65,9 +77,11 @@ def _scaled_product_args(printer: C99CodePrinter | NumPyPrinter, e: ScaledProduc
     return args + ["1.0"] * (4 - len(args))
 
 
-class FastCPrinter(CPrinter):
+class FastCPrinter(_PowerOfTwoLiterals, CPrinter):
     """C99 printer for a vectorised loop body: ``&``, ``|`` on 0/1 truth values (no short circuit, so no
     control flow for the vectoriser to give up on), powers of two as hexadecimal literals."""
+
+    literal_style = "c"
 
     def _print_And(self, expr: sp.Basic) -> str:
         return " & ".join(f"({self._print(a)})" for a in expr.args)
@@ -75,14 +89,9 @@ class FastCPrinter(CPrinter):
     def _print_Or(self, expr: sp.Basic) -> str:
         return " | ".join(f"({self._print(a)})" for a in expr.args)
 
-    def _print_Rational(self, expr: sp.Rational) -> str:
-        return power_of_two(expr, "c") or super()._print_Rational(expr)
-
-    def _print_Integer(self, expr: sp.Integer) -> str:
-        return power_of_two(expr, "c") or super()._print_Integer(expr)
 
 
-class NumpyPrinter(NumPyPrinter):
+class NumpyPrinter(_PowerOfTwoLiterals, NumPyPrinter):
     """numpy printer: ``numpy.where`` for Piecewise, binary logical ufuncs, the IEEE square and reciprocal."""
 
     def _print_ScaledProduct(self, expr: ScaledProduct) -> str:
@@ -111,11 +120,6 @@ class NumpyPrinter(NumPyPrinter):
     def _print_Or(self, expr: sp.Basic) -> str:
         return self._logical("logical_or", expr.args)
 
-    def _print_Rational(self, expr: sp.Rational) -> str:
-        return power_of_two(expr, "py") or super()._print_Rational(expr)
-
-    def _print_Integer(self, expr: sp.Integer) -> str:
-        return power_of_two(expr, "py") or super()._print_Integer(expr)
 
     def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
         if expr.exp == 2:
@@ -125,14 +129,8 @@ class NumpyPrinter(NumPyPrinter):
         return super()._print_Pow(expr, rational=rational)
 
 
-class _PythonPrinter(PythonCodePrinter):
+class _PythonPrinter(_PowerOfTwoLiterals, PythonCodePrinter):
     """Plain Python, with large powers of two as ``2.0**e``."""
-
-    def _print_Rational(self, expr: sp.Rational) -> str:
-        return power_of_two(expr, "py") or super()._print_Rational(expr)
-
-    def _print_Integer(self, expr: sp.Integer) -> str:
-        return power_of_two(expr, "py") or super()._print_Integer(expr)
 
 
 def python_condition(cond: sp.Basic) -> str:

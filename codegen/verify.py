@@ -164,14 +164,8 @@ def check_structure(spec: FunctionSpec) -> None:
         known = params | set(red.means) | {sym for sym, _ in red.sums} | {red.count}
         names += [s_.name for s_ in (*red.means, *red.deviations, red.count)]
         names += [s_.name for s_, _ in red.sums]
-    for loc in spec.locals:
-        free = loc.expr.free_symbols
-        if not free <= known:
-            raise RefusedError(f"{where} local {loc.symbol} uses undefined symbols {free - known}")
-        if loc.arbitrary_positive and not loc.symbol.is_positive:
-            raise RefusedError(f"{where} arbitrary scale {loc.symbol} must be declared positive")
-        known.add(loc.symbol)
-        names.append(loc.symbol.name)
+    known = _check_locals(spec.locals, known, f"{where} local")
+    names += [loc.symbol.name for loc in spec.locals]
     names += [o.name for o in spec.outputs] + list(spec.masks)
     if len(set(names)) != len(names):
         raise RefusedError(f"{where} names are not unique: {names}")
@@ -190,14 +184,9 @@ def check_structure(spec: FunctionSpec) -> None:
         fast = spec.fast
         if spec.point is None:
             raise RefusedError(f"{where} a fast path needs a point input")
-        fknown = params | point
-        for loc in fast.locals:
-            free = loc.expr.free_symbols
-            if not free <= fknown:
-                raise RefusedError(f"{where} fast local {loc.symbol} uses undefined symbols {free - fknown}")
-            if loc.arbitrary_positive:
-                raise RefusedError(f"{where} the fast path has no arbitrary scale")
-            fknown.add(loc.symbol)
+        if any(loc.arbitrary_positive for loc in fast.locals):
+            raise RefusedError(f"{where} the fast path has no arbitrary scale")
+        fknown = _check_locals(fast.locals, params | point, f"{where} fast local")
         shape = [(o.name, o.width, o.mask) for o in spec.outputs]
         if [(o.name, o.width, o.mask) for o in fast.outputs] != shape:
             raise RefusedError(f"{where} the fast path's outputs must mirror {shape}")
@@ -206,6 +195,19 @@ def check_structure(spec: FunctionSpec) -> None:
         if not fast.guard.free_symbols <= fknown:
             raise RefusedError(f"{where} the fast path's guard uses undefined symbols")
         _check_outputs(spec, fast.outputs, fast.locals, fknown, f"{where} fast path:")
+
+
+def _check_locals(locals_: Sequence[Local], known: set[sp.Symbol], label: str) -> set[sp.Symbol]:
+    """The symbols known after ``locals_`` (each may use the earlier ones), or RefusedError."""
+    known = set(known)
+    for loc in locals_:
+        free = loc.expr.free_symbols
+        if not free <= known:
+            raise RefusedError(f"{label} {loc.symbol} uses undefined symbols {free - known}")
+        if loc.arbitrary_positive and not loc.symbol.is_positive:
+            raise RefusedError(f"{label} {loc.symbol}: an arbitrary scale must be declared positive")
+        known.add(loc.symbol)
+    return known
 
 
 def _check_outputs(

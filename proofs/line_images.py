@@ -48,33 +48,23 @@ def _line_image_sample(rng, hyperbolic: bool):
     }
 
 
-def _elliptic_image(rng):  # l, m and a unit n with n_x^2 + n_y^2 < l^2: the line image is an ellipse
-    return _line_image_sample(rng, hyperbolic=False)
+def _conic_type_factor(hyperbolic: bool) -> Factor:
+    """l, m and a unit n whose line image is an ellipse (n_x^2 + n_y^2 < l^2) or a hyperbola (> l^2)."""
+    inside = nx**2 + ny**2 - l**2 if hyperbolic else l**2 - nx**2 - ny**2
+    return Factor(
+        (nz, nx, ny, l, m),
+        lambda rng: _line_image_sample(rng, hyperbolic),
+        f"|n| = 1, 0 < l < 1, {'l^2 < n_x^2 + n_y^2 < 1' if hyperbolic else 'n_x^2 + n_y^2 < l^2'}",
+        relations=(nx**2 + ny**2 + nz**2 - 1,),
+        positive=(l, 1 - l, 1 + l, inside),
+    )
 
 
 #: l, m and a unit n whose line image is an ellipse
-ELLIPSE_N = Factor(
-    (nz, nx, ny, l, m),
-    _elliptic_image,
-    "|n| = 1, 0 < l < 1, n_x^2 + n_y^2 < l^2",
-    relations=(nx**2 + ny**2 + nz**2 - 1,),
-    positive=(l, 1 - l, 1 + l, l**2 - nx**2 - ny**2),
-)
+ELLIPSE_N = _conic_type_factor(hyperbolic=False)
 D_N_ELLIPSE = domain("unit normal, sphere model, elliptic line image (n_x^2 + n_y^2 < l^2)", ELLIPSE_N)
-
-
-def _hyperbolic_image(rng):  # l, m and a unit n with l^2 < n_x^2 + n_y^2 < 1: the line image is a hyperbola
-    return _line_image_sample(rng, hyperbolic=True)
-
-
 #: l, m and a unit n (n_z != 0) whose line image is a hyperbola
-HYPERBOLA_N = Factor(
-    (nz, nx, ny, l, m),
-    _hyperbolic_image,
-    "|n| = 1, 0 < l < 1, l^2 < n_x^2 + n_y^2 < 1",
-    relations=(nx**2 + ny**2 + nz**2 - 1,),
-    positive=(l, 1 - l, 1 + l, nx**2 + ny**2 - l**2),
-)
+HYPERBOLA_N = _conic_type_factor(hyperbolic=True)
 D_N_POINT = domain("image point, unit normal, sphere model", PLANE, UNIT_N, SPHERE_LM)
 
 

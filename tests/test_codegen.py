@@ -14,6 +14,7 @@ import pytest
 import sympy as sp
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
+from points import directions
 
 import codegen.__main__ as cli
 import codegen.generate as generate
@@ -195,9 +196,9 @@ def test_fast_form_guard_edges(clib):
     rng = np.random.default_rng(11)
     pts = []
     for e in (-200.5, -199.5, 199.5, 200.5):  # |X| = 2^e: r^2 around 2^-400 / 2^400
-        pts += list(_directions(rng, 20) * 2.0**e)
+        pts += list(directions(rng, 20) * 2.0**e)
     for e in (-200.5, -199.5):  # rho^2 around 2^-400 with |X| ~ 1
-        d = _directions(rng, 20)
+        d = directions(rng, 20)
         pts += list(np.column_stack([d[:, 0] * 2.0**e, d[:, 1] * 2.0**e, np.sign(d[:, 2])]))
     pts = np.array(pts)
     checked = 0
@@ -294,10 +295,6 @@ def _projection_kappa(l_: float, pt: np.ndarray) -> float:
 def clib_fresh(tmp_path_factory):
     return cbuild.load(cbuild.compile_library(tmp_path_factory.mktemp("fast_c")))
 
-
-def _directions(rng: np.random.Generator, n: int) -> np.ndarray:
-    v = rng.normal(size=(n, 3))
-    return v / np.linalg.norm(v, axis=1, keepdims=True)
 
 
 def test_generator_refuses_unproved_branch():

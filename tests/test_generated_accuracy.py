@@ -21,6 +21,7 @@ import mpmath as mp
 import numpy as np
 import pytest
 import sympy as sp
+from points import directions
 
 from codegen import cbuild
 from codegen.catalog import lift_roots, specs
@@ -156,15 +157,11 @@ LM_PROJECTION = ((0.0, 1.0), (1.0, 0.7), (1.0, -2.5), (0.5, 0.25), (0.3, 3.0), (
 LM_LIFT = ((0.5, 1.0), (1.0, 0.3), (0.0, 2.0), (0.5, -3.0), (1.0, -3.0), (0.9, 0.1), (1 - 2.0**-30, 0.5))
 
 
-def _directions(rng: np.random.Generator, n: int) -> np.ndarray:
-    v = rng.normal(size=(n, 3))
-    return v / np.linalg.norm(v, axis=1, keepdims=True)
-
 
 def scene_points(rng: np.random.Generator, l: float) -> np.ndarray:
     """Random and adversarial scene points (all with a finite image except where noted by the caller)."""
     scale = 10.0 ** rng.uniform(-150, 150, size=(1, 1))
-    pts = [_directions(rng, 40) * 10.0 ** rng.uniform(-150, 150, size=(40, 1))]  # |X| from 1e-150 to 1e150
+    pts = [directions(rng, 40) * 10.0 ** rng.uniform(-150, 150, size=(40, 1))]  # |X| from 1e-150 to 1e150
     n = 24  # near the axis, both sides: |(x, y)|/|z| from 1e-200 to 1e-1
     phi, d = rng.uniform(0, 2 * np.pi, n), 10.0 ** rng.uniform(-200, -1, n)
     side = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
@@ -329,7 +326,7 @@ BOUND_SLOPE_JACOBIAN = 4.0
 def jacobian_points(rng: np.random.Generator, l: float) -> np.ndarray:
     """Scene points for the Jacobian: like :func:`scene_points`, in the range where E^2 = 1/(l r - z)^2 of
     the scaled point is a normal double (|X| in 1e-100..1e100, distance to the axis >= 1e-60 |X|)."""
-    pts = [_directions(rng, 30) * 10.0 ** rng.uniform(-100, 100, size=(30, 1))]
+    pts = [directions(rng, 30) * 10.0 ** rng.uniform(-100, 100, size=(30, 1))]
     n = 16  # near the axis, both sides
     phi, d = rng.uniform(0, 2 * np.pi, n), 10.0 ** rng.uniform(-60, -1, n)
     side = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
@@ -541,7 +538,7 @@ LM_LINES = ((0.5, 1.0), (1.0, 0.3), (0.0, 2.0), (0.9, -3.0), (2.0**-40, 1.0), (1
 
 def normals(rng: np.random.Generator, l: float) -> np.ndarray:
     """Random and adversarial plane normals (all finite and nonzero; any length)."""
-    pts = [_directions(rng, 30) * 10.0 ** rng.uniform(-150, 150, size=(30, 1))]
+    pts = [directions(rng, 30) * 10.0 ** rng.uniform(-150, 150, size=(30, 1))]
     n = 12  # near the axis, both sides
     phi, d = rng.uniform(0, 2 * np.pi, n), 10.0 ** rng.uniform(-200, -1, n)
     side = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)

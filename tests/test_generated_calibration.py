@@ -16,12 +16,12 @@ import pytest
 import sympy as sp
 
 from codegen import cbuild
-from codegen.catalog import specs
+from codegen.catalog import spec
 from codegen.gen import catadioptric_np as cnp
 from codegen.verify import RefusedError, verify
 from proofs import calibrate
 
-SPEC = next(s for s in specs() if s.name == "parabolic_calibration")
+SPEC = spec("parabolic_calibration")
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ import pytest
 import sympy as sp
 
 from codegen import cbuild
-from codegen.catalog import specs
+from codegen.catalog import spec
 from codegen.gen import catadioptric_np as cnp
 from proofs import optics
 from proofs import symbols as S
@@ -62,7 +62,6 @@ def clib(tmp_path_factory):
 def test_generated_code_matches_the_ray_trace(case, clib):
     """The generated functions (numpy and C): (l, m) from sphere_parameters / perspective_parameters, then
     spherical_projection, against rays reflected off the mirror at 50 digits (no formula of the paper)."""
-    by_name = {s.name: s for s in specs()}
     ffi, lib = clib
     rng = random.Random(CASE_SEED[case] + 10)
     worst = 0.0
@@ -80,7 +79,7 @@ def test_generated_code_matches_the_ray_trace(case, clib):
             traced = [optics.trace(mirror, X).image for X in pts]
         X = np.array([[float(c) for c in P] for P in pts])
         q, _, valid = cnp.spherical_projection(l_, m_, X)
-        _, c_out = cbuild.call_batch(ffi, lib, by_name["spherical_projection"], (l_, m_), X)
+        _, c_out = cbuild.call_batch(ffi, lib, spec("spherical_projection"), (l_, m_), X)
         assert valid.all() and c_out["valid"].all()
         for got in (q, c_out["q"]):
             for (u, v), t in zip(got, traced, strict=True):

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from codegen import cbuild
+from codegen.catalog import spec
 from codegen.gen import catadioptric_np as gen
 from proofs.unified_model import from_omnidir, to_omnidir
 
@@ -42,23 +44,19 @@ def test_conversion_round_trip_and_bad_input():
 
 
 def test_generated_conversion_c_and_numpy(tmp_path):
-    from codegen import cbuild
-    from codegen.catalog import specs
-
     ffi, lib = cbuild.load(cbuild.compile_library(tmp_path))
-    by_name = {s.name: s for s in specs()}
     for l, m in [(0.8, 0.9), (1.0, -0.5), (0.0, 2.0), (0.25, 1e300)]:
-        status, out = cbuild.call_scalar(ffi, lib, by_name["omnidir_parameters"], (l, m))
+        status, out = cbuild.call_scalar(ffi, lib, spec("omnidir_parameters"), (l, m))
         assert status == lib.CAT_OK and (out["xi"][0], out["gamma"][0]) == gen.omnidir_parameters(l, m)
         back = gen.sphere_from_omnidir(*gen.omnidir_parameters(l, m))
         assert back[0] == l and abs(back[1] - m) <= 2 * np.spacing(abs(l + m))
         xg = gen.omnidir_parameters(l, m)
-        status, out = cbuild.call_scalar(ffi, lib, by_name["sphere_from_omnidir"], xg)
+        status, out = cbuild.call_scalar(ffi, lib, spec("sphere_from_omnidir"), xg)
         assert status == lib.CAT_OK and (out["l"][0], out["m"][0]) == back
     for bad in ((1.5, 1.0), (0.5, 0.0), (float("nan"), 1.0)):
         with pytest.raises(ValueError, match="sphere_from_omnidir: "):
             gen.sphere_from_omnidir(*bad)
-        status, out = cbuild.call_scalar(ffi, lib, by_name["sphere_from_omnidir"], bad)
+        status, out = cbuild.call_scalar(ffi, lib, spec("sphere_from_omnidir"), bad)
         assert status == lib.CAT_INVALID_PARAMETERS and np.isnan(out["l"][0])
     with pytest.raises(ValueError, match="omnidir_parameters: invalid parameters: l \\+ m must be nonzero"):
         gen.omnidir_parameters(0.5, -0.5)
