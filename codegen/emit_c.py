@@ -294,54 +294,109 @@ SCALED_PRODUCT_HELPER = [
 
 
 def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
-    """The batch entry point with a fast form: per chunk of points, a branch-free loop (which gcc
-    vectorises at -O3) computes every point by the fast form and records whether it may keep it; the
-    others are recomputed by the careful kernel, ``cat_<name>_point``."""
+    """The batch entry point with a fast form, over chunks of points. A branch-free loop (which gcc
+    vectorises at -O3) computes the per-point factors of the fast form and a flag saying whether the point
+    may keep it; a second loop multiplies the factors into the outputs; the points without the flag are
+    recomputed by the careful kernel, ``cat_<name>_point``.
+
+    The two loops are software-pipelined: one loop computes the factors of chunk c and writes the outputs
+    of chunk c - 1, so that the divisions overlap the stores. (Fused in one pass, gcc packs the output
+    pairs (x, y) into the vector lanes and computes every factor twice: half the speed at AVX-512; in two
+    passes per chunk the stores no longer overlap the arithmetic.)
+    """
     s, fast = lw.spec, lw.fast
     assert s.point is not None and fast is not None
     pt, masks = s.point, s.masks
     params = [p.name for p in s.params]
-    d = len(pt.symbols)
+    d, n, X = len(pt.symbols), count_name(lw), pt.name
     fp = FastCPrinter()
-    ind = " " * 16
-    body = block(fp, fast.locals, fast.targets, lambda name: WIDTH - len(ind) - len(name) - 17)
-    out = _short_doc(lw, batch=True) + [signature(lw, batch=True), "{",
-                                        f"    const int status = cat_{s.name}_check({', '.join(params)});",
-                                        "    size_t i0;", "    if (status != CAT_OK) {",
-                                        f"        for (i0 = 0; i0 < {count_name(lw)}; ++i0) {{"]
-    out += [f"            {ln}" for ln in _nan_fill(lw, index="i0", masks=masks)]
-    out += ["        }", "        return status;", "    }"]
-    out += [f"    double ok[{CHUNK}]; /* 1: the fast values stand (a double: vectorises with them) */",
-            "    memset(ok, 0, sizeof ok);",
-            f"    for (i0 = 0; i0 < {count_name(lw)}; i0 += {CHUNK}) {{",
-            f"        const size_t len = {count_name(lw)} - i0 < {CHUNK} ? {count_name(lw)} - i0 : {CHUNK};",
-            "        size_t i;",
-            "        int ran_fast = 0, all_fast = 0;",
-            f"        if ({fp.doprint(fast.param_guard)}) {{",
-            f"            const double *restrict {pt.name}_c = {pt.name} + {d} * i0;"]
-    out += [f"            double *restrict {o.name}_c = {o.name} + {o.width} * i0;" for o in s.outputs]
-    out += ["            for (i = 0; i < len; ++i) {"]
-    out += [f"{ind}const double {n} = {pt.name}_c[{d} * i + {j}];" for j, n in enumerate(pt.names)]
-    out += [f"{ind}const {'int' if ln.boolean else 'double'} {ln.name} = {ln.code};" for ln in body]
-    for o in s.outputs:
-        out += [f"{ind}{o.name}_c[{o.width} * i + {j}] = {c};" for j, c in enumerate(lw.components[o.name])]
-    out += [f"{ind}ok[i] = {fast.ok} ? 1.0 : 0.0; /* the guard implies finite outputs (see the header) */",
-            "            }",
-            "            /* every flag 1: all equal to the first (one memcmp), and the first is 1 */",
-            "            all_fast = ok[0] != 0 && memcmp(ok, ok + 1, (len - 1) * sizeof ok[0]) == 0;",
-            "            ran_fast = 1;",
-            "        }",
-            "        if (all_fast) {"]
-    out += [f"            memset({mk} + i0, 1, len);" for mk in masks]
-    kcall = ", ".join(params + [f"&{pt.name}[{d} * j]"]
+    depth = 6  # of a statement in the loop bodies (each of the two parts in its own block: the same names)
+    body = block(fp, fast.locals, fast.targets, lambda name: WIDTH - 4 * depth - len(name) - 17)
+    comp = {c for o in s.outputs for c in lw.components[o.name]}
+    final = [ln for ln in body if ln.name in comp]
+    carried = sorted(set().union(*[ln.uses for ln in final]) - set(pt.names) - set(params))
+    kind = {ln.name: "int" if ln.boolean else "double" for ln in body}
+    used = set().union(*[ln.uses for ln in final])
+
+    ok_line = f"ok_b[i] = {fast.ok} ? 1.0 : 0.0; /* the guard implies finite outputs (see the header) */"
+    # the points at X_c -> their factors and flags, into buffer b
+    factors_part = ["{ /* factors of this chunk */",
+                    [f"const double {nm} = {X}_c[{d} * i + {j}];" for j, nm in enumerate(pt.names)]
+                    + [f"const {kind[ln.name]} {ln.name} = {ln.code};" for ln in body if ln.name not in comp]
+                    + [f"{c}_b[i] = {c};" for c in carried] + [ok_line],
+                    "}"]
+    # the factors in buffer 1 - b (of the points at X_p) -> the outputs of those points
+    products_part = ["{ /* outputs of the last chunk */",
+                     [f"const double {nm} = {X}_p[{d} * i + {j}];"
+                      for j, nm in enumerate(pt.names) if nm in used]
+                     + [f"const {kind[c]} {c} = {c}_p[i];" for c in carried]
+                     + [f"const {kind[ln.name]} {ln.name} = {ln.code};" for ln in final]
+                     + [f"{o.name}_p[{o.width} * i + {j}] = {c};"
+                        for o in s.outputs for j, c in enumerate(lw.components[o.name])],
+                     "}"]
+    kcall = ", ".join(params + [f"&{X}[{d} * j]"]
                       + [f"&{o.name}[{o.width} * j]" for o in s.outputs] + [f"&{mk}[j]" for mk in masks[1:]])
-    out += ["        } else {", "            for (i = 0; i < len; ++i) {",
-            "                const size_t j = i0 + i;",
-            "                if (ran_fast && ok[i] != 0) {"]
-    out += [f"                    {mk}[j] = 1;" for mk in masks]
-    out += ["                } else {",
-            f"                    {masks[0]}[j] = (unsigned char)(cat_{s.name}_point({kcall}) == CAT_OK);",
-            "                }", "            }", "        }", "    }", "    return status;", "}"]
+    careful = f"{masks[0]}[j] = (unsigned char)(cat_{s.name}_point({kcall}) == CAT_OK);"
+    chunk = [
+        f"const size_t len = i0 < {n} ? ({n} - i0 < {CHUNK} ? {n} - i0 : {CHUNK}) : 0;",
+        f"const int b = (int)(i0 / {CHUNK} % 2); /* buffers: b of this chunk, 1 - b of the last */",
+        f"const size_t p0 = i0 - (last ? {CHUNK} : 0);",
+        *[f"{kind[c]} *restrict {c}_b = {c}_s[b];" for c in carried],
+        "double *restrict ok_b = ok_s[b];",
+        *[f"const {kind[c]} *restrict {c}_p = {c}_s[1 - b];" for c in carried],
+        f"const double *restrict {X}_c = {X} + {d} * (len ? i0 : 0);",
+        f"const double *restrict {X}_p = {X} + {d} * p0;",
+        *[f"double *restrict {o.name}_p = {o.name} + {o.width} * p0;" for o in s.outputs],
+        f"if (len == {CHUNK} && last == {CHUNK}) {{",
+        [f"for (i = 0; i < {CHUNK}; ++i) {{", factors_part + products_part, "}"],
+        "} else {",
+        ["for (i = 0; i < last; ++i) {", products_part, "}",
+         "for (i = 0; i < len; ++i) {", factors_part, "}"],
+        "}",
+        "if (last) { /* the last chunk is written: its flags, and the careful kernel where needed */",
+        ["const double *okp = ok_s[1 - b];",
+         "/* every flag 1: all equal to the first (one memcmp), and the first is 1 */",
+         "if (okp[0] != 0 && memcmp(okp, okp + 1, (last - 1) * sizeof okp[0]) == 0) {",
+         [f"memset({mk} + p0, 1, last);" for mk in masks],
+         "} else {",
+         ["for (i = 0; i < last; ++i) {",
+          ["const size_t j = p0 + i;", "if (okp[i] != 0) {", [f"{mk}[j] = 1;" for mk in masks],
+           "} else {", [careful], "}"],
+          "}"],
+         "}"],
+        "}",
+        "if (!len) break;",
+        "last = len;",
+    ]
+    code: Code = [
+        f"const int status = cat_{s.name}_check({', '.join(params)});",
+        "size_t i0, i;",
+        "if (status != CAT_OK) {",
+        [f"for (i0 = 0; i0 < {n}; ++i0) {{", _nan_fill(lw, index="i0", masks=masks), "}", "return status;"],
+        "}",
+        f"if (!({fp.doprint(fast.param_guard)})) {{ /* the fast form needs these parameters */",
+        [f"for (i0 = 0; i0 < {n}; ++i0) {{", ["const size_t j = i0;", careful], "}", "return status;"],
+        "}",
+        "{",
+        [*[f"{kind[c]} {c}_s[2][{CHUNK}];" for c in carried],
+         f"double ok_s[2][{CHUNK}]; /* 1: the fast values stand (a double: vectorises with them) */",
+         "size_t last = 0; /* points in the last chunk (0: none) */",
+         f"for (i0 = 0;; i0 += {CHUNK}) {{", chunk, "}"],
+        "}",
+        "return status;",
+    ]
+    return _short_doc(lw, batch=True) + [signature(lw, batch=True), "{", *_nested(code, 1), "}"]
+
+
+#: C statements, a nested list being one level deeper
+Code = list["str | Code"]
+
+
+def _nested(code: Code, depth: int) -> list[str]:
+    """The lines of ``code``, indented by four spaces per level."""
+    out: list[str] = []
+    for item in code:
+        out += _nested(item, depth + 1) if isinstance(item, list) else [" " * (4 * depth) + item]
     return out
 
 

@@ -140,11 +140,13 @@ def python_condition(cond: sp.Basic) -> str:
 
 @dataclass(frozen=True)
 class Line:
-    """One assignment of a generated block: ``name = code``; ``boolean`` for a truth value."""
+    """One assignment of a generated block: ``name = code``; ``boolean`` for a truth value; ``uses``: the
+    names ``code`` reads."""
 
     name: str
     code: str
     boolean: bool
+    uses: frozenset[str] = frozenset()
 
 
 def _inline_reciprocals(
@@ -220,7 +222,7 @@ def block(
         boolean = e in truth if isinstance(e, sp.Symbol) else isinstance(e, Boolean)
         if boolean:
             truth.add(sym)
-        lines.append(Line(sym.name, printer.doprint(e), boolean))
+        lines.append(Line(sym.name, printer.doprint(e), boolean, frozenset(f.name for f in e.free_symbols)))
 
     for sym, e in assigned:
         extra, short = _shorten(printer, e, room(sym.name), names)

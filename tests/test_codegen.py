@@ -246,6 +246,27 @@ def test_fast_batch_chunks_mix_fast_and_careful_points(clib):
     assert batch["valid"].tolist() == [False, True, True, False]
 
 
+@pytest.mark.parametrize("n", [0, 1, 255, 256, 257, 511, 512, 513, 1000, 2 * 256 * 3 + 17])
+def test_pipelined_batch_writes_every_point_once(clib, n):
+    """The C batch is software-pipelined (the loop over chunk c writes the outputs of chunk c - 1): for
+    every count around the chunk size, every output of every point equals numpy's (the same operations),
+    with careful points at the first, a boundary and the last position."""
+    ffi, lib = clib
+    spec = SPECS["spherical_projection"]
+    pts = np.random.default_rng(n).normal(size=(n, 3))
+    special = sorted({0, 255, 256, n - 1} & set(range(n)))
+    careful = [[0.0, 0.0, 0.0], [1e-300, 0.0, -1.0], [0.0, 0.0, 1.0]]  # no image; two valid off the guard
+    for k in special:
+        pts[k] = careful[k % 3]
+    status, batch = cbuild.call_batch(ffi, lib, spec, (0.8, 0.9), pts)
+    assert status == lib.CAT_OK
+    q, qa, valid, valid_antipodal = cnp.spherical_projection(0.8, 0.9, pts, return_masks=True)
+    assert np.array_equal(batch["q"], q, equal_nan=True)
+    assert np.array_equal(batch["q_antipodal"], qa, equal_nan=True)
+    assert np.array_equal(batch["valid"], valid) and np.array_equal(batch["valid_antipodal"], valid_antipodal)
+    assert [k for k in range(n) if not batch["valid"][k]] == [k for k in special if k % 3 == 0]
+
+
 _coord = st.floats(allow_nan=False, allow_infinity=False, width=64)
 
 

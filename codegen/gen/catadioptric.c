@@ -202,7 +202,7 @@ int cat_spherical_projection(double l, double m, const double X[3], double q[2],
 int cat_spherical_projection_batch(double l, double m, size_t n, const double *X, double *q, double *q_antipodal, unsigned char *valid, unsigned char *valid_antipodal)
 {
     const int status = cat_spherical_projection_check(l, m);
-    size_t i0;
+    size_t i0, i;
     if (status != CAT_OK) {
         for (i0 = 0; i0 < n; ++i0) {
             q[2 * i0 + 0] = NAN;
@@ -214,63 +214,136 @@ int cat_spherical_projection_batch(double l, double m, size_t n, const double *X
         }
         return status;
     }
-    double ok[CAT_BATCH_CHUNK]; /* 1: the fast values stand (a double: vectorises with them) */
-    memset(ok, 0, sizeof ok);
-    for (i0 = 0; i0 < n; i0 += CAT_BATCH_CHUNK) {
-        const size_t len = n - i0 < CAT_BATCH_CHUNK ? n - i0 : CAT_BATCH_CHUNK;
-        size_t i;
-        int ran_fast = 0, all_fast = 0;
-        if ((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100) & ((l == 0) | (l >= 0x1p-100))) {
-            const double *restrict X_c = X + 3 * i0;
-            double *restrict q_c = q + 2 * i0;
-            double *restrict q_antipodal_c = q_antipodal + 2 * i0;
-            for (i = 0; i < len; ++i) {
-                const double x = X_c[3 * i + 0];
-                const double y = X_c[3 * i + 1];
-                const double z = X_c[3 * i + 2];
-                const double rho2 = pow(x, 2) + pow(y, 2);
-                const double zz = pow(z, 2);
-                const double r2 = rho2 + zz;
-                const double r = sqrt(r2);
-                const double a = fabs(z);
-                const double P = a + l*r;
-                const double c_l = (l - 1)*(l + 1);
-                const double N = c_l*zz + pow(l, 2)*rho2;
-                const double k = l + m;
-                const double G = k/(N*P);
-                const double g_P = G*N;
-                const double g_N = G*pow(P, 2);
-                const int t_0 = z > 0;
-                const double t_1 = ((t_0) ? (g_N) : (g_P));
-                const double t_2 = ((t_0) ? (-g_P) : (-g_N));
-                const double q_0 = t_1*x;
-                const double q_1 = t_1*y;
-                const double q_antipodal_0 = t_2*x;
-                const double q_antipodal_1 = t_2*y;
-                const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
-                q_c[2 * i + 0] = q_0;
-                q_c[2 * i + 1] = q_1;
-                q_antipodal_c[2 * i + 0] = q_antipodal_0;
-                q_antipodal_c[2 * i + 1] = q_antipodal_1;
-                ok[i] = fast_ok ? 1.0 : 0.0; /* the guard implies finite outputs (see the header) */
-            }
-            /* every flag 1: all equal to the first (one memcmp), and the first is 1 */
-            all_fast = ok[0] != 0 && memcmp(ok, ok + 1, (len - 1) * sizeof ok[0]) == 0;
-            ran_fast = 1;
+    if (!((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100) & ((l == 0) | (l >= 0x1p-100)))) { /* the fast form needs these parameters */
+        for (i0 = 0; i0 < n; ++i0) {
+            const size_t j = i0;
+            valid[j] = (unsigned char)(cat_spherical_projection_point(l, m, &X[3 * j], &q[2 * j], &q_antipodal[2 * j], &valid_antipodal[j]) == CAT_OK);
         }
-        if (all_fast) {
-            memset(valid + i0, 1, len);
-            memset(valid_antipodal + i0, 1, len);
-        } else {
-            for (i = 0; i < len; ++i) {
-                const size_t j = i0 + i;
-                if (ran_fast && ok[i] != 0) {
-                    valid[j] = 1;
-                    valid_antipodal[j] = 1;
-                } else {
-                    valid[j] = (unsigned char)(cat_spherical_projection_point(l, m, &X[3 * j], &q[2 * j], &q_antipodal[2 * j], &valid_antipodal[j]) == CAT_OK);
+        return status;
+    }
+    {
+        double t_1_s[2][CAT_BATCH_CHUNK];
+        double t_2_s[2][CAT_BATCH_CHUNK];
+        double ok_s[2][CAT_BATCH_CHUNK]; /* 1: the fast values stand (a double: vectorises with them) */
+        size_t last = 0; /* points in the last chunk (0: none) */
+        for (i0 = 0;; i0 += CAT_BATCH_CHUNK) {
+            const size_t len = i0 < n ? (n - i0 < CAT_BATCH_CHUNK ? n - i0 : CAT_BATCH_CHUNK) : 0;
+            const int b = (int)(i0 / CAT_BATCH_CHUNK % 2); /* buffers: b of this chunk, 1 - b of the last */
+            const size_t p0 = i0 - (last ? CAT_BATCH_CHUNK : 0);
+            double *restrict t_1_b = t_1_s[b];
+            double *restrict t_2_b = t_2_s[b];
+            double *restrict ok_b = ok_s[b];
+            const double *restrict t_1_p = t_1_s[1 - b];
+            const double *restrict t_2_p = t_2_s[1 - b];
+            const double *restrict X_c = X + 3 * (len ? i0 : 0);
+            const double *restrict X_p = X + 3 * p0;
+            double *restrict q_p = q + 2 * p0;
+            double *restrict q_antipodal_p = q_antipodal + 2 * p0;
+            if (len == CAT_BATCH_CHUNK && last == CAT_BATCH_CHUNK) {
+                for (i = 0; i < CAT_BATCH_CHUNK; ++i) {
+                    { /* factors of this chunk */
+                        const double x = X_c[3 * i + 0];
+                        const double y = X_c[3 * i + 1];
+                        const double z = X_c[3 * i + 2];
+                        const double rho2 = pow(x, 2) + pow(y, 2);
+                        const double zz = pow(z, 2);
+                        const double r2 = rho2 + zz;
+                        const double r = sqrt(r2);
+                        const double a = fabs(z);
+                        const double P = a + l*r;
+                        const double c_l = (l - 1)*(l + 1);
+                        const double N = c_l*zz + pow(l, 2)*rho2;
+                        const double k = l + m;
+                        const double G = k/(N*P);
+                        const double g_P = G*N;
+                        const double g_N = G*pow(P, 2);
+                        const int t_0 = z > 0;
+                        const double t_1 = ((t_0) ? (g_N) : (g_P));
+                        const double t_2 = ((t_0) ? (-g_P) : (-g_N));
+                        const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
+                        t_1_b[i] = t_1;
+                        t_2_b[i] = t_2;
+                        ok_b[i] = fast_ok ? 1.0 : 0.0; /* the guard implies finite outputs (see the header) */
+                    }
+                    { /* outputs of the last chunk */
+                        const double x = X_p[3 * i + 0];
+                        const double y = X_p[3 * i + 1];
+                        const double t_1 = t_1_p[i];
+                        const double t_2 = t_2_p[i];
+                        const double q_0 = t_1*x;
+                        const double q_1 = t_1*y;
+                        const double q_antipodal_0 = t_2*x;
+                        const double q_antipodal_1 = t_2*y;
+                        q_p[2 * i + 0] = q_0;
+                        q_p[2 * i + 1] = q_1;
+                        q_antipodal_p[2 * i + 0] = q_antipodal_0;
+                        q_antipodal_p[2 * i + 1] = q_antipodal_1;
+                    }
+                }
+            } else {
+                for (i = 0; i < last; ++i) {
+                    { /* outputs of the last chunk */
+                        const double x = X_p[3 * i + 0];
+                        const double y = X_p[3 * i + 1];
+                        const double t_1 = t_1_p[i];
+                        const double t_2 = t_2_p[i];
+                        const double q_0 = t_1*x;
+                        const double q_1 = t_1*y;
+                        const double q_antipodal_0 = t_2*x;
+                        const double q_antipodal_1 = t_2*y;
+                        q_p[2 * i + 0] = q_0;
+                        q_p[2 * i + 1] = q_1;
+                        q_antipodal_p[2 * i + 0] = q_antipodal_0;
+                        q_antipodal_p[2 * i + 1] = q_antipodal_1;
+                    }
+                }
+                for (i = 0; i < len; ++i) {
+                    { /* factors of this chunk */
+                        const double x = X_c[3 * i + 0];
+                        const double y = X_c[3 * i + 1];
+                        const double z = X_c[3 * i + 2];
+                        const double rho2 = pow(x, 2) + pow(y, 2);
+                        const double zz = pow(z, 2);
+                        const double r2 = rho2 + zz;
+                        const double r = sqrt(r2);
+                        const double a = fabs(z);
+                        const double P = a + l*r;
+                        const double c_l = (l - 1)*(l + 1);
+                        const double N = c_l*zz + pow(l, 2)*rho2;
+                        const double k = l + m;
+                        const double G = k/(N*P);
+                        const double g_P = G*N;
+                        const double g_N = G*pow(P, 2);
+                        const int t_0 = z > 0;
+                        const double t_1 = ((t_0) ? (g_N) : (g_P));
+                        const double t_2 = ((t_0) ? (-g_P) : (-g_N));
+                        const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
+                        t_1_b[i] = t_1;
+                        t_2_b[i] = t_2;
+                        ok_b[i] = fast_ok ? 1.0 : 0.0; /* the guard implies finite outputs (see the header) */
+                    }
                 }
             }
+            if (last) { /* the last chunk is written: its flags, and the careful kernel where needed */
+                const double *okp = ok_s[1 - b];
+                /* every flag 1: all equal to the first (one memcmp), and the first is 1 */
+                if (okp[0] != 0 && memcmp(okp, okp + 1, (last - 1) * sizeof okp[0]) == 0) {
+                    memset(valid + p0, 1, last);
+                    memset(valid_antipodal + p0, 1, last);
+                } else {
+                    for (i = 0; i < last; ++i) {
+                        const size_t j = p0 + i;
+                        if (okp[i] != 0) {
+                            valid[j] = 1;
+                            valid_antipodal[j] = 1;
+                        } else {
+                            valid[j] = (unsigned char)(cat_spherical_projection_point(l, m, &X[3 * j], &q[2 * j], &q_antipodal[2 * j], &valid_antipodal[j]) == CAT_OK);
+                        }
+                    }
+                }
+            }
+            if (!len) break;
+            last = len;
         }
     }
     return status;
