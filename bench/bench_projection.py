@@ -44,6 +44,7 @@ def cv2_projection(l: float, m: float, X: np.ndarray) -> np.ndarray | None:
         import cv2
     except ImportError:
         return None
+    cv2.setNumThreads(1)  # like every other entry; OpenCV's pool threads also spin after a call
     from proofs.unified_model import to_omnidir
 
     xi, gamma = to_omnidir(l, m)

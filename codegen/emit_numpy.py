@@ -331,23 +331,45 @@ def _fast_driver(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     out = [f"{ind}shape = {pt.name}.shape[:-1]", f"{ind}flat = {pt.name}.reshape(-1, {d})",
            f"{ind}count = flat.shape[0]"]
     out += [f"{ind}{o.name} = numpy.empty((count, {o.width}))" for o in s.outputs]
-    out += [f"{ind}{mk} = numpy.zeros(count, dtype=bool)" for mk in s.masks]
-    out += [f"{ind}if {python_condition(fast.param_guard)}:",
+    first, others = s.masks[0], s.masks[1:]
+    args = [*params, "flat", *[o.name for o in s.outputs]]
+    chunk_args = [*params, "flat[part]", *[f"{o.name}[part]" for o in s.outputs]]
+    out += [f"{ind}# the fast form needs these parameters",
+            f"{ind}if not ({python_condition(fast.param_guard)}):",
+            f"{ind}    {first} = numpy.zeros(count, dtype=bool)",
+            f"{ind}elif count <= _CHUNK:"]
+    out += _call(ind + "    ", f"{first} = _{s.name}_fast", args)
+    out += [f"{ind}else:", f"{ind}    {first} = numpy.empty(count, dtype=bool)",
             f"{ind}    for start in range(0, count, _CHUNK):",
             f"{ind}        part = slice(start, start + _CHUNK)"]
-    args = [*params, "flat[part]", *[f"{o.name}[part]" for o in s.outputs]]
-    out += _call(ind + "        ", f"ok = _{s.name}_fast", args)
-    out += [f"{ind}        {mk}[part] = ok" for mk in s.masks]
-    out += [f"{ind}if not {s.masks[0]}.all():", f"{ind}    rest = numpy.flatnonzero(~{s.masks[0]})"]
+    out += _call(ind + "        ", f"{first}[part] = _{s.name}_fast", chunk_args)
+    out += [f"{ind}{mk} = {first}.copy()  # the fast form: every output where it stands" for mk in others]
+    # count_nonzero: a third of the cost of .all() on a thousand flags
+    out += [f"{ind}if numpy.count_nonzero({s.masks[0]}) != count:",
+            f"{ind}    rest = numpy.flatnonzero(~{s.masks[0]})"]
     targets = ", ".join([f"{o.name}[rest]" for o in s.outputs] + [f"{mk}[rest]" for mk in s.masks])
     out += [f"{ind}    ({targets}) = (", f"{ind}        _{s.name}_careful({', '.join(params)}, flat[rest])",
             f"{ind}    )"]
+    flat_shapes = all(o.shape is None or len(o.shape) == 1 for o in s.outputs)
+    if flat_shapes:  # points of shape (n, d) need no reshape
+        out.append(f"{ind}if {pt.name}.ndim != 2:")
+    rs = ind + "    " if flat_shapes else ind
     for o in s.outputs:
         dims = ", ".join(map(str, o.shape or (o.width,)))
-        out.append(f"{ind}{o.name} = {o.name}.reshape((*shape, {dims}))")
-    out += [f"{ind}{mk} = {mk}.reshape(shape)" for mk in s.masks]
+        out.append(f"{rs}{o.name} = {o.name}.reshape((*shape, {dims}))")
+    out += [f"{rs}{mk} = {mk}.reshape(shape)" for mk in s.masks]
     out += _returns(lw, ind)
     return out
+
+
+def _depends_on_point(lw: Lowered) -> bool:
+    """Whether the fast form's flag reads a point coordinate (directly or through its intermediates)."""
+    assert lw.fast is not None and lw.spec.point is not None
+    deps = {f.name for f in dict(lw.fast.targets)[lw.fast.ok].free_symbols}
+    for sym, e in reversed(lw.fast.locals):
+        if sym.name in deps:
+            deps |= {f.name for f in e.free_symbols}
+    return bool(deps & set(lw.spec.point.names))
 
 
 def _fast_functions(lw: Lowered, printer: NumpyPrinter) -> list[str]:
@@ -366,7 +388,7 @@ def _fast_functions(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     out.append(f'{ind}with numpy.errstate(all="ignore"):  # the guard below rejects what over- or underflows')
     room = lambda name: WIDTH - len(ind2) - len(name) - 3  # noqa: E731
     column = {c: f"{o.name}[:, {j}]" for o in s.outputs for j, c in enumerate(lw.components[o.name])}
-    for ln in block(printer, fast.locals, fast.targets, room):
+    for ln in block(printer.with_scalars([p.name for p in s.params]), fast.locals, fast.targets, room):
         product = re.fullmatch(r"(\w+)\*(\w+)", ln.code)
         if ln.name in column and product:  # straight into the output column: no temporary, no copy
             out.append(f"{ind2}numpy.multiply({product[1]}, {product[2]}, out={column[ln.name]})")
@@ -374,6 +396,8 @@ def _fast_functions(lw: Lowered, printer: NumpyPrinter) -> list[str]:
             out.append(f"{ind2}{column[ln.name]} = {ln.code}")
         else:
             out.append(f"{ind2}{ln.name} = {ln.code}")
+    if not _depends_on_point(lw):
+        raise ValueError(f"{s.name}: the fast form's flag must depend on the point (one flag per point)")
     out += [f"{ind}return numpy.asarray({fast.ok}, dtype=bool)"]
     rtypes = ["NDArray[numpy.float64]"] * len(s.outputs) + ["NDArray[numpy.bool_]"] * len(s.masks)
     out += ["", "", f"def _{s.name}_careful(", *[f"{ind}{a}," for a in [*params, pts]],

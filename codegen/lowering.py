@@ -77,7 +77,7 @@ def _factored(pieces: list[tuple[sp.Basic, sp.Basic]]) -> sp.Basic:
     """``Piecewise((f a, c), (f b, True))`` as ``f Piecewise((a, c), (b, True))`` for factors ``f`` common to
     every piece: the same operations on the same operands (a select, then one product), fewer of them."""
     factors = [sp.Mul.make_args(e) for e, _ in pieces]
-    # numbers (a sign) stay inside the select: negating the selected factor once serves every component
+    # numbers (a sign) stay with the select: negating the selected factor once serves every component
     common = [f for f in factors[0] if not f.is_number and all(f in fs for fs in factors[1:])]
     if len(pieces) < 2 or not common:
         return _piecewise(pieces)
@@ -87,6 +87,12 @@ def _factored(pieces: list[tuple[sp.Basic, sp.Basic]]) -> sp.Basic:
         for f in common:
             left.remove(f)
         rest.append((sp.Mul(*left), c))
+    coeffs = {e.as_coeff_Mul()[0] for e, _ in rest}
+    if len(coeffs) == 1 and (coeff := coeffs.pop()) != 1:
+        # the same number in every piece (a sign): applied once to the selected factor, which every
+        # component shares (UnevaluatedExpr keeps it with the select through cse)
+        rest = [(e.as_coeff_Mul()[1], c) for e, c in rest]
+        return sp.Mul(*common, sp.UnevaluatedExpr(coeff * _piecewise(rest)))
     return sp.Mul(*common, _piecewise(rest))
 
 

@@ -121,7 +121,19 @@ class NumpyPrinter(_PowerOfTwoLiterals, NumPyPrinter):
         return self._logical("logical_or", expr.args)
 
 
+    #: names holding Python floats (parameters): their squares as products, without a numpy scalar call
+    scalars: frozenset[str] = frozenset()
+
+    def with_scalars(self, names: Sequence[str]) -> NumpyPrinter:
+        """A printer like this one (sharing its imports) for which ``names`` are Python floats."""
+        other = NumpyPrinter()
+        other.module_imports = self.module_imports
+        other.scalars = frozenset(names)
+        return other
+
     def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
+        if expr.exp == 2 and isinstance(expr.base, sp.Symbol) and expr.base.name in self.scalars:
+            return f"({expr.base.name}*{expr.base.name})"  # the same rounded product as numpy.square
         if expr.exp == 2:
             return f"{self._module_format('numpy.square')}({self._print(expr.base)})"
         if expr.exp == -1:

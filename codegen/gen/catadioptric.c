@@ -259,7 +259,7 @@ int cat_spherical_projection_batch(double l, double m, size_t n, const double *X
                         const double g_N = G*pow(P, 2);
                         const int t_0 = z > 0;
                         const double t_1 = ((t_0) ? (g_N) : (g_P));
-                        const double t_2 = ((t_0) ? (-g_P) : (-g_N));
+                        const double t_2 = -((t_0) ? (g_P) : (g_N));
                         const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
                         t_1_b[i] = t_1;
                         t_2_b[i] = t_2;
@@ -316,7 +316,7 @@ int cat_spherical_projection_batch(double l, double m, size_t n, const double *X
                         const double g_N = G*pow(P, 2);
                         const int t_0 = z > 0;
                         const double t_1 = ((t_0) ? (g_N) : (g_P));
-                        const double t_2 = ((t_0) ? (-g_P) : (-g_N));
+                        const double t_2 = -((t_0) ? (g_P) : (g_N));
                         const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
                         t_1_b[i] = t_1;
                         t_2_b[i] = t_2;

@@ -308,23 +308,27 @@ def spherical_projection(
     count = flat.shape[0]
     q = numpy.empty((count, 2))
     q_antipodal = numpy.empty((count, 2))
-    valid = numpy.zeros(count, dtype=bool)
-    valid_antipodal = numpy.zeros(count, dtype=bool)
-    if (abs(l + m) >= 2.0**-100) and (abs(l + m) <= 2.0**100) and ((l == 0) or (l >= 2.0**-100)):
+    # the fast form needs these parameters
+    if not ((abs(l + m) >= 2.0**-100) and (abs(l + m) <= 2.0**100) and ((l == 0) or (l >= 2.0**-100))):
+        valid = numpy.zeros(count, dtype=bool)
+    elif count <= _CHUNK:
+        valid = _spherical_projection_fast(l, m, flat, q, q_antipodal)
+    else:
+        valid = numpy.empty(count, dtype=bool)
         for start in range(0, count, _CHUNK):
             part = slice(start, start + _CHUNK)
-            ok = _spherical_projection_fast(l, m, flat[part], q[part], q_antipodal[part])
-            valid[part] = ok
-            valid_antipodal[part] = ok
-    if not valid.all():
+            valid[part] = _spherical_projection_fast(l, m, flat[part], q[part], q_antipodal[part])
+    valid_antipodal = valid.copy()  # the fast form: every output where it stands
+    if numpy.count_nonzero(valid) != count:
         rest = numpy.flatnonzero(~valid)
         (q[rest], q_antipodal[rest], valid[rest], valid_antipodal[rest]) = (
             _spherical_projection_careful(l, m, flat[rest])
         )
-    q = q.reshape((*shape, 2))
-    q_antipodal = q_antipodal.reshape((*shape, 2))
-    valid = valid.reshape(shape)
-    valid_antipodal = valid_antipodal.reshape(shape)
+    if X.ndim != 2:
+        q = q.reshape((*shape, 2))
+        q_antipodal = q_antipodal.reshape((*shape, 2))
+        valid = valid.reshape(shape)
+        valid_antipodal = valid_antipodal.reshape(shape)
     if return_masks:
         return q, q_antipodal, valid, valid_antipodal
     return q, q_antipodal, valid
@@ -350,14 +354,14 @@ def _spherical_projection_fast(
         a = abs(z)
         P = a + l*r
         c_l = (l - 1)*(l + 1)
-        N = c_l*zz + numpy.square(l)*rho2
+        N = c_l*zz + (l*l)*rho2
         k = l + m
         G = k/(N*P)
         g_P = G*N
         g_N = G*numpy.square(P)
         t_0 = numpy.greater(z, 0)
         t_1 = numpy.where(t_0, g_N, g_P)
-        t_2 = numpy.where(t_0, -g_P, -g_N)
+        t_2 = -numpy.where(t_0, g_P, g_N)
         numpy.multiply(t_1, x, out=q[:, 0])
         numpy.multiply(t_1, y, out=q[:, 1])
         numpy.multiply(t_2, x, out=q_antipodal[:, 0])
