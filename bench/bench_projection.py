@@ -5,9 +5,11 @@
 Entries, all measured in the same run: the generated C batch function (compiled with the flags of
 codegen.cbuild.FLAGS), the generated numpy function, a plain hand-written numpy implementation of
 (l+m)(x, y)/(l r - z), and a plain copy of the same number of bytes (the memory-bandwidth baseline:
-24 bytes read and 34 written per point, as the C batch does). Ratios are against the fastest entry.
-Two timing modes (see best_times): "warm" (each entry's runs back to back) and "interleaved" (rounds
-over all entries).
+24 bytes read and 34 written per point, as the C batch does). The machine is shared and its speed
+drifts, so every entry is timed in rounds (see round_times): a ratio is an entry's time over the copy's
+in the same round, the median over the rounds; points per second are the best round's. Two modes:
+"warm" (an entry's data in the caches) and "interleaved" (each run after the others). Each mode also
+prints the generated numpy's time over the hand-written numpy's (median over rounds).
 The accuracy column is the worst error in ULP against a 60-digit mpmath evaluation, on random
 well-conditioned points (condition number <= 4) and on points near the axis with l = 1 (where the
 direct form cancels). The C library is built twice from the same source: with codegen.cbuild.FLAGS
@@ -17,6 +19,7 @@ direct form cancels). The C library is built twice from the same source: with co
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 import tempfile
 import time
@@ -31,6 +34,8 @@ sys.path.insert(0, str(ROOT))
 
 from codegen import cbuild  # noqa: E402
 from codegen.gen import catadioptric_np as gen  # noqa: E402
+
+COPY = "copy of the same bytes"
 
 
 def hand_numpy(l: float, m: float, X: np.ndarray) -> np.ndarray:
@@ -75,22 +80,27 @@ def ulp_error(got: np.ndarray, ref: np.ndarray) -> float:
     return float(np.max(np.abs(g - r) / np.spacing(np.abs(r) + np.finfo(float).tiny)))
 
 
-def best_times(entries: dict[str, Callable[[], object]], repeats: int, mode: str) -> dict[str, float]:
-    """Best wall time of each entry over ``repeats`` runs.
+def round_times(entries: dict[str, Callable[[], object]], rounds: int, mode: str) -> dict[str, list[float]]:
+    """Per entry, its time in each of ``rounds`` rounds; a round runs every entry in turn.
 
-    ``warm``: each entry's runs back to back (its data stays in the caches between runs: the best case of
-    every entry, the copy's most of all). ``interleaved``: rounds that run every entry once, so each run
-    starts after the others have used the caches (as inside a pipeline), and a slow spell of the shared
-    machine hits all entries alike.
+    ``warm``: in a round, an entry runs three times back to back and its time is the best of the last two
+    (its data are then in the caches: the best case of every entry, the copy's most of all).
+    ``interleaved``: once per round, so each run starts after the others have used the caches (as inside
+    a pipeline). Ratios are taken within a round, so a slow spell of the shared machine, which lasts
+    longer than a round, changes an entry and its baseline alike.
     """
-    best = dict.fromkeys(entries, float("inf"))
-    order = ([[name] * repeats for name in entries] if mode == "warm" else [list(entries)] * repeats)
-    for names in order:
-        for name in names:
-            t0 = time.perf_counter()
-            entries[name]()
-            best[name] = min(best[name], time.perf_counter() - t0)
-    return best
+    times: dict[str, list[float]] = {name: [] for name in entries}
+    runs = 3 if mode == "warm" else 1
+    for _ in range(rounds):
+        for name, run in entries.items():
+            best = float("inf")
+            for k in range(runs):
+                t0 = time.perf_counter()
+                run()
+                if k or runs == 1:
+                    best = min(best, time.perf_counter() - t0)
+            times[name].append(best)
+    return times
 
 
 def main() -> None:
@@ -155,10 +165,10 @@ def main() -> None:
             acc["cv2.omnidir.projectPoints"].append(ulp_error(cv2_projection(l, m, X), ref))
 
     sizes = (10**3, 10**5) if args.quick else (10**3, 10**6)
-    repeats = 5 if args.quick else 15
+    repeats = 5 if args.quick else 15  # rounds
     print(f"compiler flags: {' '.join(cbuild.FLAGS)}")
     print(
-        f"{'mode':<12} {'N':>8} {'entry':<27} {'points/s':>12} {'ratio to fastest':>17} "
+        f"{'mode':<12} {'N':>8} {'entry':<27} {'points/s':>12} {'time / copy':>14} "
         f"{'worst ULP (random; near axis l=1)':>36}"
     )
     for mode, n in [(mode, n) for mode in ("warm", "interleaved") for n in sizes]:
@@ -182,16 +192,24 @@ def main() -> None:
             "C batch, -march=native": lambda X=X, out=out: c_batch(0.8, 0.9, X, out, lib_native),
             "numpy (generated)": lambda X=X: gen.spherical_projection(0.8, 0.9, X),
             "numpy (hand-written)": lambda X=X: hand_numpy(0.8, 0.9, X),
-            "copy of the same bytes": copy,
+            COPY: copy,
         }
         if have_cv2:
             entries["cv2.omnidir.projectPoints"] = lambda X=X: cv2_projection(0.8, 0.9, X)
-        timings = best_times(entries, repeats, mode)
-        fastest = min(timings.values())
-        for name, t in sorted(timings.items(), key=lambda kv: kv[1]):
+        times = round_times(entries, repeats, mode)
+        base = times[COPY]
+        rows = []
+        for name, ts in times.items():
+            ratio = statistics.median(t / c for t, c in zip(ts, base, strict=True))
+            rows.append((ratio, name, n / min(ts)))
+        for ratio, name, rate in sorted(rows):
             a = acc.get(name)
             acc_s = f"{a[0]:.2g}; {a[1]:.2g}" if a else "-"
-            print(f"{mode:<12} {n:>8} {name:<27} {n / t:>12.3g} {t / fastest:>17.2f} {acc_s:>36}")
+            print(f"{mode:<12} {n:>8} {name:<27} {rate:>12.3g} {ratio:>14.2f} {acc_s:>36}")
+        gen_hand = statistics.median(
+            g / h for g, h in zip(times["numpy (generated)"], times["numpy (hand-written)"], strict=True)
+        )
+        print(f"{mode:<12} {n:>8} numpy generated / hand-written: {gen_hand:.2f}")
 
 
 if __name__ == "__main__":
