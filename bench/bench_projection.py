@@ -9,7 +9,8 @@ codegen.cbuild.FLAGS), the generated numpy function, a plain hand-written numpy 
 drifts, so every entry is timed in rounds (see round_times): a ratio is an entry's time over the copy's
 in the same round, the median over the rounds; points per second are the best round's. Two modes:
 "warm" (an entry's data in the caches) and "interleaved" (each run after the others). Each mode also
-prints the generated numpy's time over the hand-written numpy's (median over rounds).
+prints the generated numpy's time over the hand-written numpy's (median over rounds), and over a plain
+numpy function with the generated one's outputs (both images and the mask; not an issue baseline).
 The accuracy column is the worst error in ULP against a 60-digit mpmath evaluation, on random
 well-conditioned points (condition number <= 4) and on points near the axis with l = 1 (where the
 direct form cancels). The C library is built twice from the same source: with codegen.cbuild.FLAGS
@@ -41,6 +42,18 @@ COPY = "copy of the same bytes"
 def hand_numpy(l: float, m: float, X: np.ndarray) -> np.ndarray:
     r = np.sqrt((X * X).sum(axis=1))
     return (l + m) * X[:, :2] / (l * r - X[:, 2])[:, None]
+
+
+def hand_numpy_same_outputs(l: float, m: float, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The generated function's outputs (both images and the validity mask), written plainly: not an
+    issue baseline, the price of the generated function's accuracy and NaN discipline."""
+    with np.errstate(all="ignore"):
+        r = np.sqrt((X * X).sum(axis=1))
+        lr = l * r
+        q = (l + m) * X[:, :2] / (lr - X[:, 2])[:, None]
+        qa = -(l + m) * X[:, :2] / (lr + X[:, 2])[:, None]
+        valid = np.isfinite(q).all(axis=1)
+    return q, qa, valid
 
 
 def cv2_projection(l: float, m: float, X: np.ndarray) -> np.ndarray | None:
@@ -142,6 +155,7 @@ def main() -> None:
         "C batch, -march=native": [],
         "numpy (generated)": [],
         "numpy (hand-written)": [],
+        "numpy (hand, same outputs)": [],
     }
     have_cv2 = cv2_projection(0.8, 0.9, np.ones((1, 3))) is not None
     if have_cv2:
@@ -161,6 +175,7 @@ def main() -> None:
         acc["numpy (generated)"].append(ulp_error(gen.spherical_projection(l, m, X)[0], ref))
         with np.errstate(all="ignore"):
             acc["numpy (hand-written)"].append(ulp_error(hand_numpy(l, m, X), ref))
+            acc["numpy (hand, same outputs)"].append(ulp_error(hand_numpy_same_outputs(l, m, X)[0], ref))
         if have_cv2:
             acc["cv2.omnidir.projectPoints"].append(ulp_error(cv2_projection(l, m, X), ref))
 
@@ -192,6 +207,7 @@ def main() -> None:
             "C batch, -march=native": lambda X=X, out=out: c_batch(0.8, 0.9, X, out, lib_native),
             "numpy (generated)": lambda X=X: gen.spherical_projection(0.8, 0.9, X),
             "numpy (hand-written)": lambda X=X: hand_numpy(0.8, 0.9, X),
+            "numpy (hand, same outputs)": lambda X=X: hand_numpy_same_outputs(0.8, 0.9, X),
             COPY: copy,
         }
         if have_cv2:
@@ -206,10 +222,11 @@ def main() -> None:
             a = acc.get(name)
             acc_s = f"{a[0]:.2g}; {a[1]:.2g}" if a else "-"
             print(f"{mode:<12} {n:>8} {name:<27} {rate:>12.3g} {ratio:>14.2f} {acc_s:>36}")
-        gen_hand = statistics.median(
-            g / h for g, h in zip(times["numpy (generated)"], times["numpy (hand-written)"], strict=True)
-        )
-        print(f"{mode:<12} {n:>8} numpy generated / hand-written: {gen_hand:.2f}")
+        gen_t = times["numpy (generated)"]
+        over = {k: statistics.median(g / h for g, h in zip(gen_t, times[k], strict=True))
+                for k in ("numpy (hand-written)", "numpy (hand, same outputs)")}
+        print(f"{mode:<12} {n:>8} numpy generated / hand-written: {over['numpy (hand-written)']:.2f} "
+              f"(/ hand, same outputs: {over['numpy (hand, same outputs)']:.2f})")
 
 
 if __name__ == "__main__":

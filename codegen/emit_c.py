@@ -498,7 +498,8 @@ def source(functions: list[Lowered], first_line: str) -> str:
     lines += ["#include <math.h>", "#include <stddef.h>", "#include <string.h>", ""]
     helper_at = len(lines)
     if any(lw.fast is not None for lw in functions):
-        lines += ["/* points per chunk of a batch with a fast form (its flags live on the stack) */",
+        lines += ["/* points per chunk of a batch with a fast form: the factors and flags of two chunks live",
+                  " * on the stack (2 x CAT_BATCH_CHUNK doubles each) */",
                   f"#define {CHUNK} 256", ""]
     body_start = len(lines)
     for lw in functions:

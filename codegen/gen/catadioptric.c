@@ -20,7 +20,8 @@ static double cat_scaled_product(double a, double t, double d1, double d2)
     return (a == 0 || normal) ? scaled*t : a*((t/d2)/d1);
 }
 
-/* points per chunk of a batch with a fast form (its flags live on the stack) */
+/* points per chunk of a batch with a fast form: the factors and flags of two chunks live
+ * on the stack (2 x CAT_BATCH_CHUNK doubles each) */
 #define CAT_BATCH_CHUNK 256
 
 static int cat_sphere_parameters_check(double eps, double p)
