@@ -424,9 +424,11 @@ def test_fast_batch_loop_vectorises(tmp_path):
     (-O3 -fno-math-errno); without -fno-math-errno the sqrt stays a libm call and the loop is scalar."""
     src = (GEN_DIR / "catadioptric.c").read_text().splitlines()
     start = next(i for i, ln in enumerate(src) if ln.startswith("int cat_spherical_projection_batch("))
-    loop = next(i for i in range(start, len(src)) if "for (i = 0; i < len; ++i) {" in src[i]) + 1
+    # the pipelined loop (factors of a chunk, outputs of the last) and the loop for a first or short chunk
+    loops = [next(i for i in range(start, len(src)) if head in src[i]) + 1
+             for head in ("for (i = 0; i < CAT_BATCH_CHUNK; ++i) {", "for (i = 0; i < len; ++i) {")]
 
-    def vectorised(*flags: str) -> bool:
+    def vectorised(loop: int, *flags: str) -> bool:
         cmd = ["gcc", "-std=c99", *flags, "-fopt-info-vec-optimized", f"-I{GEN_DIR}", "-c",
                str(GEN_DIR / "catadioptric.c"), "-o", str(tmp_path / "c.o")]
         done = subprocess.run(cmd, capture_output=True, text=True, check=True)
@@ -434,8 +436,29 @@ def test_fast_batch_loop_vectorises(tmp_path):
             f"catadioptric.c:{loop}:", 1)[1].split("\n", 1)[0]
 
     flags = [f for f in cbuild.FLAGS if f not in ("-shared", "-fPIC")]
-    assert vectorised(*flags)
-    assert not vectorised(*[f for f in flags if f != "-fno-math-errno"])
+    for loop in loops:
+        assert vectorised(loop, *flags), src[loop - 1]
+        assert not vectorised(loop, *[f for f in flags if f != "-fno-math-errno"]), src[loop - 1]
+
+
+def test_host_vector_width_changes_no_result(clib, tmp_path):
+    """README: -march=native (AVX2/AVX-512) changes no result, because -std=c99 turns floating-point
+    contraction off. Every batch function of points, built both ways, bit for bit."""
+    try:
+        native = cbuild.load(cbuild.compile_library(tmp_path / "native", extra=("-march=native",)))
+    except RuntimeError as exc:  # a compiler that does not know the host
+        pytest.skip(f"no -march=native build: {exc}")
+    rng = np.random.default_rng(11)
+    names = [n for n, s in SPECS.items() if s.point is not None and s.reduction is None]
+    assert len(names) == 6
+    for name in names:
+        spec = SPECS[name]
+        for l, m in ((0.0, 1.5), (0.37, -2.0), (0.8, 0.9), (1.0, -1.7)):
+            P = _points(rng, 1100, len(spec.point.symbols))  # pipelined chunks and a short one
+            _, portable_out = cbuild.call_batch(*clib, spec, (l, m), P)
+            _, native_out = cbuild.call_batch(*native, spec, (l, m), P)
+            for k, v in portable_out.items():
+                assert np.array_equal(v, native_out[k], equal_nan=True), (name, l, m, k)
 
 
 # -- line images, foci, dual parameters, horizon ------------------------------------------------------------
