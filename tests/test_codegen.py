@@ -441,6 +441,56 @@ def test_fast_batch_loop_vectorises(tmp_path):
         assert not vectorised(loop, *[f for f in flags if f != "-fno-math-errno"]), src[loop - 1]
 
 
+def test_batches_stay_in_bounds_under_sanitizers(tmp_path):
+    """Every batch function of points, built with AddressSanitizer and UndefinedBehaviorSanitizer and
+    called on buffers of exactly n points (heap, so a write past the end is caught) for counts around
+    the chunk size, parameters on and off the fast form's guard: no invalid access, no undefined
+    behaviour. The C driver is written from the specs' signatures."""
+    batch = [s for s in SPECS.values() if s.point is not None and s.reduction is None]
+    body = []
+    for s in batch:
+        d = len(s.point.symbols)
+        outs = ", ".join(f"o{j}" for j in range(len(s.outputs)))
+        masks = ", ".join(f"k{j}" for j in range(len(s.masks)))
+        body += [f"  {{ /* {s.name} */",
+                 f"    double *in = malloc(sizeof(double) * {d} * (n ? n : 1));",  # no slack
+                 *[f"    double *o{j} = malloc(sizeof(double) * {o.width} * (n ? n : 1));"
+                   for j, o in enumerate(s.outputs)],
+                 *[f"    unsigned char *k{j} = malloc(n ? n : 1);" for j in range(len(s.masks))],
+                 f"    for (i = 0; i < {d} * n; ++i) in[i] = sample(i);",
+                 f"    st |= cat_{s.name}_batch(l, m, n, in, {outs}, {masks});",
+                 f"    free(in); {' '.join(f'free(o{j});' for j in range(len(s.outputs)))} "
+                 f"{' '.join(f'free(k{j});' for j in range(len(s.masks)))}",
+                 "  }"]
+    driver = "\n".join([
+        "#include <stdio.h>", "#include <stdlib.h>", '#include "catadioptric.h"',
+        "/* a deterministic spread of values: zeros, tiny, huge, signs */",
+        "static double sample(size_t i) {",
+        "  static const double v[] = {0.0, 1.0, -0.5, 1e-300, 3.0, -2e250, 0.25, -1.0, 7.0, 1e-5, -3.5};",
+        "  return v[(i * 7919u) % (sizeof v / sizeof v[0])];", "}",
+        "static int run(double l, double m, size_t n) {", "  size_t i; int st = 0;", *body,
+        "  return st;", "}",
+        "int main(void) {",
+        "  static const size_t ns[] = {0, 1, 2, 255, 256, 257, 511, 512, 513, 769, 1553};",
+        "  static const double lm[][2] = {{0.8, 0.9}, {1.0, -1.7}, {0.0, 1.5}, {0x1p-101, 1.0}};",
+        "  size_t a, b;",
+        "  for (a = 0; a < sizeof lm / sizeof lm[0]; ++a)",
+        "    for (b = 0; b < sizeof ns / sizeof ns[0]; ++b)",
+        "      if (run(lm[a][0], lm[a][1], ns[b]) != 0) { printf(\"status\\n\"); return 2; }",
+        '  printf("ok\\n");', "  return 0;", "}", ""])
+    (tmp_path / "driver.c").write_text(driver)
+    exe = tmp_path / "driver"
+    cmd = ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-g", "-fno-math-errno",
+           "-fsanitize=address,undefined", "-fno-sanitize-recover=all", f"-I{GEN_DIR}", "-o", str(exe),
+           str(tmp_path / "driver.c"), str(GEN_DIR / "catadioptric.c"), "-lm"]
+    built = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if built.returncode != 0 and "sanitize" in built.stderr:
+        pytest.skip(f"no sanitizer runtime: {built.stderr[:200]}")
+    assert built.returncode == 0, built.stderr
+    done = subprocess.run([str(exe)], capture_output=True, text=True, check=False, timeout=300)
+    assert done.returncode == 0 and done.stdout == "ok\n", done.stdout + done.stderr[-3000:]
+
+
 def test_host_vector_width_changes_no_result(clib, tmp_path):
     """README: -march=native (AVX2/AVX-512) changes no result, because -std=c99 turns floating-point
     contraction off. Every batch function of points, built both ways, bit for bit."""
