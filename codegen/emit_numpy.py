@@ -376,6 +376,8 @@ def _fast_functions(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     """``_<name>_fast`` (the branch-free form on a chunk) and ``_<name>_careful`` (the careful form)."""
     s, fast = lw.spec, lw.fast
     assert s.point is not None and fast is not None
+    if not _depends_on_point(lw):  # the driver uses the returned flags as the mask array itself
+        raise ValueError(f"{s.name}: the fast form's flag must depend on the point (one flag per point)")
     ind, ind2, pt = "    ", "        ", s.point
     params = [f"{p.name}: float" for p in s.params]
     outs = [f"{o.name}: NDArray[numpy.float64]" for o in s.outputs]
@@ -396,8 +398,6 @@ def _fast_functions(lw: Lowered, printer: NumpyPrinter) -> list[str]:
             out.append(f"{ind2}{column[ln.name]} = {ln.code}")
         else:
             out.append(f"{ind2}{ln.name} = {ln.code}")
-    if not _depends_on_point(lw):
-        raise ValueError(f"{s.name}: the fast form's flag must depend on the point (one flag per point)")
     out += [f"{ind}return numpy.asarray({fast.ok}, dtype=bool)"]
     rtypes = ["NDArray[numpy.float64]"] * len(s.outputs) + ["NDArray[numpy.bool_]"] * len(s.masks)
     out += ["", "", f"def _{s.name}_careful(", *[f"{ind}{a}," for a in [*params, pts]],

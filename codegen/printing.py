@@ -120,7 +120,6 @@ class NumpyPrinter(_PowerOfTwoLiterals, NumPyPrinter):
     def _print_Or(self, expr: sp.Basic) -> str:
         return self._logical("logical_or", expr.args)
 
-
     #: names holding Python floats (parameters): their squares as products, without a numpy scalar call
     scalars: frozenset[str] = frozenset()
 

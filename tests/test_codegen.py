@@ -188,6 +188,23 @@ def test_generator_refuses_an_unjustified_pin_in_the_fast_form():
         verify(_with_fast_outputs(pin_everywhere))
 
 
+def test_numpy_fast_form_needs_a_flag_per_point():
+    """The numpy driver uses the flags the fast form returns as the mask array itself: a flag that reads
+    no point coordinate (a scalar) is refused at generation."""
+    import dataclasses
+
+    from codegen import emit_numpy
+    from codegen.lowering import lower
+    from codegen.printing import NumpyPrinter
+
+    lw = lower(SPECS["spherical_projection"], evidence=None)
+    assert emit_numpy._depends_on_point(lw)
+    targets = tuple((n, sp.Symbol("l") > 0) if n == lw.fast.ok else (n, e) for n, e in lw.fast.targets)
+    bad = dataclasses.replace(lw, fast=dataclasses.replace(lw.fast, targets=targets))
+    assert emit_numpy._fast_functions(lw, NumpyPrinter())  # the real one is emitted
+    with pytest.raises(ValueError, match="must depend on the point"):
+        emit_numpy._fast_functions(bad, NumpyPrinter())
+
 def test_fast_form_guard_edges(clib):
     """Points at the edges of the fast form's guard, on both sides: the batch (fast form where the guard
     holds) agrees with the scalar function (the careful form) to a few ulp, and every value is finite."""
