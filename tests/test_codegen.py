@@ -295,7 +295,8 @@ _coord = st.floats(allow_nan=False, allow_infinity=False, width=64)
 def test_fast_batch_agrees_with_the_careful_kernel(clib_fresh, l_, m_, pts):
     """Property: for any finite points (hypothesis draws across the whole double range), the batch
     (fast form where its guard holds) and the scalar function (careful form) agree on validity, and on
-    the value to within 8 + 4 kappa ulp (kappa: the condition number of q, large near the cone l r = z)."""
+    the value to within 8 + 4 kappa ulp (kappa: the condition number of q, large near the cone l r = z);
+    the pipelined loop (more than two chunks) gives the same bits as the loop for a first chunk."""
     ffi, lib = clib_fresh
     if l_ + m_ == 0:
         return
@@ -311,6 +312,11 @@ def test_fast_batch_agrees_with_the_careful_kernel(clib_fresh, l_, m_, pts):
             kappa = _projection_kappa(l_, pt)
             assert _ulp_diff(batch["q"][i], np.array(one["q"])) <= 8 + 4 * kappa
             assert _ulp_diff(q[i], batch["q"][i]) == 0  # numpy and C: the same operations
+    # the same points tiled over more than two chunks go through the pipelined loop: the same results
+    reps = -(-600 // len(P))
+    _, tiled = cbuild.call_batch(ffi, lib, spec, (l_, m_), np.tile(P, (reps, 1)))
+    for k, val in batch.items():
+        assert np.array_equal(tiled[k], np.tile(val, (reps,) + (1,) * (val.ndim - 1)), equal_nan=True), k
 
 
 def _projection_kappa(l_: float, pt: np.ndarray) -> float:
