@@ -12,7 +12,7 @@ from __future__ import annotations
 import textwrap
 
 from .lowering import Lowered, branch_notes
-from .printing import CPrinter, FastCPrinter, block
+from .printing import CPrinter, FastCPrinter, Line, block
 from .spec import code_symbol
 
 WIDTH = 110
@@ -161,10 +161,13 @@ def _doc(lw: Lowered, batch: bool) -> list[str]:
     if batch:
         paras += [f"The batch form of cat_{s.name}; the proofs of the emitted forms are listed there."]
         if lw.fast is not None:
+            stack = (len(_fast_parts(lw)[2]) + 1) * 2 * CHUNK_POINTS * 8 // 1024
             paras += ["", f"Where the guard of the batch fast form holds (see cat_{s.name}), points are "
                       "computed by that vectorised form: the values can differ from the scalar function's by "
                       "a few ulp (both stay within the tested accuracy bounds) and equal the numpy module's "
-                      "bit for bit; the validity flags are the same."]
+                      "bit for bit; the validity flags are the same. It works in chunks of "
+                      f"{CHUNK_POINTS} points and keeps the factors and flags of two chunks on the stack "
+                      f"({stack} KiB)."]
         return _comment(paras)
     paras += ["Emitted forms, proved with proofs.engine.decide before emission:"]
     paras += [f"  {line}" for line in lw.evidence.proofs]
@@ -276,6 +279,7 @@ def _point_functions(lw: Lowered, printer: CPrinter) -> list[str]:
 
 
 CHUNK = "CAT_BATCH_CHUNK"
+CHUNK_POINTS = 256
 
 #: codegen.devices.ScaledProduct: a t/(d_1 d_2) from the scaled component a/d_1/d_2 where that is normal
 SCALED_PRODUCT_HELPER = [
@@ -291,6 +295,23 @@ SCALED_PRODUCT_HELPER = [
     "}",
     "",
 ]
+
+
+#: indentation level of a statement in the pipelined loop bodies (each part in its own block)
+_FAST_DEPTH = 6
+
+
+def _fast_parts(lw: Lowered) -> tuple[list[Line], list[Line], list[str]]:
+    """The fast form's statements, those computing output components (from the point and per-point
+    factors), and the factors those read (kept per chunk, so one loop can write the last chunk's outputs)."""
+    s, fast = lw.spec, lw.fast
+    assert s.point is not None and fast is not None
+    room = lambda name: WIDTH - 4 * _FAST_DEPTH - len(name) - 17  # noqa: E731
+    body = block(FastCPrinter(), fast.locals, fast.targets, room)
+    comp = {c for o in s.outputs for c in lw.components[o.name]}
+    final = [ln for ln in body if ln.name in comp]
+    point_or_param = set(s.point.names) | {p.name for p in s.params}
+    return body, final, sorted(set().union(*[ln.uses for ln in final]) - point_or_param)
 
 
 def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
@@ -310,11 +331,8 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
     params = [p.name for p in s.params]
     d, n, X = len(pt.symbols), count_name(lw), pt.name
     fp = FastCPrinter()
-    depth = 6  # of a statement in the loop bodies (each of the two parts in its own block: the same names)
-    body = block(fp, fast.locals, fast.targets, lambda name: WIDTH - 4 * depth - len(name) - 17)
-    comp = {c for o in s.outputs for c in lw.components[o.name]}
-    final = [ln for ln in body if ln.name in comp]
-    carried = sorted(set().union(*[ln.uses for ln in final]) - set(pt.names) - set(params))
+    body, final, carried = _fast_parts(lw)
+    comp = {ln.name for ln in final}
     kind = {ln.name: "int" if ln.boolean else "double" for ln in body}
     used = set().union(*[ln.uses for ln in final])
 
@@ -500,7 +518,7 @@ def source(functions: list[Lowered], first_line: str) -> str:
     if any(lw.fast is not None for lw in functions):
         lines += ["/* points per chunk of a batch with a fast form: the factors and flags of two chunks live",
                   " * on the stack (2 x CAT_BATCH_CHUNK doubles each) */",
-                  f"#define {CHUNK} 256", ""]
+                  f"#define {CHUNK} {CHUNK_POINTS}", ""]
     body_start = len(lines)
     for lw in functions:
         if lw.spec.reduction is not None:

@@ -196,7 +196,8 @@ int cat_spherical_projection(double l, double m, const double X[3], double q[2],
  *
  * Where the guard of the batch fast form holds (see cat_spherical_projection), points are computed by that
  * vectorised form: the values can differ from the scalar function's by a few ulp (both stay within the tested
- * accuracy bounds) and equal the numpy module's bit for bit; the validity flags are the same.
+ * accuracy bounds) and equal the numpy module's bit for bit; the validity flags are the same. It works in
+ * chunks of 256 points and keeps the factors and flags of two chunks on the stack (12 KiB).
  */
 int cat_spherical_projection_batch(double l, double m, size_t n, const double *X, double *q, double *q_antipodal, unsigned char *valid, unsigned char *valid_antipodal);
 
