@@ -100,12 +100,15 @@ def round_times(entries: dict[str, Callable[[], object]], rounds: int, mode: str
     (its data are then in the caches: the best case of every entry, the copy's most of all).
     ``interleaved``: once per round, so each run starts after the others have used the caches (as inside
     a pipeline). Ratios are taken within a round, so a slow spell of the shared machine, which lasts
-    longer than a round, changes an entry and its baseline alike.
+    longer than a round, changes an entry and its baseline alike; the order rotates from round to round.
     """
     times: dict[str, list[float]] = {name: [] for name in entries}
     runs = 3 if mode == "warm" else 1
-    for _ in range(rounds):
-        for name, run in entries.items():
+    names = list(entries)
+    for r in range(rounds):
+        # the order rotates, so no entry always follows the same one (cv2 leaves the caches cold)
+        for name in names[r % len(names):] + names[: r % len(names)]:
+            run = entries[name]
             best = float("inf")
             for k in range(runs):
                 t0 = time.perf_counter()
