@@ -10,6 +10,7 @@ function of the parameters only has ``cat_f`` alone. The mathematics is printed 
 from __future__ import annotations
 
 import textwrap
+from collections.abc import Callable
 
 from .lowering import Lowered, branch_notes
 from .printing import CPrinter, FastCPrinter, Line, block
@@ -87,6 +88,12 @@ def _kernel_signature(lw: Lowered) -> str:
     return f"static int cat_{s.name}_point({', '.join(args)})"
 
 
+def _room(indent: int) -> Callable[[str], int]:
+    """For :func:`codegen.printing.block`: the characters left for the expression of ``const double name
+    = ...;`` indented by ``indent``."""
+    return lambda name: WIDTH - indent - len(name) - 17
+
+
 # -- documentation ----------------------------------------------------------------------------------------
 
 
@@ -103,11 +110,17 @@ def _reduction_doc(lw: Lowered) -> list[str]:
     paras += ["", f"Returns CAT_INVALID_PARAMETERS if count < {red.min_count}; CAT_NONFINITE_INPUT if an "
                   f"input is NaN or inf; CAT_DEGENERATE if {red.failure}, or if a result overflows; else "
                   "CAT_OK. On failure every output is NaN.", ""]
-    paras += ["Claims it rests on (each runs to \"holds\" before emission):"]
-    paras += [f"  {cid} ({where})" for cid, where in lw.evidence.claims]
-    paras += ["Emitted forms, proved with proofs.engine.decide before emission:"]
-    paras += [f"  {line}" for line in lw.evidence.proofs]
-    return _comment(paras)
+    return _comment(paras + _claims(lw) + _proofs(lw))
+
+
+def _claims(lw: Lowered) -> list[str]:
+    return ["Claims it rests on (each runs to \"holds\" before emission):",
+            *[f"  {cid} ({where})" for cid, where in lw.evidence.claims]]
+
+
+def _proofs(lw: Lowered) -> list[str]:
+    return ["Emitted forms, proved with proofs.engine.decide before emission:",
+            *[f"  {line}" for line in lw.evidence.proofs]]
 
 
 def _doc(lw: Lowered, batch: bool) -> list[str]:
@@ -156,8 +169,7 @@ def _doc(lw: Lowered, batch: bool) -> list[str]:
         paras.append(f"Returns CAT_INVALID_PARAMETERS unless {params} finite and: {checks}; "
                      "CAT_NO_FINITE_IMAGE if a result overflows; else CAT_OK. On failure the outputs are "
                      "NaN.")
-    paras += ["", "Claims it rests on (each runs to \"holds\" before emission):"]
-    paras += [f"  {cid} ({where})" for cid, where in lw.evidence.claims]
+    paras += ["", *_claims(lw)]
     if batch:
         paras += [f"The batch form of cat_{s.name}; the proofs of the emitted forms are listed there."]
         if lw.fast is not None:
@@ -169,8 +181,7 @@ def _doc(lw: Lowered, batch: bool) -> list[str]:
                       f"{CHUNK_POINTS} points and keeps the factors and flags of two chunks on the stack "
                       f"({stack} KiB)."]
         return _comment(paras)
-    paras += ["Emitted forms, proved with proofs.engine.decide before emission:"]
-    paras += [f"  {line}" for line in lw.evidence.proofs]
+    paras += _proofs(lw)
     notes = branch_notes(lw)
     if notes:
         paras += ["Numerics:"] + [f"  {n}" for n in notes]
@@ -212,7 +223,7 @@ def _check_function(lw: Lowered, printer: CPrinter) -> list[str]:
 
 
 def _compute(lw: Lowered, printer: CPrinter, indent: str) -> list[str]:
-    lines = block(printer, lw.locals, lw.targets, lambda name: WIDTH - len(indent) - len(name) - 17)
+    lines = block(printer, lw.locals, lw.targets, _room(len(indent)))
     return [f"{indent}const {'int' if ln.boolean else 'double'} {ln.name} = {ln.code};" for ln in lines]
 
 
@@ -264,18 +275,24 @@ def _point_functions(lw: Lowered, printer: CPrinter) -> list[str]:
 
     if lw.fast is not None:
         return out + _fast_batch(lw, printer)
-    n = len(pt.symbols)
-    kcall = ", ".join(params + [f"&{pt.name}[{n} * i]"]
-                      + [f"&{o.name}[{o.width} * i]" for o in s.outputs] + [f"&{mk}[i]" for mk in masks[1:]])
     out += _short_doc(lw, batch=True) + [signature(lw, batch=True), "{",
                                    f"    const int status = cat_{s.name}_check({', '.join(params)});",
                                    "    size_t i;", f"    for (i = 0; i < {count_name(lw)}; ++i) {{",
                                    "        if (status != CAT_OK) {"]
     out += [f"            {ln}" for ln in _nan_fill(lw, index="i", masks=masks)]
-    out += ["        } else {",
-            f"            {masks[0]}[i] = (unsigned char)(cat_{s.name}_point({kcall}) == CAT_OK);",
-            "        }", "    }", "    return status;", "}"]
+    out += ["        } else {", f"            {_kernel_call(lw, 'i')}", "        }", "    }",
+            "    return status;", "}"]
     return out
+
+
+def _kernel_call(lw: Lowered, i: str) -> str:
+    """Point ``i`` of a batch through the careful kernel ``cat_<name>_point``: outputs, secondary flags,
+    and the first flag from its status."""
+    s = lw.spec
+    assert s.point is not None
+    args = [p.name for p in s.params] + [f"&{s.point.name}[{len(s.point.symbols)} * {i}]"]
+    args += [f"&{o.name}[{o.width} * {i}]" for o in s.outputs] + [f"&{mk}[{i}]" for mk in s.masks[1:]]
+    return f"{s.masks[0]}[{i}] = (unsigned char)(cat_{s.name}_point({', '.join(args)}) == CAT_OK);"
 
 
 CHUNK = "CAT_BATCH_CHUNK"
@@ -306,8 +323,7 @@ def _fast_parts(lw: Lowered) -> tuple[list[Line], list[Line], list[str]]:
     factors), and the factors those read (kept per chunk, so one loop can write the last chunk's outputs)."""
     s, fast = lw.spec, lw.fast
     assert s.point is not None and fast is not None
-    room = lambda name: WIDTH - 4 * _FAST_DEPTH - len(name) - 17  # noqa: E731
-    body = block(FastCPrinter(), fast.locals, fast.targets, room)
+    body = block(FastCPrinter(), fast.locals, fast.targets, _room(4 * _FAST_DEPTH))
     comp = {c for o in s.outputs for c in lw.components[o.name]}
     final = [ln for ln in body if ln.name in comp]
     point_or_param = set(s.point.names) | {p.name for p in s.params}
@@ -352,9 +368,7 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
                      + [f"{o.name}_p[{o.width} * i + {j}] = {c};"
                         for o in s.outputs for j, c in enumerate(lw.components[o.name])],
                      "}"]
-    kcall = ", ".join(params + [f"&{X}[{d} * j]"]
-                      + [f"&{o.name}[{o.width} * j]" for o in s.outputs] + [f"&{mk}[j]" for mk in masks[1:]])
-    careful = f"{masks[0]}[j] = (unsigned char)(cat_{s.name}_point({kcall}) == CAT_OK);"
+    careful = _kernel_call(lw, "j")
     chunk = [
         f"const size_t len = i0 < {n} ? ({n} - i0 < {CHUNK} ? {n} - i0 : {CHUNK}) : 0;",
         f"const int b = (int)(i0 / {CHUNK} % 2); /* buffers: b of this chunk, 1 - b of the last */",
@@ -446,7 +460,7 @@ def _reduction_function(lw: Lowered, printer: CPrinter) -> list[str]:
     out += [f"{ind2}const double {n} = {pt.name}[{d} * i + {j}];" for j, n in enumerate(pt.names)
             if n not in red.centred and code_symbol(n) in used]
     terms = [(f"term_{sym.name}", term) for sym, term in red.sums]
-    lines = block(printer, (), terms, lambda name: WIDTH - len(ind2) - len(name) - 17)
+    lines = block(printer, (), terms, _room(len(ind2)))
     out += [f"{ind2}const double {ln.name} = {ln.code};" for ln in lines]
     out += [f"{ind2}{n} += term_{n};" for n in sums]
     out += [f"{ind}}}", f"{ind}{{", f"{ind2}const double {red.count.name} = (double)count;"]

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import re
 import textwrap
+from collections.abc import Callable
 
 import sympy as sp
 
@@ -142,6 +143,11 @@ def _docstring(lw: Lowered, indent: str) -> list[str]:
     return [f'{indent}"""{body[0]}'] + [f"{indent}{ln}".rstrip() for ln in body[1:]] + [f'{indent}"""']
 
 
+def _room(indent: str) -> Callable[[str], int]:
+    """For :func:`codegen.printing.block`: the characters left for the expression of ``name = ...``."""
+    return lambda name: WIDTH - len(indent) - len(name) - 3
+
+
 def _raise(indent: str, prefix: str, message: str, got: str) -> list[str]:
     """``raise ValueError(...)``: the message as string literals that fit the width, then ``(got ...)``."""
     room = WIDTH - len(indent) - 8
@@ -217,7 +223,7 @@ def _reduction_function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     used = set().union(*[t.free_symbols for _, t in red.sums])
     out += [f"{ind}{n} = {pt.name}[:, {j}]" for j, n in enumerate(pt.names)
             if n not in red.centred and code_symbol(n) in used]
-    room = lambda name: WIDTH - len(ind2) - len(name) - 3  # noqa: E731
+    room = _room(ind2)
     terms = [(f"term_{sym.name}", term) for sym, term in red.sums]
     out.append(f'{ind}with numpy.errstate(all="ignore"):  # tested below: no silent NaN or inf')
     out += [f"{ind2}{ln.name} = {ln.code}" for ln in block(printer, (), terms, room)]
@@ -266,7 +272,7 @@ def _function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
         out.append(f'{ind}{pt.name} = _points("{s.name}", "{pt.name}", {pt.name}, {len(pt.symbols)})')
     else:
         out.append(f'{ind}with numpy.errstate(all="ignore"):  # tested below: no silent NaN or inf')
-        room = lambda name: WIDTH - len(ind2) - len(name) - 3  # noqa: E731
+        room = _room(ind2)
         out += [f"{ind2}{ln.name} = {ln.code}" for ln in block(printer, lw.locals, lw.targets, room)]
     if s.point is None:
         vals = [c for o in s.outputs for c in lw.components[o.name]]
@@ -300,7 +306,7 @@ def _careful_body(lw: Lowered, printer: NumpyPrinter, ind: str) -> list[str]:
     pt = s.point
     out = [f"{ind}{n} = {pt.name}[..., {i}]" for i, n in enumerate(pt.names)]
     out.append(f'{ind}with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf')
-    room = lambda name: WIDTH - len(ind2) - len(name) - 3  # noqa: E731
+    room = _room(ind2)
     out += [f"{ind2}{ln.name} = {ln.code}" for ln in block(printer, lw.locals, lw.targets, room)]
     shape = f"{pt.name}.shape[:-1]"
     out.append(f"{ind}finite = numpy.isfinite({pt.name}).all(axis=-1)")
@@ -362,22 +368,10 @@ def _fast_driver(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     return out
 
 
-def _depends_on_point(lw: Lowered) -> bool:
-    """Whether the fast form's flag reads a point coordinate (directly or through its intermediates)."""
-    assert lw.fast is not None and lw.spec.point is not None
-    deps = {f.name for f in dict(lw.fast.targets)[lw.fast.ok].free_symbols}
-    for sym, e in reversed(lw.fast.locals):
-        if sym.name in deps:
-            deps |= {f.name for f in e.free_symbols}
-    return bool(deps & set(lw.spec.point.names))
-
-
 def _fast_functions(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     """``_<name>_fast`` (the branch-free form on a chunk) and ``_<name>_careful`` (the careful form)."""
     s, fast = lw.spec, lw.fast
     assert s.point is not None and fast is not None
-    if not _depends_on_point(lw):  # the driver uses the returned flags as the mask array itself
-        raise ValueError(f"{s.name}: the fast form's flag must depend on the point (one flag per point)")
     ind, ind2, pt = "    ", "        ", s.point
     params = [f"{p.name}: float" for p in s.params]
     outs = [f"{o.name}: NDArray[numpy.float64]" for o in s.outputs]
@@ -388,7 +382,7 @@ def _fast_functions(lw: Lowered, printer: NumpyPrinter) -> list[str]:
            f'{ind}returns where the values stand (elsewhere the careful form decides). See {s.name}."""']
     out += [f"{ind}{n} = {pt.name}[:, {i}]" for i, n in enumerate(pt.names)]
     out.append(f'{ind}with numpy.errstate(all="ignore"):  # the guard below rejects what over- or underflows')
-    room = lambda name: WIDTH - len(ind2) - len(name) - 3  # noqa: E731
+    room = _room(ind2)
     column = {c: f"{o.name}[:, {j}]" for o in s.outputs for j, c in enumerate(lw.components[o.name])}
     for ln in block(printer.with_scalars([p.name for p in s.params]), fast.locals, fast.targets, room):
         product = re.fullmatch(r"(\w+)\*(\w+)", ln.code)

@@ -131,7 +131,12 @@ def _lower_fast(spec: FunctionSpec) -> LoweredFast | None:
     targets, _ = _outputs(fast.outputs, factor=True)
     parts = [fast.guard]
     parts += [_piecewise([(_validity(b), b.when) for b in o.branches], truth=True) for o in fast.outputs]
-    targets.append(("fast_ok", sp.sympify(sp.And(*parts))))
+    ok = sp.sympify(sp.And(*parts))
+    assert spec.point is not None
+    reads = ok.free_symbols.union(*[e.free_symbols for _, e in _needed(fast.locals, [("fast_ok", ok)])])
+    if not reads & set(spec.point.code):  # the emitters use the flags as the per-point mask array itself
+        raise ValueError(f"{spec.name}: the fast form's flag must depend on the point (one flag per point)")
+    targets.append(("fast_ok", ok))
     return LoweredFast(tuple(_needed(fast.locals, targets)), tuple(targets), sp.sympify(fast.param_guard),
                        "fast_ok")
 

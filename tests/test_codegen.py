@@ -188,22 +188,22 @@ def test_generator_refuses_an_unjustified_pin_in_the_fast_form():
         verify(_with_fast_outputs(pin_everywhere))
 
 
-def test_numpy_fast_form_needs_a_flag_per_point():
-    """The numpy driver uses the flags the fast form returns as the mask array itself: a flag that reads
-    no point coordinate (a scalar) is refused at generation."""
+def test_fast_form_needs_a_flag_per_point():
+    """The emitters use the flags the fast form computes as the per-point mask array itself: a flag that
+    reads no point coordinate (here: a guard on the parameters and no branch condition) is refused."""
     import dataclasses
 
-    from codegen import emit_numpy
     from codegen.lowering import lower
-    from codegen.printing import NumpyPrinter
+    from codegen.spec import code_symbol
 
-    lw = lower(SPECS["spherical_projection"], evidence=None)
-    assert emit_numpy._depends_on_point(lw)
-    targets = tuple((n, sp.Symbol("l") > 0) if n == lw.fast.ok else (n, e) for n, e in lw.fast.targets)
-    bad = dataclasses.replace(lw, fast=dataclasses.replace(lw.fast, targets=targets))
-    assert emit_numpy._fast_functions(lw, NumpyPrinter())  # the real one is emitted
+    spec = SPECS["spherical_projection"]
+    assert lower(spec, evidence=None).fast is not None  # the real one passes
+    outputs = tuple(dataclasses.replace(o, branches=tuple(dataclasses.replace(b, nonzero=(), positive=())
+                                                          for b in o.branches)) for o in spec.fast.outputs)
+    fast = dataclasses.replace(spec.fast, guard=code_symbol("l") > 0, outputs=outputs)
     with pytest.raises(ValueError, match="must depend on the point"):
-        emit_numpy._fast_functions(bad, NumpyPrinter())
+        lower(dataclasses.replace(spec, fast=fast), evidence=None)
+
 
 def test_fast_form_guard_edges(clib):
     """Points at the edges of the fast form's guard, on both sides: the batch (fast form where the guard
