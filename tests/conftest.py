@@ -1,3 +1,5 @@
+import sys
+
 import pytest
 
 from proofs.registry import load_all
@@ -18,3 +20,12 @@ def verification():
     from proofs.report import run_all
 
     return {r["id"]: r for r in run_all()}
+
+
+def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
+    """The worst ULP of every generated function, when the accuracy tests ran."""
+    accuracy = sys.modules.get("test_generated_accuracy")
+    if accuracy is not None and accuracy.WORST_ULP:
+        terminalreporter.write_sep("-", "generated code accuracy")
+        for line in accuracy.worst_ulp_table():
+            terminalreporter.write_line(line)

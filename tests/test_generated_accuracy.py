@@ -9,7 +9,8 @@ precision agrees to 30 digits, so the reference is exact to far below one ulp.
 The error of a component is ``|computed - reference| / ulp(reference)``. The bound asserted depends on the
 componentwise condition number ``kappa = sum_i |v_i d f/d v_i| / |f|`` over the point's inputs (also from
 the symbolic source): a backward-stable evaluation has error ``O(kappa)`` ulp and no better is possible.
-The worst ULP per function and implementation is printed (run with ``-s``) and kept in :data:`WORST_ULP`.
+The worst ULP per function and implementation is kept in :data:`WORST_ULP` and printed in the terminal
+summary (tests/conftest.py).
 """
 
 from __future__ import annotations
@@ -705,8 +706,11 @@ def test_horizon_radius_accuracy(clib):
         check("horizon_radius", impl, res[impl])
 
 
-def test_report_worst_ulp():
-    print(f"\nworst ULP (all inputs / kappa <= {KAPPA_WELL:g}):")
+def worst_ulp_table() -> list[str]:
+    """The worst ULP per function and implementation measured in this session (tests/conftest.py prints it
+    in the terminal summary)."""
+    lines = [f"worst ULP (all inputs / kappa <= {KAPPA_WELL:g}):"]
     for name, by_impl in WORST_ULP.items():
-        print(f"  {name:<34} " + "  ".join(f"{impl}: {v:.2f} / {WORST_ULP_WELL[name][impl]:.2f}"
-                                            for impl, v in by_impl.items()))
+        lines.append(f"  {name:<34} " + "  ".join(f"{impl}: {v:.2f} / {WORST_ULP_WELL[name][impl]:.2f}"
+                                                  for impl, v in by_impl.items()))
+    return lines
