@@ -22,7 +22,7 @@ import mpmath as mp
 import numpy as np
 import pytest
 import sympy as sp
-from points import directions
+from points import circle, cube, decades, directions, signs
 
 from codegen import cbuild
 from codegen.catalog import lift_roots, specs
@@ -161,24 +161,24 @@ LM_LIFT = ((0.5, 1.0), (1.0, 0.3), (0.0, 2.0), (0.5, -3.0), (1.0, -3.0), (0.9, 0
 
 def scene_points(rng: np.random.Generator, l: float) -> np.ndarray:
     """Random and adversarial scene points (all with a finite image except where noted by the caller)."""
-    scale = 10.0 ** rng.uniform(-150, 150, size=(1, 1))
-    pts = [directions(rng, 40) * 10.0 ** rng.uniform(-150, 150, size=(40, 1))]  # |X| from 1e-150 to 1e150
+    scale = decades(rng, -150, 150, size=(1, 1))
+    pts = [directions(rng, 40) * decades(rng, -150, 150, size=(40, 1))]  # |X| from 1e-150 to 1e150
     n = 24  # near the axis, both sides: |(x, y)|/|z| from 1e-200 to 1e-1
-    phi, d = rng.uniform(0, 2 * np.pi, n), 10.0 ** rng.uniform(-200, -1, n)
+    (c, s), d = circle(rng, n), decades(rng, -200, -1, n)
     side = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
     if l == 1.0:
         side[:] = 1.0  # the side where r - z cancels (the other side is the antipodal's, covered too)
         side[n // 2 :] = -1.0
-    pts.append(np.stack([d * np.cos(phi), d * np.sin(phi), side], axis=1) * scale)
+    pts.append(np.stack([d * c, d * s, side], axis=1) * scale)
     m = 10  # near the horizon z = 0
-    phi = rng.uniform(0, 2 * np.pi, m)
-    z = rng.choice([-1, 1], m) * 10.0 ** rng.uniform(-200, -1, m)
-    pts.append(np.stack([np.cos(phi), np.sin(phi), z], 1))
+    c, s = circle(rng, m)
+    z = signs(rng, m) * decades(rng, -200, -1, m)
+    pts.append(np.stack([c, s, z], 1))
     if 0 < l < 1:  # near the cone l r = z (ill-conditioned: the image goes to infinity)
-        e = 10.0 ** rng.uniform(-12, -2, 10) * rng.choice([-1, 1], 10)
-        phi = rng.uniform(0, 2 * np.pi, 10)
+        e = decades(rng, -12, -2, 10) * signs(rng, 10)
+        c, s = circle(rng, 10)
         rr = math.sqrt(1 - l * l) * (1 + e)
-        pts.append(np.stack([rr * np.cos(phi), rr * np.sin(phi), np.full(10, l)], 1))
+        pts.append(np.stack([rr * c, rr * s, np.full(10, l)], 1))
     exact = [[0.0, 0.0, -3.0], [0.0, 2.0**-1074, -1.0], [1e-150, 0.0, 1e150], [1e-150, 0.0, -1e150]]
     pts.append(np.array(exact))
     return np.concatenate(pts)
@@ -186,13 +186,13 @@ def scene_points(rng: np.random.Generator, l: float) -> np.ndarray:
 
 def image_points(rng: np.random.Generator, l: float, m: float) -> np.ndarray:
     k = l + m
-    pts = [rng.normal(size=(80, 2)) * 10.0 ** rng.uniform(-150, 150, size=(80, 1)) * abs(k)]
-    pts.append(rng.normal(size=(20, 2)) * abs(k))
+    pts = [cube(rng, (80, 2)) * decades(rng, -150, 150, size=(80, 1)) * abs(k)]
+    pts.append(cube(rng, (20, 2)) * abs(k))
     if l > 0:  # near the image of the equator (S_z = 0: ill-conditioned in relative terms)
-        e = 10.0 ** rng.uniform(-12, -2, 16) * rng.choice([-1, 1], 16)
-        phi = rng.uniform(0, 2 * np.pi, 16)
+        e = decades(rng, -12, -2, 16) * signs(rng, 16)
+        c, s = circle(rng, 16)
         rad = abs(k) / l * (1 + e)
-        pts.append(np.stack([rad * np.cos(phi), rad * np.sin(phi)], 1))
+        pts.append(np.stack([rad * c, rad * s], 1))
     pts.append(np.array([[0.0, 0.0], [2.0**-1074, 0.0], [0.0, 1e300]]))
     return np.concatenate(pts)
 
@@ -228,9 +228,9 @@ def _compare(
 def test_sphere_parameters_accuracy(clib):
     ffi, lib = clib
     rng = np.random.default_rng(RNG_SEED)
-    eps_values = [*10.0 ** rng.uniform(-6, 6, 120), 1.0, np.nextafter(1.0, 0), np.nextafter(1.0, 2), 1 - 1e-8,
+    eps_values = [*decades(rng, -6, 6, 120), 1.0, np.nextafter(1.0, 0), np.nextafter(1.0, 2), 1 - 1e-8,
                   1 + 1e-8, 1e-200, 1e200, 5e-324, 1e308]
-    p_values = [*10.0 ** rng.uniform(-3, 3, 40), 0.5, np.nextafter(0.5, 0), np.nextafter(0.5, 1), 1e-300,
+    p_values = [*decades(rng, -3, 3, 40), 0.5, np.nextafter(0.5, 0), np.nextafter(0.5, 1), 1e-300,
                 1e300]
     cases = {c: Source(sphere_parameters(c), (S.eps, S.p), (S.eps, S.p)) for c in ("elliptic", "hyperbolic")}
     par = Source(sphere_parameters("parabolic"), (S.eps, S.p), (S.eps, S.p))  # (1, 2p - 1), at eps = 1
@@ -252,7 +252,7 @@ def test_perspective_parameters_accuracy(clib):
     ffi, lib = clib
     res: dict[str, list[tuple[float, float]]] = {"C": [], "numpy": []}
     src = Source(sphere_parameters("perspective"), (S.f,), (S.f,))
-    for f in [*10.0 ** np.random.default_rng(RNG_SEED).uniform(-300, 300, 50), 5e-324]:
+    for f in [*decades(np.random.default_rng(RNG_SEED), -300, 300, 50), 5e-324]:
         ref, _ = src.at([f])
         status, c_out = cbuild.call_scalar(ffi, lib, SPECS["perspective_parameters"], (f,))
         assert status == 0
@@ -327,18 +327,18 @@ BOUND_SLOPE_JACOBIAN = 4.0
 def jacobian_points(rng: np.random.Generator, l: float) -> np.ndarray:
     """Scene points for the Jacobian: like :func:`scene_points`, in the range where E^2 = 1/(l r - z)^2 of
     the scaled point is a normal double (|X| in 1e-100..1e100, distance to the axis >= 1e-60 |X|)."""
-    pts = [directions(rng, 30) * 10.0 ** rng.uniform(-100, 100, size=(30, 1))]
+    pts = [directions(rng, 30) * decades(rng, -100, 100, size=(30, 1))]
     n = 16  # near the axis, both sides
-    phi, d = rng.uniform(0, 2 * np.pi, n), 10.0 ** rng.uniform(-60, -1, n)
+    (c, s), d = circle(rng, n), decades(rng, -60, -1, n)
     side = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
-    pts.append(np.stack([d * np.cos(phi), d * np.sin(phi), side], axis=1) * 10.0 ** rng.uniform(-50, 50))
-    phi, z = rng.uniform(0, 2 * np.pi, 8), rng.choice([-1, 1], 8) * 10.0 ** rng.uniform(-100, -1, 8)
-    pts.append(np.stack([np.cos(phi), np.sin(phi), z], 1))  # near the horizon z = 0
+    pts.append(np.stack([d * c, d * s, side], axis=1) * decades(rng, -50, 50))
+    (c, s), z = circle(rng, 8), signs(rng, 8) * decades(rng, -100, -1, 8)
+    pts.append(np.stack([c, s, z], 1))  # near the horizon z = 0
     if 0 < l < 1:  # near the cone l r = z (the image and its derivative go to infinity)
-        e = 10.0 ** rng.uniform(-8, -2, 8) * rng.choice([-1, 1], 8)
-        phi = rng.uniform(0, 2 * np.pi, 8)
+        e = decades(rng, -8, -2, 8) * signs(rng, 8)
+        c, s = circle(rng, 8)
         rr = math.sqrt(1 - l * l) * (1 + e)
-        pts.append(np.stack([rr * np.cos(phi), rr * np.sin(phi), np.full(8, l)], 1))
+        pts.append(np.stack([rr * c, rr * s, np.full(8, l)], 1))
     pts.append(np.array([[0.0, 0.0, -3.0], [1.0, 2.0, 2.0], [3.0, 0.0, 0.0], [0.0, -2.0, 1e-30]]))
     return np.concatenate(pts)
 
@@ -444,7 +444,7 @@ def test_lift_accuracy(clib):
 def test_lift_inverts_the_projection():
     rng = np.random.default_rng(RNG_SEED)
     for l, m in LM_LIFT:
-        Q = rng.normal(size=(200, 2)) * 3
+        Q = cube(rng, (200, 2)) * 5
         S_, valid = cnp.lift(l, m, Q)
         q, _, qvalid = cnp.spherical_projection(l, m, S_)
         assert valid.all() and qvalid.all()
@@ -539,18 +539,18 @@ LM_LINES = ((0.5, 1.0), (1.0, 0.3), (0.0, 2.0), (0.9, -3.0), (2.0**-40, 1.0), (1
 
 def normals(rng: np.random.Generator, l: float) -> np.ndarray:
     """Random and adversarial plane normals (all finite and nonzero; any length)."""
-    pts = [directions(rng, 30) * 10.0 ** rng.uniform(-150, 150, size=(30, 1))]
+    pts = [directions(rng, 30) * decades(rng, -150, 150, size=(30, 1))]
     n = 12  # near the axis, both sides
-    phi, d = rng.uniform(0, 2 * np.pi, n), 10.0 ** rng.uniform(-200, -1, n)
+    (c, s), d = circle(rng, n), decades(rng, -200, -1, n)
     side = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
-    pts.append(np.stack([d * np.cos(phi), d * np.sin(phi), side], axis=1) * 10.0 ** rng.uniform(-100, 100))
-    phi, z = rng.uniform(0, 2 * np.pi, 8), rng.choice([-1, 1], 8) * 10.0 ** rng.uniform(-200, -1, 8)
-    pts.append(np.stack([np.cos(phi), np.sin(phi), z], 1))  # near the equator n_z = 0
+    pts.append(np.stack([d * c, d * s, side], axis=1) * decades(rng, -100, 100))
+    (c, s), z = circle(rng, 8), signs(rng, 8) * decades(rng, -200, -1, 8)
+    pts.append(np.stack([c, s, z], 1))  # near the equator n_z = 0
     if 0 < l < 1:  # near the cone n_z = +-l' |n| (a parabolic line image: a focus goes to infinity)
-        e = 10.0 ** rng.uniform(-12, -2, 10) * rng.choice([-1, 1], 10)
-        phi, lp = rng.uniform(0, 2 * np.pi, 10), math.sqrt((1 - l) * (1 + l))
-        zs = rng.choice([-1, 1], 10) * lp * (1 + e)
-        pts.append(np.stack([l * np.cos(phi), l * np.sin(phi), zs], 1))
+        e = decades(rng, -12, -2, 10) * signs(rng, 10)
+        (c, s), lp = circle(rng, 10), math.sqrt((1 - l) * (1 + l))
+        zs = signs(rng, 10) * lp * (1 + e)
+        pts.append(np.stack([l * c, l * s, zs], 1))
     pts.append(np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -3.0], [1.0, 0.0, 0.0], [0.0, 2.0**-1074, 1.0],
                          [1e-300, 0.0, 1e300], [3.0, -4.0, 12.0]]))
     return np.concatenate(pts)
@@ -605,10 +605,16 @@ def test_line_image_axes_accuracy(clib):
     _line_function_accuracy(clib, "line_image_axes", ab, 1, "line_image_axes (semi-axes)", BOUND_WELL_AXES)
 
 
+# Foci: ~16 rounded operations on the longest path (hypot twice, l' = sqrt((1 - l)(1 + l)), l' r -/+ n_z,
+# k = l + m and its product, the three-operation denominators l' rho -/+ l n_z, the quotient and the scaled
+# product), each within 1/2 ulp: 8 ulp to first order where well conditioned (seen <= 5.1, at kappa 3.9).
+BOUND_WELL_FOCI = 8.0
+
+
 def test_line_image_foci_accuracy(clib):
     f1, f2 = foci()
     cartesian = [f1[0] / f1[2], f1[1] / f1[2], f2[0] / f2[2], f2[1] / f2[2]]
-    _line_function_accuracy(clib, "line_image_foci", cartesian)
+    _line_function_accuracy(clib, "line_image_foci", cartesian, bound_well=BOUND_WELL_FOCI)
 
 
 FAR_COMPONENTS = np.array([[8589934592.0, 4.302096007700748e-300, 1.0], [2.0**600, 1e-300, -1.0],
@@ -660,10 +666,10 @@ def test_projection_jacobian_components_far_below_the_largest(clib):
 
 
 def _lm_values(rng: np.random.Generator) -> list[tuple[float, float]]:
-    ls = [*rng.uniform(0, 1, 40), *10.0 ** rng.uniform(-300, 0, 20), 0.0, 1.0, 0.5, 1 - 2.0**-53, 2.0**-1074]
+    ls = [*rng.uniform(0, 1, 40), *decades(rng, -300, 0, 20), 0.0, 1.0, 0.5, 1 - 2.0**-53, 2.0**-1074]
     out = []
     for i, l in enumerate(ls):
-        for m in (rng.normal() * 10.0 ** rng.uniform(-5, 5), math.sqrt((1 - l) * (1 + l)) - l, 1.0 - i):
+        for m in (rng.uniform(-1, 1) * decades(rng, -5, 5), math.sqrt((1 - l) * (1 + l)) - l, 1.0 - i):
             if l + m != 0:
                 out.append((float(l), float(m)))
     return out

@@ -457,7 +457,7 @@ def test_random_scene_points_are_visible_and_varied():
 coordinate = st.floats(min_value=-10, max_value=10, allow_nan=False)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)  # the same examples in every CI run
 @given(
     X=st.tuples(coordinate, coordinate, coordinate),
     eps=st.sampled_from(["0.2", "0.7", "1", "1.5", "4", "plane"]),
