@@ -56,6 +56,21 @@ def hand_numpy_same_outputs(l: float, m: float, X: np.ndarray) -> tuple[np.ndarr
     return q, qa, valid
 
 
+def machine() -> str:
+    """The CPU and its widest vector extension (what -march=native builds for): results depend on both."""
+    try:
+        info = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return "unknown CPU"
+    fields = dict(
+        (k.strip(), v.strip()) for k, _, v in (line.partition(":") for line in info.splitlines()) if v
+    )
+    flags = set(fields.get("flags", "").split())
+    isa = next((f for f in ("avx512f", "avx2", "avx", "sse4_2") if f in flags), "sse2")
+    cores = info.count("processor\t:")
+    return f"{fields.get('model name', 'unknown CPU')}, {cores} cores, widest vectors: {isa}"
+
+
 def cv2_projection(l: float, m: float, X: np.ndarray) -> np.ndarray | None:
     """cv2.omnidir.projectPoints with the matching parameters (proofs.unified_model), in our image axes."""
     try:
@@ -184,6 +199,7 @@ def main() -> None:
 
     sizes = (10**3, 10**5) if args.quick else (10**3, 10**6)
     repeats = 5 if args.quick else 15  # rounds
+    print(f"machine: {machine()}")
     print(f"compiler flags: {' '.join(cbuild.FLAGS)}")
     print(
         f"{'mode':<12} {'N':>8} {'entry':<27} {'points/s':>12} {'time / copy':>14} "
