@@ -129,6 +129,7 @@ def load_all() -> None:
         lemma3_foci_duality,
         lemma4_foci_locus,
         line_images,
+        note1_oblique_image_plane,
         point_images,
         theorem1_projective_equivalence,
         theorem2_duality,
