@@ -730,6 +730,11 @@ plt.show()
 # 3. **Reciprocal mirrors, optically.** Trace a few scene points with the hyperbolic mirror
 #    $\epsilon = 2$, $\lambda = 2$ and with the elliptic mirror $\epsilon = 1/2$, $\lambda = 2$ (both
 #    $\mu = 0$). Compare the images. Which of Theorem 1's formulas predicts what you see?
+# 4. **A tilted camera (Note 1).** The paper only treats image lines perpendicular to $F_1F_2$ and says in
+#    a footnote that any other line changes the projection "only by a line homography". For the
+#    hyperbolic mirror $\epsilon = 2$, $\lambda = 2$, $\mu = 0$, project a few points both to the line
+#    $y = 0$ and to the tilted line $x + 3y = 1$ (`proofs.geometry.quadratic_projection`), and find the
+#    $3 \times 3$ matrix that takes the first images to the second. Why does it not depend on the mirror?
 
 # %% [markdown]
 # ---
@@ -764,3 +769,23 @@ with mpmath.workdps(50):
         )
 m_of = thm1.sphere_parameters("hyperbolic")[1]
 print("m(1/eps) - m(eps) =", sp.simplify(m_of.subs(S.eps, 1 / S.eps) - m_of))
+
+# %% jupyter={"source_hidden": true} tags=["solution"]
+# Solution 4: the last step of q(c, F1, F2, l) is the projection of the mirror point R from F2 to the image
+# line; for another line l' the map H = (l'.F2) I - F2 l'^T (proofs.note1_oblique_image_plane.perspectivity)
+# takes the image on l to the image on l' for *every* R, so it cannot depend on the mirror, only on F2.
+from proofs import note1_oblique_image_plane as note1  # noqa: E402
+from proofs.geometry import quadratic_projection, vec  # noqa: E402
+
+vals = {S.eps: 2, S.lam: 2, S.mu: 0}
+Q, F2 = lemma2.conic_2d().subs(vals), lemma2.second_focus_2d().subs(vals)
+perpendicular, tilted = vec(0, 1, 0), vec(1, 3, -1)  # y = 0 and x + 3y = 1
+H = note1.perspectivity(F2, tilted)
+display(Math(r"F_2 = " + sp.latex(F2.T) + r",\quad H = " + sp.latex(H)))
+for P_ in (vec(1, 2, 1), vec(-3, 1, 1), vec(2, -5, 1)):
+    _, images = quadratic_projection(Q, lemma2.F1, F2, perpendicular, P_)
+    _, tilted_images = quadratic_projection(Q, lemma2.F1, F2, tilted, P_)
+    for A, T in zip(images, tilted_images, strict=True):
+        # proportional homogeneous vectors have a zero cross product (exactly)
+        assert all(sp.radsimp(sp.expand(c)) == 0 for c in (H * A).cross(T))
+print("H maps every image on y = 0 to the image on x + 3y = 1 (all points: claims note1.* in REPORT.md)")
