@@ -160,12 +160,14 @@ def main() -> None:
 
     # accuracy: random well-conditioned points (hyperbolic l; kappa = 1 + (l r + |z|)/|l r - z| <= 4, i.e.
     # away from the cone l r = z where the image goes to infinity) and near-axis points with l = 1
-    Xr = rng.normal(size=(6000, 3))
-    rr = np.linalg.norm(Xr, axis=1)
+    # (uniform draws and correctly rounded operations only: the same points on every machine, as in
+    # tests/points.py; tests/test_bench.py asserts this column)
+    Xr = rng.uniform(-1.0, 1.0, size=(6000, 3))
+    rr = np.sqrt((Xr * Xr).sum(axis=1))
     Xr = Xr[1 + (0.8 * rr + np.abs(Xr[:, 2])) / np.abs(0.8 * rr - Xr[:, 2]) <= 4][:2000]
     # z > 0 near the axis: l r - z cancels in the direct form when l = 1
     Xa = np.column_stack(
-        [rng.normal(size=2000) * 1e-7, rng.normal(size=2000) * 1e-7, np.abs(rng.normal(size=2000))]
+        [rng.uniform(-1e-7, 1e-7, 2000), rng.uniform(-1e-7, 1e-7, 2000), rng.uniform(0.01, 1.0, 2000)]
     )
     cases = [("random, l=0.8", 0.8, 0.9, Xr), ("near axis, l=1", 1.0, 1.5, Xa)]
     acc: dict[str, list[float]] = {
