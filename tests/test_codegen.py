@@ -14,7 +14,7 @@ import pytest
 import sympy as sp
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
-from points import directions
+from points import cube, decades, directions
 
 import codegen.__main__ as cli
 import codegen.generate as generate
@@ -360,7 +360,7 @@ def _ulp_diff(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def _points(rng: np.random.Generator, n: int, d: int) -> np.ndarray:
-    P = rng.normal(size=(n, d)) * 10.0 ** rng.uniform(-30, 30, size=(n, 1))
+    P = cube(rng, (n, d)) * decades(rng, -30, 30, (n, 1))  # the same doubles on every machine
     P[0] = 0.0
     P[1, 0] = np.nan
     P[2, -1] = np.inf
@@ -555,7 +555,7 @@ def test_catalog_functions():
 
 
 def _normals(rng: np.random.Generator, n: int) -> np.ndarray:
-    return rng.normal(size=(n, 3)) * 10.0 ** rng.uniform(-30, 30, size=(n, 1))
+    return cube(rng, (n, 3)) * decades(rng, -30, 30, (n, 1))
 
 
 @pytest.mark.parametrize("name", LINE_FUNCTIONS)
