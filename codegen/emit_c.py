@@ -417,7 +417,25 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
         "}",
         "return status;",
     ]
-    return _short_doc(lw, batch=True) + [signature(lw, batch=True), "{", *_nested(code, 1), "}"]
+    return _short_doc(lw, batch=True) + [f"{CLONES} {signature(lw, batch=True)}", "{", *_nested(code, 1), "}"]
+
+
+CLONES = "CAT_TARGET_CLONES"
+#: printed once before the batch functions with a fast form, which carry the attribute
+CLONES_DEFINITION = [
+    "/* The vectorised batch loops are built once per vector width (GCC function multiversioning on x86-64",
+    " * with glibc: the loader picks the AVX-512, AVX2 or baseline clone for the host, so the default flags",
+    " * run at the host's vector width). Every clone computes the same bits: -std=c99 turns floating-point",
+    " * contraction off, and vector sqrt, division, products and sums round as the scalar ones. Define",
+    " * CAT_NO_TARGET_CLONES to build a single version. */",
+    "#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__GLIBC__) \\",
+    "    && !defined(CAT_NO_TARGET_CLONES)",
+    f'#define {CLONES} __attribute__((target_clones("avx512f", "avx2", "default")))',
+    "#else",
+    f"#define {CLONES}",
+    "#endif",
+    "",
+]
 
 
 #: C statements, a nested list being one level deeper
@@ -506,6 +524,11 @@ def header(functions: list[Lowered], first_line: str) -> str:
         "(n points, row-major arrays; returns CAT_OK or CAT_INVALID_PARAMETERS and writes one unsigned char "
         "flag per point: 1 valid, 0 invalid, in which case that point's outputs are NaN). Outputs must not "
         "overlap the inputs. NaN appears in an output only together with a status or flag saying invalid.",
+        "",
+        "Build catadioptric.c with -O3 -fno-math-errno (the batch loops vectorise only with both), never "
+        "-ffast-math (the numerics rely on IEEE semantics). With gcc on x86-64 glibc the vectorised batch "
+        "loop is built once per vector width and the loader picks the host's (define CAT_NO_TARGET_CLONES "
+        "for a single build); neither the clones nor -march=native change a result.",
     ])
     lines += ["#ifndef CATADIOPTRIC_H", "#define CATADIOPTRIC_H", "", "#include <stddef.h>", "",
               "#ifdef __cplusplus", 'extern "C" {', "#endif", "", BEGIN, "", "enum cat_status {"]
@@ -532,7 +555,7 @@ def source(functions: list[Lowered], first_line: str) -> str:
     if any(lw.fast is not None for lw in functions):
         lines += ["/* points per chunk of a batch with a fast form: the factors and flags of two chunks live",
                   " * on the stack (2 x CAT_BATCH_CHUNK doubles each) */",
-                  f"#define {CHUNK} {CHUNK_POINTS}", ""]
+                  f"#define {CHUNK} {CHUNK_POINTS}", "", *CLONES_DEFINITION]
     body_start = len(lines)
     for lw in functions:
         if lw.spec.reduction is not None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import platform
 import re
 import shutil
 import subprocess
@@ -65,7 +66,7 @@ def test_committed_files_are_complete():
     batched = [s for s in SPECS.values() if s.point is not None and s.reduction is None]
     expected = sorted([f"cat_{s.name}" for s in SPECS.values()] + [f"cat_{s.name}_batch" for s in batched])
     assert sorted(re.findall(r"^int (cat_\w+)\(.*\);$", header, re.M)) == expected
-    assert sorted(re.findall(r"^int (cat_\w+)\(.*\)$", source, re.M)) == expected
+    assert sorted(re.findall(r"^(?:CAT_TARGET_CLONES )?int (cat_\w+)\(.*\)$", source, re.M)) == expected
     assert sorted(re.findall(r"^def ([a-z]\w*)\(", module, re.M)) == sorted(SPECS)
     assert header.rstrip().endswith("#endif /* CATADIOPTRIC_H */")
     assert source.count("{") == source.count("}")
@@ -446,7 +447,8 @@ def test_fast_batch_loop_vectorises(tmp_path):
     """The speed of the batch projection rests on gcc vectorising its fast loop with the documented flags
     (-O3 -fno-math-errno); without -fno-math-errno the sqrt stays a libm call and the loop is scalar."""
     src = (GEN_DIR / "catadioptric.c").read_text().splitlines()
-    start = next(i for i, ln in enumerate(src) if ln.startswith("int cat_spherical_projection_batch("))
+    start = next(i for i, ln in enumerate(src)
+                 if ln.startswith("CAT_TARGET_CLONES int cat_spherical_projection_batch("))
     # the pipelined loop (factors of a chunk, outputs of the last) and the loop for a first or short chunk
     loops = [next(i for i in range(start, len(src)) if head in src[i]) + 1
              for head in ("for (i = 0; i < CAT_BATCH_CHUNK; ++i) {", "for (i = 0; i < len; ++i) {")]
@@ -515,12 +517,16 @@ def test_batches_stay_in_bounds_under_sanitizers(tmp_path):
 
 
 def test_host_vector_width_changes_no_result(clib, tmp_path):
-    """README: -march=native (AVX2/AVX-512) changes no result, because -std=c99 turns floating-point
-    contraction off. Every batch function of points, built both ways, bit for bit."""
+    """README: the vector width changes no result, because -std=c99 turns floating-point contraction off.
+    Every batch function of points, bit for bit, in three builds: the default one (the loader picks the
+    host's clone of the fast batch loop), the baseline alone (-DCAT_NO_TARGET_CLONES: SSE2) and
+    -march=native."""
+    builds = {"baseline only": ("-DCAT_NO_TARGET_CLONES",), "native": ("-march=native",)}
     try:
-        native = cbuild.load(cbuild.compile_library(tmp_path / "native", extra=("-march=native",)))
+        other = {k: cbuild.load(cbuild.compile_library(tmp_path / k.replace(" ", "_"), extra=f))
+                 for k, f in builds.items()}
     except RuntimeError as exc:  # a compiler that does not know the host
-        pytest.skip(f"no -march=native build: {exc}")
+        pytest.skip(f"no such build: {exc}")
     rng = np.random.default_rng(11)
     names = [n for n, s in SPECS.items() if s.point is not None and s.reduction is None]
     assert len(names) == 6
@@ -528,10 +534,30 @@ def test_host_vector_width_changes_no_result(clib, tmp_path):
         spec = SPECS[name]
         for l, m in ((0.0, 1.5), (0.37, -2.0), (0.8, 0.9), (1.0, -1.7)):
             P = _points(rng, 1100, len(spec.point.symbols))  # pipelined chunks and a short one
-            _, portable_out = cbuild.call_batch(*clib, spec, (l, m), P)
-            _, native_out = cbuild.call_batch(*native, spec, (l, m), P)
-            for k, v in portable_out.items():
-                assert np.array_equal(v, native_out[k], equal_nan=True), (name, l, m, k)
+            _, default_out = cbuild.call_batch(*clib, spec, (l, m), P)
+            for build, lib in other.items():
+                _, out = cbuild.call_batch(*lib, spec, (l, m), P)
+                for k, v in default_out.items():
+                    assert np.array_equal(v, out[k], equal_nan=True), (build, name, l, m, k)
+
+
+def test_fast_batch_has_one_clone_per_vector_width(tmp_path):
+    """The default build of the batch projection carries AVX-512, AVX2 and baseline clones behind one
+    ifunc symbol (GCC on x86-64 glibc); -DCAT_NO_TARGET_CLONES builds a single version."""
+    if platform.machine() != "x86_64" or not shutil.which("nm"):
+        pytest.skip("function multiversioning is emitted for x86-64 only")
+
+    def symbols(*extra: str) -> str:
+        lib = cbuild.compile_library(tmp_path / ("one" if extra else "clones"), extra=extra)
+        return subprocess.run(["nm", str(lib)], capture_output=True, text=True, check=True).stdout
+
+    clones = symbols()
+    for suffix in ("avx512f", "avx2", "default"):
+        assert f"cat_spherical_projection_batch.{suffix}" in clones, suffix
+    assert re.search(r" i cat_spherical_projection_batch$", clones, re.M)  # the ifunc the loader resolves
+    single = symbols("-DCAT_NO_TARGET_CLONES")
+    assert "cat_spherical_projection_batch." not in single
+    assert re.search(r" T cat_spherical_projection_batch$", single, re.M)
 
 
 # -- line images, foci, dual parameters, horizon ------------------------------------------------------------

@@ -24,6 +24,18 @@ static double cat_scaled_product(double a, double t, double d1, double d2)
  * on the stack (2 x CAT_BATCH_CHUNK doubles each) */
 #define CAT_BATCH_CHUNK 256
 
+/* The vectorised batch loops are built once per vector width (GCC function multiversioning on x86-64
+ * with glibc: the loader picks the AVX-512, AVX2 or baseline clone for the host, so the default flags
+ * run at the host's vector width). Every clone computes the same bits: -std=c99 turns floating-point
+ * contraction off, and vector sqrt, division, products and sums round as the scalar ones. Define
+ * CAT_NO_TARGET_CLONES to build a single version. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__GLIBC__) \
+    && !defined(CAT_NO_TARGET_CLONES)
+#define CAT_TARGET_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define CAT_TARGET_CLONES
+#endif
+
 static int cat_sphere_parameters_check(double eps, double p)
 {
     if (!(isfinite(eps) && isfinite(p))) return CAT_INVALID_PARAMETERS;
@@ -200,7 +212,7 @@ int cat_spherical_projection(double l, double m, const double X[3], double q[2],
  * 2, Theorem 1). Documented in catadioptric.h. Claims: lemma2.3d.equivalence, theorem1.elliptic.equivalence,
  * theorem1.parabolic.equivalence, theorem1.hyperbolic.equivalence, theorem1.perspective.equivalence.
  */
-int cat_spherical_projection_batch(double l, double m, size_t n, const double *X, double *q, double *q_antipodal, unsigned char *valid, unsigned char *valid_antipodal)
+CAT_TARGET_CLONES int cat_spherical_projection_batch(double l, double m, size_t n, const double *X, double *q, double *q_antipodal, unsigned char *valid, unsigned char *valid_antipodal)
 {
     const int status = cat_spherical_projection_check(l, m);
     size_t i0, i;

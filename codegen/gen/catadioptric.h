@@ -21,6 +21,11 @@
  * row-major arrays; returns CAT_OK or CAT_INVALID_PARAMETERS and writes one unsigned char flag per point: 1
  * valid, 0 invalid, in which case that point's outputs are NaN). Outputs must not overlap the inputs. NaN
  * appears in an output only together with a status or flag saying invalid.
+ *
+ * Build catadioptric.c with -O3 -fno-math-errno (the batch loops vectorise only with both), never -ffast-math
+ * (the numerics rely on IEEE semantics). With gcc on x86-64 glibc the vectorised batch loop is built once per
+ * vector width and the loader picks the host's (define CAT_NO_TARGET_CLONES for a single build); neither the
+ * clones nor -march=native change a result.
  */
 #ifndef CATADIOPTRIC_H
 #define CATADIOPTRIC_H
