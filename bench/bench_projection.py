@@ -13,8 +13,10 @@ prints the generated numpy's time over the hand-written numpy's (median over rou
 numpy function with the generated one's outputs (both images and the mask; not an issue baseline).
 The accuracy column is the worst error in ULP against a 60-digit mpmath evaluation, on random
 well-conditioned points (condition number <= 4) and on points near the axis with l = 1 (where the
-direct form cancels). The C library is built twice from the same source: with codegen.cbuild.FLAGS
-(portable x86-64: SSE2 vectors) and with -march=native added (the host's vector width).
+direct form cancels). The C library is built three times from the same source: with
+codegen.cbuild.FLAGS (the default: on x86-64 glibc the loader picks the host's AVX-512/AVX2/baseline clone
+of the batch loop), with -DCAT_NO_TARGET_CLONES added (the baseline alone: SSE2 vectors) and with
+-march=native added (the host's vector width throughout).
 """
 
 from __future__ import annotations
@@ -115,14 +117,16 @@ def round_times(entries: dict[str, Callable[[], object]], rounds: int, mode: str
     (its data are then in the caches: the best case of every entry, the copy's most of all).
     ``interleaved``: once per round, so each run starts after the others have used the caches (as inside
     a pipeline). Ratios are taken within a round, so a slow spell of the shared machine, which lasts
-    longer than a round, changes an entry and its baseline alike; the order rotates from round to round.
+    longer than a round, changes an entry and its baseline alike; the order is a fresh (seeded) random
+    permutation in every round, so no entry always follows the same one (cv2 leaves the caches cold; a
+    rotation of a fixed order would keep every entry behind the same neighbour).
     """
     times: dict[str, list[float]] = {name: [] for name in entries}
     runs = 3 if mode == "warm" else 1
     names = list(entries)
-    for r in range(rounds):
-        # the order rotates, so no entry always follows the same one (cv2 leaves the caches cold)
-        for name in names[r % len(names):] + names[: r % len(names)]:
+    order = np.random.default_rng(7)
+    for _ in range(rounds):
+        for name in order.permutation(names):
             run = entries[name]
             best = float("inf")
             for k in range(runs):
@@ -141,9 +145,10 @@ def main() -> None:
     rng = np.random.default_rng(1)
     tmp = Path(tempfile.mkdtemp())
     ffi, lib = cbuild.load(cbuild.compile_library(tmp))
-    # the same source with the host's vector width (AVX2/AVX-512 where present); still -std=c99, so no
-    # floating-point contraction: identical results
+    # the same source with the host's vector width (AVX2/AVX-512 where present), and with the baseline
+    # (SSE2) alone; still -std=c99, so no floating-point contraction: identical results
     _, lib_native = cbuild.load(cbuild.compile_library(tmp / "native", extra=("-march=native",)))
+    _, lib_sse2 = cbuild.load(cbuild.compile_library(tmp / "sse2", extra=("-DCAT_NO_TARGET_CLONES",)))
 
     def c_batch(l: float, m: float, X: np.ndarray, out: dict, lib: object = lib) -> None:
         n = len(X)
@@ -173,6 +178,7 @@ def main() -> None:
     acc: dict[str, list[float]] = {
         "C batch (generated)": [],
         "C batch, -march=native": [],
+        "C batch, SSE2 only": [],
         "numpy (generated)": [],
         "numpy (hand-written)": [],
         "numpy (hand, same outputs)": [],
@@ -192,6 +198,8 @@ def main() -> None:
         acc["C batch (generated)"].append(ulp_error(out["q"], ref))
         c_batch(l, m, np.ascontiguousarray(X), out, lib_native)
         acc["C batch, -march=native"].append(ulp_error(out["q"], ref))
+        c_batch(l, m, np.ascontiguousarray(X), out, lib_sse2)
+        acc["C batch, SSE2 only"].append(ulp_error(out["q"], ref))
         acc["numpy (generated)"].append(ulp_error(gen.spherical_projection(l, m, X)[0], ref))
         with np.errstate(all="ignore"):
             acc["numpy (hand-written)"].append(ulp_error(hand_numpy(l, m, X), ref))
@@ -226,6 +234,7 @@ def main() -> None:
         entries: dict[str, Callable[[], object]] = {
             "C batch (generated)": lambda X=X, out=out: c_batch(0.8, 0.9, X, out),
             "C batch, -march=native": lambda X=X, out=out: c_batch(0.8, 0.9, X, out, lib_native),
+            "C batch, SSE2 only": lambda X=X, out=out: c_batch(0.8, 0.9, X, out, lib_sse2),
             "numpy (generated)": lambda X=X: gen.spherical_projection(0.8, 0.9, X),
             "numpy (hand-written)": lambda X=X: hand_numpy(0.8, 0.9, X),
             "numpy (hand, same outputs)": lambda X=X: hand_numpy_same_outputs(0.8, 0.9, X),

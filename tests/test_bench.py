@@ -14,7 +14,8 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-ENTRIES = ("copy of the same bytes", "C batch (generated)", "C batch, -march=native", "numpy (generated)",
+ENTRIES = ("copy of the same bytes", "C batch (generated)", "C batch, -march=native", "C batch, SSE2 only",
+           "numpy (generated)",
            "numpy (hand-written)", "numpy (hand, same outputs)", "cv2.omnidir.projectPoints")
 COPY = ENTRIES[0]
 ROW = re.compile(r"^(warm|interleaved)\s+(\d+) (.+?)\s{2,}(\S+)\s+(\S+)\s+(?:-|(\S+); (\S+))$")
