@@ -147,8 +147,13 @@ def main() -> None:
     ffi, lib = cbuild.load(cbuild.compile_library(tmp))
     # the same source with the host's vector width (AVX2/AVX-512 where present), and with the baseline
     # (SSE2) alone; still -std=c99, so no floating-point contraction: identical results
-    _, lib_native = cbuild.load(cbuild.compile_library(tmp / "native", extra=("-march=native",)))
-    _, lib_sse2 = cbuild.load(cbuild.compile_library(tmp / "sse2", extra=("-DCAT_NO_TARGET_CLONES",)))
+    builds = {"C batch (generated)": lib}
+    other = (("C batch, -march=native", "-march=native"), ("C batch, SSE2 only", "-DCAT_NO_TARGET_CLONES"))
+    for name, flag in other:
+        try:
+            builds[name] = cbuild.load(cbuild.compile_library(tmp / flag.strip("-"), extra=(flag,)))[1]
+        except RuntimeError as exc:  # e.g. a compiler that does not know the host
+            print(f"no build with {flag}: {str(exc).splitlines()[-1]}")
 
     def c_batch(l: float, m: float, X: np.ndarray, out: dict, lib: object = lib) -> None:
         n = len(X)
@@ -176,9 +181,7 @@ def main() -> None:
     )
     cases = [("random, l=0.8", 0.8, 0.9, Xr), ("near axis, l=1", 1.0, 1.5, Xa)]
     acc: dict[str, list[float]] = {
-        "C batch (generated)": [],
-        "C batch, -march=native": [],
-        "C batch, SSE2 only": [],
+        **{name: [] for name in builds},
         "numpy (generated)": [],
         "numpy (hand-written)": [],
         "numpy (hand, same outputs)": [],
@@ -194,12 +197,9 @@ def main() -> None:
             "v": np.empty(len(X), np.uint8),
             "va": np.empty(len(X), np.uint8),
         }
-        c_batch(l, m, np.ascontiguousarray(X), out)
-        acc["C batch (generated)"].append(ulp_error(out["q"], ref))
-        c_batch(l, m, np.ascontiguousarray(X), out, lib_native)
-        acc["C batch, -march=native"].append(ulp_error(out["q"], ref))
-        c_batch(l, m, np.ascontiguousarray(X), out, lib_sse2)
-        acc["C batch, SSE2 only"].append(ulp_error(out["q"], ref))
+        for name, built in builds.items():
+            c_batch(l, m, np.ascontiguousarray(X), out, built)
+            acc[name].append(ulp_error(out["q"], ref))
         acc["numpy (generated)"].append(ulp_error(gen.spherical_projection(l, m, X)[0], ref))
         with np.errstate(all="ignore"):
             acc["numpy (hand-written)"].append(ulp_error(hand_numpy(l, m, X), ref))
@@ -232,9 +232,8 @@ def main() -> None:
             dst[n * 24 :] = src[: n * 10]
 
         entries: dict[str, Callable[[], object]] = {
-            "C batch (generated)": lambda X=X, out=out: c_batch(0.8, 0.9, X, out),
-            "C batch, -march=native": lambda X=X, out=out: c_batch(0.8, 0.9, X, out, lib_native),
-            "C batch, SSE2 only": lambda X=X, out=out: c_batch(0.8, 0.9, X, out, lib_sse2),
+            **{name: (lambda X=X, out=out, built=built: c_batch(0.8, 0.9, X, out, built))
+               for name, built in builds.items()},
             "numpy (generated)": lambda X=X: gen.spherical_projection(0.8, 0.9, X),
             "numpy (hand-written)": lambda X=X: hand_numpy(0.8, 0.9, X),
             "numpy (hand, same outputs)": lambda X=X: hand_numpy_same_outputs(0.8, 0.9, X),

@@ -30,7 +30,10 @@ def test_quick_benchmark_measures_every_entry():
     for mode in ("warm", "interleaved"):
         for n in ("1000", "100000"):
             got = {name: row for (md, nn, name, *row) in rows if (md, nn) == (mode, n)}
-            assert set(got) == set(ENTRIES), (mode, n, sorted(got))
+            # an entry is missing only if its build failed, and the bench says so
+            no_native = "no build with -march=native" in r.stdout
+            missing = {e for e in ENTRIES if no_native and e.endswith("-march=native")}
+            assert set(got) == set(ENTRIES) - missing, (mode, n, sorted(got))
             for name, (rate, ratio, random_ulp, axis_ulp) in got.items():
                 assert float(rate) > 0 and float(ratio) > 0, name
                 if name == COPY:
