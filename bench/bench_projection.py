@@ -155,7 +155,7 @@ def main() -> None:
         except RuntimeError as exc:  # e.g. a compiler that does not know the host
             print(f"no build with {flag}: {str(exc).splitlines()[-1]}")
 
-    def c_batch(l: float, m: float, X: np.ndarray, out: dict, lib: object = lib) -> None:
+    def c_batch(l: float, m: float, X: np.ndarray, out: dict, lib: object) -> None:
         n = len(X)
         lib.cat_spherical_projection_batch(
             l,

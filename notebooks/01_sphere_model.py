@@ -772,15 +772,14 @@ print("m(1/eps) - m(eps) =", sp.simplify(m_of.subs(S.eps, 1 / S.eps) - m_of))
 
 # %% jupyter={"source_hidden": true} tags=["solution"]
 # Solution 4: the last step of q(c, F1, F2, l) is the projection of the mirror point R from F2 to the image
-# line; for another line l' the map H = (l'.F2) I - F2 l'^T (proofs.note1_oblique_image_plane.perspectivity)
-# takes the image on l to the image on l' for *every* R, so it cannot depend on the mirror, only on F2.
-from proofs import note1_oblique_image_plane as note1  # noqa: E402
-from proofs.geometry import quadratic_projection, vec  # noqa: E402
+# line; for another line l' the map H = (l'.F2) I - F2 l'^T (proofs.geometry.perspectivity) takes the
+# image on l to the image on l' for *every* R, so it cannot depend on the mirror, only on F2.
+from proofs.geometry import perspectivity, quadratic_projection, vec  # noqa: E402
 
 vals = {S.eps: 2, S.lam: 2, S.mu: 0}
 Q, F2 = lemma2.conic_2d().subs(vals), lemma2.second_focus_2d().subs(vals)
 perpendicular, tilted = vec(0, 1, 0), vec(1, 3, -1)  # y = 0 and x + 3y = 1
-H = note1.perspectivity(F2, tilted)
+H = perspectivity(F2, tilted)
 display(Math(r"F_2 = " + sp.latex(F2.T) + r",\quad H = " + sp.latex(H)))
 for P_ in (vec(1, 2, 1), vec(-3, 1, 1), vec(2, -5, 1)):
     _, images = quadratic_projection(Q, lemma2.F1, F2, perpendicular, P_)

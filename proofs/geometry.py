@@ -35,6 +35,20 @@ def point_on_hyperplane(B: sp.Matrix, R: sp.Matrix, H: sp.Matrix) -> sp.Matrix:
     return (H.T * B)[0] * R - (H.T * R)[0] * B
 
 
+def perspectivity(B: sp.Matrix, H: sp.Matrix) -> sp.Matrix:
+    """The matrix of :func:`point_on_hyperplane` as a map of R: (H.B) I - B H^T, the central projection
+    from B onto the hyperplane H. Restricted to another hyperplane not containing B it is a homography
+    onto H (Note 1; ``proofs.note1_oblique_image_plane``).
+
+    >>> B, ell = vec(0, 2, 1), vec(0, 1, 0)  # centre (0, 2), image line y = 0
+    >>> (perspectivity(B, ell) * vec(1, 1, 1)).T  # the point (1, 1) seen from (0, 2) lands at (2, 0)
+    Matrix([[2, 0, 1]])
+    >>> (point_on_hyperplane(B, vec(1, 1, 1), ell)).T
+    Matrix([[2, 0, 1]])
+    """
+    return (H.T * B)[0] * sp.eye(B.rows) - B * H.T
+
+
 def quadratic_projection(
     Q: sp.Matrix, A: sp.Matrix, B: sp.Matrix, H: sp.Matrix, P: sp.Matrix
 ) -> tuple[tuple[sp.Matrix, sp.Matrix], tuple[sp.Matrix, sp.Matrix]]:

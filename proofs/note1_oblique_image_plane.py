@@ -24,13 +24,15 @@ with Lemma 2's mirror conic and its foci is checked as well.
 from __future__ import annotations
 
 import random
+from collections.abc import Callable
+from functools import cache
 
 import sympy as sp
 
 from . import symbols as S
 from .domains import ECC_CONIC, HOMOG_W, LAMBDA, MU, PLANE, SPACE, Factor, _q, domain
 from .engine import Point
-from .geometry import point_on_hyperplane, quadratic_projection, vec
+from .geometry import perspectivity, point_on_hyperplane, quadratic_projection, vec
 from .lemma2_sphere_equivalence import F1, O3, X3, P, conic_2d, quadric_3d, second_focus_2d, second_focus_3d
 from .registry import claim
 
@@ -44,119 +46,91 @@ ELL_SYM = sp.symbols("h_1:5", real=True)
 ELLP_SYM = sp.symbols("k_1:5", real=True)
 
 
-def _generic(n: int) -> Factor:
-    """B, R, ell, ell' in homogeneous coordinates of the projective n-space: 4(n + 1) real symbols."""
-    syms = tuple(s for group in (B_SYM, R_SYM, ELL_SYM, ELLP_SYM) for s in group[: n + 1])
+def _rationals(
+    syms: tuple[sp.Symbol, ...], at_infinity: sp.Symbol | None = None
+) -> Callable[[random.Random], Point]:
+    """Sampler: random rationals for ``syms``; ``at_infinity`` is set to 0 in 30 % of the points (B at
+    infinity, as the parabolic mirror's F2)."""
 
     def sample(rng: random.Random) -> Point:
         pt = {s: _q(rng, -4, 4) for s in syms}
-        if rng.random() < 0.3:  # B at infinity, as the parabolic mirror's F2
-            pt[B_SYM[n]] = sp.Integer(0)
+        if at_infinity is not None and rng.random() < 0.3:
+            pt[at_infinity] = sp.Integer(0)
         return pt
 
-    return Factor(syms, sample, f"B, R in P^{n}, hyperplanes ell, ell' of P^{n}, all generic")
+    return sample
 
 
-def perspectivity(B: sp.Matrix, ell_to: sp.Matrix) -> sp.Matrix:
-    """H = (ell' . B) I - B ell'^T: the central projection from B onto the hyperplane ell' (a matrix).
-
-    Restricted to any hyperplane ell not containing B it is a homography ell -> ell' (Note 1).
-
-    >>> from proofs.geometry import vec
-    >>> B, ell = vec(0, 2, 1), vec(0, 1, 0)  # centre (0, 2), image line y = 0
-    >>> (perspectivity(B, ell) * vec(1, 1, 1)).T  # the point (1, 1) seen from (0, 2) lands at (2, 0)
-    Matrix([[2, 0, 1]])
-    """
-    return (ell_to.T * B)[0] * sp.eye(B.rows) - B * ell_to.T
+def _generic(n: int) -> Factor:
+    """B, R, ell, ell' in homogeneous coordinates of the projective n-space: 4(n + 1) real symbols."""
+    syms = tuple(s for group in (B_SYM, R_SYM, ELL_SYM, ELLP_SYM) for s in group[: n + 1])
+    return Factor(syms, _rationals(syms, B_SYM[n]), f"B, R in P^{n}, hyperplanes ell, ell' of P^{n}, generic")
 
 
-def _parts(n: int) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix, sp.Matrix]:
+def parts(n: int) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix, sp.Matrix]:
+    """The generic B, R, ell, ell' of the projective n-space (column vectors)."""
     return tuple(sp.Matrix(g[: n + 1]) for g in (B_SYM, R_SYM, ELL_SYM, ELLP_SYM))  # type: ignore[return-value]
 
 
+@cache
 def image_change(n: int) -> tuple[sp.Matrix, sp.Matrix]:
     """(image of R on ell', H applied to the image of R on ell), for generic B, R, ell, ell' in P^n."""
-    B, R, ell, ellp = _parts(n)
+    B, R, ell, ellp = parts(n)
     return point_on_hyperplane(B, R, ellp), perspectivity(B, ellp) * point_on_hyperplane(B, R, ell)
 
 
+@cache
 def round_trip(n: int) -> tuple[sp.Matrix, sp.Matrix]:
     """(H' H Q, (ell . B)(ell' . B) Q) for the image Q of a generic R on ell: H' inverts H on ell."""
-    B, R, ell, ellp = _parts(n)
+    B, R, ell, ellp = parts(n)
     Q = point_on_hyperplane(B, R, ell)
     back = perspectivity(B, ell) * perspectivity(B, ellp) * Q
     return back.applyfunc(sp.expand), ((ell.T * B)[0] * (ellp.T * B)[0] * Q).applyfunc(sp.expand)
 
 
+GENERIC = (
+    ("perspectivity", "proportional", image_change,
+     "for every point R, its image on the {kind} ell' seen from B is H = (ell'.B) I - B ell'^T applied to "
+     "its image on ell: the two projections differ by the {kind} map H"),
+    ("invertible", "equal", round_trip,
+     "on ell, ((ell.B) I - B ell^T) H = (ell.B)(ell'.B): H is a bijection ell -> ell' wherever neither "
+     "{kind} contains B (a {kind} homography)"),
+)
 for _n, _dim, _kind in ((2, "2d", "line"), (3, "3d", "plane")):
     _D = domain(f"note 1, P^{_n}", _generic(_n))
-    claim(
-        f"note1.perspectivity.{_dim}",
-        WHERE,
-        f"for every point R, its image on the {_kind} ell' seen from B is H = (ell'.B) I - B ell'^T applied "
-        f"to its image on ell: the two projections differ by the {_kind} map H",
-        "proportional",
-        _D,
-        lambda n=_n: image_change(n)[0],
-        lambda n=_n: image_change(n)[1],
-    )
-    claim(
-        f"note1.invertible.{_dim}",
-        WHERE,
-        f"on ell, ((ell.B) I - B ell^T) H = (ell.B)(ell'.B): H is a bijection ell -> ell' wherever neither "
-        f"{_kind} contains B (a {_kind} homography)",
-        "equal",
-        _D,
-        lambda n=_n: round_trip(n)[0],
-        lambda n=_n: round_trip(n)[1],
-    )
+    for _name, _relation, _build, _statement in GENERIC:
+        claim(f"note1.{_name}.{_dim}", WHERE, _statement.format(kind=_kind), _relation, _D,
+              lambda b=_build, n=_n: b(n)[0], lambda b=_build, n=_n: b(n)[1])
 
 
 # -- the instance: Lemma 2's mirror, tilted image line / plane ---------------------------------------------
 
-K2 = sp.Matrix(ELLP_SYM[:3])
-K3 = sp.Matrix(ELLP_SYM[:4])
 
-
-def _tilted(n: int) -> Factor:
-    syms = ELLP_SYM[: n + 1]
-    return Factor(syms, lambda rng: {s: _q(rng, -4, 4) for s in syms}, "ell' generic")
-
-
-def tilted_images_2d() -> tuple[tuple[sp.Matrix, sp.Matrix], tuple[sp.Matrix, sp.Matrix]]:
-    """(q(c, F1, F2, ell')(P), H q(c, F1, F2, ell)(P)) for Lemma 2's conic, ell = [0, 1, -mu]."""
-    Q, F2 = conic_2d(), second_focus_2d()
-    _, (Q1, Q2) = quadratic_projection(Q, F1, F2, vec(0, 1, -S.mu), P)
-    _, (T1, T2) = quadratic_projection(Q, F1, F2, K2, P)
-    H = perspectivity(F2, K2)
+@cache
+def tilted_images(n: int) -> tuple[tuple[sp.Matrix, sp.Matrix], tuple[sp.Matrix, sp.Matrix]]:
+    """(q(c, F1, F2, ell')(P), H q(c, F1, F2, ell)(P)) for Lemma 2's mirror in n = 2 (the conic, ell the
+    line [0, 1, -mu]) or n = 3 (the quadric, ell the plane [0, 0, 1, -mu]): ell perpendicular to the axis,
+    ell' generic."""
+    if n == 2:
+        Q, centre, F2, point = conic_2d(), F1, second_focus_2d(), P
+    else:
+        Q, centre, F2, point = quadric_3d(), O3, second_focus_3d(), X3
+    ell = vec(*[0] * (n - 1), 1, -S.mu)
+    tilted = sp.Matrix(ELLP_SYM[: n + 1])
+    _, (Q1, Q2) = quadratic_projection(Q, centre, F2, ell, point)
+    _, (T1, T2) = quadratic_projection(Q, centre, F2, tilted, point)
+    H = perspectivity(F2, tilted)
     return (T1, T2), (H * Q1, H * Q2)
 
 
-def tilted_images_3d() -> tuple[tuple[sp.Matrix, sp.Matrix], tuple[sp.Matrix, sp.Matrix]]:
-    """The same in 3D: the mirror quadric, ell = the plane [0, 0, 1, -mu] perpendicular to the axis."""
-    Q, F2 = quadric_3d(), second_focus_3d()
-    _, (Q1, Q2) = quadratic_projection(Q, O3, F2, vec(0, 0, 1, -S.mu), X3)
-    _, (T1, T2) = quadratic_projection(Q, O3, F2, K3, X3)
-    H = perspectivity(F2, K3)
-    return (T1, T2), (H * Q1, H * Q2)
-
-
-claim(
-    "note1.catadioptric.2d",
-    WHERE,
-    "q(c, F1, F2, ell') = H q(c, F1, F2, ell) for the mirror conic of Lemma 2, ell perpendicular to F1F2 "
-    "and ell' any line (both images, as a pair)",
-    "same_pair",
-    domain("plane point, mirror, tilted line", PLANE, HOMOG_W, ECC_CONIC, LAMBDA, MU, _tilted(2)),
-    lambda: tilted_images_2d()[0],
-    lambda: tilted_images_2d()[1],
-)
-claim(
-    "note1.catadioptric.3d",
-    WHERE,
-    "the same for the mirror quadric and any plane ell' (a plane homography)",
-    "same_pair",
-    domain("space point, mirror, tilted plane", SPACE, ECC_CONIC, LAMBDA, MU, _tilted(3)),
-    lambda: tilted_images_3d()[0],
-    lambda: tilted_images_3d()[1],
-)
+for _n, _name, _points, _statement in (
+    (2, "plane point, mirror, tilted line", (PLANE, HOMOG_W),
+     "q(c, F1, F2, ell') = H q(c, F1, F2, ell) for the mirror conic of Lemma 2, ell perpendicular to F1F2 "
+     "and ell' any line (both images, as a pair)"),
+    (3, "space point, mirror, tilted plane", (SPACE,),
+     "the same for the mirror quadric and any plane ell' (a plane homography)"),
+):
+    _tilted = Factor(ELLP_SYM[: _n + 1], _rationals(ELLP_SYM[: _n + 1]), "ell' generic")
+    claim(f"note1.catadioptric.{_n}d", WHERE, _statement, "same_pair",
+          domain(_name, *_points, ECC_CONIC, LAMBDA, MU, _tilted),
+          lambda n=_n: tilted_images(n)[0], lambda n=_n: tilted_images(n)[1])

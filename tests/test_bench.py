@@ -15,8 +15,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 ENTRIES = ("copy of the same bytes", "C batch (generated)", "C batch, -march=native", "C batch, SSE2 only",
-           "numpy (generated)",
-           "numpy (hand-written)", "numpy (hand, same outputs)", "cv2.omnidir.projectPoints")
+           "numpy (generated)", "numpy (hand-written)", "numpy (hand, same outputs)",
+           "cv2.omnidir.projectPoints")
 COPY = ENTRIES[0]
 ROW = re.compile(r"^(warm|interleaved)\s+(\d+) (.+?)\s{2,}(\S+)\s+(\S+)\s+(?:-|(\S+); (\S+))$")
 
@@ -27,13 +27,13 @@ def test_quick_benchmark_measures_every_entry():
     assert r.returncode == 0, r.stderr
     assert r.stdout.startswith("machine: ")
     rows = [m.groups() for m in map(ROW.match, r.stdout.splitlines()) if m]
+    # an entry is missing only if its build failed, and the bench says so
+    no_native = "no build with -march=native" in r.stdout
+    expected = set(ENTRIES) - ({"C batch, -march=native"} if no_native else set())
     for mode in ("warm", "interleaved"):
         for n in ("1000", "100000"):
             got = {name: row for (md, nn, name, *row) in rows if (md, nn) == (mode, n)}
-            # an entry is missing only if its build failed, and the bench says so
-            no_native = "no build with -march=native" in r.stdout
-            missing = {e for e in ENTRIES if no_native and e.endswith("-march=native")}
-            assert set(got) == set(ENTRIES) - missing, (mode, n, sorted(got))
+            assert set(got) == expected, (mode, n, sorted(got))
             for name, (rate, ratio, random_ulp, axis_ulp) in got.items():
                 assert float(rate) > 0 and float(ratio) > 0, name
                 if name == COPY:
@@ -46,4 +46,3 @@ def test_quick_benchmark_measures_every_entry():
                     # l r - z cancels near the axis: the column must show the plain formula fails there
                     assert float(random_ulp) <= 8 and math.isinf(float(axis_ulp)), (name, axis_ulp)
     assert "numpy generated / hand-written:" in r.stdout
-

@@ -7,9 +7,10 @@ import sympy as sp
 from proofs import symbols as S
 from proofs.checker import check
 from proofs.engine import decide, recheck
-from proofs.geometry import point_on_hyperplane
+from proofs.geometry import perspectivity, point_on_hyperplane
 from proofs.lemma2_sphere_equivalence import D_2D, catadioptric_images_2d
-from proofs.registry import QUANTITIES
+from proofs.note1_oblique_image_plane import parts
+from proofs.registry import CLAIMS, QUANTITIES
 
 
 def test_wrong_l_fails():
@@ -47,11 +48,8 @@ def test_flipped_sign_in_eq1_fails():
 def test_wrong_perspectivity_fails():
     """Note 1: the map must be built from the new image hyperplane ell'; built from ell (the projection
     back onto ell itself), or transposed, it is not the change of image plane."""
-    from proofs.note1_oblique_image_plane import _parts, perspectivity
-    from proofs.registry import CLAIMS
-
     cl = CLAIMS["note1.perspectivity.2d"]
-    B, R, ell, ellp = _parts(2)
+    B, R, ell, ellp = parts(2)
     on_new = point_on_hyperplane(B, R, ellp)
     on_old = point_on_hyperplane(B, R, ell)
     assert decide("proportional", on_new, perspectivity(B, ellp) * on_old, cl.domain).verdict == "holds"
