@@ -44,6 +44,18 @@ class Factor:
     relations: tuple[sp.Expr, ...] = ()
     radicals: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
     positive: tuple[sp.Expr, ...] = ()
+    #: a sample with some symbols pinned (None: cannot); default: free symbols are simply overridden
+    pinned: Callable[[random.Random, Point], Point | None] | None = None
+
+    def sample_pinned(self, rng: random.Random, pins: Point) -> Point | None:
+        mine = {k: v for k, v in pins.items() if k in self.symbols}
+        if not mine:
+            return self.sample(rng)
+        if self.pinned is not None:
+            return self.pinned(rng, mine)
+        if self.relations:
+            return None
+        return {**self.sample(rng), **mine}
 
 
 def _plane(rng: random.Random) -> Point:
@@ -66,6 +78,32 @@ def _unit(rng: random.Random, sx: sp.Symbol, sy: sp.Symbol, sz: sp.Symbol) -> Po
     return {sx: _sign(rng) * rho * c, sy: _sign(rng) * rho * s, sz: _sign(rng) * cz}
 
 
+def _unit_pinned(
+    sx: sp.Symbol, sy: sp.Symbol, sz: sp.Symbol
+) -> Callable[[random.Random, Point], Point | None]:
+    """A rational unit vector with some coordinates pinned, where the rest can be rational."""
+
+    def pinned(rng: random.Random, pins: Point) -> Point | None:
+        syms = (sx, sy, sz)
+        fixed = [s for s in syms if s in pins]
+        free = [s for s in syms if s not in pins]
+        left = 1 - sum(sp.Rational(pins[s]) ** 2 for s in fixed)
+        if left < 0:
+            return None
+        if not free:
+            return dict(pins) if left == 0 else None
+        r = sp.sqrt(left)
+        if not r.is_Rational:
+            return None
+        if len(free) == 1:
+            return {**pins, free[0]: _sign(rng) * r}
+        u = _q(rng, 0, 1)
+        c, s_ = (1 - u * u) / (1 + u * u), 2 * u / (1 + u * u)
+        return {**pins, free[0]: _sign(rng) * r * c, free[1]: _sign(rng) * r * s_}
+
+    return pinned
+
+
 s_xy = sp.Symbol("s_xy", nonnegative=True)  # sqrt(x^2 + y^2); a name no paper symbol uses
 r_xyz = sp.Symbol("r_xyz", nonnegative=True)  # sqrt(x^2 + y^2 + z^2)
 
@@ -77,12 +115,14 @@ UNIT_N = Factor(
     lambda rng: _unit(rng, S.nx, S.ny, S.nz),
     "n_x^2 + n_y^2 + n_z^2 = 1",
     relations=(S.nx**2 + S.ny**2 + S.nz**2 - 1,),
+    pinned=_unit_pinned(S.nx, S.ny, S.nz),
 )
 UNIT_M = Factor(
     (S.mz, S.mx, S.my),
     lambda rng: _unit(rng, S.mx, S.my, S.mz),
     "m_x^2 + m_y^2 + m_z^2 = 1",
     relations=(S.mx**2 + S.my**2 + S.mz**2 - 1,),
+    pinned=_unit_pinned(S.mx, S.my, S.mz),
 )
 ECC_ELLIPTIC = Factor((S.eps,), lambda rng: {S.eps: _q(rng, 0, 1)}, "0 < epsilon < 1", positive=(1 - S.eps,))
 ECC_HYPERBOLIC = Factor((S.eps,), lambda rng: {S.eps: _q(rng, 1, 6)}, "epsilon > 1", positive=(S.eps - 1,))
@@ -162,7 +202,19 @@ def domain(name: str, *factors: Factor, fixed: Point | None = None) -> Domain:
         pt.update(fixed)
         return pt
 
-    return Domain(name, tuple(order), tuple(rels), sample, "; ".join(desc), tuple(rads), tuple(pos))
+    def pinned(rng: random.Random, pins: Point) -> Point | None:
+        if any(k in fixed and fixed[k] != v for k, v in pins.items()):
+            return None
+        pt: Point = {}
+        for fa in factors:
+            part = fa.sample_pinned(rng, pins)
+            if part is None:
+                return None
+            pt.update(part)
+        pt.update(fixed)
+        return pt
+
+    return Domain(name, tuple(order), tuple(rels), sample, "; ".join(desc), tuple(rads), tuple(pos), pinned)
 
 
 PLANE_POINT = domain("plane point", PLANE)

@@ -51,8 +51,18 @@ Point = dict[sp.Symbol, sp.Rational]
 #: Said in a certificate when |.| was read as the complex modulus of an imaginary square root.
 IMAGINARY_NOTE = "; a square root of a negative radicand was read as i*sqrt(-R), |.| as the complex modulus"
 
-#: Exit states of a verdict.
+#: Exit states of a verdict. ``holds-generically``: the relation is proved, but the candidate's scale
+#: factor is not proven non-zero on the domain (it may degenerate to the zero vector on an exceptional set).
 HOLDS, FAILS, UNPROVEN = "holds", "fails", "unproven"
+HOLDS_GENERICALLY = "holds-generically"
+
+
+class Undefined(ValueError):
+    """A side of the relation is undefined (a denominator vanishes) at every admissible point tried."""
+
+
+class WitnessDisagreement(RuntimeError):
+    """The 50-digit spot check contradicts an exact certificate: a bug, never a verdict."""
 
 
 class Unsupported(Exception):
@@ -115,11 +125,40 @@ class Domain:
     #: used only to decide |f| = f and to split square roots into factors.
     positive: tuple[sp.Expr, ...] = ()
 
+    #: ``pinned(rng, pins)``: an admissible point with the symbols of ``pins`` set to the given values, or
+    #: None when the domain cannot make one (used to reach lower-dimensional sets such as n_z = 0).
+    pinned: Callable[[random.Random, Point], Point | None] | None = None
+
     def check_point(self, point: Point) -> None:
         """Raise ``ValueError`` unless ``point`` satisfies the side relations exactly."""
         for g in self.relations:
-            if sp.simplify(g.xreplace(point)) != 0:
+            if sp.expand(g.xreplace(point)) != 0:
                 raise ValueError(f"sample point {point} violates side relation {g} = 0")
+
+    def contains(self, point: Point) -> bool:
+        """Exact membership: every symbol has a rational value that respects its sympy assumptions
+        (positive, nonnegative, nonzero), every side relation vanishes, every stated positivity
+        hypothesis is > 0 and every declared radicand is > 0.
+
+        >>> from proofs.domains import PLANE_POINT
+        >>> from proofs.symbols import x, y
+        >>> PLANE_POINT.contains({x: 3, y: 4}), PLANE_POINT.contains({x: 0, y: 0})
+        (True, False)
+        """
+        for s in self.order:
+            v = point.get(s)
+            if v is None or not sp.sympify(v).is_Rational:
+                return False
+            v = sp.Rational(v)
+            if (s.is_positive and not v > 0) or (s.is_nonnegative and v < 0) or (s.is_nonzero and v == 0):
+                return False
+        if any(sp.expand(g.xreplace(point)) != 0 for g in self.relations):
+            return False
+        for e in (*self.positive, *(r for _, r in self.radicals)):
+            v = sp.sympify(e).xreplace(point)
+            if not (v.is_Rational and v > 0):
+                return False
+        return True
 
 
 # --------------------------------------------------------------------------------------------------
@@ -130,9 +169,14 @@ class Domain:
 @dataclass
 class Aux:
     symbol: sp.Symbol
-    radicand: sp.Expr  # the value is sqrt(radicand), principal branch, >= 0
+    radicand: sp.Expr  # the value is sqrt(radicand), principal branch
     relation: sp.Expr  # polynomial: symbol^2 * den - num
     abs_of: sp.Expr | None = None  # for |f|: the polynomial f (sign-normalised), radicand f^2
+    #: the radicand is proven >= 0 on the domain, so the value is real (and >= 0). Only then may |.| of an
+    #: expression containing the symbol be rewritten: a root of a radicand of unknown sign may be imaginary.
+    real: bool = False
+    #: the value is proven > 0 on the domain (a radicand proven > 0, or |f| of an f proven non-zero)
+    positive: bool = False
 
 
 def _has_radical(e: sp.Expr) -> bool:
@@ -150,8 +194,8 @@ class Algebraiser:
         self.imaginary = False  # set when a square root of a negative radicand was taken
         self.aux: list[Aux] = []
         self._cache: dict[sp.Expr, sp.Expr] = {}
-        for sym, radicand in domain.radicals:
-            self._new_aux(radicand, sym)
+        for sym, radicand in domain.radicals:  # declared radicals are sums of squares, > 0 on the domain
+            self._new_aux(radicand, sym, real=True, positive=True)
 
     # normal form of a polynomial modulo the domain's own relations
     def _nf(self, e: sp.Expr) -> sp.Expr:
@@ -173,13 +217,42 @@ class Algebraiser:
         rest = sorted(syms - set(aux) - set(base), key=lambda s: s.name)
         return aux + base + rest
 
-    def _new_aux(self, radicand: sp.Expr, sym: sp.Symbol | None = None) -> sp.Symbol:
+    def _new_aux(
+        self, radicand: sp.Expr, sym: sp.Symbol | None = None, *, real: bool = False, positive: bool = False
+    ) -> sp.Symbol:
         num, den = sp.fraction(sp.together(radicand))
         if sym is None:
-            sym = sp.Symbol(f"sqrt{len(self.aux) + 1}", nonnegative=True)
+            # non-negative only where the radicand is proven >= 0; otherwise a symbol with no sign
+            name = f"sqrt{len(self.aux) + 1}"
+            sym = (
+                sp.Symbol(name, positive=True)
+                if positive
+                else sp.Symbol(name, nonnegative=True)
+                if real
+                else (sp.Symbol(name))
+            )
         rel = sp.expand(sym**2 * den - num)
-        self.aux.append(Aux(sym, radicand, rel))
+        self.aux.append(Aux(sym, radicand, rel, real=real, positive=positive))
         return sym
+
+    def _unreal(self, e: sp.Expr) -> list[sp.Symbol]:
+        """Auxiliary root symbols in ``e`` whose radicand is not proven >= 0 (the value may be imaginary)."""
+        return [a.symbol for a in self.aux if not a.real and e.has(a.symbol)]
+
+    def nonzero(self, f: sp.Expr) -> bool:
+        """True if the factor ``f`` is proven non-zero on the domain (sign known, or a positive root)."""
+        if f.is_number:
+            return f != 0
+        if f.is_positive or f.is_negative:
+            return True
+        for a in self.aux:
+            if f == a.symbol:
+                return a.positive or (a.abs_of is not None and self.nonzero(a.abs_of))
+        for g in self.domain.positive:
+            ratio = sp.cancel(f / g)
+            if ratio.is_number and ratio != 0:
+                return True
+        return False
 
     def _sign(self, f: sp.Expr) -> int:
         """+1 / -1 if f is known positive / negative on the domain (sympy or a stated hypothesis), else 0."""
@@ -206,8 +279,11 @@ class Algebraiser:
         for a in self.aux:
             if a.abs_of is not None and sp.expand(a.abs_of - f) == 0:
                 return a.symbol
-        sym = sp.Symbol(f"abs{len(self.aux) + 1}", nonnegative=True)
-        self.aux.append(Aux(sym, f**2, sp.expand(sym**2 - f**2), abs_of=f))
+        positive = self.nonzero(f)
+        sym = sp.Symbol(
+            f"abs{len(self.aux) + 1}", **({"positive": True} if positive else {"nonnegative": True})
+        )
+        self.aux.append(Aux(sym, f**2, sp.expand(sym**2 - f**2), abs_of=f, real=True, positive=positive))
         return sym
 
     def _split(self, poly: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
@@ -221,6 +297,10 @@ class Algebraiser:
 
     def abs_(self, e: sp.Expr) -> sp.Expr:
         """|e| as a product of |c| and |f_i|^k_i over the irreducible factors (canonical: comparable)."""
+        if self._unreal(e):
+            raise Unsupported(
+                f"|.| of an expression with a square root of a radicand of unknown sign on the domain ({e})"
+            )
         if e.has(sp.I):
             real = sp.cancel(e / sp.I)
             if real.has(sp.I):
@@ -238,6 +318,8 @@ class Algebraiser:
     def sqrt(self, radicand: sp.Expr) -> sp.Expr:
         """sqrt(radicand): square factors pulled out as |f|, the rest as c * aux (aux reused when the
         radicands agree up to a positive constant or a known square)."""
+        if self._unreal(radicand):
+            raise Unsupported(f"a square root of an expression that may be imaginary ({radicand})")
         num, den = sp.fraction(sp.together(radicand))
         if self._nf(num) == 0:
             return sp.S.Zero
@@ -258,14 +340,15 @@ class Algebraiser:
         if all(signs) and (len(factors) > 1 or any(k < 0 for _, k in factors) or sign < 0 or c != 1):
             out = sp.sqrt(abs(c))
             for f_, k in factors:
-                out *= self._sqrt_one(self._sign(f_) * f_, sp.S.One) ** k
+                out *= self._sqrt_one(self._sign(f_) * f_, sp.S.One, real=True) ** k
             if sign < 0:  # a negative radicand on the whole domain: an imaginary root
                 self.imaginary = True
                 return sp.I * out
             return out
-        return self._sqrt_one(num, den)
+        # the radicand is proven >= 0 only when every factor's sign is known and the product is positive
+        return self._sqrt_one(num, den, real=bool(all(signs) and sign > 0))
 
-    def _sqrt_one(self, num: sp.Expr, den: sp.Expr) -> sp.Expr:
+    def _sqrt_one(self, num: sp.Expr, den: sp.Expr, *, real: bool = False) -> sp.Expr:
         for a in self.aux:
             if a.abs_of is not None:
                 continue
@@ -284,7 +367,9 @@ class Algebraiser:
         root = sp.sqrt(sp.factor(nfr))
         if not _has_radical(root):
             return root
-        return self._new_aux(nfr)
+        # a factor of known sign that is a positive hypothesis (or positive by assumptions) is > 0
+        positive = real and all(self.nonzero(f_) for f_, _ in sp.factor_list(nfr)[1])
+        return self._new_aux(nfr, real=real, positive=positive)
 
     def rewrite(self, e: sp.Expr) -> sp.Expr:
         """Bottom-up replacement of radicals and absolute values by auxiliary symbols."""
@@ -343,6 +428,8 @@ class Verdict:
     labelling: str | None = None
     witness: str | None = None
     seconds: float = 0.0
+    #: what was decided: (relation, derived, candidate, domain); the independent checker recomputes from it
+    inputs: tuple[Any, ...] | None = field(default=None, repr=False)
 
     @property
     def holds(self) -> bool:
@@ -449,8 +536,7 @@ def _ideal_reduction(domain: Domain, exprs: Sequence[sp.Expr]) -> Certificate | 
 
 def exact_zero(value: sp.Expr) -> bool | None:
     """Decide exactly whether an algebraic number is zero (None: not decided)."""
-    value = sp.nsimplify(value) if value.is_Float else value
-    if value.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+    if value.has(sp.zoo, sp.nan, sp.oo, -sp.oo) or value.atoms(sp.Float):  # no float ever decides
         return None
     if value.is_Rational:
         return value == 0
@@ -495,7 +581,7 @@ def _counterexample(
             return Certificate(
                 "counterexample",
                 f"at the admissible point {_fmt_point(point)}: derived {_short(av)}, candidate {_short(bv)} "
-                f"(residual {k} = {sp.nsimplify(vals[k])})",
+                f"(residual {k} = {vals[k]})",
                 {"point": point, "derived": av, "candidate": bv, "relation": relation, "a": a, "b": b},
             )
     return None
@@ -506,8 +592,17 @@ def _short(vals: list[sp.Expr]) -> str:
     return s[0] if len(s) == 1 else "(" + ", ".join(s) + ")"
 
 
+#: A 50-digit spot check whose residual exceeds this contradicts an exact proof (the values compared here
+#: are of moderate size; 50 digits leave rounding far below it).
+WITNESS_TOLERANCE = mpmath.mpf("1e-25")
+
+
 def spot_check(domain: Domain, exprs: Sequence[sp.Expr], rng: random.Random, n: int = 3) -> str:
-    """Second witness: the residuals at ``n`` random admissible points, at 50 significant digits."""
+    """Second witness: the residuals at ``n`` random admissible points, at 50 significant digits.
+
+    Raises :class:`WitnessDisagreement` when a residual is not small: the exact certificate it was asked to
+    witness is then wrong, which is a bug to report, never a verdict.
+    """
     worst = mpmath.mpf(0)
     done = 0
     syms = sorted(set().union(*[e.free_symbols for e in exprs]) if exprs else set(), key=lambda s: s.name)
@@ -526,15 +621,42 @@ def spot_check(domain: Domain, exprs: Sequence[sp.Expr], rng: random.Random, n: 
                 vals = [abs(fn(*args)) for fn in fns]
             except ZeroDivisionError:
                 continue
+            if any(mpmath.isnan(v) or mpmath.isinf(v) for v in vals):
+                continue
             worst = max([worst, *vals])
             done += 1
     if done == 0:
         return "spot check: no admissible point with finite values"
+    if worst > WITNESS_TOLERANCE:
+        raise WitnessDisagreement(
+            f"the 50-digit spot check gives a residual of {mpmath.nstr(worst, 3)} against an exact proof"
+        )
     return f"spot check at {done} random points, 50 digits: max |residual| = {mpmath.nstr(worst, 3)}"
 
 
+def _pairing(relation: str, a: Any, b: Any, labelled: bool) -> list[tuple[str, Any, Any]]:
+    """The orderings in which two pairs may be matched: as labelled only, for a labelled pair."""
+    (p1, p2), (q1, q2) = a, b
+    out = [("as labelled", (p1, p2), (q1, q2))]
+    if not labelled:
+        out.append(("labels swapped", (p1, p2), (q2, q1)))
+    return out
+
+
+def _member(p: Any) -> str:
+    """Pairs of homogeneous points are compared up to scale; pairs of numbers by equality."""
+    return "proportional" if len(_flat(p)) > 1 else "equal"
+
+
 def refuted(
-    relation: str, derived: Any, candidate: Any, domain: Domain, *, seed: int = 5, points: int = 2
+    relation: str,
+    derived: Any,
+    candidate: Any,
+    domain: Domain,
+    *,
+    seed: int = 5,
+    points: int = 2,
+    labelled: bool = False,
 ) -> bool:
     """Cheap exact test: True if the relation fails at one of a few exact admissible points."""
     rng = random.Random(seed)
@@ -543,10 +665,9 @@ def refuted(
         try:
             a, b = _at(derived, point), _at(candidate, point)
             if relation == "same_pair":
-                (p1, p2), (q1, q2) = a, b
-                member = "proportional" if len(_flat(p1)) > 1 else "equal"
+                member = _member(a[0])
                 ok = False
-                for r1, r2 in ((q1, q2), (q2, q1)):
+                for _label, (p1, p2), (r1, r2) in _pairing(relation, a, b, labelled):
                     res = residuals(member, p1, r1) + residuals(member, p2, r2)
                     if all(exact_zero(evaluate(e, {})) is not False for e in res):
                         ok = True
@@ -569,11 +690,15 @@ def decide(
     budget: float | None = 30.0,
     seed: int = 2001,
     tries: int = 12,
+    labelled: bool = False,
 ) -> Verdict:
     """Decide ``relation`` between ``derived`` and ``candidate`` on ``domain``.
 
     ``relation`` is ``equal``, ``proportional`` or ``same_pair``; for ``same_pair`` both arguments are
-    pairs ``(P1, P2)`` of homogeneous points, compared as unordered pairs up to scale.
+    pairs ``(P1, P2)`` of homogeneous points, compared up to scale, as labelled (``labelled=True``: the
+    paper's index is a label fixed by an earlier definition) or in either order (an enumeration).
+    Raises :class:`Undefined` when the candidate (or the derived side) is undefined at every admissible
+    point tried: such a formula is bad input, never a verdict.
 
     >>> from proofs.domains import PLANE_POINT
     >>> from proofs.symbols import x, y
@@ -581,16 +706,46 @@ def decide(
     'holds'
     >>> decide("equal", (x + y) ** 2, x**2 + y**2, PLANE_POINT).verdict
     'fails'
+    >>> decide("proportional", [x, y], [x * y, y**2], PLANE_POINT).verdict  # zero vector where y = 0
+    'holds-generically'
     """
     t0 = time.perf_counter()
     rng = random.Random(seed)
     if relation == "same_pair":
-        verdict = _decide_pair(derived, candidate, domain, budget=budget, rng=rng, tries=tries)
+        for side, name in ((derived, "derived"), (candidate, "candidate")):
+            for k in (0, 1):
+                _defined_point(domain, side[k], rng, name)
+        verdict = _decide_pair(
+            derived, candidate, domain, budget=budget, rng=rng, tries=tries, labelled=labelled
+        )
     else:
+        _defined_point(domain, derived, rng, "derived")
+        _defined_point(domain, candidate, rng, "candidate")
         verdict = _decide_plain(relation, derived, candidate, domain, budget=budget, rng=rng, tries=tries)
     verdict.convention = convention
     verdict.seconds = time.perf_counter() - t0
+    verdict.inputs = (relation, derived, candidate, domain)
     return verdict
+
+
+def _finite(values: Sequence[sp.Expr]) -> bool:
+    return not any(v.has(sp.zoo, sp.nan, sp.oo, -sp.oo) for v in values)
+
+
+def _defined_point(domain: Domain, side: Any, rng: random.Random, name: str, tries: int = 12) -> Point:
+    """An exact admissible point where every entry of ``side`` is defined (no denominator vanishes)."""
+    entries = _flat(side)
+    for _ in range(tries):
+        point = domain.sample(rng)
+        try:
+            vals = [evaluate(e, point) for e in entries]
+        except (ZeroDivisionError, ValueError, TypeError):
+            continue
+        if _finite(vals):
+            return point
+    raise Undefined(
+        f"the {name} side is undefined (a denominator vanishes) at each of {tries} admissible points tried"
+    )
 
 
 def _nondegenerate(domain: Domain, vec: Any, rng: random.Random) -> bool:
@@ -601,6 +756,93 @@ def _nondegenerate(domain: Domain, vec: Any, rng: random.Random) -> bool:
         if any(v is False for v in vals):
             return True
     return False
+
+
+def _is_zero_vector(vec: Any, point: Point) -> bool | None:
+    """True if every entry is exactly 0 at ``point``, False if one is exactly non-zero, None if undecided."""
+    try:
+        vals = [evaluate(e, point) for e in _flat(vec)]
+    except (ZeroDivisionError, ValueError, TypeError):
+        return None
+    if not _finite(vals):
+        return None
+    zs = [exact_zero(v) for v in vals]
+    if any(z is False for z in zs):
+        return False
+    return True if all(zs) else None
+
+
+def scale_factor(domain: Domain, a: Any, b: Any, rng: random.Random) -> tuple[bool, str, Point | None]:
+    """Is the candidate ``b`` = k ``a`` with k proven non-zero on the domain?
+
+    Returns ``(proven, detail, point)``: when not proven, ``detail`` names the exceptional set (the factors
+    of k not proven non-zero) and ``point`` is an exact admissible point on it where the candidate is the
+    zero vector while the derived one is not (None if none was found).
+    """
+    alg = Algebraiser(domain)
+
+    def common_factors(vec: Any) -> set[sp.Expr]:
+        """Irreducible factors shared by the numerators of every non-zero entry: the vector vanishes on
+        their zero sets (the zero vector is not a projective point)."""
+        g = None
+        for e in _flat(vec):
+            # no normal form here: reducing n_z^2 to 1 - n_x^2 - n_y^2 would hide a factor n_z
+            n, _ = sp.fraction(sp.together(alg.rewrite(e)))
+            n = sp.expand(n)
+            if n != 0:
+                g = n if g is None else sp.gcd(g, n)
+        if g is None:
+            return set()
+        return {sp.expand(f_) for f_, _ in sp.factor_list(g)[1]}
+
+    try:
+        mine, theirs = common_factors(b), common_factors(a)
+    except Unsupported as exc:
+        return False, f"the scale factor could not be put in polynomial form ({exc})", None
+    # a factor the derived vector shares vanishes there too: that is the quantity's own degeneracy
+    unknown = sorted(
+        (f_ for f_ in mine if not alg.nonzero(f_) and f_ not in theirs and sp.expand(-f_) not in theirs),
+        key=sp.default_sort_key,
+    )
+    back = {
+        a_.symbol: (sp.Abs(a_.abs_of) if a_.abs_of is not None else sp.sqrt(a_.radicand)) for a_ in alg.aux
+    }
+    if not unknown:
+        return True, "", None
+    where = " or ".join(f"{sp.sstr(f_.xreplace(back))} = 0" for f_ in unknown)
+    detail = f"the scale factor is not proven non-zero on the domain: exceptional set {where}"
+
+    def degenerate(point: Point | None) -> bool:
+        return (
+            point is not None
+            and domain.contains(point)
+            and _is_zero_vector(b, point) is True
+            and _is_zero_vector(a, point) is False
+        )
+
+    for _ in range(12):
+        point = domain.sample(rng)
+        if degenerate(point):
+            return False, detail, point
+    base = set(domain.order)
+    for f_ in unknown:
+        if f_.free_symbols - base:
+            continue
+        for s in sorted(f_.free_symbols, key=lambda t: t.name):
+            if sp.degree(f_, s) != 1:
+                continue
+            for _ in range(6):
+                start = domain.sample(rng)
+                others = {t: start[t] for t in f_.free_symbols if t != s}
+                val = sp.solve(f_.xreplace(others), s)
+                if len(val) != 1 or not val[0].is_Rational:
+                    continue
+                if domain.pinned is None:
+                    break
+                point = domain.pinned(rng, {**others, s: val[0]})
+                if degenerate(point):
+                    return False, detail, point
+    return False, detail, None
 
 
 def _decide_plain(
@@ -625,7 +867,20 @@ def _decide_plain(
     except Unsupported as exc:
         note = f"ideal reduction not applicable: {exc}"
     if cert is not None:
-        return Verdict(HOLDS, cert, relation, witness=spot_check(domain, res, rng))
+        witness = spot_check(domain, res, rng)
+        if relation == "proportional":
+            proven, detail, point = scale_factor(domain, a, b, rng)
+            if not proven:
+                cert.detail += f"; {detail}"
+                if point is not None:
+                    cert.data["degenerate_point"] = point
+                    cert.detail += (
+                        f"; at the admissible point {_fmt_point(point)} the candidate is the zero vector"
+                    )
+                else:
+                    cert.detail += "; no admissible point on it was found"
+                return Verdict(HOLDS_GENERICALLY, cert, relation, witness=witness)
+        return Verdict(HOLDS, cert, relation, witness=witness)
 
     def res_at(point: Point) -> list[sp.Expr]:
         return [evaluate(e, point) for e in residuals(relation, _at(a, point), _at(b, point))]
@@ -634,7 +889,7 @@ def _decide_plain(
     if ce is not None:
         return Verdict(FAILS, ce, relation)
     detail = "no reduction to zero and no exact counterexample found" + (f"; {note}" if note else "")
-    return Verdict(UNPROVEN, Certificate("none", detail), relation, witness=spot_check(domain, res, rng))
+    return Verdict(UNPROVEN, Certificate("none", detail), relation)
 
 
 def _at(v: Any, point: Point) -> Any:
@@ -646,44 +901,68 @@ def _at(v: Any, point: Point) -> Any:
 
 
 def _decide_pair(
-    a: Any, b: Any, domain: Domain, *, budget: float | None, rng: random.Random, tries: int
+    a: Any,
+    b: Any,
+    domain: Domain,
+    *,
+    budget: float | None,
+    rng: random.Random,
+    tries: int,
+    labelled: bool = False,
 ) -> Verdict:
     (p1, p2), (q1, q2) = a, b
-    # pairs of homogeneous points are compared up to scale; pairs of numbers by equality
-    member = "proportional" if len(_flat(p1)) > 1 else "equal"
-    attempts = []
+    member = _member(p1)
+    swapped_only = False
     for label, (r1, r2) in (("as labelled", (q1, q2)), ("labels swapped", (q2, q1))):
         v1 = _decide_plain(member, p1, r1, domain, budget=budget, rng=rng, tries=0)
         v2 = _decide_plain(member, p2, r2, domain, budget=budget, rng=rng, tries=0)
-        if v1.holds and v2.holds:
+        if v1.verdict in (HOLDS, HOLDS_GENERICALLY) and v2.verdict in (HOLDS, HOLDS_GENERICALLY):
+            if labelled and label == "labels swapped":
+                swapped_only = True
+                break
+            generic = HOLDS_GENERICALLY in (v1.verdict, v2.verdict)
             cert = Certificate(
                 "ideal-reduction",
                 f"pair equal {label}: first point: {v1.certificate.detail}; "
                 f"second point: {v2.certificate.detail}",
                 {"parts": [v1.certificate, v2.certificate], "labelling": label},
             )
-            return Verdict(HOLDS, cert, "same_pair", labelling=label, witness=v1.witness)
-        attempts.append((label, v1, v2))
+            return Verdict(
+                HOLDS_GENERICALLY if generic else HOLDS,
+                cert,
+                "same_pair",
+                labelling=label,
+                witness=v1.witness,
+            )
 
     def pair_res(point: Point) -> list[sp.Expr]:
-        # non-zero iff neither labelling matches at this point
-        P1, P2, Q1, Q2 = (_at(v, point) for v in (p1, p2, q1, q2))
-        direct = [evaluate(e, point) for e in residuals(member, P1, Q1) + residuals(member, P2, Q2)]
-        swap = [evaluate(e, point) for e in residuals(member, P1, Q2) + residuals(member, P2, Q1)]
-        dz = [exact_zero(e) for e in direct]
-        sz = [exact_zero(e) for e in swap]
-        if any(d is None for d in dz + sz):
-            raise ValueError("undecided")
-        if all(dz) or all(sz):
-            return [sp.S.Zero]
+        # non-zero iff no admissible labelling matches at this point
+        P = tuple(_at(v, point) for v in (p1, p2))
+        Qs = tuple(_at(v, point) for v in (q1, q2))
+        for _label, (P1, P2), (R1, R2) in _pairing("same_pair", P, Qs, labelled):
+            res = [evaluate(e, point) for e in residuals(member, P1, R1) + residuals(member, P2, R2)]
+            zs = [exact_zero(e) for e in res]
+            if any(z is None for z in zs):
+                raise ValueError("undecided")
+            if all(zs):
+                return [sp.S.Zero]
         return [sp.S.One]
 
     ce = _counterexample(domain, [p1, p2], [q1, q2], pair_res, rng, tries, "same_pair")
     if ce is not None:
-        ce.detail = "neither labelling matches " + ce.detail
+        ce.data["labelled"] = labelled
+        if swapped_only:
+            ce.detail = (
+                "labels swapped: the pair matches only with its labels exchanged (the paper's index is a "
+                "label); as labelled it differs " + ce.detail
+            )
+            return Verdict(FAILS, ce, "same_pair", labelling="labels swapped")
+        ce.detail = (
+            "the pair as labelled does not match " if labelled else "neither labelling matches "
+        ) + ce.detail
         return Verdict(FAILS, ce, "same_pair")
     return Verdict(
-        UNPROVEN, Certificate("none", "neither labelling reduces to zero; no counterexample"), "same_pair"
+        UNPROVEN, Certificate("none", "no labelling reduces to zero; no counterexample"), "same_pair"
     )
 
 
@@ -744,9 +1023,8 @@ def recheck(cert: Certificate, domain: Domain | None = None) -> bool:
                     return False
         a, b = _at(d["a"], point), _at(d["b"], point)
         if d["relation"] == "same_pair":
-            (p1, p2), (q1, q2) = a, b
-            member = "proportional" if len(_flat(p1)) > 1 else "equal"
-            for r1, r2 in ((q1, q2), (q2, q1)):
+            member = _member(a[0])
+            for _label, (p1, p2), (r1, r2) in _pairing("same_pair", a, b, bool(d.get("labelled"))):
                 res = residuals(member, p1, r1) + residuals(member, p2, r2)
                 if all(exact_zero(evaluate(e, {})) is not False for e in res):
                     return False
