@@ -26,7 +26,7 @@ from typing import Any
 import sympy as sp
 
 from .checker import CheckError, as_candidate, candidate_for
-from .engine import IMAGINARY_NOTE, Verdict, decide, refuted
+from .engine import HOLDS_GENERICALLY, IMAGINARY_NOTE, Undefined, Verdict, decide, refuted
 from .latex import parse
 from .mutations import mutants
 from .registry import QUANTITIES, Quantity
@@ -148,7 +148,13 @@ def _judge(entry: Entry) -> dict[str, Any]:
 
     def run(tex: str) -> Verdict:
         cand = candidate_for(q, tex)
-        return decide(q.relation, q.value, cand, q.domain, convention=q.convention, budget=BUDGET)
+        try:
+            return decide(
+                q.relation, q.value, cand, q.domain,
+                convention=q.convention, budget=BUDGET, labelled=q.labelled,
+            )
+        except Undefined as exc:
+            raise CheckError(f"the formula is undefined on the domain: {exc}") from None
 
     primary = entry.raw.get("substituted") or entry.compare
     try:
@@ -163,6 +169,23 @@ def _judge(entry: Entry) -> dict[str, Any]:
         except CheckError as exc:
             parse_error = (parse_error or "") + f"; reconstruction: {exc}"
     out = {**base, "seconds": round((v.seconds if v else 0) + (rec.seconds if rec else 0), 3)}
+    decided = rec if rec is not None else v
+    if decided is not None:
+        out["_verdict"] = decided  # for the independent re-check; not written
+    if rec is not None and rec.verdict == HOLDS_GENERICALLY:
+        out.update(
+            verdict="garbled" if entry.garbled else "typo",
+            certificate=rec.certificate.as_json(),
+            convention=rec.convention,
+            reason=(
+                "conversion damage" if entry.garbled else f"the printed formula is malformed ({parse_error})"
+            )
+            + "; the reconstruction holds only generically: "
+            + _exceptional(rec),
+            reconstruction=entry.reconstruction,
+            correct=entry.reconstruction,
+        )
+        return out
     if rec is not None:
         # conversion damage (garbled) or a malformed printed formula (typo): the reading is checked
         fix = None if rec.holds else smallest_correction(q, entry.reconstruction)
@@ -199,6 +222,22 @@ def _judge(entry: Entry) -> dict[str, Any]:
             reason="agrees with the derivation" + note,
             correct=entry.compare,
         )
+    elif v.verdict == HOLDS_GENERICALLY:
+        out.update(
+            verdict="holds-generically",
+            reason="agrees with the derivation up to a scale factor not proven non-zero" + note + ": "
+            + _exceptional(v),
+            correct=entry.compare,
+        )
+    elif v.verdict == "fails" and v.labelling == "labels swapped":
+        out.update(
+            verdict="wrong-claim" if entry.kind == "claim" else "typo",
+            labelling="labels swapped",
+            correct=swap_labels(primary),
+            reason="labels swapped: the printed pair matches the derivation only with its labels exchanged, "
+            "and the paper's index is a label fixed by an earlier definition (exact counterexample as "
+            f"labelled){note}; one edit makes it hold: (-1)^i -> (-1)^(i+1)",
+        )
     elif v.verdict == "fails":
         kind = "wrong-claim" if entry.kind == "claim" else "typo"
         fix = None if entry.raw.get("correct_statement") else smallest_correction(q, primary)
@@ -229,6 +268,22 @@ def _judge(entry: Entry) -> dict[str, Any]:
     return out
 
 
+def _exceptional(v: Verdict) -> str:
+    """The exceptional set and degenerate point of a holds-generically verdict, from its certificate."""
+    detail = v.certificate.detail
+    if "parts" in v.certificate.data:
+        detail = "; ".join(c.detail for c in v.certificate.data["parts"])
+    found = [part.strip() for part in detail.split(";") if "exceptional set" in part or "zero vector" in part]
+    return "; ".join(found) or detail
+
+
+def swap_labels(tex_: str) -> str:
+    """The printed pair with its two labels exchanged: (-1)^i becomes (-1)^{i+1}, \\pm becomes \\mp."""
+    out = re.sub(r"\(-1\)\^\{?i\}?", "(-1)^{i+1}", tex_)
+    out = out.replace("\\pm", "\\PLACEHOLDER").replace("\\mp", "\\pm").replace("\\PLACEHOLDER", "\\mp")
+    return out
+
+
 def smallest_correction(q: Any, tex: str, limit: int = 120, seconds: float = 20.0) -> tuple[str, str] | None:
     """A single edit of the printed formula (sign, exponent, coefficient, symbols) that makes it hold.
 
@@ -244,9 +299,14 @@ def smallest_correction(q: Any, tex: str, limit: int = 120, seconds: float = 20.
             cand = as_candidate(q, mutant)
         except CheckError:
             continue
-        if refuted(q.relation, q.value, cand, q.domain, points=1):
+        if refuted(q.relation, q.value, cand, q.domain, points=1, labelled=q.labelled):
             continue
-        v = decide(q.relation, q.value, cand, q.domain, budget=min(5.0, left), tries=2)
+        try:
+            v = decide(
+                q.relation, q.value, cand, q.domain, budget=min(5.0, left), tries=2, labelled=q.labelled
+            )
+        except Undefined:
+            continue
         if v.holds:
             return desc, _latex_raw(mutant)
     return None
@@ -287,6 +347,15 @@ def _judge_by_claims(entry: Entry, base: dict[str, Any]) -> dict[str, Any]:
             "convention": conv,
             "reason": f"decided by the claim(s) {names}",
             "certificate": {"kind": "+".join(kinds), "detail": f"see {names}"},
+        }
+    if all(v.verdict in ("holds", HOLDS_GENERICALLY) for v in verdicts.values()):
+        generic = [cid for cid, v in verdicts.items() if v.verdict == HOLDS_GENERICALLY]
+        return {
+            **base,
+            "verdict": "holds-generically",
+            "reason": f"decided by the claim(s) {names}; {', '.join(generic)} hold only generically: "
+            + "; ".join(_exceptional(verdicts[c]) for c in generic),
+            "certificate": {"kind": "ideal-reduction", "detail": f"see {names}"},
         }
     failed = [cid for cid, v in verdicts.items() if v.verdict == "fails"]
     if failed:

@@ -14,7 +14,7 @@ from typing import Any
 
 import sympy as sp
 
-from .engine import Verdict, decide
+from .engine import Undefined, Verdict, decide
 from .latex import INDEX, LatexError, expand_pair, has_index, parse
 from .registry import QUANTITIES, Quantity
 
@@ -89,4 +89,9 @@ def check(name: str, tex: str, *, budget: float = 30.0) -> Verdict:
         raise CheckError(f"unknown quantity {name!r}" + (f"; did you mean one of {close}?" if close else ""))
     q = QUANTITIES[name]
     cand = candidate_for(q, tex)
-    return decide(q.relation, q.value, cand, q.domain, convention=q.convention, budget=budget)
+    try:
+        return decide(
+            q.relation, q.value, cand, q.domain, convention=q.convention, budget=budget, labelled=q.labelled
+        )
+    except Undefined as exc:
+        raise CheckError(f"the formula is undefined on {q.name}'s domain: {exc}") from None

@@ -46,6 +46,8 @@ class Factor:
     positive: tuple[sp.Expr, ...] = ()
     #: a sample with some symbols pinned (None: cannot); default: free symbols are simply overridden
     pinned: Callable[[random.Random, Point], Point | None] | None = None
+    #: expressions that are non-zero by hypothesis (samples avoid their zero sets)
+    nonzero: tuple[sp.Expr, ...] = ()
 
     def sample_pinned(self, rng: random.Random, pins: Point) -> Point | None:
         mine = {k: v for k, v in pins.items() if k in self.symbols}
@@ -184,23 +186,31 @@ def domain(name: str, *factors: Factor, fixed: Point | None = None) -> Domain:
     rels: list[sp.Expr] = []
     rads: list[tuple[sp.Symbol, sp.Expr]] = []
     pos: list[sp.Expr] = []
+    nz: list[sp.Expr] = []
     desc: list[str] = []
     for fa in factors:
         order += list(fa.symbols)
         rels += list(fa.relations)
         rads += list(fa.radicals)
         pos += list(fa.positive)
+        nz += list(fa.nonzero)
         desc.append(fa.description)
     fixed = dict(fixed or {})
     for k, v in fixed.items():
         desc.append(f"{k} = {v}")
 
+    def avoids(pt: Point) -> bool:
+        return all(sp.expand(e.xreplace(pt)) != 0 for e in nz)
+
     def sample(rng: random.Random) -> Point:
-        pt: Point = {}
-        for fa in factors:
-            pt.update(fa.sample(rng))
-        pt.update(fixed)
-        return pt
+        for _ in range(100):  # the zero sets of the non-zero hypotheses have measure zero
+            pt: Point = {}
+            for fa in factors:
+                pt.update(fa.sample(rng))
+            pt.update(fixed)
+            if avoids(pt):
+                return pt
+        raise ValueError(f"domain {name}: no sample avoids the non-zero hypotheses {nz}")
 
     def pinned(rng: random.Random, pins: Point) -> Point | None:
         if any(k in fixed and fixed[k] != v for k, v in pins.items()):
@@ -214,7 +224,9 @@ def domain(name: str, *factors: Factor, fixed: Point | None = None) -> Domain:
         pt.update(fixed)
         return pt
 
-    return Domain(name, tuple(order), tuple(rels), sample, "; ".join(desc), tuple(rads), tuple(pos), pinned)
+    return Domain(
+        name, tuple(order), tuple(rels), sample, "; ".join(desc), tuple(rads), tuple(pos), pinned, tuple(nz)
+    )
 
 
 PLANE_POINT = domain("plane point", PLANE)

@@ -128,6 +128,9 @@ class Domain:
     #: ``pinned(rng, pins)``: an admissible point with the symbols of ``pins`` set to the given values, or
     #: None when the domain cannot make one (used to reach lower-dimensional sets such as n_z = 0).
     pinned: Callable[[random.Random, Point], Point | None] | None = None
+    #: expressions non-zero on the whole domain by hypothesis (e.g. "B is not on the image hyperplane":
+    #: ell . B != 0); used to prove a scale factor non-zero, checked by :meth:`contains`
+    nonzero: tuple[sp.Expr, ...] = ()
 
     def check_point(self, point: Point) -> None:
         """Raise ``ValueError`` unless ``point`` satisfies the side relations exactly."""
@@ -158,7 +161,7 @@ class Domain:
             v = sp.sympify(e).xreplace(point)
             if not (v.is_Rational and v > 0):
                 return False
-        return True
+        return all(sp.expand(sp.sympify(e).xreplace(point)) != 0 for e in self.nonzero)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -248,7 +251,7 @@ class Algebraiser:
         for a in self.aux:
             if f == a.symbol:
                 return a.positive or (a.abs_of is not None and self.nonzero(a.abs_of))
-        for g in self.domain.positive:
+        for g in (*self.domain.positive, *self.domain.nonzero):
             ratio = sp.cancel(f / g)
             if ratio.is_number and ratio != 0:
                 return True

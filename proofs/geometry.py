@@ -6,6 +6,8 @@ intersection of a line with a conic, central projection to a hyperplane) written
 
 from __future__ import annotations
 
+from typing import Any
+
 import sympy as sp
 
 
@@ -28,6 +30,16 @@ def line_quadric_roots(Q: sp.Matrix, A: sp.Matrix, P: sp.Matrix) -> tuple[sp.Exp
     c = (A.T * Q * A)[0]
     disc = simplify_radicals(sp.sqrt(sp.factor(sp.expand(b**2 - a * c))))
     return (-b + disc) / a, (-b - disc) / a
+
+
+def paper_labels(pair: tuple[Any, Any]) -> tuple[Any, Any]:
+    """The pair in the paper's index order, from :func:`line_quadric_roots`' order ('+' root first).
+
+    The paper labels the roots theta_i = (-b + (-1)^i sqrt(b^2 - a c)) / a (Sec. 3, Step 1), so i = 1 is
+    the '-' root and i = 2 the '+' root; R_i = F_1 + theta_i P, Q_i = R_i T, R'_i, Q'_i inherit the label.
+    """
+    first, second = pair
+    return second, first
 
 
 def point_on_hyperplane(B: sp.Matrix, R: sp.Matrix, H: sp.Matrix) -> sp.Matrix:

@@ -26,7 +26,7 @@ import sympy as sp
 
 from . import symbols as S
 from .domains import ECC_CONIC, HOMOG_W, LAMBDA, MU, PLANE, SPACE, SPHERE_LM, Factor, domain
-from .geometry import drop_axis, quadratic_projection, vec
+from .geometry import drop_axis, paper_labels, quadratic_projection, vec
 from .registry import claim, quantity
 
 x, y, z, w = S.x, S.y, S.z, S.w
@@ -74,7 +74,14 @@ def foci_on_axis(Q: sp.Matrix) -> list[sp.Matrix]:
     return [vec(0, val, 1) for val in vals]
 
 
-@quantity("lemma2.foci", "Sec. 3, Step 1", "foci F1, F2 of Q_{eps,lambda} on its axis", "same_pair", D_PARAM)
+@quantity(
+    "lemma2.foci",
+    "Sec. 3, Step 1",
+    "foci F1, F2 of Q_{eps,lambda} on its axis",
+    "same_pair",
+    D_PARAM,
+    labelled=True,
+)
 def foci_2d() -> tuple[sp.Matrix, sp.Matrix]:
     fs = foci_on_axis(conic_2d())
     if len(fs) != 2:
@@ -110,15 +117,16 @@ def _projection_2d() -> tuple[tuple[sp.Matrix, sp.Matrix], tuple[sp.Matrix, sp.M
     "roots theta_i with R_i = F1 + theta_i P on the conic",
     "same_pair",
     D_2D,
+    labelled=True,
 )
 def theta_2d() -> tuple[sp.Expr, sp.Expr]:
-    (R1, R2), _ = _projection_2d()
+    R1, R2 = paper_labels(_projection_2d()[0])
     return sp.factor(R1[0] / x), sp.factor(R2[0] / x)
 
 
-@quantity("lemma2.R", "Sec. 3, Step 1", "the points R_i of (P v F1) ^ c", "same_pair", D_2D)
+@quantity("lemma2.R", "Sec. 3, Step 1", "the points R_i of (P v F1) ^ c", "same_pair", D_2D, labelled=True)
 def mirror_points_2d() -> tuple[sp.Matrix, sp.Matrix]:
-    (R1, R2), _ = _projection_2d()
+    R1, R2 = paper_labels(_projection_2d()[0])
     return R1.applyfunc(sp.factor), R2.applyfunc(sp.factor)
 
 
@@ -148,9 +156,10 @@ def line_projection_matrix(centre: sp.Matrix, line: sp.Matrix) -> sp.Matrix:
     "the image pair Q_i of q(c, F1, F2, l) in coordinates (X, W) on l",
     "same_pair",
     D_2D,
+    labelled=True,
 )
 def catadioptric_images_2d() -> tuple[sp.Matrix, sp.Matrix]:
-    _, (Q1, Q2) = _projection_2d()
+    Q1, Q2 = paper_labels(_projection_2d()[1])
     return drop_axis(Q1, 1), drop_axis(Q2, 1)
 
 
@@ -161,16 +170,21 @@ UNIT_CIRCLE = sp.diag(1, 1, -1)
 
 
 def sphere_images_2d(ll: sp.Expr, mm: sp.Expr) -> tuple[sp.Matrix, sp.Matrix]:
-    """q(c', F1, B, l') with B = (0, l, 1), l' = [0, 1, -m], images in coordinates (X, W)."""
-    _, (Q1, Q2) = quadratic_projection(UNIT_CIRCLE, F1, vec(0, ll, 1), vec(0, 1, -mm), P)
+    """q(c', F1, B, l') with B = (0, l, 1), l' = [0, 1, -m]: images in coordinates (X, W), paper's labels."""
+    Q1, Q2 = paper_labels(quadratic_projection(UNIT_CIRCLE, F1, vec(0, ll, 1), vec(0, 1, -mm), P)[1])
     return drop_axis(Q1, 1), drop_axis(Q2, 1)
 
 
 @quantity(
-    "lemma2.R_prime", "Sec. 3, Step 2", "the points R'_i of (P v F1) ^ unit circle", "same_pair", D_2D_SPHERE
+    "lemma2.R_prime",
+    "Sec. 3, Step 2",
+    "the points R'_i of (P v F1) ^ unit circle",
+    "same_pair",
+    D_2D_SPHERE,
+    labelled=True,
 )
 def circle_points_2d() -> tuple[sp.Matrix, sp.Matrix]:
-    (R1, R2), _ = quadratic_projection(UNIT_CIRCLE, F1, vec(0, l, 1), vec(0, 1, -m), P)
+    R1, R2 = paper_labels(quadratic_projection(UNIT_CIRCLE, F1, vec(0, l, 1), vec(0, 1, -m), P)[0])
     return R1.applyfunc(sp.factor), R2.applyfunc(sp.factor)
 
 
@@ -191,6 +205,7 @@ def projection_matrix_sphere_2d() -> sp.Matrix:
     "the image pair Q'_i of q(c', F1, B, l') in coordinates (X, W)",
     "same_pair",
     D_2D_SPHERE,
+    labelled=True,
 )
 def sphere_images_2d_lm() -> tuple[sp.Matrix, sp.Matrix]:
     return sphere_images_2d(l, m)
@@ -307,9 +322,11 @@ def spherical_projection_pair(ll: sp.Expr, mm: sp.Expr) -> tuple[sp.Matrix, sp.M
     "image pair of (x, y, z) under s_{l,m}",
     "same_pair",
     D_3D_SPHERE,
+    labelled=True,
 )
 def spherical_projection() -> tuple[sp.Matrix, sp.Matrix]:
-    return spherical_projection_pair(l, m)
+    # spherical_projection_pair gives (image, antipodal image); the paper's i = 2 is the image
+    return paper_labels(spherical_projection_pair(l, m))
 
 
 # -- Claims ---------------------------------------------------------------------------------------------
@@ -323,6 +340,7 @@ claim(
     D_2D,
     catadioptric_images_2d,
     lambda: sphere_images_2d(lemma2_l(), lemma2_m()),
+    labelled=True,
 )
 
 claim(
@@ -344,6 +362,7 @@ claim(
     lambda: catadioptric_images_3d(quadric_3d(), second_focus_3d(), vec(0, 0, 1, -mu)),
     lambda: spherical_projection_pair(lemma2_l(), -lemma2_m()),
     convention=SIGN_M,
+    labelled=True,
 )
 
 
@@ -353,6 +372,7 @@ claim(
     "Eq. (2) with the solved l, m, written as 3-vectors (X, 0, W) like the paper",
     "same_pair",
     D_2D,
+    labelled=True,
 )
 def step3_substituted() -> tuple[sp.Matrix, sp.Matrix]:
     out = []

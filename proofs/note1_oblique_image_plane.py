@@ -62,9 +62,18 @@ def _rationals(
 
 
 def _generic(n: int) -> Factor:
-    """B, R, ell, ell' in homogeneous coordinates of the projective n-space: 4(n + 1) real symbols."""
+    """B, R, ell, ell' in homogeneous coordinates of the projective n-space: 4(n + 1) real symbols.
+
+    Neither image hyperplane contains the projection centre B (ell.B != 0, ell'.B != 0): from a centre on
+    the image hyperplane every point projects to B itself, and there is no image to transform."""
     syms = tuple(s for group in (B_SYM, R_SYM, ELL_SYM, ELLP_SYM) for s in group[: n + 1])
-    return Factor(syms, _rationals(syms, B_SYM[n]), f"B, R in P^{n}, hyperplanes ell, ell' of P^{n}, generic")
+    B, _, ell, ellp = parts(n)
+    return Factor(
+        syms,
+        _rationals(syms, B_SYM[n]),
+        f"B, R in P^{n}, hyperplanes ell, ell' of P^{n} not through B, generic",
+        nonzero=((ell.T * B)[0], (ellp.T * B)[0]),
+    )
 
 
 def parts(n: int) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix, sp.Matrix]:
@@ -130,7 +139,17 @@ for _n, _name, _points, _statement in (
     (3, "space point, mirror, tilted plane", (SPACE,),
      "the same for the mirror quadric and any plane ell' (a plane homography)"),
 ):
-    _tilted = Factor(ELLP_SYM[: _n + 1], _rationals(ELLP_SYM[: _n + 1]), "ell' generic")
+    # neither image hyperplane passes through F2 (the line/plane z = mu through F2 has no image)
+    _F2 = second_focus_2d() if _n == 2 else second_focus_3d()
+    _tilted = Factor(
+        ELLP_SYM[: _n + 1],
+        _rationals(ELLP_SYM[: _n + 1]),
+        "ell' generic, F2 on neither ell nor ell'",
+        nonzero=(
+            sp.numer(sp.together((vec(*[0] * (_n - 1), 1, -S.mu).T * _F2)[0])),
+            sp.numer(sp.together((sp.Matrix(ELLP_SYM[: _n + 1]).T * _F2)[0])),
+        ),
+    )
     claim(f"note1.catadioptric.{_n}d", WHERE, _statement, "same_pair",
           domain(_name, *_points, ECC_CONIC, LAMBDA, MU, _tilted),
           lambda n=_n: tilted_images(n)[0], lambda n=_n: tilted_images(n)[1])

@@ -30,6 +30,9 @@ class Quantity:
     domain: Domain
     build: Callable[[], Any]
     convention: str | None = None
+    #: for a pair: the paper's index is a label fixed by an earlier definition (theta_i, then R_i, Q_i, ...),
+    #: so a candidate must match as labelled; otherwise the index only enumerates the two members
+    labelled: bool = False
 
     @functools.cached_property
     def value(self) -> Any:
@@ -61,6 +64,8 @@ class Claim:
     printed: str | None = None
     budget: float = 30.0
     tags: tuple[str, ...] = field(default_factory=tuple)
+    #: a pair claim whose two sides carry the same labels (see :attr:`Quantity.labelled`)
+    labelled: bool = False
 
     def run(self) -> Verdict:
         return decide(
@@ -70,6 +75,7 @@ class Claim:
             self.domain,
             convention=self.convention,
             budget=self.budget,
+            labelled=self.labelled,
         )
 
 
@@ -84,13 +90,17 @@ def quantity(
     relation: str,
     domain: Domain,
     convention: str | None = None,
+    *,
+    labelled: bool = False,
 ) -> Callable[[Callable[[], Any]], Callable[[], Any]]:
     """Register a derived quantity (decorator over a zero-argument builder, result cached)."""
+    if labelled and relation != "same_pair":
+        raise ValueError(f"quantity {name}: only a pair can be labelled")
 
     def deco(fn: Callable[[], Any]) -> Callable[[], Any]:
         if name in QUANTITIES:
             raise ValueError(f"quantity {name} registered twice")
-        q = Quantity(name, where, description, relation, domain, fn, convention)
+        q = Quantity(name, where, description, relation, domain, fn, convention, labelled)
         QUANTITIES[name] = q
         return lambda: q.value
 

@@ -130,6 +130,7 @@ for _case in CASES:
             lambda: catadioptric_images_3d(*mirror(case)),
             lambda: spherical_projection_pair(*sphere_parameters(case)),
             convention=SIGN_M,
+            labelled=True,
         )
 
     _register(_case)
