@@ -255,7 +255,27 @@ class Algebraiser:
             ratio = sp.cancel(f / g)
             if ratio.is_number and ratio != 0:
                 return True
+        syms = f.free_symbols
+        if len(syms) == 1 and (s := next(iter(syms))) in self.domain.order and f.is_polynomial(s):
+            # a polynomial in one symbol: no real root in the closed hull of the symbol's interval (Sturm)
+            lo, hi = self._interval(s)
+            return sp.Poly(f, s).count_roots(lo, hi) == 0
         return False
+
+    def _interval(self, s: sp.Symbol) -> tuple[sp.Expr | None, sp.Expr | None]:
+        """Bounds of ``s`` from its assumptions and the positivity hypotheses affine in ``s`` alone."""
+        lo: sp.Expr | None = sp.S.Zero if (s.is_positive or s.is_nonnegative) else None
+        hi: sp.Expr | None = None
+        for g in self.domain.positive:
+            if g.free_symbols != {s} or not g.is_polynomial(s) or sp.degree(g, s) != 1:
+                continue
+            a, b = sp.Poly(g, s).all_coeffs()
+            bound = -b / a
+            if a > 0:
+                lo = bound if lo is None else sp.Max(lo, bound)
+            else:
+                hi = bound if hi is None else sp.Min(hi, bound)
+        return lo, hi
 
     def _sign(self, f: sp.Expr) -> int:
         """+1 / -1 if f is known positive / negative on the domain (sympy or a stated hypothesis), else 0."""

@@ -1,0 +1,160 @@
+"""Soundness of the verdicts: each class of defect that once let a wrong formula hold, or a right one fail.
+
+Every test here shows the engine *rejecting* something wrong (and, beside it, accepting the right form), so
+that a regression of the rule shows up as a failing test, not as a changed snapshot.
+"""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+import sympy as sp
+
+from proofs import symbols as S
+from proofs.checker import CheckError, check
+from proofs.domains import PLANE_POINT, UNIT_N, domain
+from proofs.engine import (
+    FAILS,
+    HOLDS,
+    HOLDS_GENERICALLY,
+    Undefined,
+    WitnessDisagreement,
+    decide,
+    exact_zero,
+    recheck,
+    spot_check,
+)
+from proofs.registry import QUANTITIES
+
+eps, l, m, nz = S.eps, S.l, S.m, S.nz
+
+
+def q(name):
+    return QUANTITIES[name]
+
+
+# -- 1. roots of a radicand of unknown sign ------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("name", "tex"),
+    [
+        # |sqrt(m)|^2 / m is -1 for m < 0: minus the radius there
+        ("horizon.radius", r"\frac{|l+m|}{l}\cdot\frac{|\sqrt{m}|^2}{m}"),
+        # the radicand is negative everywhere: sqrt - |sqrt| is imaginary, not 0
+        (
+            "theorem1.hyperbolic.l",
+            r"\frac{2\epsilon}{1+\epsilon^2}+\sqrt{2\epsilon-\epsilon^2-2}-|\sqrt{2\epsilon-\epsilon^2-2}|",
+        ),
+    ],
+)
+def test_root_of_unknown_sign_is_not_taken_non_negative(name, tex):
+    v = check(name, tex)
+    assert v.verdict == FAILS, v.certificate.detail
+    assert recheck(v.certificate, q(name).domain)
+    point = v.certificate.data["point"]
+    assert q(name).domain.contains(point)
+
+
+def test_equal_formulas_get_equal_verdicts():
+    """|sqrt(R)| and sqrt(|R|) are the same real number; the foci of diag(alpha, beta, -1) are imaginary
+    where beta > alpha > 0, so both fail, at an exact point."""
+    a = check("appendix1.diag_foci", r"(\pm|\sqrt{\alpha^{-1}-\beta^{-1}}|,0,1)")
+    b = check("appendix1.diag_foci", r"(\pm\sqrt{|\alpha^{-1}-\beta^{-1}|},0,1)")
+    assert a.verdict == b.verdict == FAILS
+    right = check("appendix1.diag_foci", r"(\pm\sqrt{\alpha^{-1}-\beta^{-1}},0,1)")
+    assert right.verdict == HOLDS
+
+
+def test_root_of_a_radicand_proven_positive_is_rewritten():
+    # on 0 < l < 1, 1 - l^2 > 0: |sqrt(1 - l^2)| = sqrt(1 - l^2)
+    assert check("line_image.foci", r"((l+m)n_x, (l+m)n_y, (-1)^i|\sqrt{1-l^2}|-n_z)").verdict == HOLDS
+
+
+# -- 2. exact numbers ------------------------------------------------------------------------------------
+
+
+def test_floats_never_decide():
+    assert exact_zero(sp.Float("1e-30")) is None
+    assert exact_zero(sp.Rational(1, 10**20)) is False
+    assert exact_zero(sp.sqrt(2) * sp.sqrt(3) - sp.sqrt(6)) is True
+
+
+# -- 3. definedness --------------------------------------------------------------------------------------
+
+
+def test_formula_undefined_everywhere_is_bad_input():
+    d = q("theorem1.hyperbolic.l").domain  # epsilon > 1: epsilon - 1 - |epsilon - 1| = 0
+    bad = 1 / (eps - 1 - sp.Abs(eps - 1))
+    with pytest.raises(Undefined):
+        decide("equal", q("theorem1.hyperbolic.l").value, bad, d)
+
+
+# -- 4. non-zero scale factors ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("name", "factor"),
+    [("line_image.conic", nz), ("line_image.conic", l + m), ("line_image.center", sp.Abs(nz) + nz)],
+)
+def test_scale_factor_that_vanishes_is_not_holds(name, factor):
+    Q = q(name)
+    cand = Q.value.applyfunc(lambda e: e * factor)
+    v = decide(Q.relation, Q.value, cand, Q.domain)
+    assert v.verdict == HOLDS_GENERICALLY, v.certificate.detail
+    point = v.certificate.data["degenerate_point"]
+    assert Q.domain.contains(point)
+    assert all(sp.radsimp(e.xreplace(point)) == 0 for e in cand)  # the candidate is the zero vector there
+    assert any(sp.radsimp(e.xreplace(point)) != 0 for e in Q.value)
+
+
+@pytest.mark.parametrize("factor", [sp.Integer(-3), 1 + l, sp.Rational(1, 7) * (2 - l)])
+def test_scale_factor_proven_non_zero_holds(factor):
+    Q = q("line_image.conic")
+    assert decide(Q.relation, Q.value, Q.value.applyfunc(lambda e: e * factor), Q.domain).verdict == HOLDS
+
+
+def test_degenerate_point_on_a_lower_dimensional_set_is_found():
+    """n_z = 0 has measure zero: it is reached by pinning n_z and sampling the rest of the unit sphere."""
+    d = domain("unit normal", UNIT_N)
+    v = decide("proportional", [S.nx, S.ny, nz], [nz * S.nx, nz * S.ny, nz**2], d)
+    assert v.verdict == HOLDS_GENERICALLY
+    assert v.certificate.data["degenerate_point"][nz] == 0
+
+
+# -- 5. labelled pairs -----------------------------------------------------------------------------------
+
+
+def test_labelled_pair_swapped_fails_unlabelled_holds():
+    x, y = S.x, S.y
+    s = sp.sqrt(x**2 + y**2)
+    pair, swapped = ([x, s], [x, -s]), ([x, -s], [x, s])
+    assert decide("same_pair", pair, swapped, PLANE_POINT).verdict == HOLDS
+    v = decide("same_pair", pair, swapped, PLANE_POINT, labelled=True)
+    assert v.verdict == FAILS and v.labelling == "labels swapped"
+    assert recheck(v.certificate, PLANE_POINT)
+    assert decide("same_pair", pair, pair, PLANE_POINT, labelled=True).verdict == HOLDS
+
+
+def test_lemma2_pairs_carry_the_papers_label():
+    """R'_i = (x, y, (-1)^i sqrt(x^2 + y^2)) as the paper defines it; the swapped reading is refused."""
+    assert q("lemma2.R_prime").labelled
+    assert check("lemma2.R_prime", r"(x, y, (-1)^i\sqrt{x^2+y^2})").verdict == HOLDS
+    v = check("lemma2.R_prime", r"(x, y, -(-1)^i\sqrt{x^2+y^2})")
+    assert v.verdict == FAILS and v.labelling == "labels swapped"
+
+
+# -- 6. the second witness -------------------------------------------------------------------------------
+
+
+def test_witness_that_disagrees_is_an_error():
+    with pytest.raises(WitnessDisagreement):
+        spot_check(PLANE_POINT, [S.x**2 + 1], random.Random(1))
+    assert "max |residual|" in spot_check(PLANE_POINT, [(S.x + S.y) ** 2 - S.x**2 - 2 * S.x * S.y - S.y**2],
+                                          random.Random(1))
+
+
+def test_check_maps_undefined_to_bad_input():
+    with pytest.raises(CheckError):
+        check("theorem1.hyperbolic.l", r"\frac{1}{\epsilon-1-|\epsilon-1|}")
