@@ -1,12 +1,15 @@
 """Command line: ``python -m proofs [--json FILE] [--only PREFIX]``, ``check``, ``quantities``.
 
-Exit codes of ``check``: 0 holds, 1 fails, 2 unproven or bad input.
+Exit codes of ``check``: 0 holds, 1 fails (with a re-checked exact counterexample), 2 unproven,
+bad input or time limit reached (one line on stderr, never a traceback).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
+import os
 import sys
 import time
 
@@ -28,15 +31,155 @@ def _verdict_line(v) -> str:  # type: ignore[no-untyped-def]
     return "\n".join(lines)
 
 
-def cmd_check(args: argparse.Namespace) -> int:
-    load_all()
+CHECK_EPILOG = r"""example:
+  python -m proofs check theorem1.hyperbolic.l -- '\frac{2\epsilon}{1+\epsilon^2}'
+  (a formula starting with '-' is read as the formula, with or without '--')
+
+exit codes:
+  0  holds
+  1  fails, with an exact counterexample that was re-checked
+  2  unproven, bad input (unreadable or unsupported LaTeX, unknown quantity or symbol, wrong
+     shape) or the time limit reached; the reason is one line on stderr
+"""
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return text if len(text) <= 2000 else text[:2000] + " ..."
+
+
+def _check_result(quantity: str, latex: str) -> tuple[str, str, int]:
+    """(stdout, stderr, exit code) of one check; never raises."""
     try:
-        v = check(args.quantity, args.latex)
+        v = check(quantity, latex)
+        return _verdict_line(v), "", {"holds": 0, "fails": 1}.get(v.verdict, 2)
     except (CheckError, LatexError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    print(_verdict_line(v))
-    return {"holds": 0, "fails": 1}.get(v.verdict, 2)
+        return "", f"error: {_one_line(exc)}", 2
+    except Exception as exc:  # noqa: BLE001 - any other failure is an internal error, never a verdict
+        return "", f"error: internal error: {type(exc).__name__}: {_one_line(exc)}", 2
+
+
+def _check_worker(conn, quantity: str, latex: str) -> None:  # type: ignore[no-untyped-def]
+    try:
+        result = _check_result(quantity, latex)
+    except BaseException as exc:  # noqa: BLE001 - e.g. a KeyboardInterrupt: still one line
+        result = ("", f"error: internal error: {type(exc).__name__}: {_one_line(exc)}", 2)
+    try:
+        conn.send(result)
+    finally:
+        conn.close()
+
+
+def _check_in_worker(quantity: str, latex: str, timeout: float) -> tuple[str, str, int]:
+    """Run the check in a forked process; kill it when the wall-clock limit is reached."""
+    ctx = multiprocessing.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_check_worker, args=(send, quantity, latex), daemon=True)
+    proc.start()
+    send.close()  # the child holds the only writer: its exit without a result is an EOF here
+    try:
+        if not recv.poll(timeout):
+            return "", f"error: time limit of {timeout:g} s reached", 2
+        try:
+            return recv.recv()
+        except EOFError:
+            proc.join(5)
+            why = f"the check process ended without a result (exit {proc.exitcode})"
+            return "", f"error: internal error: {why}", 2
+    except KeyboardInterrupt:
+        return "", "error: interrupted", 2
+    finally:
+        recv.close()
+        if proc.is_alive():
+            proc.kill()
+        proc.join()
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    """One wall-clock limit covers parsing and the exact decision; every failure is exit 2, one line."""
+    try:
+        load_all()
+        out, err, code = _check_in_worker(args.quantity, args.latex, args.timeout)
+    except Exception as exc:  # noqa: BLE001
+        out, err, code = "", f"error: internal error: {type(exc).__name__}: {_one_line(exc)}", 2
+    if err:
+        print(err, file=sys.stderr)
+    if out:
+        try:
+            print(out)
+            sys.stdout.flush()
+        except BrokenPipeError:  # e.g. piped into head: end quietly, the verdict is the exit code
+            _silence_stdout()
+    return code
+
+
+def _silence_stdout() -> None:
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+
+
+def _positive_seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if not 0 < value < 1e6:
+        raise argparse.ArgumentTypeError(f"the time limit must be positive (and below 10^6 s): {text!r}")
+    return value
+
+
+_GLOBAL_WITH_VALUE = ("--json", "--report", "--only")
+_GLOBAL_FLAGS = ("--lenient", "--check", "--help")
+
+
+def _takes_value(tok: str) -> bool:
+    """A global option (or its unambiguous abbreviation, which argparse accepts) followed by a value."""
+    matches = [o for o in _GLOBAL_WITH_VALUE + _GLOBAL_FLAGS if o.startswith(tok)] if len(tok) > 2 else []
+    return len(matches) == 1 and matches[0] in _GLOBAL_WITH_VALUE
+_CHECK_WITH_VALUE = ("--timeout",)
+
+
+def formula_after_dashes(argv: list[str]) -> list[str]:
+    """``argv`` with the formula of ``check`` moved behind ``--``, so ``-\\frac{..}{..}`` is not an option.
+
+    After the ``check`` subcommand the first positional is the quantity and the next token that is
+    not one of check's own options is the formula, whatever its first character.
+
+    >>> formula_after_dashes(["check", "q", "-x", "--timeout", "5"])
+    ['check', '--timeout', '5', '--', 'q', '-x']
+    """
+    i = 0
+    while i < len(argv):  # find the subcommand, skipping the global options and their values
+        tok = argv[i]
+        if tok == "--":
+            return argv
+        if tok.startswith("-"):
+            i += 2 if _takes_value(tok) else 1
+            continue
+        break
+    if i >= len(argv) or argv[i] != "check":
+        return argv
+    opts: list[str] = []
+    pos: list[str] = []
+    rest = argv[i + 1 :]
+    j = 0
+    while j < len(rest):
+        tok = rest[j]
+        if tok == "--":
+            pos.extend(rest[j + 1 :])
+            break
+        if tok in _CHECK_WITH_VALUE:
+            opts.extend(rest[j : j + 2])
+            j += 2
+            continue
+        if tok in ("-h", "--help") or tok.startswith(tuple(o + "=" for o in _CHECK_WITH_VALUE)):
+            opts.append(tok)
+        elif pos or not tok.startswith("-"):
+            pos.append(tok)  # the quantity, then the formula even if it starts with '-'
+        else:
+            opts.append(tok)  # an unknown option before the quantity: argparse reports it
+        j += 1
+    return [*argv[: i + 1], *opts, "--", *pos]
 
 
 def cmd_quantities(args: argparse.Namespace) -> int:
@@ -97,6 +240,15 @@ def cmd_run(args: argparse.Namespace) -> int:
         print("committed reports match a fresh run")
     else:
         write_outputs(results, total, json_path=args.json, report_path=args.report)
+    from .report import independent_recheck  # every certificate, by code that shares none of the engine's
+
+    t1 = time.perf_counter()
+    rechecked, certified, failing = independent_recheck(results)
+    print(f"independent re-check: {rechecked} of {certified} certificates ({time.perf_counter() - t1:.1f} s)")
+    for line in failing:
+        print(f"  not re-checked: {line}")
+    if rechecked < certified:
+        return 1
     return 0 if args.lenient or not counts.get("error") else 1
 
 
@@ -113,12 +265,26 @@ def main(argv: list[str] | None = None) -> int:
         "of writing them (exit 1 on any difference)",
     )
     sub = ap.add_subparsers(dest="cmd")
-    c = sub.add_parser("check", help="check a LaTeX formula against a derived quantity")
-    c.add_argument("quantity")
-    c.add_argument("latex")
+    c = sub.add_parser(
+        "check",
+        help="check a LaTeX formula against a derived quantity",
+        description="Check a LaTeX formula against a derived quantity (list them with `quantities`).",
+        epilog=CHECK_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        allow_abbrev=False,
+    )
+    c.add_argument("quantity", help="a derived quantity, e.g. theorem1.hyperbolic.l")
+    c.add_argument("latex", help="the formula in LaTeX (may start with '-')")
+    c.add_argument(
+        "--timeout",
+        type=_positive_seconds,
+        default=60.0,
+        metavar="S",
+        help="wall-clock limit in seconds for the whole check, parsing included (default 60)",
+    )
     qp = sub.add_parser("quantities", help="list the derived quantities and the symbols each accepts")
     qp.add_argument("--json", action="store_true")
-    args = ap.parse_args(argv)
+    args = ap.parse_args(formula_after_dashes(sys.argv[1:] if argv is None else list(argv)))
     if args.cmd == "check":
         return cmd_check(args)
     if args.cmd == "quantities":
@@ -127,4 +293,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        code = main()
+        sys.stdout.flush()
+    except BrokenPipeError:  # output piped into head: end quietly
+        _silence_stdout()
+        code = 0
+    sys.exit(code)
