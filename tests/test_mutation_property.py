@@ -86,7 +86,8 @@ def numerically_equal(q, cand, points: int = 5) -> bool:
 def _match(a, b, projective: bool) -> bool:
     scale = 1 + max(abs(v) for v in a + b)
     if projective:
-        return all(abs(a[i] * b[j] - a[j] * b[i]) < 1e-30 * scale**2 for i in range(len(a)) for j in range(len(a)))
+        n = range(len(a))
+        return all(abs(a[i] * b[j] - a[j] * b[i]) < 1e-30 * scale**2 for i in n for j in n)
     return all(abs(u - v) < 1e-30 * scale for u, v in zip(a, b, strict=True))
 
 
