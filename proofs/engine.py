@@ -40,7 +40,7 @@ import random
 import signal
 import time
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import mpmath
@@ -131,6 +131,9 @@ class Domain:
     #: expressions non-zero on the whole domain by hypothesis (e.g. "B is not on the image hyperplane":
     #: ell . B != 0); used to prove a scale factor non-zero, checked by :meth:`contains`
     nonzero: tuple[sp.Expr, ...] = ()
+    #: radicands of the derived quantity: the comparison lives where each is >= 0 (the quantity is real
+    #: there); set by :func:`real_domain`, checked by :meth:`contains`
+    real_radicands: tuple[sp.Expr, ...] = ()
 
     def check_point(self, point: Point) -> None:
         """Raise ``ValueError`` unless ``point`` satisfies the side relations exactly."""
@@ -161,7 +164,68 @@ class Domain:
             v = sp.sympify(e).xreplace(point)
             if not (v.is_Rational and v > 0):
                 return False
-        return all(sp.expand(sp.sympify(e).xreplace(point)) != 0 for e in self.nonzero)
+        if not all(sp.expand(sp.sympify(e).xreplace(point)) != 0 for e in self.nonzero):
+            return False
+        return in_real_domain(self.real_radicands, point)
+
+
+def radicands(side: Any) -> list[sp.Expr]:
+    """The radicands of the square roots in ``side`` (a scalar, tuple or Matrix), without repetition."""
+    out: list[sp.Expr] = []
+    for e in _flat(side):
+        for node in sp.preorder_traversal(e):
+            if isinstance(node, sp.Pow) and node.exp.is_Rational and node.exp.q == 2 and node.base not in out:
+                out.append(node.base)
+    return out
+
+
+def in_real_domain(rads: Sequence[sp.Expr], point: Point) -> bool:
+    """True if every radicand is defined and >= 0 at ``point`` (decided exactly; undecided: False)."""
+    for r in rads:
+        v = sp.radsimp(sp.sympify(r).xreplace(point))
+        if v.has(sp.zoo, sp.nan, sp.oo, -sp.oo) or v.is_extended_real is not True:
+            return False
+        if v.is_Rational:
+            if v < 0:
+                return False
+        elif v.is_extended_nonnegative is not True:
+            return False
+    return True
+
+
+def real_domain(domain: Domain, derived: Any, tries: int = 20) -> Domain:
+    """``domain`` restricted to where the derived quantity is real (every radicand of it >= 0).
+
+    A candidate is compared with the quantity where the quantity exists as a real object: its counterexamples
+    and witnesses are taken there, and the quantity's own roots are real (so ``|sqrt(R)|`` of them is
+    ``sqrt(R)``). When no sampled point is in that part (a quantity defined through imaginary roots, read
+    with a named convention), the domain is left as it is.
+    """
+    rads = tuple(radicands(derived))
+    if not rads:
+        return domain
+    rng = random.Random(4242)
+    if not any(in_real_domain(rads, domain.sample(rng)) for _ in range(tries)):
+        return domain
+
+    def sample(rng: random.Random) -> Point:
+        for _ in range(200):
+            pt = domain.sample(rng)
+            if in_real_domain(rads, pt):
+                return pt
+        raise ValueError(f"{domain.name}: no sample in the real domain of the quantity")
+
+    def pinned(rng: random.Random, pins: Point) -> Point | None:
+        pt = domain.pinned(rng, pins) if domain.pinned else None
+        return pt if pt is not None and in_real_domain(rads, pt) else None
+
+    return replace(
+        domain,
+        sample=sample,
+        pinned=pinned,
+        real_radicands=rads,
+        description=domain.description + "; where the quantity is real",
+    )
 
 
 # --------------------------------------------------------------------------------------------------
@@ -195,6 +259,8 @@ class Algebraiser:
     def __init__(self, domain: Domain):
         self.domain = domain
         self.imaginary = False  # set when a square root of a negative radicand was taken
+        #: while the derived side is rewritten: its roots are real on the domain (see real_domain)
+        self.assume_real = False
         self.aux: list[Aux] = []
         self._cache: dict[sp.Expr, sp.Expr] = {}
         for sym, radicand in domain.radicals:  # declared radicals are sums of squares, > 0 on the domain
@@ -224,6 +290,7 @@ class Algebraiser:
         self, radicand: sp.Expr, sym: sp.Symbol | None = None, *, real: bool = False, positive: bool = False
     ) -> sp.Symbol:
         num, den = sp.fraction(sp.together(radicand))
+        real = real or (self.assume_real and bool(self.domain.real_radicands))
         if sym is None:
             # non-negative only where the radicand is proven >= 0; otherwise a symbol with no sign
             name = f"sqrt{len(self.aux) + 1}"
@@ -324,6 +391,10 @@ class Algebraiser:
             raise Unsupported(
                 f"|.| of an expression with a square root of a radicand of unknown sign on the domain ({e})"
             )
+        for r in self.domain.real_radicands:  # >= 0 where the comparison lives (see real_domain)
+            ratio = sp.cancel(sp.together(e / r))
+            if ratio.is_Rational and ratio != 0:
+                return e if ratio > 0 else -e
         if e.has(sp.I):
             real = sp.cancel(e / sp.I)
             if real.has(sp.I):
@@ -496,9 +567,23 @@ def residuals(relation: str, a: Any, b: Any) -> list[sp.Expr]:
 # --------------------------------------------------------------------------------------------------
 
 
-def _ideal_reduction(domain: Domain, exprs: Sequence[sp.Expr]) -> Certificate | None:
-    """Certificate that every expression vanishes modulo the side relations, or None."""
+def algebraiser_for(domain: Domain, derived: Any = None) -> Algebraiser:
+    """An :class:`Algebraiser` that has seen the derived side first: on a domain restricted by
+    :func:`real_domain` the quantity's own roots are real there."""
     alg = Algebraiser(domain)
+    if derived is not None and domain.real_radicands:
+        alg.assume_real = True
+        try:
+            for e in _flat(derived):
+                alg.rewrite(e)
+        finally:
+            alg.assume_real = False
+    return alg
+
+
+def _ideal_reduction(domain: Domain, exprs: Sequence[sp.Expr], derived: Any = None) -> Certificate | None:
+    """Certificate that every expression vanishes modulo the side relations, or None."""
+    alg = algebraiser_for(domain, derived)
     rewritten = [alg.rewrite(e) for e in exprs]
     if any(r.has(sp.I) for r in rewritten):
         raise Unsupported("a residual is complex (square root of a negative radicand outside |.|)")
@@ -734,6 +819,7 @@ def decide(
     """
     t0 = time.perf_counter()
     rng = random.Random(seed)
+    domain = real_domain(domain, derived)
     if relation == "same_pair":
         for side, name in ((derived, "derived"), (candidate, "candidate")):
             for k in (0, 1):
@@ -802,7 +888,7 @@ def scale_factor(domain: Domain, a: Any, b: Any, rng: random.Random) -> tuple[bo
     of k not proven non-zero) and ``point`` is an exact admissible point on it where the candidate is the
     zero vector while the derived one is not (None if none was found).
     """
-    alg = Algebraiser(domain)
+    alg = algebraiser_for(domain, a)
 
     def common_factors(vec: Any) -> set[sp.Expr]:
         """Irreducible factors shared by the numerators of every non-zero entry: the vector vanishes on
@@ -884,7 +970,7 @@ def _decide_plain(
     note = ""
     try:
         with time_budget(budget):
-            cert = _ideal_reduction(domain, res)
+            cert = _ideal_reduction(domain, res, a)
     except Budget as exc:
         note = f"ideal reduction stopped: {exc}"
     except Unsupported as exc:

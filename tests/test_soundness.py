@@ -58,13 +58,19 @@ def test_root_of_unknown_sign_is_not_taken_non_negative(name, tex):
 
 
 def test_equal_formulas_get_equal_verdicts():
-    """|sqrt(R)| and sqrt(|R|) are the same real number; the foci of diag(alpha, beta, -1) are imaginary
-    where beta > alpha > 0, so both fail, at an exact point."""
-    a = check("appendix1.diag_foci", r"(\pm|\sqrt{\alpha^{-1}-\beta^{-1}}|,0,1)")
-    b = check("appendix1.diag_foci", r"(\pm\sqrt{|\alpha^{-1}-\beta^{-1}|},0,1)")
-    assert a.verdict == b.verdict == FAILS
-    right = check("appendix1.diag_foci", r"(\pm\sqrt{\alpha^{-1}-\beta^{-1}},0,1)")
-    assert right.verdict == HOLDS
+    """|sqrt(R)| and sqrt(|R|) are the same real number. The foci of diag(alpha, beta, -1) on the x axis are
+    real where R = 1/alpha - 1/beta >= 0: there both forms equal them (where R < 0 the quantity is not
+    real, and no counterexample is taken there). The reversed radicand is imaginary there: it fails."""
+    forms = [
+        r"(\pm|\sqrt{\alpha^{-1}-\beta^{-1}}|,0,1)",
+        r"(\pm\sqrt{|\alpha^{-1}-\beta^{-1}|},0,1)",
+        r"(\pm\sqrt{\alpha^{-1}-\beta^{-1}},0,1)",
+    ]
+    assert [check("appendix1.diag_foci", f).verdict for f in forms] == [HOLDS] * 3
+    wrong = check("appendix1.diag_foci", r"(\pm\sqrt{\beta^{-1}-\alpha^{-1}},0,1)")
+    assert wrong.verdict == FAILS
+    point = wrong.certificate.data["point"]
+    assert 1 / point[S.alpha] - 1 / point[S.beta] > 0  # a point where the quantity is real
 
 
 def test_root_of_a_radicand_proven_positive_is_rewritten():
