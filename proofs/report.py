@@ -107,6 +107,29 @@ def run_all(prefix: str = "", echo: bool = False) -> list[dict[str, Any]]:
     return run_claims(claims, echo=echo) + run_catalog(prefix, echo=echo)
 
 
+def independent_recheck(results: list[dict[str, Any]]) -> tuple[int, int, list[str]]:
+    """Re-check every certificate of a run with :mod:`proofs.independent` (no engine code).
+
+    A certificate is a result dict with a ``_verdict`` whose verdict is holds, holds-generically or fails
+    (dicts without ``_verdict`` are skipped). Returns (re-checked, certificates, failures); each failure is
+    ``"id: the check that failed"``. A Verdict shared by several dicts is re-checked once (cached).
+    """
+    from .independent import FAILS, HOLDS_LIKE, recheck_verdict
+
+    done, total, failing = 0, 0, []
+    for r in results:
+        v = r.get("_verdict")
+        if v is None or getattr(v, "verdict", None) not in (*HOLDS_LIKE, FAILS):
+            continue
+        total += 1
+        out = recheck_verdict(v)
+        if out.ok:
+            done += 1
+        else:
+            failing.append(f"{r.get('id')}: {out.reason}")
+    return done, total, failing
+
+
 def public(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return [{k: v for k, v in r.items() if not k.startswith("_")} for r in results]
 
