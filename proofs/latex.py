@@ -114,7 +114,7 @@ def normalise(tex: str) -> str:
     return insert_products(t)
 
 
-_DECIMAL = re.compile(r"(?<![\d.])(\d+)\.(\d*)(?![\d.])")
+_DECIMAL = re.compile(r"(?<![0-9.])([0-9]+)\.([0-9]*)(?![0-9.])")
 
 
 def exact_decimals(t: str) -> str:
@@ -400,8 +400,8 @@ def _known(name: str) -> sp.Symbol:
     raise LatexError(f"unknown symbol {name!r}{hint} (known: {known})")
 
 
-_LONG_NUMBER = re.compile(r"\d{" + str(MAX_DIGITS + 1) + ",}")
-_EXPONENT = re.compile(r"\^\s*\{?\s*[-+]?\s*(\d+)")
+_LONG_NUMBER = re.compile(r"[0-9]{" + str(MAX_DIGITS + 1) + ",}")
+_EXPONENT = re.compile(r"\^\s*\{?\s*[-+]?\s*([0-9]+)")
 
 
 def _vet_text(t: str) -> None:
