@@ -21,11 +21,13 @@ first one that fails names itself in ``Recheck.reason``:
    be exactly this rebuilt set (a relation outside it, e.g. a false ``-4 epsilon^3 = 0``, is rejected).
    Auxiliary symbols must be fresh and distinct, a radicand may use only the domain's symbols and earlier
    auxiliary symbols, and its denominator must not vanish at the evaluation points.
-3. **roots**: every auxiliary symbol stands for a root that occurs in the recomputed residuals: either it
-   is one of the domain's declared radicals, or every non-constant irreducible factor of its radicand's
-   numerator and denominator is, up to sign, an irreducible factor of the numerator or denominator of a
-   square-root radicand or of an ``Abs`` argument occurring in the residuals, taken as it is or after
-   reduction modulo the domain's relations (multiplicities and constant factors are not constrained).
+3. **roots**: every auxiliary symbol stands for a root that occurs in the recomputed residuals or in the
+   two sides they are made of (the engine names the derived side's roots first; sympy may cancel one
+   from a residual): either it is one of the domain's declared radicals, or every non-constant
+   irreducible factor of its radicand's numerator and denominator is, up to sign, an irreducible factor
+   of the numerator or denominator of a square-root radicand or of an ``Abs`` argument occurring there,
+   taken as it is or after reduction modulo the domain's relations (multiplicities and constant factors
+   are not constrained).
    A nested root (a radicand with auxiliary symbols; the engine leaves such claims unproven) is rejected.
 4. **rewriting**: with every auxiliary symbol replaced by the principal square root of its radicand, each
    rewritten residual equals the recomputed residual: structurally when it can, else at ``POINTS`` exact
@@ -472,7 +474,7 @@ def _check_reduction(relation: str, a: Any, b: Any, domain: Any, data: dict[str,
     for sym, rad in aux:
         if (sym, sp.expand(rad)) in declared_radicals:
             continue
-        roots = roots or _Roots(res, domain)
+        roots = roots or _Roots([*res, *flat(a), *flat(b)], domain)
         if rad.free_symbols & set(seen):  # the engine makes none (a nested root is unproven there)
             raise Reject(f"roots: auxiliary {sym} = sqrt({rad}): a nested root is not re-checked")
         why = roots.explains(rad)
