@@ -12,8 +12,10 @@ import multiprocessing
 import os
 import sys
 import time
+from typing import Any
 
 from .checker import CheckError, check
+from .engine import FAILS, HOLDS, HOLDS_GENERICALLY, Verdict, WitnessDisagreement
 from .latex import LatexError
 from .registry import QUANTITIES, load_all
 from .symbols import LATEX
@@ -36,8 +38,9 @@ CHECK_EPILOG = r"""example:
   (a formula starting with '-' is read as the formula, with or without '--')
 
 exit codes:
-  0  holds
-  1  fails, with an exact counterexample that was re-checked
+  0  holds (its certificate re-checked by the independent checker)
+  1  fails, with an exact counterexample that was re-checked; or holds only generically, with an
+     exact admissible point where the formula degenerates to the zero vector
   2  unproven, bad input (unreadable or unsupported LaTeX, unknown quantity or symbol, wrong
      shape) or the time limit reached; the reason is one line on stderr
 """
@@ -48,11 +51,41 @@ def _one_line(exc: BaseException) -> str:
     return text if len(text) <= 2000 else text[:2000] + " ..."
 
 
+def _exit_code(v: Verdict) -> int:
+    """0 holds; 1 fails, or holds only generically with an exact degenerate point; 2 otherwise."""
+    if v.verdict == HOLDS:
+        return 0
+    if v.verdict == FAILS:
+        return 1
+    if v.verdict == HOLDS_GENERICALLY and _degenerate_point(v.certificate) is not None:
+        return 1
+    return 2
+
+
+def _degenerate_point(cert: Any) -> Any:
+    if "degenerate_point" in cert.data:
+        return cert.data["degenerate_point"]
+    for part in cert.data.get("parts", []):
+        if "degenerate_point" in part.data:
+            return part.data["degenerate_point"]
+    return None
+
+
 def _check_result(quantity: str, latex: str) -> tuple[str, str, int]:
     """(stdout, stderr, exit code) of one check; never raises."""
     try:
         v = check(quantity, latex)
-        return _verdict_line(v), "", {"holds": 0, "fails": 1}.get(v.verdict, 2)
+        code = _exit_code(v)
+        if code in (0, 1):  # a verdict that decides is re-checked independently before it is reported
+            from .independent import recheck_verdict
+
+            r = recheck_verdict(v)
+            if not r.ok:
+                why = f"the certificate of {quantity} does not re-check: {r.reason}"
+                return "", f"error: internal error: {why}", 2
+        return _verdict_line(v), "", code
+    except WitnessDisagreement as exc:
+        return "", f"error: internal error in {quantity}: {_one_line(exc)}", 2
     except (CheckError, LatexError) as exc:
         return "", f"error: {_one_line(exc)}", 2
     except Exception as exc:  # noqa: BLE001 - any other failure is an internal error, never a verdict
@@ -196,6 +229,7 @@ def cmd_quantities(args: argparse.Namespace) -> int:
                 "domain": q.domain.description,
                 "symbols": syms,
                 "convention": q.convention,
+                "labelled": q.labelled,
             }
         )
     if args.json:

@@ -25,7 +25,7 @@ from typing import Any
 
 import sympy as sp
 
-from .checker import CheckError, as_candidate, candidate_for
+from .checker import CheckError, as_candidate, parsed_candidate
 from .engine import HOLDS_GENERICALLY, IMAGINARY_NOTE, Undefined, Verdict, decide, refuted
 from .latex import parse
 from .mutations import mutants
@@ -147,11 +147,11 @@ def _judge(entry: Entry) -> dict[str, Any]:
         }
 
     def run(tex: str) -> Verdict:
-        cand = candidate_for(q, tex)
+        cand, dens = parsed_candidate(q, tex)
         try:
             return decide(
                 q.relation, q.value, cand, q.domain,
-                convention=q.convention, budget=BUDGET, labelled=q.labelled,
+                convention=q.convention, budget=BUDGET, labelled=q.labelled, denominators=dens,
             )
         except Undefined as exc:
             raise CheckError(f"the formula is undefined on the domain: {exc}") from None

@@ -15,7 +15,7 @@ from typing import Any
 import sympy as sp
 
 from .engine import Undefined, Verdict, decide
-from .latex import INDEX, LatexError, expand_pair, has_index, parse
+from .latex import INDEX, LatexError, expand_pair, has_index, parse_with_denominators
 from .registry import QUANTITIES, Quantity
 
 
@@ -49,11 +49,17 @@ def _as_value(c: Any, like: Any) -> Any:
 
 def candidate_for(q: Quantity, tex: str) -> Any:
     """Parse ``tex`` into the form of ``q``'s value; unknown symbols and wrong shapes are errors."""
+    return parsed_candidate(q, tex)[0]
+
+
+def parsed_candidate(q: Quantity, tex: str) -> tuple[Any, list[sp.Expr]]:
+    """:func:`candidate_for`, and the denominators of the formula as written (it is undefined where one
+    vanishes, even when evaluation cancelled it)."""
     try:
-        c = parse(tex)
+        c, dens = parse_with_denominators(tex)
     except LatexError as exc:
         raise CheckError(str(exc)) from None
-    return as_candidate(q, c)
+    return as_candidate(q, c), dens
 
 
 def as_candidate(q: Quantity, c: Any) -> Any:
@@ -88,10 +94,11 @@ def check(name: str, tex: str, *, budget: float = 30.0) -> Verdict:
         close = [k for k in QUANTITIES if name.split(".")[0] in k][:8]
         raise CheckError(f"unknown quantity {name!r}" + (f"; did you mean one of {close}?" if close else ""))
     q = QUANTITIES[name]
-    cand = candidate_for(q, tex)
+    cand, dens = parsed_candidate(q, tex)
     try:
         return decide(
-            q.relation, q.value, cand, q.domain, convention=q.convention, budget=budget, labelled=q.labelled
+            q.relation, q.value, cand, q.domain, convention=q.convention, budget=budget, labelled=q.labelled,
+            denominators=dens,
         )
     except Undefined as exc:
         raise CheckError(f"the formula is undefined on {q.name}'s domain: {exc}") from None

@@ -799,6 +799,7 @@ def decide(
     seed: int = 2001,
     tries: int = 12,
     labelled: bool = False,
+    denominators: Sequence[sp.Expr] = (),
 ) -> Verdict:
     """Decide ``relation`` between ``derived`` and ``candidate`` on ``domain``.
 
@@ -806,7 +807,8 @@ def decide(
     pairs ``(P1, P2)`` of homogeneous points, compared up to scale, as labelled (``labelled=True``: the
     paper's index is a label fixed by an earlier definition) or in either order (an enumeration).
     Raises :class:`Undefined` when the candidate (or the derived side) is undefined at every admissible
-    point tried: such a formula is bad input, never a verdict.
+    point tried: such a formula is bad input, never a verdict. ``denominators`` are the candidate's
+    denominators as written (before evaluation cancelled any): it is undefined where one vanishes.
 
     >>> from proofs.domains import PLANE_POINT
     >>> from proofs.symbols import x, y
@@ -823,13 +825,13 @@ def decide(
     if relation == "same_pair":
         for side, name in ((derived, "derived"), (candidate, "candidate")):
             for k in (0, 1):
-                _defined_point(domain, side[k], rng, name)
+                _defined_point(domain, side[k], rng, name, () if name == "derived" else denominators)
         verdict = _decide_pair(
             derived, candidate, domain, budget=budget, rng=rng, tries=tries, labelled=labelled
         )
     else:
         _defined_point(domain, derived, rng, "derived")
-        _defined_point(domain, candidate, rng, "candidate")
+        _defined_point(domain, candidate, rng, "candidate", denominators)
         verdict = _decide_plain(relation, derived, candidate, domain, budget=budget, rng=rng, tries=tries)
     verdict.convention = convention
     verdict.seconds = time.perf_counter() - t0
@@ -841,16 +843,25 @@ def _finite(values: Sequence[sp.Expr]) -> bool:
     return not any(v.has(sp.zoo, sp.nan, sp.oo, -sp.oo) for v in values)
 
 
-def _defined_point(domain: Domain, side: Any, rng: random.Random, name: str, tries: int = 12) -> Point:
-    """An exact admissible point where every entry of ``side`` is defined (no denominator vanishes)."""
+def _defined_point(
+    domain: Domain,
+    side: Any,
+    rng: random.Random,
+    name: str,
+    denominators: Sequence[sp.Expr] = (),
+    tries: int = 12,
+) -> Point:
+    """An exact admissible point where every entry of ``side`` is defined (no denominator vanishes, those
+    given as written included)."""
     entries = _flat(side)
     for _ in range(tries):
         point = domain.sample(rng)
         try:
             vals = [evaluate(e, point) for e in entries]
+            dens = [evaluate(d, point) for d in denominators]
         except (ZeroDivisionError, ValueError, TypeError):
             continue
-        if _finite(vals):
+        if _finite(vals) and _finite(dens) and all(exact_zero(d) is False for d in dens):
             return point
     raise Undefined(
         f"the {name} side is undefined (a denominator vanishes) at each of {tries} admissible points tried"

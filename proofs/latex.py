@@ -333,6 +333,28 @@ def _build_pow(base: Any, exp: Any) -> Any:
     return sp.Pow(base, exp)
 
 
+#: while :func:`parse_with_denominators` runs: every denominator of the formula as written
+_DENOMINATORS: list[Any] | None = None
+
+
+def parse_with_denominators(tex: str) -> tuple[Any, list[Any]]:
+    """:func:`parse`, and every denominator of the formula as written, before anything cancels.
+
+    The formula is undefined where one of them vanishes, although sympy's evaluation may have cancelled it
+    (``\\frac{a}{a}`` evaluates to 1).
+
+    >>> parse_with_denominators(r"\\frac{\\epsilon - 1}{\\epsilon - 1}")
+    (1, [epsilon - 1])
+    """
+    global _DENOMINATORS
+    outer, _DENOMINATORS = _DENOMINATORS, []
+    try:
+        e = parse(tex)
+        return e, list(dict.fromkeys(_map_symbols(d) for d in _DENOMINATORS))
+    finally:
+        _DENOMINATORS = outer
+
+
 def _build(e: Any) -> Any:
     """Vet the unevaluated tree ``e`` and evaluate it bottom-up: the result is what sympy builds from
     the same formula with evaluation on, but nothing forbidden or huge is ever evaluated."""
@@ -356,6 +378,8 @@ def _build_node(e: Any) -> Any:
         return e
     args = [_build_node(a) for a in e.args]
     if isinstance(e, sp.Pow):
+        if _DENOMINATORS is not None and isinstance(args[1], sp.Rational) and args[1] < 0:
+            _DENOMINATORS.append(args[0])  # before evaluation can cancel it: x/x is 1, undefined at x = 0
         out = _build_pow(*args)
     else:
         out = e.func(*args)

@@ -161,6 +161,14 @@ def test_witness_that_disagrees_is_an_error():
                                           random.Random(1))
 
 
-def test_check_maps_undefined_to_bad_input():
-    with pytest.raises(CheckError):
-        check("theorem1.hyperbolic.l", r"\frac{1}{\epsilon-1-|\epsilon-1|}")
+@pytest.mark.parametrize(
+    "tex",
+    [
+        r"\frac{1}{\epsilon-1-|\epsilon-1|}",
+        # the factor cancels when sympy evaluates it, but the formula as written is 0/0 wherever epsilon > 1
+        r"\frac{2\epsilon}{1+\epsilon^2}\cdot\frac{\epsilon-1-|\epsilon-1|}{\epsilon-1-|\epsilon-1|}",
+    ],
+)
+def test_check_maps_undefined_to_bad_input(tex):
+    with pytest.raises(CheckError, match="undefined"):
+        check("theorem1.hyperbolic.l", tex)
