@@ -59,6 +59,9 @@ def parsed_candidate(q: Quantity, tex: str) -> tuple[Any, list[sp.Expr]]:
         c, dens = parse_with_denominators(tex)
     except LatexError as exc:
         raise CheckError(str(exc)) from None
+    # a pair's denominators written with the index i: one for each member (i = 1, 2)
+    dens = [d.xreplace({INDEX: k}) for d in dens for k in ((1, 2) if INDEX in d.free_symbols else (None,))
+            if k is not None] + [d for d in dens if INDEX not in d.free_symbols]
     return as_candidate(q, c), dens
 
 

@@ -700,45 +700,45 @@ def _short(vals: list[sp.Expr]) -> str:
     return s[0] if len(s) == 1 else "(" + ", ".join(s) + ")"
 
 
-#: A 50-digit spot check whose residual exceeds this contradicts an exact proof (the values compared here
-#: are of moderate size; 50 digits leave rounding far below it).
-WITNESS_TOLERANCE = mpmath.mpf("1e-25")
-
-
 def spot_check(domain: Domain, exprs: Sequence[sp.Expr], rng: random.Random, n: int = 3) -> str:
     """Second witness: the residuals at ``n`` random admissible points, at 50 significant digits.
 
-    Raises :class:`WitnessDisagreement` when a residual is not small: the exact certificate it was asked to
-    witness is then wrong, which is a bug to report, never a verdict.
+    Each residual is evaluated at 50 and at 90 digits. For a residual that is zero, both are rounding
+    noise of very different sizes; a residual that is the same non-zero number at both precisions
+    contradicts the exact certificate it was asked to witness: :class:`WitnessDisagreement` (a bug to
+    report, never a verdict). The test is scale-free: entries of size 10^50 do not make noise a finding.
     """
     worst = mpmath.mpf(0)
     done = 0
     syms = sorted(set().union(*[e.free_symbols for e in exprs]) if exprs else set(), key=lambda s: s.name)
     fns = [sp.lambdify(syms, e, modules="mpmath") for e in exprs]
-    with mpmath.workdps(50):
-        for _ in range(4 * n):
-            if done == n:
-                break
-            point = domain.sample(rng)
-            args = [mpmath.mpf(point[s].p) / point[s].q if s in point else None for s in syms]
-            if any(v is None for v in args):
-                raise ValueError(
-                    f"sample point lacks {[s for s, v in zip(syms, args, strict=True) if v is None]}"
+    for _ in range(4 * n):
+        if done == n:
+            break
+        point = domain.sample(rng)
+        if any(s not in point for s in syms):
+            raise ValueError(f"sample point lacks {[s for s in syms if s not in point]}")
+        vals = []
+        try:
+            for dps in (50, 90):
+                with mpmath.workdps(dps):
+                    args = [mpmath.mpf(point[s].p) / point[s].q for s in syms]
+                    vals.append([fn(*args) for fn in fns])
+        except (ZeroDivisionError, TypeError, ValueError):
+            continue
+        lo, hi = vals
+        if any(mpmath.isnan(v) or mpmath.isinf(v) for v in lo + hi):
+            continue
+        for r50, r90 in zip(lo, hi, strict=True):
+            if r90 != 0 and abs(r90 - r50) <= abs(r90) / 1000:
+                raise WitnessDisagreement(
+                    f"the spot check gives the residual {mpmath.nstr(r90, 5)} at 50 and at 90 digits "
+                    "against an exact proof"
                 )
-            try:
-                vals = [abs(fn(*args)) for fn in fns]
-            except ZeroDivisionError:
-                continue
-            if any(mpmath.isnan(v) or mpmath.isinf(v) for v in vals):
-                continue
-            worst = max([worst, *vals])
-            done += 1
+        worst = max([worst, *(abs(v) for v in lo)])
+        done += 1
     if done == 0:
         return "spot check: no admissible point with finite values"
-    if worst > WITNESS_TOLERANCE:
-        raise WitnessDisagreement(
-            f"the 50-digit spot check gives a residual of {mpmath.nstr(worst, 3)} against an exact proof"
-        )
     return f"spot check at {done} random points, 50 digits: max |residual| = {mpmath.nstr(worst, 3)}"
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from proofs.engine import recheck
+from proofs.independent import recheck_verdict
 from proofs.registry import CLAIMS
 
 IDS = sorted(CLAIMS)
@@ -20,3 +21,5 @@ def test_claim_verdict_and_certificate(verification, cid):
     assert r["verdict"] == expected, f"{cid}: {r['verdict']}: {r['certificate']['detail']}"
     v = r["_verdict"]
     assert recheck(v.certificate, CLAIMS[cid].domain), f"{cid}: certificate does not re-check"
+    independent = recheck_verdict(v)
+    assert independent.ok, f"{cid}: the independent checker rejects the certificate: {independent.reason}"
