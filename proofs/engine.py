@@ -654,7 +654,7 @@ def exact_zero(value: sp.Expr) -> bool | None:
         with time_budget(5):
             X = sp.Dummy("X")
             return sp.minimal_polynomial(value, X) == X
-    except (Budget, NotImplementedError, sp.PolynomialError, ValueError):
+    except (Budget, NotImplementedError, sp.PolynomialError, ValueError, ArithmeticError):
         return None
 
 

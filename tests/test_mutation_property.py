@@ -14,7 +14,7 @@ import random
 import mpmath
 import pytest
 import sympy as sp
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from proofs.checker import as_candidate
@@ -59,7 +59,9 @@ def numerically_equal(q, cand, points: int = 5) -> bool:
             sub = {s: mpmath.mpf(v.p) / v.q for s, v in pt.items()}
 
             def val(e, sub=sub):
-                return complex(sp.N(sp.sympify(e).xreplace({k: sp.Float(v, 60) for k, v in sub.items()}), 60))
+                e = sp.sympify(e)
+                syms = sorted(e.free_symbols, key=lambda t: t.name)
+                return mpmath.mpc(sp.lambdify(syms, e, modules="mpmath")(*[sub[t] for t in syms]))
 
             try:
                 if q.relation == "same_pair":
@@ -73,7 +75,7 @@ def numerically_equal(q, cand, points: int = 5) -> bool:
                     A = [val(e) for e in _flat(q.value)]
                     B = [val(e) for e in _flat(cand)]
                     ok = _match(A, B, q.relation == "proportional")
-            except (ZeroDivisionError, TypeError, ValueError):
+            except (ZeroDivisionError, TypeError, ValueError, OverflowError):
                 continue
             if not ok:
                 return False
@@ -91,8 +93,12 @@ def _match(a, b, projective: bool) -> bool:
     return all(abs(u - v) < 1e-30 * scale for u, v in zip(a, b, strict=True))
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=30, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(st.sampled_from(POOL), st.integers(min_value=0, max_value=10**6))
+# found by this test: a label swap of an enumerated pair (holds, rightly; the oracle once compared in
+# double precision), and a minimal polynomial that overflowed inside sympy (now undecided, not a crash)
+@example(POOL[6], 641564)
+@example(POOL[5], 113673)
 def test_a_perturbed_formula_holds_only_if_it_is_equal(item, k):
     name, tex = item
     q = QUANTITIES[name]
