@@ -74,13 +74,14 @@ def machine() -> str:
 
 
 def cv2_projection(l: float, m: float, X: np.ndarray) -> np.ndarray | None:
-    """cv2.omnidir.projectPoints with the matching parameters (proofs.unified_model), in our image axes."""
+    """cv2.omnidir.projectPoints with the matching parameters (proofs.paper.sec_x_unified_model), in our
+    image axes."""
     try:
         import cv2
     except ImportError:
         return None
     cv2.setNumThreads(1)  # like every other entry; OpenCV's pool threads also spin after a call
-    from proofs.unified_model import to_omnidir
+    from proofs.paper.sec_x_unified_model import to_omnidir
 
     xi, gamma = to_omnidir(l, m)
     K = np.array([[gamma, 0.0, 0.0], [0.0, gamma, 0.0], [0.0, 0.0, 1.0]])

@@ -45,15 +45,12 @@ from typing import Any
 import sympy as sp
 from sympy.codegen.cfunctions import exp2, hypot, log2
 
-from proofs import symbols as S
-from proofs.calibration_section5 import EQ4_SUMS, N_CIRCLES, eq4_moment_solution, moments_of
-from proofs.calibration_section5 import EX as EQ4_EX
-from proofs.calibration_section5 import EY as EQ4_EY
-from proofs.calibration_section5 import MEAN as EQ4_MEAN
-from proofs.domains import PLANE, SPACE, SPHERE_L1, SPHERE_LM, UNIT_N, Factor, domain
-from proofs.lemma2_sphere_equivalence import spherical_projection_pair
-from proofs.lemma3_foci_duality import dual
-from proofs.line_images import (
+from proofs.kernel import symbols as S
+from proofs.kernel.domains import PLANE, SPACE, SPHERE_L1, SPHERE_LM, UNIT_N, Factor, domain
+from proofs.paper.sec3_lemma2_sphere_equivalence import spherical_projection_pair
+from proofs.paper.sec3_theorem1_projective_equivalence import DOMAIN, sphere_parameters
+from proofs.paper.sec3p1_point_images import horizon_radius, lift_pair
+from proofs.paper.sec3p2_line_images import (
     D_N,
     ELLIPSE_N,
     HYPERBOLA_N,
@@ -63,11 +60,14 @@ from proofs.line_images import (
     conic,
     foci,
 )
-from proofs.point_images import horizon_radius, lift_pair
-from proofs.theorem1_projective_equivalence import DOMAIN, sphere_parameters
-from proofs.unified_model import gamma as U_GAMMA
-from proofs.unified_model import unified_gamma, unified_xi
-from proofs.unified_model import xi as U_XI
+from proofs.paper.sec4_lemma3_foci_duality import dual
+from proofs.paper.sec5_calibration import EQ4_SUMS, N_CIRCLES, eq4_moment_solution, moments_of
+from proofs.paper.sec5_calibration import EX as EQ4_EX
+from proofs.paper.sec5_calibration import EY as EQ4_EY
+from proofs.paper.sec5_calibration import MEAN as EQ4_MEAN
+from proofs.paper.sec_x_unified_model import gamma as U_GAMMA
+from proofs.paper.sec_x_unified_model import unified_gamma, unified_xi
+from proofs.paper.sec_x_unified_model import xi as U_XI
 
 from .devices import ScaledProduct as SP
 from .spec import (

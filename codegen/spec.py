@@ -16,7 +16,7 @@ from typing import Any
 
 import sympy as sp
 
-from proofs.engine import Domain
+from proofs.kernel.engine import Domain
 
 
 def code_symbol(name: str) -> sp.Symbol:

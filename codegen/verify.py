@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 import sympy as sp
 from sympy.codegen.cfunctions import hypot
 
-from proofs.engine import Verdict, decide
-from proofs.registry import CLAIMS, load_all
+from proofs.kernel.engine import Verdict, decide
+from proofs.kernel.registry import CLAIMS, load_all
 
 from .devices import strip_devices
 from .printing import power_of_two

@@ -51,14 +51,15 @@ import numpy as np
 import sympy as sp
 from IPython.display import Markdown, Math, display
 
-from proofs import lemma1_parabolic_stereographic as lemma1
-from proofs import lemma2_sphere_equivalence as lemma2
-from proofs import optics, point_images
-from proofs import symbols as S
-from proofs import theorem1_projective_equivalence as thm1
-from proofs.checker import check
-from proofs.registry import QUANTITIES, load_all
-from proofs.report import claims_table
+from proofs.errata.checker import check
+from proofs.errata.report import claims_table
+from proofs.kernel import symbols as S
+from proofs.kernel.registry import QUANTITIES, load_all
+from proofs.paper import sec2_lemma1_parabolic_stereographic as lemma1
+from proofs.paper import sec3_lemma2_sphere_equivalence as lemma2
+from proofs.paper import sec3_theorem1_projective_equivalence as thm1
+from proofs.paper import sec3p1_point_images as point_images
+from proofs.witnesses import optics
 
 load_all()
 
@@ -81,7 +82,7 @@ def show(label, expr):
 # > light incident with the focus of the parabola is reflected to a ray of light parallel to the
 # > parabola's axis."
 #
-# This is the optics behind Definition 1 below. The rays are traced by `proofs.optics`, which knows
+# This is the optics behind Definition 1 below. The rays are traced by `proofs.witnesses.optics`, which knows
 # only the mirror surface and the law of reflection: `optics.ConicMirror(1, lam)` is the paraboloid
 # $|X| = z + \lambda$ (focus $F$ at the origin, vertex at $z=-\lambda/2$), and `optics.trace(mirror, X)`
 # follows the light from the scene point $X$ aimed at $F$ to the mirror point $R$ and returns the
@@ -288,7 +289,8 @@ show(r"F_2", QUANTITIES["lemma2.F2"].value.T)
 # > utilize this property and achieve a single effective viewpoint at one of the foci of a conic
 # > ($F_1$)."
 #
-# Step 1 projects from $F_2$ because of this property. We trace it with `proofs.optics` for an ellipse
+# Step 1 projects from $F_2$ because of this property. We trace it with `proofs.witnesses.optics` for an
+# ellipse
 # ($\epsilon = 1/2$, $\lambda = 3/2$: light leaving $F_1$) and a hyperbola ($\epsilon = 2$,
 # $\lambda = 3/2$, the mirror of Section 4: light from the scene aimed at $F_1$). The reflected rays are
 # drawn along the traced directions, a little past $F_2$: that they pass through $F_2$ is what the
@@ -606,7 +608,7 @@ print(
 # %% [markdown]
 # ## 4. An optical check: reflecting rays off a hyperbolic mirror
 #
-# `proofs.optics` knows nothing of the sphere model: it intersects the line of light with the mirror
+# `proofs.witnesses.optics` knows nothing of the sphere model: it intersects the line of light with the mirror
 # $|X| = \epsilon z + \lambda$, applies the law of reflection at the mirror point (normal = gradient of the
 # surface), and intersects the reflected ray with the image plane $z=-\mu$, all at 50 significant digits.
 # It also reports how far the reflected ray passes from $F_2$ (the focal property is measured, not
@@ -689,7 +691,7 @@ ax0.annotate(r"$F_2$ (camera)", (0, F2z), textcoords="offset points", xytext=(6,
 ax0.set_xlim(-6, 6)
 ax0.set_ylim(-2.6, 3.4)
 ax0.set_aspect("equal")
-ax0.set_title("optics: law of reflection (proofs.optics, 50 digits)", fontsize=10)
+ax0.set_title("optics: law of reflection (proofs.witnesses.optics, 50 digits)", fontsize=10)
 ax0.legend(fontsize=8, loc="upper left")
 # right: the sphere model with the derived l, m
 lf, mf = float(l0), float(m0)
@@ -724,7 +726,8 @@ plt.show()
 # 1. **Halfway up.** For which eccentricities is $B$ halfway between the centre and the north pole
 #    ($l = 1/2$)? Solve with the derived $l(\epsilon)$ and check that the answers are reciprocal.
 # 2. **Check the printed formula.** Theorem 1 prints $m = \frac{2\epsilon(2p-1)}{1+\epsilon^2}$ for the
-#    hyperbolic case. Check it with `proofs.checker.check` against `theorem1.hyperbolic.m`; then check the
+#    hyperbolic case. Check it with `proofs.errata.checker.check` against `theorem1.hyperbolic.m`; then check
+# the
 #    same formula with the sign of $m$ of Lemma 2 (i.e. $-\frac{2\epsilon(2p-1)}{1+\epsilon^2}$) and
 #    read the counterexample.
 # 3. **Reciprocal mirrors, optically.** Trace a few scene points with the hyperbolic mirror
@@ -733,7 +736,7 @@ plt.show()
 # 4. **A tilted camera (Note 1).** The paper only treats image lines perpendicular to $F_1F_2$ and says in
 #    a footnote that any other line changes the projection "only by a line homography". For the
 #    hyperbolic mirror $\epsilon = 2$, $\lambda = 2$, $\mu = 0$, project a few points both to the line
-#    $y = 0$ and to the tilted line $x + 3y = 1$ (`proofs.geometry.quadratic_projection`), and find the
+#    $y = 0$ and to the tilted line $x + 3y = 1$ (`proofs.kernel.geometry.quadratic_projection`), and find the
 #    $3 \times 3$ matrix that takes the first images to the second. Why does it not depend on the mirror?
 
 # %% [markdown]
@@ -772,9 +775,9 @@ print("m(1/eps) - m(eps) =", sp.simplify(m_of.subs(S.eps, 1 / S.eps) - m_of))
 
 # %% jupyter={"source_hidden": true} tags=["solution"]
 # Solution 4: the last step of q(c, F1, F2, l) is the projection of the mirror point R from F2 to the image
-# line; for another line l' the map H = (l'.F2) I - F2 l'^T (proofs.geometry.perspectivity) takes the
+# line; for another line l' the map H = (l'.F2) I - F2 l'^T (proofs.kernel.geometry.perspectivity) takes the
 # image on l to the image on l' for *every* R, so it cannot depend on the mirror, only on F2.
-from proofs.geometry import perspectivity, quadratic_projection, vec  # noqa: E402
+from proofs.kernel.geometry import perspectivity, quadratic_projection, vec  # noqa: E402
 
 vals = {S.eps: 2, S.lam: 2, S.mu: 0}
 Q, F2 = lemma2.conic_2d().subs(vals), lemma2.second_focus_2d().subs(vals)

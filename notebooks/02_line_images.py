@@ -39,12 +39,12 @@ import numpy as np
 import sympy as sp
 from IPython.display import Markdown, Math, display
 
-from proofs import lemma2_sphere_equivalence as lemma2
-from proofs import line_images as li
-from proofs import symbols as S
-from proofs.checker import check
-from proofs.registry import QUANTITIES, load_all
-from proofs.report import claims_table
+from proofs.errata.checker import check
+from proofs.errata.report import claims_table
+from proofs.kernel import symbols as S
+from proofs.kernel.registry import QUANTITIES, load_all
+from proofs.paper import sec3_lemma2_sphere_equivalence as lemma2
+from proofs.paper import sec3p2_line_images as li
 
 load_all()
 
@@ -178,7 +178,7 @@ plt.show()
 # ## 3. The image plane: line images, their foci, the horizon
 #
 # Several planes (normals $\hat n$); each line image is drawn as the zero set of the derived quadratic
-# form $(u, v, 1)\,C_{\hat n}\,(u, v, 1)^T$, so hyperbolas come out as well as ellipses. The foci are the
+# form $(u, v, 1)\,C_{\hat n}\,(u, v, 1)^T$, so hyperbolas come out as ellipses. The foci are the
 # derived $f_{1,2}$; the horizon is the circle of the derived radius $(l+m)/l$; the antipodal points
 # are the images of the two points where the great circle crosses the equator,
 # $\pm(n_y, -n_x, 0)/\sqrt{n_x^2+n_y^2}$, again projected by the derived $s_{l,m}$.

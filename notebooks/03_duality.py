@@ -42,12 +42,12 @@ import numpy as np
 import sympy as sp
 from IPython.display import Markdown, Math, display
 
-from proofs import lemma2_sphere_equivalence as lemma2
-from proofs import lemma3_foci_duality as lemma3
-from proofs import line_images as li
-from proofs import symbols as S
-from proofs.registry import QUANTITIES, load_all
-from proofs.report import claims_table
+from proofs.errata.report import claims_table
+from proofs.kernel import symbols as S
+from proofs.kernel.registry import QUANTITIES, load_all
+from proofs.paper import sec3_lemma2_sphere_equivalence as lemma2
+from proofs.paper import sec3p2_line_images as li
+from proofs.paper import sec4_lemma3_foci_duality as lemma3
 
 load_all()
 

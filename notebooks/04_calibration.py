@@ -29,9 +29,9 @@
 #   $\sum_i \big((d^i_x - c_x)^2 + (d^i_y - c_y)^2 + 4f^2 - r_i^2\big)^2$ over $(c_x, c_y, f)$, where
 #   $(d^i, r_i)$ are the fitted circles.
 #
-# The certified statements come from `proofs.calibration_section5` (exact Jacobian ranks, the sphere
+# The certified statements come from `proofs.paper.sec5_calibration` (exact Jacobian ranks, the sphere
 # through $(c_x, c_y, 2f)$, Eq. (4) as a linear least-squares problem); the numbers from the project's
-# numeric calibration `proofs.calibrate` (circle fits, the closed form of Eq. (4), a final
+# numeric calibration `proofs.witnesses.calibrate` (circle fits, the closed form of Eq. (4), a final
 # Levenberg-Marquardt refinement). Plan (about 25 minutes): counting; Fig. 9; Eq. (4); a synthetic
 # Fig. 10 (calibration and rectification of a planar grid); exercises.
 
@@ -43,12 +43,12 @@ import numpy as np
 import sympy as sp
 from IPython.display import Markdown, Math, display
 
-from proofs import calibrate
-from proofs import calibration_section5 as sec5
-from proofs import lemma2_sphere_equivalence as lemma2
-from proofs import symbols as S
-from proofs.registry import load_all
-from proofs.report import claims_table
+from proofs.errata.report import claims_table
+from proofs.kernel import symbols as S
+from proofs.kernel.registry import load_all
+from proofs.paper import sec3_lemma2_sphere_equivalence as lemma2
+from proofs.paper import sec5_calibration as sec5
+from proofs.witnesses import calibrate
 
 load_all()
 
@@ -189,7 +189,8 @@ show_claims(
 # %% [markdown]
 # ## 4. A synthetic Figure 10: calibrate and rectify a planar grid
 #
-# `proofs.calibrate.render_grid` images a tilted $9\times 9$ planar grid (18 lines, 40 points each) with a
+# `proofs.witnesses.calibrate.render_grid` images a tilted $9\times 9$ planar grid (18 lines, 40 points each)
+# with a
 # parabolic camera: image centre $(517.3, 503.9)$ px, $f = 200$ px (horizon radius 400 px). First, its
 # numeric projection is the derived sphere model $s_{1,m}$ with $1 + m = 2f$, shifted by the centre:
 

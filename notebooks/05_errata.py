@@ -18,7 +18,7 @@
 #
 # `proofs/paper_catalog.toml` transcribes every displayed formula and quantitative sentence of the paper
 # **as printed** (from the markdown conversion, never corrected). Each entry names the derived quantity it
-# should equal; `proofs.catalog.judge(entry)` parses the printed LaTeX and asks the proof engine:
+# should equal; `proofs.errata.catalog.judge(entry)` parses the printed LaTeX and asks the proof engine:
 #
 # | verdict | meaning |
 # |---|---|
@@ -30,7 +30,7 @@
 # | `definition`, `cited` | states no result of the paper |
 #
 # Plan (about 20 minutes): run the catalog; the table of everything that does not simply hold; a look
-# at two findings; then `proofs.checker.check` on formulas of your own; exercises.
+# at two findings; then `proofs.errata.checker.check` on formulas of your own; exercises.
 
 # %%
 import collections
@@ -42,10 +42,10 @@ import numpy as np
 import sympy as sp
 from IPython.display import Markdown, Math, display
 
-from proofs import catalog
-from proofs.checker import CheckError, check
-from proofs.engine import recheck
-from proofs.registry import QUANTITIES, load_all
+from proofs.errata import catalog
+from proofs.errata.checker import CheckError, check
+from proofs.kernel.engine import recheck
+from proofs.kernel.registry import QUANTITIES, load_all
 
 load_all()
 
@@ -173,7 +173,7 @@ display(
 import json  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-report_path = Path(catalog.__file__).resolve().parent.parent / "report.json"
+report_path = Path(catalog.__file__).resolve().parents[2] / "report.json"
 committed = [r for r in json.loads(report_path.read_text()) if r["id"].startswith("paper.")]
 findings = [r for r in committed if r["verdict"] not in ("holds", "definition", "cited")]
 
@@ -295,7 +295,7 @@ for tex in (r"((l+m)n_x, (l+m)n_y, (-1)^i\sqrt{1-l^2-n_z})", r"((l+m)n_x, (l+m)n
 # %% [markdown]
 # ## 3. Check a formula yourself
 #
-# `proofs.checker.check(quantity, latex)` parses the LaTeX with the paper's symbols, brings it to the
+# `proofs.errata.checker.check(quantity, latex)` parses the LaTeX with the paper's symbols, brings it to the
 # shape of the derived quantity and decides the quantity's relation (`equal`, `proportional` for
 # homogeneous objects, `same_pair` for point pairs written with $(-1)^i$). The same is on the command
 # line: `python -m proofs check theorem1.hyperbolic.l '\frac{2\epsilon}{1+\epsilon^2}'`. What can be
@@ -322,7 +322,7 @@ display(
 # %% [markdown]
 # **A formula that holds.** $l = \frac{2\epsilon}{1+\epsilon^2}$ for the hyperbolic mirror. The
 # certificate is an ideal reduction: the residual's numerator is a combination of the side relations,
-# with the cofactors kept, so it can be re-checked by plain expansion (`proofs.engine.recheck`).
+# with the cofactors kept, so it can be re-checked by plain expansion (`proofs.kernel.engine.recheck`).
 
 # %%
 v = check("theorem1.hyperbolic.l", r"\frac{2\epsilon}{1+\epsilon^2}")
@@ -394,10 +394,10 @@ print(fix)
 # Solution 3: the printed a holds (up to the conventions of | |); a^2 - b^2 >= 0, so a is the MAJOR semi-axis,
 # as Appendix 1 says: the sentence after Eq. (3) swaps the names (catalog entry sec3_2.eq3.axes_names).
 print("a:", check("line_image.a", r"\left|\frac{l(l+m)n_z}{l^2-n_x^2-n_y^2}\right|").verdict)
-from proofs import line_images  # noqa: E402
+from proofs.paper import sec3p2_line_images as line_images  # noqa: E402
 
 diff = sp.factor(line_images.axis_along_squared() - line_images.axis_across_squared())
 display(Math(r"a^2 - b^2 = " + sp.latex(diff)))
-from proofs.registry import CLAIMS  # noqa: E402
+from proofs.kernel.registry import CLAIMS  # noqa: E402
 
 print("line_image.a_is_major:", CLAIMS["line_image.a_is_major"].run().verdict)

@@ -14,11 +14,11 @@ import sys
 import time
 from typing import Any
 
-from .checker import CheckError, check
-from .engine import FAILS, HOLDS, HOLDS_GENERICALLY, Verdict, WitnessDisagreement
-from .latex import LatexError
-from .registry import QUANTITIES, load_all
-from .symbols import LATEX
+from .errata.checker import CheckError, check
+from .errata.latex import LatexError
+from .kernel.engine import FAILS, HOLDS, HOLDS_GENERICALLY, Verdict, WitnessDisagreement
+from .kernel.registry import QUANTITIES, load_all
+from .kernel.symbols import LATEX
 
 
 def _verdict_line(v) -> str:  # type: ignore[no-untyped-def]
@@ -77,7 +77,7 @@ def _check_result(quantity: str, latex: str) -> tuple[str, str, int]:
         v = check(quantity, latex)
         code = _exit_code(v)
         if code in (0, 1):  # a verdict that decides is re-checked independently before it is reported
-            from .independent import recheck_verdict
+            from .kernel.independent import recheck_verdict
 
             r = recheck_verdict(v)
             if not r.ok:
@@ -242,7 +242,7 @@ def cmd_quantities(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .report import errata_markdown, public, run_all, stable, write_outputs
+    from .errata.report import errata_markdown, public, run_all, stable, write_outputs
 
     load_all()
     t0 = time.perf_counter()
@@ -274,7 +274,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         print("committed reports match a fresh run")
     else:
         write_outputs(results, total, json_path=args.json, report_path=args.report)
-    from .report import independent_recheck  # every certificate, by code that shares none of the engine's
+    from .errata.report import (
+        independent_recheck,  # every certificate, by code that shares none of the engine's
+    )
 
     t1 = time.perf_counter()
     rechecked, certified, failing = independent_recheck(results)

@@ -2,14 +2,14 @@ import sys
 
 import pytest
 
-from proofs.registry import load_all
+from proofs.kernel.registry import load_all
 
 load_all()
 
 
 @pytest.fixture(scope="session")
 def registry():
-    from proofs.registry import CLAIMS, QUANTITIES
+    from proofs.kernel.registry import CLAIMS, QUANTITIES
 
     return CLAIMS, QUANTITIES
 
@@ -17,7 +17,7 @@ def registry():
 @pytest.fixture(scope="session")
 def verification():
     """One full verification run (every claim, every catalog entry), shared by the tests that need it."""
-    from proofs.report import run_all
+    from proofs.errata.report import run_all
 
     return {r["id"]: r for r in run_all()}
 

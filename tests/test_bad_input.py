@@ -17,8 +17,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from proofs import __main__ as cli
-from proofs import symbols as S
-from proofs.latex import LatexError, parse
+from proofs.errata.latex import LatexError, parse
+from proofs.kernel import symbols as S
 
 HYP = "theorem1.hyperbolic.l"  # 2 epsilon / (1 + epsilon^2)
 PAR = "theorem1.parabolic.l"  # 1

@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from proofs import calibrate as cal
-from proofs import calibration_section5 as sec5
-from proofs.engine import decide, recheck
-from proofs.registry import CLAIMS
+from proofs.kernel.engine import decide, recheck
+from proofs.kernel.registry import CLAIMS
+from proofs.paper import sec5_calibration as sec5
+from proofs.witnesses import calibrate as cal
 
 TRUTH = {"cx": 517.3, "cy": 503.9, "f": 200.0}
 

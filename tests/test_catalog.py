@@ -8,11 +8,11 @@ import mpmath
 import pytest
 import sympy as sp
 
-from proofs.catalog import _quantity, load
-from proofs.checker import CheckError, as_candidate, candidate_for
-from proofs.engine import _flat, decide, refuted
-from proofs.latex import parse
-from proofs.mutations import mutants
+from proofs.errata.catalog import _quantity, load
+from proofs.errata.checker import CheckError, as_candidate, candidate_for
+from proofs.errata.latex import parse
+from proofs.errata.mutations import mutants
+from proofs.kernel.engine import _flat, decide, refuted
 
 ENTRIES = [e for e in load() if e.compare and _quantity(e.quantity) is not None]
 

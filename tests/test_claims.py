@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from proofs.engine import recheck
-from proofs.independent import recheck_verdict
-from proofs.registry import CLAIMS
+from proofs.kernel.engine import recheck
+from proofs.kernel.independent import recheck_verdict
+from proofs.kernel.registry import CLAIMS
 
 IDS = sorted(CLAIMS)
 #: claims stated so that they fail: the literal reading of a sentence of the paper that is false

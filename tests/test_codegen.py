@@ -25,10 +25,10 @@ from codegen.gen import catadioptric_np as cnp
 from codegen.generate import COMMAND, FILES, GEN_DIR, drift, render, write
 from codegen.spec import Branch, FunctionSpec, Output, Proof
 from codegen.verify import RefusedError, verify
-from proofs import symbols as S
-from proofs.engine import decide
-from proofs.registry import CLAIMS, Claim
-from proofs.theorem1_projective_equivalence import DOMAIN, sphere_parameters
+from proofs.kernel import symbols as S
+from proofs.kernel.engine import decide
+from proofs.kernel.registry import CLAIMS, Claim
+from proofs.paper.sec3_theorem1_projective_equivalence import DOMAIN, sphere_parameters
 
 SPECS = {s.name: s for s in specs()}
 

@@ -7,9 +7,9 @@ import random
 import pytest
 import sympy as sp
 
-from proofs import symbols as S
-from proofs.domains import PLANE_POINT, SPHERE_LM, UNIT_N, domain
-from proofs.engine import decide, recheck
+from proofs.kernel import symbols as S
+from proofs.kernel.domains import PLANE_POINT, SPHERE_LM, UNIT_N, domain
+from proofs.kernel.engine import decide, recheck
 
 x, y = S.x, S.y
 s = sp.sqrt(x**2 + y**2)

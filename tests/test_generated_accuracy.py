@@ -27,12 +27,12 @@ from points import circle, cube, decades, directions, signs
 from codegen import cbuild
 from codegen.catalog import lift_roots, specs
 from codegen.gen import catadioptric_np as cnp
-from proofs import symbols as S
-from proofs.lemma2_sphere_equivalence import spherical_projection_pair
-from proofs.lemma3_foci_duality import dual
-from proofs.line_images import axis_across_squared, axis_along_squared, center, conic, foci
-from proofs.point_images import horizon_radius
-from proofs.theorem1_projective_equivalence import sphere_parameters
+from proofs.kernel import symbols as S
+from proofs.paper.sec3_lemma2_sphere_equivalence import spherical_projection_pair
+from proofs.paper.sec3_theorem1_projective_equivalence import sphere_parameters
+from proofs.paper.sec3p1_point_images import horizon_radius
+from proofs.paper.sec3p2_line_images import axis_across_squared, axis_along_squared, center, conic, foci
+from proofs.paper.sec4_lemma3_foci_duality import dual
 
 SPECS = {s.name: s for s in specs()}
 #: worst error in ULP, per function and implementation ("C", "numpy"), filled by the tests below

@@ -9,13 +9,13 @@ from pathlib import Path
 import pytest
 import sympy as sp
 
-from proofs import independent as I
-from proofs import symbols as S
-from proofs.checker import check
-from proofs.domains import LAMBDA, PLANE_POINT, UNIT_N, domain
-from proofs.engine import decide
-from proofs.registry import CLAIMS
-from proofs.report import independent_recheck
+from proofs.errata.checker import check
+from proofs.errata.report import independent_recheck
+from proofs.kernel import independent as I
+from proofs.kernel import symbols as S
+from proofs.kernel.domains import LAMBDA, PLANE_POINT, UNIT_N, domain
+from proofs.kernel.engine import decide
+from proofs.kernel.registry import CLAIMS
 
 HYPERBOLIC_L = "theorem1.hyperbolic.l"
 RIGHT, WRONG = r"\frac{2\epsilon}{1+\epsilon^2}", r"\frac{2\epsilon}{1-\epsilon^2}"
@@ -218,7 +218,9 @@ def test_report_counts_certificates(verdicts):
 
 def test_imports_no_engine_decision_code():
     tree = ast.parse(Path(I.__file__).read_text())
-    banned = {"proofs.engine", "proofs.checker", "proofs.catalog", "proofs.registry"}
+    banned = {
+        "proofs.kernel.engine", "proofs.errata.checker", "proofs.errata.catalog", "proofs.kernel.registry"
+    }
     modules = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):

@@ -7,10 +7,10 @@ import random
 import mpmath
 import sympy as sp
 
-from proofs import symbols as S
-from proofs.engine import decide, recheck
-from proofs.line_images import D_N, conic, foci
-from proofs.registry import QUANTITIES
+from proofs.kernel import symbols as S
+from proofs.kernel.engine import decide, recheck
+from proofs.kernel.registry import QUANTITIES
+from proofs.paper.sec3p2_line_images import D_N, conic, foci
 
 
 def test_conic_entry_with_l_squared_replaced_by_l_fails():
@@ -24,7 +24,7 @@ def test_conic_entry_with_l_squared_replaced_by_l_fails():
 
 def test_printed_appendix_foci_form_holds():
     # Appendix 1, last line: f_i = ((l+m) n_x, (l+m) n_y, (-1)^i sqrt(1-l^2) - n_z)
-    from proofs.checker import check
+    from proofs.errata.checker import check
 
     v = check("line_image.foci", r"((l+m)n_x, (l+m)n_y, (-1)^i\sqrt{1-l^2}-n_z)")
     assert v.verdict == "holds"

@@ -2,7 +2,8 @@
 shows them equal, and equivalent rewrites of correct formulas do hold.
 
 The pool holds printed formulas of the paper that are right; the perturbations are the single edits of
-``proofs.mutations`` (a sign, an exponent, a coefficient, a swapped symbol, a dropped term or root). The
+``proofs.errata.mutations`` (a sign, an exponent, a coefficient, a swapped symbol, a dropped term or root).
+The
 independent route is numerical at 60 digits (mpmath, from the two sides' definitions), never the engine's
 algebra: a mutant that *holds* must agree at every point tried.
 """
@@ -17,11 +18,11 @@ import sympy as sp
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from proofs.checker import as_candidate
-from proofs.engine import FAILS, HOLDS, HOLDS_GENERICALLY, Undefined, decide
-from proofs.latex import parse
-from proofs.mutations import mutants
-from proofs.registry import QUANTITIES
+from proofs.errata.checker import as_candidate
+from proofs.errata.latex import parse
+from proofs.errata.mutations import mutants
+from proofs.kernel.engine import FAILS, HOLDS, HOLDS_GENERICALLY, Undefined, decide
+from proofs.kernel.registry import QUANTITIES
 
 POOL = [
     ("lemma2.theta", r"\frac{\lambda}{(-1)^i \sqrt{x^2 + y^2} - \epsilon y - \lambda w}"),

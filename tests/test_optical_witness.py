@@ -1,6 +1,6 @@
 """Optical witness: rays reflected off the real mirrors agree with the *derived* sphere model.
 
-The sphere model here is the symbolic s_{l,m} of proofs.lemma2_sphere_equivalence with (l, m) from
+The sphere model here is the symbolic s_{l,m} of proofs.paper.sec3_lemma2_sphere_equivalence with (l, m) from
 Theorem 1's derivation, evaluated at 50 digits; the ray trace knows nothing of either.
 """
 
@@ -16,10 +16,10 @@ import sympy as sp
 from codegen import cbuild
 from codegen.catalog import spec
 from codegen.gen import catadioptric_np as cnp
-from proofs import optics
-from proofs import symbols as S
-from proofs.lemma2_sphere_equivalence import spherical_projection_pair
-from proofs.theorem1_projective_equivalence import sphere_parameters
+from proofs.kernel import symbols as S
+from proofs.paper.sec3_lemma2_sphere_equivalence import spherical_projection_pair
+from proofs.paper.sec3_theorem1_projective_equivalence import sphere_parameters
+from proofs.witnesses import optics
 
 CASE_SEED = {"elliptic": 1, "parabolic": 2, "hyperbolic": 3, "perspective": 4}
 

@@ -1,4 +1,4 @@
-"""Tests of the optical ray-trace witness ``proofs.optics``.
+"""Tests of the optical ray-trace witness ``proofs.witnesses.optics``.
 
 Every check here recomputes its quantity from the traced geometry (mirror point, directions) with its
 own mpmath code rather than trusting the fields of ``TraceResult``.  The sphere model appears only as an
@@ -18,8 +18,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from mpmath import mpf
 
-from proofs import optics
-from proofs.optics import ConicMirror, NoImageError, PlanarMirror, random_scene_points, trace
+from proofs.witnesses import optics
+from proofs.witnesses.optics import ConicMirror, NoImageError, PlanarMirror, random_scene_points, trace
 
 DPS = 50
 TOL = mpf(10) ** -40

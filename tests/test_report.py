@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from proofs.report import PAPER, ROOT, errata_markdown, stable
+from proofs.errata.report import PAPER, ROOT, errata_markdown, stable
 
 REPORT_JSON = ROOT / "report.json"
 REPORT_MD = ROOT / "REPORT.md"
@@ -45,7 +45,7 @@ def test_report_is_complete_and_not_truncated():
 
 
 def test_every_catalog_entry_has_a_verdict(verification):
-    from proofs.catalog import load
+    from proofs.errata.catalog import load
 
     allowed = {"holds", "holds-with-convention", "typo", "garbled", "wrong-claim", "unproven", "definition",
                "cited"}

@@ -11,10 +11,10 @@ import random
 import pytest
 import sympy as sp
 
-from proofs import symbols as S
-from proofs.checker import CheckError, check
-from proofs.domains import PLANE_POINT, UNIT_N, domain
-from proofs.engine import (
+from proofs.errata.checker import CheckError, check
+from proofs.kernel import symbols as S
+from proofs.kernel.domains import PLANE_POINT, UNIT_N, domain
+from proofs.kernel.engine import (
     FAILS,
     HOLDS,
     HOLDS_GENERICALLY,
@@ -25,7 +25,7 @@ from proofs.engine import (
     recheck,
     spot_check,
 )
-from proofs.registry import QUANTITIES
+from proofs.kernel.registry import QUANTITIES
 
 eps, l, m, nz = S.eps, S.l, S.m, S.nz
 

@@ -8,14 +8,15 @@ import pytest
 from codegen import cbuild
 from codegen.catalog import spec
 from codegen.gen import catadioptric_np as gen
-from proofs.unified_model import from_omnidir, to_omnidir
+from proofs.paper.sec_x_unified_model import from_omnidir, to_omnidir
 
 cv2 = pytest.importorskip("cv2", reason="opencv-contrib-python-headless is a test dependency")
 
 
 @pytest.mark.parametrize(("l", "m"), [(0.8, 0.9), (1.0, 0.5), (0.3, 2.0), (0.0, 1.5)])
 def test_projection_matches_cv2_omnidir(l, m):
-    xi, gamma = gen.omnidir_parameters(l, m)  # the generated conversion; proofs.unified_model agrees:
+    # the generated conversion; proofs.paper.sec_x_unified_model agrees:
+    xi, gamma = gen.omnidir_parameters(l, m)
     assert (xi, gamma) == to_omnidir(l, m)
     rng = np.random.default_rng(3)
     X = rng.normal(size=(500, 3))

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import sympy as sp
 
-from proofs import symbols as S
-from proofs.checker import check
-from proofs.engine import decide, recheck
-from proofs.geometry import perspectivity, point_on_hyperplane
-from proofs.lemma2_sphere_equivalence import D_2D, catadioptric_images_2d
-from proofs.note1_oblique_image_plane import parts
-from proofs.registry import CLAIMS, QUANTITIES
+from proofs.errata.checker import check
+from proofs.kernel import symbols as S
+from proofs.kernel.engine import decide, recheck
+from proofs.kernel.geometry import perspectivity, point_on_hyperplane
+from proofs.kernel.registry import CLAIMS, QUANTITIES
+from proofs.paper.sec3_lemma2_sphere_equivalence import D_2D, catadioptric_images_2d
+from proofs.paper.sec3_note1_oblique_image_plane import parts
 
 
 def test_wrong_l_fails():

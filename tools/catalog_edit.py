@@ -13,7 +13,7 @@ import re
 import sys
 from pathlib import Path
 
-CATALOG = Path(__file__).resolve().parent.parent / "proofs" / "paper_catalog.toml"
+CATALOG = Path(__file__).resolve().parent.parent / "proofs" / "errata" / "paper_catalog.toml"
 PROTECTED = {"printed", "printed_cont", "compare", "context"}
 
 

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import sympy as sp
 
-from . import symbols as S
-from .domains import PLANE, SPACE, SPHERE_L1, SPHERE_LM, domain
-from .lemma2_sphere_equivalence import spherical_projection_pair
-from .registry import claim, quantity
+from ..kernel import symbols as S
+from ..kernel.domains import PLANE, SPACE, SPHERE_L1, SPHERE_LM, domain
+from ..kernel.registry import claim, quantity
+from .sec3_lemma2_sphere_equivalence import spherical_projection_pair
 
 x, y, z, l, m = S.x, S.y, S.z, S.l, S.m
 D_L1 = domain("parabolic sphere model", SPHERE_L1)

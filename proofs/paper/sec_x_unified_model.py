@@ -16,10 +16,10 @@ import math
 
 import sympy as sp
 
-from . import symbols as S
-from .domains import SPACE, SPHERE_LM, domain, r_xyz
-from .lemma2_sphere_equivalence import spherical_projection_pair
-from .registry import claim, quantity
+from ..kernel import symbols as S
+from ..kernel.domains import SPACE, SPHERE_LM, domain, r_xyz
+from ..kernel.registry import claim, quantity
+from .sec3_lemma2_sphere_equivalence import spherical_projection_pair
 
 x, y, z, l, m = S.x, S.y, S.z, S.l, S.m
 xi, gamma = sp.symbols("xi gamma", real=True)

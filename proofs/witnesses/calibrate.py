@@ -1,7 +1,7 @@
 """Numeric calibration of central catadioptric cameras from line images (Section 5), numpy only.
 
 Camera model (the sphere model ``s_{l,m}`` of Theorem 1 with ``l + m = 1`` absorbed in the focal scale,
-the same model as :mod:`proofs.calibration_section5`). A scene point ``X`` has the *normalised* image
+the same model as :mod:`proofs.paper.sec5_calibration`). A scene point ``X`` has the *normalised* image
 ``x_n = (X_x, X_y) / (l |X| - X_z)`` and the pixel image ``q = K (x_n, 1)`` with
 
     K = [[g, tau g, c_x], [0, alpha g, c_y], [0, 0, 1]],
@@ -961,7 +961,8 @@ def render_grid(
 
 
 def optics_witness(scene: GridScene, lam: float = 2.0, n_points: int = 5) -> float:
-    """Largest pixel distance between the sphere-model image and the ray-traced image (proofs.optics,
+    """Largest pixel distance between the sphere-model image and the ray-traced image
+    (proofs.witnesses.optics,
     paraboloid ``|X| = z + lam`` seen orthographically with pixel scale ``g / lam``) of a few grid points.
     """
     from .optics import ConicMirror, trace
@@ -1178,7 +1179,8 @@ def demo_table(noises: Sequence[float] = (0.0, 0.1, 0.5, 1.0), trials: int = 10,
         f"Synthetic Fig. 10: parabolic camera, c = ({DEMO_TRUTH['cx']}, {DEMO_TRUTH['cy']}) px, "
         f"f = {DEMO_TRUTH['f']} px (horizon radius {2 * DEMO_TRUTH['f']} px); a 9 x 9 planar grid tilted "
         f"35 deg, {len(scene.lines)} lines, {n_pts} points; Gaussian noise per coordinate; mean of "
-        f"{trials} trials. Sphere model vs ray tracer (proofs.optics, 50 digits): max {witness:.1e} px.\n\n"
+        f"{trials} trials. Sphere model vs ray tracer (proofs.witnesses.optics, 50 digits): "
+        f"max {witness:.1e} px.\n\n"
     )
     rows = [
         "| noise (px) | \\|Δc\\| (px) | \\|Δf\\|/f (%) | predicted σ_c (px) | predicted σ_f (%) "

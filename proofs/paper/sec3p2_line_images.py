@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-from . import symbols as S
-from .domains import PLANE, SPHERE_LM, UNIT_N, Factor, _q, domain
-from .registry import claim, quantity
+from ..kernel import symbols as S
+from ..kernel.domains import PLANE, SPHERE_LM, UNIT_N, Factor, _q, domain
+from ..kernel.registry import claim, quantity
 
 x, y, l, m, nx, ny, nz = S.x, S.y, S.l, S.m, S.nx, S.ny, S.nz
 rho = sp.sqrt(nx**2 + ny**2)  # = sqrt(1 - n_z^2) on the unit sphere
@@ -32,7 +32,7 @@ D_N = domain("unit normal, sphere model", UNIT_N, SPHERE_LM)
 def _line_image_sample(rng, hyperbolic: bool):
     """l = 2t/(1+t^2) and a unit n with n_x^2 + n_y^2 = (2v/(1+v^2))^2: an ellipse for v < t, a hyperbola
     for t < v < 1 (2v/(1+v^2) increases on (0, 1)). Exact rationals."""
-    from .domains import _q, _sign
+    from ..kernel.domains import _q, _sign
 
     t = _q(rng, 0.05, 0.9) if hyperbolic else _q(rng, 0.05, 1)
     v = t + (1 - t) * _q(rng, 0.05, 0.95) if hyperbolic else _q(rng, 0, 1) * t
@@ -471,7 +471,7 @@ claim(
 
 
 def _cone_unknowns(rng):  # the cone's unknown entries, random rationals (the rows are identities in them)
-    from .domains import _q
+    from ..kernel.domains import _q
 
     return {S.kc: _q(rng, -3, 3), S.kf: _q(rng, -3, 3), S.kh: _q(rng, -3, 3), S.ki: _q(rng, -3, 3)}
 

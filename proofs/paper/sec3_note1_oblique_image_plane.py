@@ -4,7 +4,7 @@ in the three dimensional extension)".
 
 Construction (never the paper's answer; the paper gives no formula): the last step of a quadratic
 projection q(c, A, B, ell) takes a point R (one of the two points on the mirror) to the meet
-(B v R) ^ ell = (ell . B) R - (ell . R) B (``proofs.geometry.point_on_hyperplane``). For a second
+(B v R) ^ ell = (ell . B) R - (ell . R) B (``proofs.kernel.geometry.point_on_hyperplane``). For a second
 hyperplane ell' not containing B the matrix
 
     H = (ell' . B) I - B ell'^T,
@@ -29,12 +29,21 @@ from functools import cache
 
 import sympy as sp
 
-from . import symbols as S
-from .domains import ECC_CONIC, HOMOG_W, LAMBDA, MU, PLANE, SPACE, Factor, _q, domain
-from .engine import Point
-from .geometry import perspectivity, point_on_hyperplane, quadratic_projection, vec
-from .lemma2_sphere_equivalence import F1, O3, X3, P, conic_2d, quadric_3d, second_focus_2d, second_focus_3d
-from .registry import claim
+from ..kernel import symbols as S
+from ..kernel.domains import ECC_CONIC, HOMOG_W, LAMBDA, MU, PLANE, SPACE, Factor, _q, domain
+from ..kernel.engine import Point
+from ..kernel.geometry import perspectivity, point_on_hyperplane, quadratic_projection, vec
+from ..kernel.registry import claim
+from .sec3_lemma2_sphere_equivalence import (
+    F1,
+    O3,
+    X3,
+    P,
+    conic_2d,
+    quadric_3d,
+    second_focus_2d,
+    second_focus_3d,
+)
 
 WHERE = "Note 1 (footnote to Sec. 3)"
 

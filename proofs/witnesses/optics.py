@@ -386,10 +386,10 @@ def trace(mirror: Mirror, X: Sequence[object]) -> TraceResult:
     ['2.0', '0.0']
     >>> [mpmath.nstr(v, 10) for v in trace(PlanarMirror(1), (1, 0, -1)).image]
     ['1.0', '0.0']
-    >>> trace(PlanarMirror(1), (0, 0, 1))
+    >>> trace(PlanarMirror(1), (0, 0, 1))  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    proofs.optics.NoImageError: X_z = 1.0 >= 0: the ray from F1 toward X misses the mirror plane z = -2f
+    proofs.witnesses.optics.NoImageError: X_z = 1.0 >= 0: the ray from F1 toward X misses the mirror ...
     """
     if not isinstance(mirror, ConicMirror | PlanarMirror):
         raise TypeError(f"mirror must be a ConicMirror or a PlanarMirror, got {type(mirror).__name__}")

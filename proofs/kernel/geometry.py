@@ -50,7 +50,7 @@ def point_on_hyperplane(B: sp.Matrix, R: sp.Matrix, H: sp.Matrix) -> sp.Matrix:
 def perspectivity(B: sp.Matrix, H: sp.Matrix) -> sp.Matrix:
     """The matrix of :func:`point_on_hyperplane` as a map of R: (H.B) I - B H^T, the central projection
     from B onto the hyperplane H. Restricted to another hyperplane not containing B it is a homography
-    onto H (Note 1; ``proofs.note1_oblique_image_plane``).
+    onto H (Note 1; ``proofs.paper.sec3_note1_oblique_image_plane``).
 
     >>> B, ell = vec(0, 2, 1), vec(0, 1, 0)  # centre (0, 2), image line y = 0
     >>> (perspectivity(B, ell) * vec(1, 1, 1)).T  # the point (1, 1) seen from (0, 2) lands at (2, 0)

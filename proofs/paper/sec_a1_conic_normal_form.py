@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import sympy as sp
 
-from . import symbols as S
-from .domains import Factor, _q, domain
-from .line_images import D_N, conic
-from .registry import claim, quantity
+from ..kernel import symbols as S
+from ..kernel.domains import Factor, _q, domain
+from ..kernel.registry import claim, quantity
+from .sec3p2_line_images import D_N, conic
 
 l, m, nx, ny, nz = S.l, S.m, S.nx, S.ny, S.nz
 rho = sp.sqrt(nx**2 + ny**2)

@@ -18,11 +18,11 @@ from __future__ import annotations
 
 import sympy as sp
 
-from . import symbols as S
-from .domains import PLANE, SPACE, SPHERE_LM, Factor, _q, domain
-from .geometry import line_quadric_roots, point_on_hyperplane, vec
-from .lemma2_sphere_equivalence import quadratic_form
-from .registry import claim, quantity
+from ..kernel import symbols as S
+from ..kernel.domains import PLANE, SPACE, SPHERE_LM, Factor, _q, domain
+from ..kernel.geometry import line_quadric_roots, point_on_hyperplane, vec
+from ..kernel.registry import claim, quantity
+from .sec3_lemma2_sphere_equivalence import quadratic_form
 
 x, y, z, w = S.x, S.y, S.z, S.w
 a = S.a_axis  # focal length of the parabola (focus to vertex)
@@ -96,7 +96,7 @@ D_CONF = domain("space point, parabolic sphere model", SPACE, SPHERE_LM)
 
 def projection_jacobian_gram(ll: sp.Expr) -> tuple[sp.Matrix, sp.Matrix]:
     """(J^T J, I - X X^T/|X|^2) for X -> (l+m) X_xy / (l |X| - z), built from s_{l,m}."""
-    from .lemma2_sphere_equivalence import spherical_projection_pair
+    from .sec3_lemma2_sphere_equivalence import spherical_projection_pair
 
     P1, _ = spherical_projection_pair(ll, S.m)
     img = sp.Matrix([P1[0] / P1[2], P1[1] / P1[2]])
@@ -122,7 +122,7 @@ claim(
 
 def proof_points() -> dict[str, sp.Matrix]:
     """The named points of the proof, Cartesian, built from their definitions."""
-    from .geometry import vec as _vec
+    from ..kernel.geometry import vec as _vec
 
     hom = [x, y, w]
     parabola = quadratic_form(x**2 + y**2 - (y + 2 * a * w) ** 2, hom)

@@ -1,7 +1,9 @@
 """An independent re-check of the engine's certificates.
 
-This module imports nothing of the engine's decision code (no ``proofs.engine``, ``proofs.checker``,
-``proofs.catalog``, ``proofs.registry``): it reads verdicts and domains duck-typed, recomputes what it can
+This module imports nothing of the engine's decision code (no ``proofs.kernel.engine``,
+``proofs.errata.checker``,
+``proofs.errata.catalog``, ``proofs.kernel.registry``): it reads verdicts and domains duck-typed, recomputes
+what it can
 from the two sides of the relation and from the domain object, and trusts the certificate only for what
 is hard to find and easy to check (the cofactors, the choice of auxiliary symbols).
 

@@ -6,7 +6,7 @@ the relation by which a candidate formula is compared with it (``equal`` for sca
 
 A *claim* is a registered statement of the paper: where it is, what it says, the derived object, the
 object it is compared with (a second derivation, or the paper's printed formula), and the relation.
-Running a claim produces a :class:`~proofs.engine.Verdict`.
+Running a claim produces a :class:`~proofs.kernel.engine.Verdict`.
 """
 
 from __future__ import annotations
@@ -131,17 +131,4 @@ def q(name: str) -> Any:
 
 def load_all() -> None:
     """Import every derivation module so that its claims and quantities are registered."""
-    from . import (  # noqa: F401
-        appendix1_conic_normal_form,
-        calibration_section5,
-        lemma1_parabolic_stereographic,
-        lemma2_sphere_equivalence,
-        lemma3_foci_duality,
-        lemma4_foci_locus,
-        line_images,
-        note1_oblique_image_plane,
-        point_images,
-        theorem1_projective_equivalence,
-        theorem2_duality,
-        unified_model,
-    )
+    from .. import paper  # noqa: F401  (paper/__init__.py imports every section)

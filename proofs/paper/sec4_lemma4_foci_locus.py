@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import sympy as sp
 
-from . import symbols as S
-from .domains import ORTHONORMAL, SPHERE_LM, Factor, domain
-from .lemma2_sphere_equivalence import spherical_projection_pair
-from .lemma3_foci_duality import dual, image_of
-from .line_images import D_N, conic_direct_lm, foci
-from .registry import claim, quantity
+from ..kernel import symbols as S
+from ..kernel.domains import ORTHONORMAL, SPHERE_LM, Factor, domain
+from ..kernel.registry import claim, quantity
+from .sec3_lemma2_sphere_equivalence import spherical_projection_pair
+from .sec3p2_line_images import D_N, conic_direct_lm, foci
+from .sec4_lemma3_foci_duality import dual, image_of
 
 l, m = S.l, S.m
 nx, ny, nz, mx, my, mz = S.nx, S.ny, S.nz, S.mx, S.my, S.mz
@@ -55,7 +55,7 @@ claim(
 
 
 def _circle_point(rng, cs, sn):  # rational point of the unit circle
-    from .domains import _q, _sign
+    from ..kernel.domains import _q, _sign
 
     t = _q(rng, 0, 1)
     return {cs: _sign(rng) * (1 - t * t) / (1 + t * t), sn: _sign(rng) * 2 * t / (1 + t * t)}

@@ -146,8 +146,8 @@ class Domain:
         (positive, nonnegative, nonzero), every side relation vanishes, every stated positivity
         hypothesis is > 0 and every declared radicand is > 0.
 
-        >>> from proofs.domains import PLANE_POINT
-        >>> from proofs.symbols import x, y
+        >>> from proofs.kernel.domains import PLANE_POINT
+        >>> from proofs.kernel.symbols import x, y
         >>> PLANE_POINT.contains({x: 3, y: 4}), PLANE_POINT.contains({x: 0, y: 0})
         (True, False)
         """
@@ -810,8 +810,8 @@ def decide(
     point tried: such a formula is bad input, never a verdict. ``denominators`` are the candidate's
     denominators as written (before evaluation cancelled any): it is undefined where one vanishes.
 
-    >>> from proofs.domains import PLANE_POINT
-    >>> from proofs.symbols import x, y
+    >>> from proofs.kernel.domains import PLANE_POINT
+    >>> from proofs.kernel.symbols import x, y
     >>> decide("equal", (x + y) ** 2, x**2 + 2 * x * y + y**2, PLANE_POINT).verdict
     'holds'
     >>> decide("equal", (x + y) ** 2, x**2 + y**2, PLANE_POINT).verdict

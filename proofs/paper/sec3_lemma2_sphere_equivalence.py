@@ -24,10 +24,10 @@ from __future__ import annotations
 
 import sympy as sp
 
-from . import symbols as S
-from .domains import ECC_CONIC, HOMOG_W, LAMBDA, MU, PLANE, SPACE, SPHERE_LM, Factor, domain
-from .geometry import drop_axis, paper_labels, quadratic_projection, vec
-from .registry import claim, quantity
+from ..kernel import symbols as S
+from ..kernel.domains import ECC_CONIC, HOMOG_W, LAMBDA, MU, PLANE, SPACE, SPHERE_LM, Factor, domain
+from ..kernel.geometry import drop_axis, paper_labels, quadratic_projection, vec
+from ..kernel.registry import claim, quantity
 
 x, y, z, w = S.x, S.y, S.z, S.w
 eps, lam, mu, l, m = S.eps, S.lam, S.mu, S.l, S.m
@@ -144,7 +144,7 @@ def projection_matrix_2d() -> sp.Matrix:
 def line_projection_matrix(centre: sp.Matrix, line: sp.Matrix) -> sp.Matrix:
     """The linear map R -> (X, W) of the central projection from ``centre`` to the line [0, 1, -c],
     as a matrix acting on row vectors like the paper's T and U (rows: R components; columns: X, W)."""
-    from .geometry import point_on_hyperplane
+    from ..kernel.geometry import point_on_hyperplane
 
     Rs = sp.Matrix(sp.symbols("R_x R_y R_w"))
     return drop_axis(point_on_hyperplane(centre, Rs, line), 1).jacobian(Rs).T
@@ -442,7 +442,7 @@ _GENERIC = (*sorted(_Qg.free_symbols, key=str), *_Fg, *_Pg)
 
 
 def _generic_point(rng):  # random rationals for the generic symmetric matrix and the two points
-    from .domains import _q
+    from ..kernel.domains import _q
 
     return {s_: _q(rng, -3, 3) for s_ in _GENERIC}
 

@@ -1,19 +1,20 @@
 """Lemma 3 (Section 4): the foci of a line image are the dual projection of the plane's normal.
 
 The dual parameters are *solved for* from l + m = l' + m', l^2 + l'^2 = 1 (l' >= 0). The foci of C_n,
-found from the focus condition in :mod:`proofs.line_images`, are compared with s_{l',m'}(n) built by the
-construction of :mod:`proofs.lemma2_sphere_equivalence`.
+found from the focus condition in :mod:`proofs.paper.sec3p2_line_images`, are compared with s_{l',m'}(n)
+built by the
+construction of :mod:`proofs.paper.sec3_lemma2_sphere_equivalence`.
 """
 
 from __future__ import annotations
 
 import sympy as sp
 
-from . import symbols as S
-from .domains import SPHERE_LM, UNIT_N, Factor, domain
-from .lemma2_sphere_equivalence import spherical_projection_pair
-from .line_images import D_N, foci
-from .registry import claim, quantity
+from ..kernel import symbols as S
+from ..kernel.domains import SPHERE_LM, UNIT_N, Factor, domain
+from ..kernel.registry import claim, quantity
+from .sec3_lemma2_sphere_equivalence import spherical_projection_pair
+from .sec3p2_line_images import D_N, foci
 
 l, m, ld, md = S.l, S.m, S.ld, S.md
 nx, ny, nz = S.nx, S.ny, S.nz
@@ -63,7 +64,7 @@ claim(
 
 
 def _dual_lm(rng):  # (l', m') with sqrt(1 - l'^2) rational
-    from .domains import _q
+    from ..kernel.domains import _q
 
     t = _q(rng, 0, 1)
     return {ld: 2 * t / (1 + t * t), md: _q(rng, -3, 4)}

@@ -25,12 +25,12 @@ from typing import Any
 
 import sympy as sp
 
+from ..kernel.engine import HOLDS_GENERICALLY, IMAGINARY_NOTE, Undefined, Verdict, decide, refuted
+from ..kernel.registry import QUANTITIES, Quantity
+from ..kernel.symbols import LATEX
 from .checker import CheckError, as_candidate, parsed_candidate
-from .engine import HOLDS_GENERICALLY, IMAGINARY_NOTE, Undefined, Verdict, decide, refuted
 from .latex import parse
 from .mutations import mutants
-from .registry import QUANTITIES, Quantity
-from .symbols import LATEX
 
 CATALOG = Path(__file__).with_name("paper_catalog.toml")
 BUDGET = 15.0  # seconds for one exact decision of a printed formula
@@ -328,7 +328,7 @@ _CLAIM_CACHE: dict[str, Verdict] = {}
 
 def claim_verdict(cid: str) -> Verdict:
     """The verdict of a registered claim (memoised: the verification runs each claim once)."""
-    from .registry import CLAIMS
+    from ..kernel.registry import CLAIMS
 
     if cid not in _CLAIM_CACHE:
         _CLAIM_CACHE[cid] = CLAIMS[cid].run()

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import sympy as sp
 
-from . import symbols as S
-from .domains import ECC_CONIC, SPHERE_L1, SPHERE_LM, UNIT_M, UNIT_N, Factor, domain
-from .lemma2_sphere_equivalence import lemma2_l, spherical_projection_pair
-from .lemma3_foci_duality import D_LM, dual, image_of
-from .line_images import D_N, _on_conic, conic, conic_direct_lm, foci
-from .registry import claim, quantity
+from ..kernel import symbols as S
+from ..kernel.domains import ECC_CONIC, SPHERE_L1, SPHERE_LM, UNIT_M, UNIT_N, Factor, domain
+from ..kernel.registry import claim, quantity
+from .sec3_lemma2_sphere_equivalence import lemma2_l, spherical_projection_pair
+from .sec3p2_line_images import D_N, _on_conic, conic, conic_direct_lm, foci
+from .sec4_lemma3_foci_duality import D_LM, dual, image_of
 
 l, m, eps = S.l, S.m, S.eps
 nx, ny, nz = S.nx, S.ny, S.nz

@@ -1,6 +1,6 @@
 """Check a formula, given in LaTeX, against a derived quantity.
 
->>> from proofs.registry import load_all
+>>> from proofs.kernel.registry import load_all
 >>> load_all()
 >>> check("theorem1.hyperbolic.l", r"\\frac{2\\epsilon}{1+\\epsilon^2}").verdict
 'holds'
@@ -14,9 +14,9 @@ from typing import Any
 
 import sympy as sp
 
-from .engine import Undefined, Verdict, decide
+from ..kernel.engine import Undefined, Verdict, decide
+from ..kernel.registry import QUANTITIES, Quantity
 from .latex import INDEX, LatexError, expand_pair, has_index, parse_with_denominators
-from .registry import QUANTITIES, Quantity
 
 
 class CheckError(ValueError):

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import sympy as sp
 
-from . import symbols as S
-from .domains import (
+from ..kernel import symbols as S
+from ..kernel.domains import (
     ECC_ELLIPTIC,
     ECC_HYPERBOLIC,
     FOCAL,
@@ -30,8 +30,9 @@ from .domains import (
     _q,
     domain,
 )
-from .geometry import vec
-from .lemma2_sphere_equivalence import (
+from ..kernel.geometry import vec
+from ..kernel.registry import claim, quantity
+from .sec3_lemma2_sphere_equivalence import (
     SIGN_M,
     catadioptric_images_3d,
     lemma2_l,
@@ -40,7 +41,6 @@ from .lemma2_sphere_equivalence import (
     second_focus_3d,
     spherical_projection_pair,
 )
-from .registry import claim, quantity
 
 eps, lam, mu, p, f = S.eps, S.lam, S.mu, S.p, S.f
 
@@ -227,7 +227,7 @@ claim(
 
 def _orthogonality_residual() -> sp.Expr:
     """For l = 1 and orthonormal n, m: |c_n - c_m|^2 - r_n^2 - r_m^2 of the two line-image circles."""
-    from .line_images import conic
+    from .sec3p2_line_images import conic
 
     def circle(nrm: tuple[sp.Expr, sp.Expr, sp.Expr]) -> tuple[sp.Matrix, sp.Expr]:
         C = conic().subs({S.l: 1, S.nx: nrm[0], S.ny: nrm[1], S.nz: nrm[2]}, simultaneous=True)

@@ -32,7 +32,7 @@ requires them to agree.
 >>> parse(r"\\frac{1}{0}")
 Traceback (most recent call last):
 ...
-proofs.latex.LatexError: division by zero in the formula
+proofs.errata.latex.LatexError: division by zero in the formula
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ from typing import Any
 import sympy as sp
 from sympy.core.function import AppliedUndef
 
-from . import symbols as S
+from ..kernel import symbols as S
 
 INDEX = sp.Symbol("i", integer=True)  # the pair index of (-1)^i
 

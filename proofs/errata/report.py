@@ -15,9 +15,9 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
-from .registry import CLAIMS, Claim
+from ..kernel.registry import CLAIMS, Claim
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT.parent / "shared" / "paper" / "catadioptric-projective-geometry.md"
 VOLATILE = ("seconds",)  # fields that differ between runs
 
@@ -108,13 +108,13 @@ def run_all(prefix: str = "", echo: bool = False) -> list[dict[str, Any]]:
 
 
 def independent_recheck(results: list[dict[str, Any]]) -> tuple[int, int, list[str]]:
-    """Re-check every certificate of a run with :mod:`proofs.independent` (no engine code).
+    """Re-check every certificate of a run with :mod:`proofs.kernel.independent` (no engine code).
 
     A certificate is a result dict with a ``_verdict`` whose verdict is holds, holds-generically or fails
     (dicts without ``_verdict`` are skipped). Returns (re-checked, certificates, failures); each failure is
     ``"id: the check that failed"``. A Verdict shared by several dicts is re-checked once (cached).
     """
-    from .independent import FAILS, HOLDS_LIKE, recheck_verdict
+    from ..kernel.independent import FAILS, HOLDS_LIKE, recheck_verdict
 
     done, total, failing = 0, 0, []
     for r in results:

@@ -1,7 +1,8 @@
 """Section 5 ("Practical Implications: Calibration"): what line images determine, certified.
 
 Camera model (all claims). The line image of the plane through the viewpoint with normal n is the conic
-``C_n`` of :func:`proofs.line_images.conic_direct_lm`, in centred coordinates with unit focal scaling. A
+``C_n`` of :func:`proofs.paper.sec3p2_line_images.conic_direct_lm`, in centred coordinates with unit focal
+scaling. A
 camera with image centre ``c = (c_x, c_y)``, focal scale, aspect ratio ``alpha`` and skew ``tau`` observes
 ``K^-T C_n K^-1`` with ``K = [[g, tau g, c_x], [0, alpha g, c_y], [0, 0, 1]]`` (``alpha = 1``, ``tau = 0``
 unless stated). Only the product of the focal scale and ``l + m`` is identifiable (the image of ``X`` is
@@ -43,11 +44,11 @@ from collections.abc import Sequence
 import sympy as sp
 from sympy.polys.matrices import DomainMatrix
 
-from . import symbols as S
-from .domains import FOCAL, MIRROR_P, UNIT_N, Factor, _q, _unit, domain
-from .line_images import conic_direct_lm
-from .registry import claim, quantity
-from .theorem1_projective_equivalence import sphere_parameters
+from ..kernel import symbols as S
+from ..kernel.domains import FOCAL, MIRROR_P, UNIT_N, Factor, _q, _unit, domain
+from ..kernel.registry import claim, quantity
+from .sec3_theorem1_projective_equivalence import sphere_parameters
+from .sec3p2_line_images import conic_direct_lm
 
 Q = sp.Rational
 cx, cy, f, m, p = S.cx, S.cy, S.f, S.m, S.p
@@ -1023,7 +1024,7 @@ claim(
 )
 
 # --------------------------------------------------------------------------------------------------
-# 5. Hyperbolic / elliptic: closed forms behind the initialisation of proofs.calibrate
+# 5. Hyperbolic / elliptic: closed forms behind the initialisation of proofs.witnesses.calibrate
 # --------------------------------------------------------------------------------------------------
 
 
