@@ -169,6 +169,8 @@ def _takes_value(tok: str) -> bool:
     """A global option (or its unambiguous abbreviation, which argparse accepts) followed by a value."""
     matches = [o for o in _GLOBAL_WITH_VALUE + _GLOBAL_FLAGS if o.startswith(tok)] if len(tok) > 2 else []
     return len(matches) == 1 and matches[0] in _GLOBAL_WITH_VALUE
+
+
 _CHECK_WITH_VALUE = ("--timeout",)
 
 

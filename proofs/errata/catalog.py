@@ -25,7 +25,7 @@ from typing import Any
 
 import sympy as sp
 
-from ..kernel.engine import HOLDS_GENERICALLY, IMAGINARY_NOTE, Undefined, Verdict, decide, refuted
+from ..kernel.engine import HOLDS_GENERICALLY, IMAGINARY_NOTE, Relation, Undefined, Verdict, decide, refuted
 from ..kernel.registry import QUANTITIES, Quantity
 from ..kernel.symbols import LATEX
 from .checker import CheckError, as_candidate, parsed_candidate
@@ -150,8 +150,14 @@ def _judge(entry: Entry) -> dict[str, Any]:
         cand, dens = parsed_candidate(q, tex)
         try:
             return decide(
-                q.relation, q.value, cand, q.domain,
-                convention=q.convention, budget=BUDGET, labelled=q.labelled, denominators=dens,
+                q.relation,
+                q.value,
+                cand,
+                q.domain,
+                convention=q.convention,
+                budget=BUDGET,
+                labelled=q.labelled,
+                denominators=dens,
             )
         except Undefined as exc:
             raise CheckError(f"the formula is undefined on the domain: {exc}") from None
@@ -225,7 +231,9 @@ def _judge(entry: Entry) -> dict[str, Any]:
     elif v.verdict == HOLDS_GENERICALLY:
         out.update(
             verdict="holds-generically",
-            reason="agrees with the derivation up to a scale factor not proven non-zero" + note + ": "
+            reason="agrees with the derivation up to a scale factor not proven non-zero"
+            + note
+            + ": "
             + _exceptional(v),
             correct=entry.compare,
         )
@@ -386,5 +394,11 @@ def _quantity(name: str | None) -> Any:
         return None
     i, j = int(m.group(2)), int(m.group(3))
     return Quantity(
-        name, q.where, f"entry ({i},{j}) of {q.name}", "equal", q.domain, lambda: q.value[i, j], q.convention
+        name,
+        q.where,
+        f"entry ({i},{j}) of {q.name}",
+        Relation.EQUAL,
+        q.domain,
+        lambda: q.value[i, j],
+        q.convention,
     )

@@ -14,7 +14,7 @@ from typing import Any
 
 import sympy as sp
 
-from ..kernel.engine import Undefined, Verdict, decide
+from ..kernel.engine import Relation, Undefined, Verdict, decide
 from ..kernel.registry import QUANTITIES, Quantity
 from .latex import INDEX, LatexError, expand_pair, has_index, parse_with_denominators
 
@@ -60,8 +60,12 @@ def parsed_candidate(q: Quantity, tex: str) -> tuple[Any, list[sp.Expr]]:
     except LatexError as exc:
         raise CheckError(str(exc)) from None
     # a pair's denominators written with the index i: one for each member (i = 1, 2)
-    dens = [d.xreplace({INDEX: k}) for d in dens for k in ((1, 2) if INDEX in d.free_symbols else (None,))
-            if k is not None] + [d for d in dens if INDEX not in d.free_symbols]
+    dens = [
+        d.xreplace({INDEX: k})
+        for d in dens
+        for k in ((1, 2) if INDEX in d.free_symbols else (None,))
+        if k is not None
+    ] + [d for d in dens if INDEX not in d.free_symbols]
     return as_candidate(q, c), dens
 
 
@@ -72,7 +76,7 @@ def as_candidate(q: Quantity, c: Any) -> Any:
         names = ", ".join(sorted(str(s) for s in extra))
         allowed = ", ".join(str(s) for s in q.domain.order) or "no symbols"
         raise CheckError(f"symbols {names} are not known to {q.name} (it accepts: {allowed})")
-    if q.relation == "same_pair":
+    if q.relation == Relation.SAME_PAIR:
         scalar_pair = not isinstance(q.value[0], sp.MatrixBase | tuple | list)
         if scalar_pair and isinstance(c, tuple) and len(c) == 2 and not has_index(c):
             return c  # an unordered pair of numbers written as (a, b)
@@ -100,7 +104,13 @@ def check(name: str, tex: str, *, budget: float = 30.0) -> Verdict:
     cand, dens = parsed_candidate(q, tex)
     try:
         return decide(
-            q.relation, q.value, cand, q.domain, convention=q.convention, budget=budget, labelled=q.labelled,
+            q.relation,
+            q.value,
+            cand,
+            q.domain,
+            convention=q.convention,
+            budget=budget,
+            labelled=q.labelled,
             denominators=dens,
         )
     except Undefined as exc:

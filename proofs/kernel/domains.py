@@ -20,7 +20,7 @@ from .engine import Domain, Point
 R = sp.Rational
 
 
-def _q(rng: random.Random, lo: float, hi: float, den: int = 37) -> sp.Rational:
+def rational_between(rng: random.Random, lo: float, hi: float, den: int = 37) -> sp.Rational:
     """A random rational strictly inside (lo, hi)."""
     while True:
         d = rng.randint(2, den)
@@ -30,7 +30,8 @@ def _q(rng: random.Random, lo: float, hi: float, den: int = 37) -> sp.Rational:
             return v
 
 
-def _sign(rng: random.Random) -> int:
+def random_sign(rng: random.Random) -> int:
+    """-1 or +1 with equal probability."""
     return rng.choice((-1, 1))
 
 
@@ -62,22 +63,23 @@ class Factor:
 
 def _plane(rng: random.Random) -> Point:
     a, b = rng.randint(1, 9), rng.randint(0, 9)
-    k = _q(rng, 0.05, 3)
-    return {S.x: _sign(rng) * k * (a * a - b * b), S.y: _sign(rng) * k * 2 * a * b}
+    k = rational_between(rng, 0.05, 3)
+    return {S.x: random_sign(rng) * k * (a * a - b * b), S.y: random_sign(rng) * k * 2 * a * b}
 
 
 def _space(rng: random.Random) -> Point:
-    a, b = _q(rng, -3, 3), _q(rng, -3, 3)
-    k = _q(rng, 0.05, 3)
+    a, b = rational_between(rng, -3, 3), rational_between(rng, -3, 3)
+    k = rational_between(rng, 0.05, 3)
     return {S.x: k * 2 * a, S.y: k * 2 * b, S.z: k * (a * a + b * b - 1)}
 
 
-def _unit(rng: random.Random, sx: sp.Symbol, sy: sp.Symbol, sz: sp.Symbol) -> Point:
-    # n = (rho cos phi, rho sin phi, cos theta) with rational cos/sin of both angles.
-    u, v = _q(rng, 0, 1), _q(rng, 0, 1)
+def rational_unit(rng: random.Random, sx: sp.Symbol, sy: sp.Symbol, sz: sp.Symbol) -> Point:
+    """A random rational unit vector (sx, sy, sz): n = (rho cos phi, rho sin phi, cos theta) with rational
+    cosines and sines of both angles (rational points of the circle, t -> ((1 - t^2), 2 t)/(1 + t^2))."""
+    u, v = rational_between(rng, 0, 1), rational_between(rng, 0, 1)
     rho, cz = 2 * v / (1 + v * v), (1 - v * v) / (1 + v * v)
     c, s = (1 - u * u) / (1 + u * u), 2 * u / (1 + u * u)
-    return {sx: _sign(rng) * rho * c, sy: _sign(rng) * rho * s, sz: _sign(rng) * cz}
+    return {sx: random_sign(rng) * rho * c, sy: random_sign(rng) * rho * s, sz: random_sign(rng) * cz}
 
 
 def _unit_pinned(
@@ -98,10 +100,10 @@ def _unit_pinned(
         if not r.is_Rational:
             return None
         if len(free) == 1:
-            return {**pins, free[0]: _sign(rng) * r}
-        u = _q(rng, 0, 1)
+            return {**pins, free[0]: random_sign(rng) * r}
+        u = rational_between(rng, 0, 1)
         c, s_ = (1 - u * u) / (1 + u * u), 2 * u / (1 + u * u)
-        return {**pins, free[0]: _sign(rng) * r * c, free[1]: _sign(rng) * r * s_}
+        return {**pins, free[0]: random_sign(rng) * r * c, free[1]: random_sign(rng) * r * s_}
 
     return pinned
 
@@ -111,46 +113,50 @@ r_xyz = sp.Symbol("r_xyz", nonnegative=True)  # sqrt(x^2 + y^2 + z^2)
 
 PLANE = Factor((S.x, S.y), _plane, "(x, y) != 0", radicals=((s_xy, S.x**2 + S.y**2),))
 SPACE = Factor((S.x, S.y, S.z), _space, "(x, y, z) != 0", radicals=((r_xyz, S.x**2 + S.y**2 + S.z**2),))
-HOMOG_W = Factor((S.w,), lambda rng: {S.w: _q(rng, -3, 3)}, "w real")
+HOMOG_W = Factor((S.w,), lambda rng: {S.w: rational_between(rng, -3, 3)}, "w real")
 UNIT_N = Factor(
     (S.nz, S.nx, S.ny),
-    lambda rng: _unit(rng, S.nx, S.ny, S.nz),
+    lambda rng: rational_unit(rng, S.nx, S.ny, S.nz),
     "n_x^2 + n_y^2 + n_z^2 = 1",
     relations=(S.nx**2 + S.ny**2 + S.nz**2 - 1,),
     pinned=_unit_pinned(S.nx, S.ny, S.nz),
 )
 UNIT_M = Factor(
     (S.mz, S.mx, S.my),
-    lambda rng: _unit(rng, S.mx, S.my, S.mz),
+    lambda rng: rational_unit(rng, S.mx, S.my, S.mz),
     "m_x^2 + m_y^2 + m_z^2 = 1",
     relations=(S.mx**2 + S.my**2 + S.mz**2 - 1,),
     pinned=_unit_pinned(S.mx, S.my, S.mz),
 )
-ECC_ELLIPTIC = Factor((S.eps,), lambda rng: {S.eps: _q(rng, 0, 1)}, "0 < epsilon < 1", positive=(1 - S.eps,))
-ECC_HYPERBOLIC = Factor((S.eps,), lambda rng: {S.eps: _q(rng, 1, 6)}, "epsilon > 1", positive=(S.eps - 1,))
+ECC_ELLIPTIC = Factor(
+    (S.eps,), lambda rng: {S.eps: rational_between(rng, 0, 1)}, "0 < epsilon < 1", positive=(1 - S.eps,)
+)
+ECC_HYPERBOLIC = Factor(
+    (S.eps,), lambda rng: {S.eps: rational_between(rng, 1, 6)}, "epsilon > 1", positive=(S.eps - 1,)
+)
 ECC_CONIC = Factor(
     (S.eps,),
-    lambda rng: {S.eps: rng.choice((_q(rng, 0, 1), _q(rng, 1, 6)))},
+    lambda rng: {S.eps: rng.choice((rational_between(rng, 0, 1), rational_between(rng, 1, 6)))},
     "epsilon > 0, epsilon != 1",
 )
-LAMBDA = Factor((S.lam,), lambda rng: {S.lam: _q(rng, 0, 5)}, "lambda > 0")
-MU = Factor((S.mu,), lambda rng: {S.mu: _q(rng, -4, 4)}, "mu real")
-MIRROR_P = Factor((S.p,), lambda rng: {S.p: _q(rng, 0, 4)}, "p > 0")
-FOCAL = Factor((S.f,), lambda rng: {S.f: _q(rng, 0, 5)}, "f > 0")
+LAMBDA = Factor((S.lam,), lambda rng: {S.lam: rational_between(rng, 0, 5)}, "lambda > 0")
+MU = Factor((S.mu,), lambda rng: {S.mu: rational_between(rng, -4, 4)}, "mu real")
+MIRROR_P = Factor((S.p,), lambda rng: {S.p: rational_between(rng, 0, 4)}, "p > 0")
+FOCAL = Factor((S.f,), lambda rng: {S.f: rational_between(rng, 0, 5)}, "f > 0")
 
 
 def _lm(rng: random.Random) -> Point:
-    t = _q(rng, 0, 1)
-    return {S.l: 2 * t / (1 + t * t), S.m: _q(rng, -3, 4)}
+    t = rational_between(rng, 0, 1)
+    return {S.l: 2 * t / (1 + t * t), S.m: rational_between(rng, -3, 4)}
 
 
 SPHERE_LM = Factor((S.l, S.m), _lm, "0 < l < 1, m real", positive=(S.l, 1 - S.l, 1 + S.l))
-SPHERE_L1 = Factor((S.m,), lambda rng: {S.m: _q(rng, -3, 4)}, "m real")
+SPHERE_L1 = Factor((S.m,), lambda rng: {S.m: rational_between(rng, -3, 4)}, "m real")
 
 
 def _orthonormal_pair(rng: random.Random) -> Point:
     # a rational rotation from a rational quaternion (Cayley): n = R e3, m = R e1
-    a, b, c, d = (_q(rng, -2, 2) for _ in range(4))
+    a, b, c, d = (rational_between(rng, -2, 2) for _ in range(4))
     nrm = a * a + b * b + c * c + d * d
     if nrm == 0:
         a = sp.Integer(1)

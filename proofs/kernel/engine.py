@@ -41,6 +41,7 @@ import signal
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
+from enum import StrEnum
 from typing import Any
 
 import mpmath
@@ -51,10 +52,35 @@ Point = dict[sp.Symbol, sp.Rational]
 #: Said in a certificate when |.| was read as the complex modulus of an imaginary square root.
 IMAGINARY_NOTE = "; a square root of a negative radicand was read as i*sqrt(-R), |.| as the complex modulus"
 
-#: Exit states of a verdict. ``holds-generically``: the relation is proved, but the candidate's scale
-#: factor is not proven non-zero on the domain (it may degenerate to the zero vector on an exceptional set).
-HOLDS, FAILS, UNPROVEN = "holds", "fails", "unproven"
-HOLDS_GENERICALLY = "holds-generically"
+
+class Relation(StrEnum):
+    """How a candidate is compared with a derived object."""
+
+    #: entry-wise equality
+    EQUAL = "equal"
+    #: equality up to a non-zero factor (homogeneous points, conics, projection matrices)
+    PROPORTIONAL = "proportional"
+    #: a pair of points (each up to scale) or of numbers, as labelled or in either order
+    SAME_PAIR = "same_pair"
+
+
+class Outcome(StrEnum):
+    """The exit states of a decision."""
+
+    HOLDS = "holds"
+    #: the relation is proved, but the candidate's scale factor is not proven non-zero on the domain (it
+    #: may degenerate to the zero vector on an exceptional set)
+    HOLDS_GENERICALLY = "holds-generically"
+    FAILS = "fails"
+    UNPROVEN = "unproven"
+
+
+HOLDS, FAILS, UNPROVEN, HOLDS_GENERICALLY = (
+    Outcome.HOLDS,
+    Outcome.FAILS,
+    Outcome.UNPROVEN,
+    Outcome.HOLDS_GENERICALLY,
+)
 
 
 class Undefined(ValueError):
@@ -555,9 +581,9 @@ def residuals(relation: str, a: Any, b: Any) -> list[sp.Expr]:
     u, v = _flat(a), _flat(b)
     if len(u) != len(v):
         raise ValueError(f"shapes differ: {len(u)} entries against {len(v)}")
-    if relation == "equal":
+    if relation == Relation.EQUAL:
         return [ui - vi for ui, vi in zip(u, v, strict=True)]
-    if relation == "proportional":
+    if relation == Relation.PROPORTIONAL:
         return [u[i] * v[j] - u[j] * v[i] for i in range(len(u)) for j in range(i + 1, len(u))]
     raise ValueError(f"unknown relation {relation!r}")
 
@@ -753,7 +779,7 @@ def _pairing(relation: str, a: Any, b: Any, labelled: bool) -> list[tuple[str, A
 
 def _member(p: Any) -> str:
     """Pairs of homogeneous points are compared up to scale; pairs of numbers by equality."""
-    return "proportional" if len(_flat(p)) > 1 else "equal"
+    return Relation.PROPORTIONAL if len(_flat(p)) > 1 else Relation.EQUAL
 
 
 def refuted(
@@ -772,7 +798,7 @@ def refuted(
         point = domain.sample(rng)
         try:
             a, b = _at(derived, point), _at(candidate, point)
-            if relation == "same_pair":
+            if relation == Relation.SAME_PAIR:
                 member = _member(a[0])
                 ok = False
                 for _label, (p1, p2), (r1, r2) in _pairing(relation, a, b, labelled):
@@ -822,7 +848,7 @@ def decide(
     t0 = time.perf_counter()
     rng = random.Random(seed)
     domain = real_domain(domain, derived)
-    if relation == "same_pair":
+    if relation == Relation.SAME_PAIR:
         for side, name in ((derived, "derived"), (candidate, "candidate")):
             for k in (0, 1):
                 _defined_point(domain, side[k], rng, name, () if name == "derived" else denominators)
@@ -969,7 +995,7 @@ def _decide_plain(
     relation: str, a: Any, b: Any, domain: Domain, *, budget: float | None, rng: random.Random, tries: int
 ) -> Verdict:
     res = residuals(relation, a, b)
-    if relation == "proportional":
+    if relation == Relation.PROPORTIONAL:
         for side, name in ((a, "derived"), (b, "candidate")):
             if not _nondegenerate(domain, side, rng):
                 return Verdict(
@@ -988,7 +1014,7 @@ def _decide_plain(
         note = f"ideal reduction not applicable: {exc}"
     if cert is not None:
         witness = spot_check(domain, res, rng)
-        if relation == "proportional":
+        if relation == Relation.PROPORTIONAL:
             proven, detail, point = scale_factor(domain, a, b, rng)
             if not proven:
                 cert.detail += f"; {detail}"
@@ -1050,7 +1076,7 @@ def _decide_pair(
             return Verdict(
                 HOLDS_GENERICALLY if generic else HOLDS,
                 cert,
-                "same_pair",
+                Relation.SAME_PAIR,
                 labelling=label,
                 witness=v1.witness,
             )
@@ -1059,7 +1085,7 @@ def _decide_pair(
         # non-zero iff no admissible labelling matches at this point
         P = tuple(_at(v, point) for v in (p1, p2))
         Qs = tuple(_at(v, point) for v in (q1, q2))
-        for _label, (P1, P2), (R1, R2) in _pairing("same_pair", P, Qs, labelled):
+        for _label, (P1, P2), (R1, R2) in _pairing(Relation.SAME_PAIR, P, Qs, labelled):
             res = [evaluate(e, point) for e in residuals(member, P1, R1) + residuals(member, P2, R2)]
             zs = [exact_zero(e) for e in res]
             if any(z is None for z in zs):
@@ -1068,7 +1094,7 @@ def _decide_pair(
                 return [sp.S.Zero]
         return [sp.S.One]
 
-    ce = _counterexample(domain, [p1, p2], [q1, q2], pair_res, rng, tries, "same_pair")
+    ce = _counterexample(domain, [p1, p2], [q1, q2], pair_res, rng, tries, Relation.SAME_PAIR)
     if ce is not None:
         ce.data["labelled"] = labelled
         if swapped_only:
@@ -1076,13 +1102,13 @@ def _decide_pair(
                 "labels swapped: the pair matches only with its labels exchanged (the paper's index is a "
                 "label); as labelled it differs " + ce.detail
             )
-            return Verdict(FAILS, ce, "same_pair", labelling="labels swapped")
+            return Verdict(FAILS, ce, Relation.SAME_PAIR, labelling="labels swapped")
         ce.detail = (
             "the pair as labelled does not match " if labelled else "neither labelling matches "
         ) + ce.detail
-        return Verdict(FAILS, ce, "same_pair")
+        return Verdict(FAILS, ce, Relation.SAME_PAIR)
     return Verdict(
-        UNPROVEN, Certificate("none", "no labelling reduces to zero; no counterexample"), "same_pair"
+        UNPROVEN, Certificate("none", "no labelling reduces to zero; no counterexample"), Relation.SAME_PAIR
     )
 
 
@@ -1142,9 +1168,9 @@ def recheck(cert: Certificate, domain: Domain | None = None) -> bool:
                 if sp.expand(g.xreplace(point)) != 0:
                     return False
         a, b = _at(d["a"], point), _at(d["b"], point)
-        if d["relation"] == "same_pair":
+        if d["relation"] == Relation.SAME_PAIR:
             member = _member(a[0])
-            for _label, (p1, p2), (r1, r2) in _pairing("same_pair", a, b, bool(d.get("labelled"))):
+            for _label, (p1, p2), (r1, r2) in _pairing(Relation.SAME_PAIR, a, b, bool(d.get("labelled"))):
                 res = residuals(member, p1, r1) + residuals(member, p2, r2)
                 if all(exact_zero(evaluate(e, {})) is not False for e in res):
                     return False

@@ -18,7 +18,7 @@ from typing import Any
 
 import sympy as sp
 
-from .engine import Domain, Verdict, decide
+from .engine import Domain, Relation, Verdict, decide
 
 
 @dataclass(frozen=True)
@@ -94,7 +94,7 @@ def quantity(
     labelled: bool = False,
 ) -> Callable[[Callable[[], Any]], Callable[[], Any]]:
     """Register a derived quantity (decorator over a zero-argument builder, result cached)."""
-    if labelled and relation != "same_pair":
+    if labelled and relation != Relation.SAME_PAIR:
         raise ValueError(f"quantity {name}: only a pair can be labelled")
 
     def deco(fn: Callable[[], Any]) -> Callable[[], Any]:

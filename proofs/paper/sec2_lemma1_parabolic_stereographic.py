@@ -19,7 +19,8 @@ from __future__ import annotations
 import sympy as sp
 
 from ..kernel import symbols as S
-from ..kernel.domains import PLANE, SPACE, SPHERE_LM, Factor, _q, domain
+from ..kernel.domains import PLANE, SPACE, SPHERE_LM, Factor, domain, rational_between
+from ..kernel.engine import Relation
 from ..kernel.geometry import line_quadric_roots, point_on_hyperplane, vec
 from ..kernel.registry import claim, quantity
 from .sec3_lemma2_sphere_equivalence import quadratic_form
@@ -27,7 +28,7 @@ from .sec3_lemma2_sphere_equivalence import quadratic_form
 x, y, z, w = S.x, S.y, S.z, S.w
 a = S.a_axis  # focal length of the parabola (focus to vertex)
 
-FOCAL_A = Factor((a,), lambda rng: {a: _q(rng, 0, 4)}, "a > 0")
+FOCAL_A = Factor((a,), lambda rng: {a: rational_between(rng, 0, 4)}, "a > 0")
 D2 = domain("plane point, parabola", PLANE, FOCAL_A)
 D3 = domain("space point, paraboloid", SPACE, FOCAL_A)
 
@@ -58,13 +59,19 @@ def _definitions(dim: int) -> tuple[sp.Matrix, sp.Matrix]:
 
 
 @quantity(
-    "lemma1.def1", "Sec. 2, Definition 1", "parabolic projection Q of the point (x, y) (2D)", "equal", D2
+    "lemma1.def1",
+    "Sec. 2, Definition 1",
+    "parabolic projection Q of the point (x, y) (2D)",
+    Relation.EQUAL,
+    D2,
 )
 def definition1_2d() -> sp.Matrix:
     return _definitions(2)[0]
 
 
-@quantity("lemma1.def2", "Sec. 2, Definition 2", "projection Q' via the circle from N (2D)", "equal", D2)
+@quantity(
+    "lemma1.def2", "Sec. 2, Definition 2", "projection Q' via the circle from N (2D)", Relation.EQUAL, D2
+)
 def definition2_2d() -> sp.Matrix:
     return _definitions(2)[1]
 
@@ -73,7 +80,7 @@ claim(
     "lemma1.2d",
     "Sec. 2, Lemma 1",
     "Definitions 1 and 2 give the same point: Q = Q'",
-    "equal",
+    Relation.EQUAL,
     D2,
     definition1_2d,
     definition2_2d,
@@ -82,7 +89,7 @@ claim(
     "lemma1.3d",
     "Sec. 2, Discussion after Lemma 1",
     "in 3D, parabolic projection = central projection to the sphere, then stereographic projection from N",
-    "equal",
+    Relation.EQUAL,
     D3,
     lambda: _definitions(3)[0],
     lambda: _definitions(3)[1],
@@ -110,7 +117,7 @@ claim(
     "theorem1.corollary1.conformal",
     "Sec. 3, Theorem 1, Corollary 1",
     "parabolic projection is conformal: J^T J is a multiple of the tangent-plane projector",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_CONF,
     lambda: projection_jacobian_gram(1)[0],
     lambda: projection_jacobian_gram(1)[1],
@@ -201,7 +208,7 @@ _PROOF_STEPS = [
 ]
 
 for _sid, _text, _lhs, _rhs in _PROOF_STEPS:
-    claim(f"lemma1.proof.{_sid}", "Sec. 2, proof of Lemma 1", _text, "equal", D2, _lhs, _rhs)
+    claim(f"lemma1.proof.{_sid}", "Sec. 2, proof of Lemma 1", _text, Relation.EQUAL, D2, _lhs, _rhs)
 
 
 def _circle_parabola_meet() -> sp.Matrix:
@@ -216,7 +223,7 @@ claim(
     "lemma1.circle_parabola",
     "Sec. 2, Definition 2",
     "the circle (centre F, radius 2a) and the parabola meet exactly twice, on l, at (-2a, 0) and (2a, 0)",
-    "equal",
+    Relation.EQUAL,
     domain("focal length", FOCAL_A),
     _circle_parabola_meet,
     lambda: sp.Matrix([[-2 * a, 0], [2 * a, 0]]),
@@ -226,7 +233,7 @@ claim(
     "lemma1.directrix_tangent",
     "Sec. 2, Definition 2",
     "the directrix y = -2a touches the circle: x^2 + (-2a)^2 - (2a)^2 has the double root x = 0",
-    "equal",
+    Relation.EQUAL,
     domain("focal length", FOCAL_A),
     lambda: sp.Matrix(sp.Poly(x**2 + (-2 * a) ** 2 - (2 * a) ** 2, x).all_roots()),
     lambda: sp.Matrix([0, 0]),

@@ -26,6 +26,7 @@ import sympy as sp
 
 from ..kernel import symbols as S
 from ..kernel.domains import ECC_CONIC, HOMOG_W, LAMBDA, MU, PLANE, SPACE, SPHERE_LM, Factor, domain
+from ..kernel.engine import Relation
 from ..kernel.geometry import drop_axis, paper_labels, quadratic_projection, vec
 from ..kernel.registry import claim, quantity
 
@@ -55,7 +56,7 @@ def quadratic_form(expr: sp.Expr, coords: list[sp.Symbol]) -> sp.Matrix:
     "lemma2.conic",
     "Sec. 3, Step 1",
     "mirror conic Q_{eps,lambda} from |X| = eps y + lambda",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_PARAM,
 )
 def conic_2d() -> sp.Matrix:
@@ -78,7 +79,7 @@ def foci_on_axis(Q: sp.Matrix) -> list[sp.Matrix]:
     "lemma2.foci",
     "Sec. 3, Step 1",
     "foci F1, F2 of Q_{eps,lambda} on its axis",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_PARAM,
     labelled=True,
 )
@@ -90,7 +91,7 @@ def foci_2d() -> tuple[sp.Matrix, sp.Matrix]:
     return fs[0], fs[1]
 
 
-@quantity("lemma2.F2", "Sec. 3, Step 1", "second focus F2 of Q_{eps,lambda}", "proportional", D_PARAM)
+@quantity("lemma2.F2", "Sec. 3, Step 1", "second focus F2 of Q_{eps,lambda}", Relation.PROPORTIONAL, D_PARAM)
 def second_focus_2d() -> sp.Matrix:
     return foci_2d()[1]
 
@@ -99,7 +100,7 @@ def second_focus_2d() -> sp.Matrix:
     "lemma2.latus_rectum",
     "Sec. 3, Step 1",
     "latus rectum of Q_{eps,lambda} (chord through F1 perpendicular to the axis)",
-    "equal",
+    Relation.EQUAL,
     D_PARAM,
 )
 def latus_rectum_2d() -> sp.Expr:
@@ -115,7 +116,7 @@ def _projection_2d() -> tuple[tuple[sp.Matrix, sp.Matrix], tuple[sp.Matrix, sp.M
     "lemma2.theta",
     "Sec. 3, Step 1",
     "roots theta_i with R_i = F1 + theta_i P on the conic",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_2D,
     labelled=True,
 )
@@ -124,7 +125,9 @@ def theta_2d() -> tuple[sp.Expr, sp.Expr]:
     return sp.factor(R1[0] / x), sp.factor(R2[0] / x)
 
 
-@quantity("lemma2.R", "Sec. 3, Step 1", "the points R_i of (P v F1) ^ c", "same_pair", D_2D, labelled=True)
+@quantity(
+    "lemma2.R", "Sec. 3, Step 1", "the points R_i of (P v F1) ^ c", Relation.SAME_PAIR, D_2D, labelled=True
+)
 def mirror_points_2d() -> tuple[sp.Matrix, sp.Matrix]:
     R1, R2 = paper_labels(_projection_2d()[0])
     return R1.applyfunc(sp.factor), R2.applyfunc(sp.factor)
@@ -134,7 +137,7 @@ def mirror_points_2d() -> tuple[sp.Matrix, sp.Matrix]:
     "lemma2.T",
     "Sec. 3, Step 1",
     "matrix T projecting R (row vector) from F2 to line coordinates on l",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_PARAM,
 )
 def projection_matrix_2d() -> sp.Matrix:
@@ -154,7 +157,7 @@ def line_projection_matrix(centre: sp.Matrix, line: sp.Matrix) -> sp.Matrix:
     "lemma2.eq1",
     "Sec. 3, Eq. (1)",
     "the image pair Q_i of q(c, F1, F2, l) in coordinates (X, W) on l",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_2D,
     labelled=True,
 )
@@ -179,7 +182,7 @@ def sphere_images_2d(ll: sp.Expr, mm: sp.Expr) -> tuple[sp.Matrix, sp.Matrix]:
     "lemma2.R_prime",
     "Sec. 3, Step 2",
     "the points R'_i of (P v F1) ^ unit circle",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_2D_SPHERE,
     labelled=True,
 )
@@ -192,7 +195,7 @@ def circle_points_2d() -> tuple[sp.Matrix, sp.Matrix]:
     "lemma2.U",
     "Sec. 3, Step 2",
     "matrix U_{l,m} projecting R' from B = (0,l,1) to [0,1,-m]",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_2D_SPHERE,
 )
 def projection_matrix_sphere_2d() -> sp.Matrix:
@@ -203,7 +206,7 @@ def projection_matrix_sphere_2d() -> sp.Matrix:
     "lemma2.eq2",
     "Sec. 3, Eq. (2)",
     "the image pair Q'_i of q(c', F1, B, l') in coordinates (X, W)",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_2D_SPHERE,
     labelled=True,
 )
@@ -258,13 +261,19 @@ def _paper_solution() -> dict[str, object]:
     return sols[0]
 
 
-@quantity("lemma2.l", "Sec. 3, Step 3", "height l of B = (0, l, 1) (solution with l > 0)", "equal", D_PARAM)
+@quantity(
+    "lemma2.l", "Sec. 3, Step 3", "height l of B = (0, l, 1) (solution with l > 0)", Relation.EQUAL, D_PARAM
+)
 def lemma2_l() -> sp.Expr:
     return _paper_solution()["l"]
 
 
 @quantity(
-    "lemma2.m", "Sec. 3, Step 3", "offset m of the line l' = [0, 1, -m] (Lemma 2's sign)", "equal", D_PARAM
+    "lemma2.m",
+    "Sec. 3, Step 3",
+    "offset m of the line l' = [0, 1, -m] (Lemma 2's sign)",
+    Relation.EQUAL,
+    D_PARAM,
 )
 def lemma2_m() -> sp.Expr:
     return _paper_solution()["m"]
@@ -281,7 +290,7 @@ UNIT_SPHERE = sp.diag(1, 1, 1, -1)
     "lemma2.3d.quadric",
     "Sec. 3, Extension to three dimensions",
     "mirror quadric |X| = eps z + lambda",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_PARAM,
 )
 def quadric_3d() -> sp.Matrix:
@@ -292,7 +301,7 @@ def quadric_3d() -> sp.Matrix:
     "lemma2.3d.F2",
     "Sec. 3, Extension to three dimensions",
     "second focus of the mirror quadric",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_PARAM,
 )
 def second_focus_3d() -> sp.Matrix:
@@ -320,7 +329,7 @@ def spherical_projection_pair(ll: sp.Expr, mm: sp.Expr) -> tuple[sp.Matrix, sp.M
     "sphere.s_lm",
     "Sec. 3, Definition of a spherical projection; Sec. 4",
     "image pair of (x, y, z) under s_{l,m}",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_3D_SPHERE,
     labelled=True,
 )
@@ -336,7 +345,7 @@ claim(
     "lemma2.equivalence",
     "Sec. 3, Lemma 2 (Step 3)",
     "q(c, F1, F2, l) = q(c', F1, B, l') with B = (0, l, 1), l' = [0, 1, -m] for the solved l, m",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_2D,
     catadioptric_images_2d,
     lambda: sphere_images_2d(lemma2_l(), lemma2_m()),
@@ -347,7 +356,7 @@ claim(
     "lemma2.step3.two_solutions",
     "Sec. 3, Step 3",
     "Step 3 has exactly two solutions, one per labelling; they describe the same unordered pair",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_2D,
     lambda: sphere_images_2d(step3_solutions()[0]["l"], step3_solutions()[0]["m"]),
     lambda: sphere_images_2d(step3_solutions()[1]["l"], step3_solutions()[1]["m"]),
@@ -357,7 +366,7 @@ claim(
     "lemma2.3d.equivalence",
     "Sec. 3, Extension to three dimensions",
     "the 3D catadioptric projection equals s_{l,m} with the l and m of Step 3 (m sign changed)",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_3D,
     lambda: catadioptric_images_3d(quadric_3d(), second_focus_3d(), vec(0, 0, 1, -mu)),
     lambda: spherical_projection_pair(lemma2_l(), -lemma2_m()),
@@ -370,7 +379,7 @@ claim(
     "lemma2.step3.substituted",
     "Sec. 3, Step 3",
     "Eq. (2) with the solved l, m, written as 3-vectors (X, 0, W) like the paper",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_2D,
     labelled=True,
 )
@@ -402,7 +411,7 @@ claim(
     "lemma2.focal_reflection",
     "Sec. 3, Fig. 4",
     "a ray from F1 reflected by the conic (law of reflection at R) passes through F2",
-    "equal",
+    Relation.EQUAL,
     domain("plane direction, mirror", PLANE, ECC_CONIC, LAMBDA),
     lambda: _reflection_residual().subs(w, 0),
     lambda: sp.Matrix([0]),
@@ -420,7 +429,7 @@ claim(
     "lemma2.step1.expansion",
     "Sec. 3, Step 1",
     "(F1 + theta P) Q (F1 + theta P)^T = F1 Q F1^T + 2 theta F1 Q P^T + theta^2 P Q P^T for symmetric Q",
-    "equal",
+    Relation.EQUAL,
     domain("generic", Factor((), lambda rng: {}, "any symmetric Q, any F1, P, theta")),
     lambda: sp.expand(((_Fg + _th * _Pg).T * _Qg * (_Fg + _th * _Pg))[0]),
     lambda: sp.expand(
@@ -442,16 +451,16 @@ _GENERIC = (*sorted(_Qg.free_symbols, key=str), *_Fg, *_Pg)
 
 
 def _generic_point(rng):  # random rationals for the generic symmetric matrix and the two points
-    from ..kernel.domains import _q
+    from ..kernel.domains import rational_between
 
-    return {s_: _q(rng, -3, 3) for s_ in _GENERIC}
+    return {s_: rational_between(rng, -3, 3) for s_ in _GENERIC}
 
 
 claim(
     "lemma2.step1.quadratic_formula",
     "Sec. 3, Step 1",
     "theta_i = (-2 F1QP^T + (-1)^i sqrt(4 (F1QP^T)^2 - 4 (PQP^T)(F1QF1^T))) / (2 PQP^T) solve the quadratic",
-    "equal",
+    Relation.EQUAL,
     domain("generic symmetric Q, points F1, P", Factor(_GENERIC, _generic_point, "generic")),
     _quadratic_formula_residuals,
     lambda: [0, 0],

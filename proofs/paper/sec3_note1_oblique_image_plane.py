@@ -30,8 +30,8 @@ from functools import cache
 import sympy as sp
 
 from ..kernel import symbols as S
-from ..kernel.domains import ECC_CONIC, HOMOG_W, LAMBDA, MU, PLANE, SPACE, Factor, _q, domain
-from ..kernel.engine import Point
+from ..kernel.domains import ECC_CONIC, HOMOG_W, LAMBDA, MU, PLANE, SPACE, Factor, domain, rational_between
+from ..kernel.engine import Point, Relation
 from ..kernel.geometry import perspectivity, point_on_hyperplane, quadratic_projection, vec
 from ..kernel.registry import claim
 from .sec3_lemma2_sphere_equivalence import (
@@ -62,7 +62,7 @@ def _rationals(
     infinity, as the parabolic mirror's F2)."""
 
     def sample(rng: random.Random) -> Point:
-        pt = {s: _q(rng, -4, 4) for s in syms}
+        pt = {s: rational_between(rng, -4, 4) for s in syms}
         if at_infinity is not None and rng.random() < 0.3:
             pt[at_infinity] = sp.Integer(0)
         return pt
@@ -107,18 +107,33 @@ def round_trip(n: int) -> tuple[sp.Matrix, sp.Matrix]:
 
 
 GENERIC = (
-    ("perspectivity", "proportional", image_change,
-     "for every point R, its image on the {kind} ell' seen from B is H = (ell'.B) I - B ell'^T applied to "
-     "its image on ell: the two projections differ by the {kind} map H"),
-    ("invertible", "equal", round_trip,
-     "on ell, ((ell.B) I - B ell^T) H = (ell.B)(ell'.B): H is a bijection ell -> ell' wherever neither "
-     "{kind} contains B (a {kind} homography)"),
+    (
+        "perspectivity",
+        Relation.PROPORTIONAL,
+        image_change,
+        "for every point R, its image on the {kind} ell' seen from B is H = (ell'.B) I - B ell'^T applied to "
+        "its image on ell: the two projections differ by the {kind} map H",
+    ),
+    (
+        "invertible",
+        Relation.EQUAL,
+        round_trip,
+        "on ell, ((ell.B) I - B ell^T) H = (ell.B)(ell'.B): H is a bijection ell -> ell' wherever neither "
+        "{kind} contains B (a {kind} homography)",
+    ),
 )
 for _n, _dim, _kind in ((2, "2d", "line"), (3, "3d", "plane")):
     _D = domain(f"note 1, P^{_n}", _generic(_n))
     for _name, _relation, _build, _statement in GENERIC:
-        claim(f"note1.{_name}.{_dim}", WHERE, _statement.format(kind=_kind), _relation, _D,
-              lambda b=_build, n=_n: b(n)[0], lambda b=_build, n=_n: b(n)[1])
+        claim(
+            f"note1.{_name}.{_dim}",
+            WHERE,
+            _statement.format(kind=_kind),
+            _relation,
+            _D,
+            lambda b=_build, n=_n: b(n)[0],
+            lambda b=_build, n=_n: b(n)[1],
+        )
 
 
 # -- the instance: Lemma 2's mirror, tilted image line / plane ---------------------------------------------
@@ -142,11 +157,19 @@ def tilted_images(n: int) -> tuple[tuple[sp.Matrix, sp.Matrix], tuple[sp.Matrix,
 
 
 for _n, _name, _points, _statement in (
-    (2, "plane point, mirror, tilted line", (PLANE, HOMOG_W),
-     "q(c, F1, F2, ell') = H q(c, F1, F2, ell) for the mirror conic of Lemma 2, ell perpendicular to F1F2 "
-     "and ell' any line (both images, as a pair)"),
-    (3, "space point, mirror, tilted plane", (SPACE,),
-     "the same for the mirror quadric and any plane ell' (a plane homography)"),
+    (
+        2,
+        "plane point, mirror, tilted line",
+        (PLANE, HOMOG_W),
+        "q(c, F1, F2, ell') = H q(c, F1, F2, ell) for the mirror conic of Lemma 2, ell perpendicular to F1F2 "
+        "and ell' any line (both images, as a pair)",
+    ),
+    (
+        3,
+        "space point, mirror, tilted plane",
+        (SPACE,),
+        "the same for the mirror quadric and any plane ell' (a plane homography)",
+    ),
 ):
     # neither image hyperplane passes through F2 (the line/plane z = mu through F2 has no image)
     _F2 = second_focus_2d() if _n == 2 else second_focus_3d()
@@ -159,6 +182,12 @@ for _n, _name, _points, _statement in (
             sp.numer(sp.together((sp.Matrix(ELLP_SYM[: _n + 1]).T * _F2)[0])),
         ),
     )
-    claim(f"note1.catadioptric.{_n}d", WHERE, _statement, "same_pair",
-          domain(_name, *_points, ECC_CONIC, LAMBDA, MU, _tilted),
-          lambda n=_n: tilted_images(n)[0], lambda n=_n: tilted_images(n)[1])
+    claim(
+        f"note1.catadioptric.{_n}d",
+        WHERE,
+        _statement,
+        Relation.SAME_PAIR,
+        domain(_name, *_points, ECC_CONIC, LAMBDA, MU, _tilted),
+        lambda n=_n: tilted_images(n)[0],
+        lambda n=_n: tilted_images(n)[1],
+    )

@@ -27,9 +27,10 @@ from ..kernel.domains import (
     SPACE,
     SPHERE_L1,
     Factor,
-    _q,
     domain,
+    rational_between,
 )
+from ..kernel.engine import Relation
 from ..kernel.geometry import vec
 from ..kernel.registry import claim, quantity
 from .sec3_lemma2_sphere_equivalence import (
@@ -97,13 +98,17 @@ for _case in CASES:
 
     def _register(case: str) -> None:
         quantity(
-            f"theorem1.{case}.l", WHERE[case], f"l of s_(l,m) for the {case} case", "equal", DOMAIN[case]
+            f"theorem1.{case}.l",
+            WHERE[case],
+            f"l of s_(l,m) for the {case} case",
+            Relation.EQUAL,
+            DOMAIN[case],
         )(lambda: sphere_parameters(case)[0])
         quantity(
             f"theorem1.{case}.m",
             WHERE[case],
             f"m of s_(l,m) for the {case} case",
-            "equal",
+            Relation.EQUAL,
             DOMAIN[case],
             convention=SIGN_M,
         )(lambda: sphere_parameters(case)[1])
@@ -111,21 +116,21 @@ for _case in CASES:
             f"theorem1.{case}.F2",
             WHERE[case],
             f"second focus F2 of the {case} mirror",
-            "proportional",
+            Relation.PROPORTIONAL,
             DOMAIN[case],
         )(lambda: mirror(case)[1])
         quantity(
             f"theorem1.{case}.mirror",
             WHERE[case],
             f"quadric of the {case} mirror",
-            "proportional",
+            Relation.PROPORTIONAL,
             DOMAIN[case],
         )(lambda: mirror(case)[0])
         claim(
             f"theorem1.{case}.equivalence",
             WHERE[case],
             f"the {case} catadioptric projection q(c, F1, F2, p) equals s_(l,m) with the derived l, m",
-            "same_pair",
+            Relation.SAME_PAIR,
             D3[case],
             lambda: catadioptric_images_3d(*mirror(case)),
             lambda: spherical_projection_pair(*sphere_parameters(case)),
@@ -140,7 +145,7 @@ claim(
     "theorem1.corollary3.reciprocal",
     "Sec. 3, Theorem 1, Corollary 3",
     "reciprocal eccentricities give the same l: l(1/eps) = l(eps)",
-    "equal",
+    Relation.EQUAL,
     D_HYP,
     lambda: lemma2_l().subs(eps, 1 / eps),
     lemma2_l,
@@ -162,17 +167,19 @@ for _case in ("elliptic", "parabolic", "hyperbolic"):
         f"theorem1.{_case}.latus_rectum",
         WHERE[_case],
         f"latus rectum of the {_case} mirror",
-        "equal",
+        Relation.EQUAL,
         DOMAIN[_case],
     )((lambda c: lambda: _latus_rectum(c))(_case))
 
 
-D_EPSD = domain("eccentricity eps'", Factor((S.epsd,), lambda rng: {S.epsd: _q(rng, 0, 6)}, "eps' > 0"))
+D_EPSD = domain(
+    "eccentricity eps'", Factor((S.epsd,), lambda rng: {S.epsd: rational_between(rng, 0, 6)}, "eps' > 0")
+)
 quantity(
     "theorem1.corollary3.l_prime",
     "Sec. 3, Theorem 1, Corollary 3",
     "l for the eccentricity eps'",
-    "equal",
+    Relation.EQUAL,
     D_EPSD,
 )(lambda: lemma2_l().subs(eps, S.epsd))
 
@@ -181,7 +188,7 @@ quantity(
     "theorem1.perspective.mirror_plane",
     WHERE["perspective"],
     "the plane of the limit double-plane mirror",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_PER,
 )
 def perspective_mirror_plane() -> sp.Matrix:
@@ -197,7 +204,7 @@ claim(
     "Sec. 3, Fig. 5",
     "the second projection centre is the north pole (l = 1) for the parabola and the centre "
     "(l -> 0) as eps -> oo",
-    "equal",
+    Relation.EQUAL,
     domain("none"),
     lambda: sp.Matrix([lemma2_l().subs(eps, 1), sp.limit(lemma2_l(), eps, sp.oo)]),
     lambda: sp.Matrix([1, 0]),
@@ -218,8 +225,8 @@ claim(
     "theorem1.perspective.bisector_focal_length",
     "Sec. 3 (degenerate line conic)",
     "with the image plane on the mirror line, the perspective focal length is half the distance F1F2",
-    "equal",
-    domain("distance d", Factor((_d,), lambda rng: {_d: _q(rng, 0, 5)}, "d > 0")),
+    Relation.EQUAL,
+    domain("distance d", Factor((_d,), lambda rng: {_d: rational_between(rng, 0, 5)}, "d > 0")),
     lambda: _bisector_camera()[0],
     lambda: _bisector_camera()[1],
 )
@@ -244,7 +251,7 @@ claim(
     "Sec. 3, Theorem 1, Corollary 1",
     "parabolic: the images of two perpendicular great circles are orthogonal circles "
     "(|c1 - c2|^2 = r1^2 + r2^2)",
-    "equal",
+    Relation.EQUAL,
     domain("orthonormal n, m; parabolic m", ORTHONORMAL, SPHERE_L1),
     _orthogonality_residual,
     lambda: 0,

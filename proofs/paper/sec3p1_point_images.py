@@ -13,6 +13,7 @@ import sympy as sp
 
 from ..kernel import symbols as S
 from ..kernel.domains import PLANE, SPACE, SPHERE_L1, SPHERE_LM, domain
+from ..kernel.engine import Relation
 from ..kernel.registry import claim, quantity
 from .sec3_lemma2_sphere_equivalence import spherical_projection_pair
 
@@ -32,7 +33,7 @@ def image_cartesian(ll: sp.Expr, mm: sp.Expr) -> sp.Matrix:
     "point_images.north_pole",
     "Sec. 3.1",
     "homogeneous image of the north pole (0,0,1) under s_{1,m}",
-    "equal",
+    Relation.EQUAL,
     D_L1,
 )
 def north_pole_image() -> sp.Matrix:
@@ -44,7 +45,7 @@ def north_pole_image() -> sp.Matrix:
     "horizon.radius",
     "Sec. 3.2",
     "radius of the fronto-parallel horizon (image of the equator)",
-    "equal",
+    Relation.EQUAL,
     D_LM,
 )
 def horizon_radius() -> sp.Expr:
@@ -56,7 +57,7 @@ claim(
     "point_images.parabolic.inside_outside",
     "Sec. 3.1",
     "parabolic: (|q|^2 - R_h^2)(r - z) = 2 z (1+m)^2, so z < 0 maps inside the horizon and z > 0 outside",
-    "equal",
+    Relation.EQUAL,
     D_L1_SPACE,
     lambda: (
         lambda q: sp.factor(
@@ -70,7 +71,7 @@ claim(
     "point_images.north_pole",
     "Sec. 3.1",
     "parabolic: the north pole's homogeneous image is (0, 0, 0)",
-    "equal",
+    Relation.EQUAL,
     D_L1,
     north_pole_image,
     lambda: sp.Matrix([0, 0, 0]),
@@ -93,7 +94,7 @@ def lift_pair(ll: sp.Expr, mm: sp.Expr) -> tuple[sp.Matrix, sp.Matrix]:
     "sphere.lift",
     "Sec. 3.1",
     "the two sphere points over the image point (x, y) of s_{l,m}",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_LIFT,
 )
 def lift() -> tuple[sp.Matrix, sp.Matrix]:
@@ -104,7 +105,7 @@ claim(
     "point_images.lift_on_sphere",
     "Sec. 3.1",
     "both lifted points lie on the unit sphere",
-    "equal",
+    Relation.EQUAL,
     D_LIFT,
     lambda: [sp.expand(Sp.dot(Sp)) for Sp in lift()],
     lambda: [1, 1],
@@ -117,7 +118,7 @@ claim(
     "the two lifts S1, S2 of an image point satisfy "
     "(S1_z - l)(S2_z - l) = -(1 - l^2)(l+m)^2 / ((l+m)^2 + x^2 + y^2): "
     "for l < 1 one is below B and one above",
-    "equal",
+    Relation.EQUAL,
     D_LIFT,
     lambda: sp.factor(sp.radsimp(sp.expand((lift()[0][2] - l) * (lift()[1][2] - l)))),
     lambda: -(1 - l**2) * (l + m) ** 2 / ((l + m) ** 2 + x**2 + y**2),
@@ -127,7 +128,7 @@ claim(
     "point_images.hyperbolic.infinity",
     "Sec. 3.1",
     "points of the sphere at the height of B (z = l |X|) have W = 0: they map to the line at infinity",
-    "equal",
+    Relation.EQUAL,
     domain("plane point, sphere model", PLANE, SPHERE_LM),
     lambda: spherical_projection_pair(l, m)[0][2].subs(z, l * sp.sqrt(x**2 + y**2) / sp.sqrt(1 - l**2)),
     lambda: 0,
@@ -138,7 +139,7 @@ claim(
     "point_images.lift_projects_back",
     "Sec. 3.1",
     "both lifted points map back to the image point: (l+m) S_xy / (l |S| - S_z) = (x, y) with |S| = 1",
-    "equal",
+    Relation.EQUAL,
     D_LIFT,
     lambda: [sp.factor((l + m) * Sp[k] / (l - Sp[2])) for Sp in lift() for k in (0, 1)],
     lambda: [x, y, x, y],

@@ -20,7 +20,8 @@ from __future__ import annotations
 import sympy as sp
 
 from ..kernel import symbols as S
-from ..kernel.domains import PLANE, SPHERE_LM, UNIT_N, Factor, _q, domain
+from ..kernel.domains import PLANE, SPHERE_LM, UNIT_N, Factor, domain, rational_between
+from ..kernel.engine import Relation
 from ..kernel.registry import claim, quantity
 
 x, y, l, m, nx, ny, nz = S.x, S.y, S.l, S.m, S.nx, S.ny, S.nz
@@ -32,19 +33,19 @@ D_N = domain("unit normal, sphere model", UNIT_N, SPHERE_LM)
 def _line_image_sample(rng, hyperbolic: bool):
     """l = 2t/(1+t^2) and a unit n with n_x^2 + n_y^2 = (2v/(1+v^2))^2: an ellipse for v < t, a hyperbola
     for t < v < 1 (2v/(1+v^2) increases on (0, 1)). Exact rationals."""
-    from ..kernel.domains import _q, _sign
+    from ..kernel.domains import random_sign, rational_between
 
-    t = _q(rng, 0.05, 0.9) if hyperbolic else _q(rng, 0.05, 1)
-    v = t + (1 - t) * _q(rng, 0.05, 0.95) if hyperbolic else _q(rng, 0, 1) * t
+    t = rational_between(rng, 0.05, 0.9) if hyperbolic else rational_between(rng, 0.05, 1)
+    v = t + (1 - t) * rational_between(rng, 0.05, 0.95) if hyperbolic else rational_between(rng, 0, 1) * t
     rho, cz = 2 * v / (1 + v * v), (1 - v * v) / (1 + v * v)
-    u = _q(rng, 0, 1)
+    u = rational_between(rng, 0, 1)
     c, s_ = (1 - u * u) / (1 + u * u), 2 * u / (1 + u * u)
     return {
         l: 2 * t / (1 + t * t),
-        m: _q(rng, -3, 4),
-        nx: _sign(rng) * rho * c,
-        ny: _sign(rng) * rho * s_,
-        nz: _sign(rng) * cz,
+        m: rational_between(rng, -3, 4),
+        nx: random_sign(rng) * rho * c,
+        ny: random_sign(rng) * rho * s_,
+        nz: random_sign(rng) * cz,
     }
 
 
@@ -77,7 +78,11 @@ def _unit_cols(*cols: sp.Matrix) -> sp.Matrix:
 
 
 @quantity(
-    "line_image.R", "Sec. 3.2", "rotation R = [(p x n) x n, p x n, n] (normalised columns), 4x4", "equal", D_N
+    "line_image.R",
+    "Sec. 3.2",
+    "rotation R = [(p x n) x n, p x n, n] (normalised columns), 4x4",
+    Relation.EQUAL,
+    D_N,
 )
 def rotation() -> sp.Matrix:
     n = sp.Matrix([nx, ny, nz])
@@ -87,7 +92,11 @@ def rotation() -> sp.Matrix:
 
 
 @quantity(
-    "line_image.vertex", "Sec. 3.2", "cone vertex in the rotated frame: R^T (0, 0, l)", "proportional", D_N
+    "line_image.vertex",
+    "Sec. 3.2",
+    "cone vertex in the rotated frame: R^T (0, 0, l)",
+    Relation.PROPORTIONAL,
+    D_N,
 )
 def cone_vertex() -> sp.Matrix:
     return (rotation().T * sp.Matrix([0, 0, l, 1])).applyfunc(sp.factor)
@@ -98,7 +107,7 @@ def cone_vertex() -> sp.Matrix:
     "Sec. 3.2",
     "cone Q' through the unit circle of z' = 0 with vertex R^T B "
     "(fixed by the constraints: compared exactly)",
-    "equal",
+    Relation.EQUAL,
     D_N,
 )
 def cone_rotated() -> sp.Matrix:
@@ -120,7 +129,11 @@ def section(Q: sp.Matrix, mm: sp.Expr) -> sp.Matrix:
 
 
 @quantity(
-    "line_image.conic_paper_route", "Sec. 3.2", "C_n = section of R Q' R^T by z = -m", "proportional", D_N
+    "line_image.conic_paper_route",
+    "Sec. 3.2",
+    "C_n = section of R Q' R^T by z = -m",
+    Relation.PROPORTIONAL,
+    D_N,
 )
 def conic_paper_route() -> sp.Matrix:
     R = rotation()
@@ -141,7 +154,7 @@ def conic_direct_lm(ll: sp.Expr, mm: sp.Expr) -> sp.Matrix:
     "line_image.conic",
     "Sec. 3.2 (and Appendix 1)",
     "line-image conic C_n (3x3, up to scale)",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_N,
 )
 def conic() -> sp.Matrix:
@@ -152,7 +165,7 @@ claim(
     "line_image.two_routes",
     "Sec. 3.2",
     "the paper's route (rotation, cone, section) and the direct route give the same conic up to scale",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_N,
     conic_paper_route,
     conic,
@@ -167,7 +180,7 @@ claim(
     "line_image.points_project",
     "Sec. 3.2",
     "images of sphere points orthogonal to n lie on C_n (the point n x e_z and n x (n x e_z))",
-    "equal",
+    Relation.EQUAL,
     D_N,
     lambda: [
         _on_conic(conic(), sp.Matrix([(l + m) * P[0], (l + m) * P[1], l - P[2]]))
@@ -180,7 +193,7 @@ claim(
     "line_image.horizon_antipodal",
     "Sec. 3.2",
     "every line image meets the horizon (radius (l+m)/l) in two antipodal points +-(l+m)/l (n_y, -n_x)/rho",
-    "equal",
+    Relation.EQUAL,
     D_N,
     lambda: [
         _on_conic(conic(), sp.Matrix([k * (l + m) * ny / rho, -k * (l + m) * nx / rho, l])) for k in (1, -1)
@@ -207,7 +220,7 @@ def _back(e: sp.Expr) -> sp.Expr:
     "line_image.foci",
     "Sec. 3.2, Eq. (3); Appendix 1",
     "the two foci of C_n, homogeneous (u, v, 1)",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_N,
 )
 def foci() -> tuple[sp.Matrix, sp.Matrix]:
@@ -229,7 +242,7 @@ def foci() -> tuple[sp.Matrix, sp.Matrix]:
     return out[0], out[1]
 
 
-@quantity("line_image.center", "Appendix 1", "centre of C_n", "proportional", D_N)
+@quantity("line_image.center", "Appendix 1", "centre of C_n", Relation.PROPORTIONAL, D_N)
 def center() -> sp.Matrix:
     C = _symmetric_frame()
     c0 = sp.solve(C[0, 0] * sp.Symbol("u") + C[0, 2], sp.Symbol("u"))[0]
@@ -249,7 +262,7 @@ def _semi_axes_squared() -> tuple[sp.Expr, sp.Expr]:
     "Sec. 3.2, Eq. (3); Appendix 1",
     "squared semi-axis of C_n along the line through the image centre (signed: negative for the imaginary "
     "axis of a hyperbola)",
-    "equal",
+    Relation.EQUAL,
     D_N,
 )
 def axis_along_squared() -> sp.Expr:
@@ -260,7 +273,7 @@ def axis_along_squared() -> sp.Expr:
     "line_image.axis_across_squared",
     "Sec. 3.2, Eq. (3); Appendix 1",
     "squared semi-axis of C_n across the line through the image centre",
-    "equal",
+    Relation.EQUAL,
     D_N,
 )
 def axis_across_squared() -> sp.Expr:
@@ -271,7 +284,7 @@ def axis_across_squared() -> sp.Expr:
     "line_image.a",
     "Sec. 3.2, Eq. (3); Appendix 1",
     "semi-axis of an elliptic C_n along the centre line",
-    "equal",
+    Relation.EQUAL,
     D_N_ELLIPSE,
 )
 def axis_along() -> sp.Expr:
@@ -282,7 +295,7 @@ def axis_along() -> sp.Expr:
     "line_image.b",
     "Sec. 3.2, Eq. (3); Appendix 1",
     "semi-axis of an elliptic C_n across the centre line",
-    "equal",
+    Relation.EQUAL,
     D_N_ELLIPSE,
 )
 def axis_across() -> sp.Expr:
@@ -293,7 +306,7 @@ def axis_across() -> sp.Expr:
     "line_image.type",
     "Sec. 3.2",
     "det of the quadratic part of C_n (> 0 ellipse, < 0 hyperbola, 0 parabola)",
-    "equal",
+    Relation.EQUAL,
     D_N,
 )
 def conic_type_det() -> sp.Expr:
@@ -305,7 +318,7 @@ claim(
     "line_image.foci_collinear_with_centre",
     "Sec. 3.2 (after Eq. (3))",
     "the foci and the image centre are collinear: det[f_1; f_2; (0,0,1)] = 0",
-    "equal",
+    Relation.EQUAL,
     D_N,
     lambda: sp.Matrix.hstack(*foci(), sp.Matrix([0, 0, 1])).det(),
     lambda: 0,
@@ -320,7 +333,7 @@ claim(
     "line_image.rotational_equivariance",
     "Sec. 3.2 (used for the foci, as in Appendix 1)",
     "rotating n about the axis rotates C_n: C_{Rn} = R^-T C_n R^-1 (here R of angle with cos 3/5, sin 4/5)",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_N,
     lambda: conic().subs(
         {
@@ -344,7 +357,7 @@ claim(
     "Sec. 3.2",
     "det of the quadratic part of C_n = l^2 n_z^2 (l^2 - n_x^2 - n_y^2): ellipse iff l^2 > n_x^2 + n_y^2, "
     "parabola iff equal, hyperbola iff smaller",
-    "equal",
+    Relation.EQUAL,
     D_N,
     conic_type_det,
     lambda: l**2 * nz**2 * (l**2 - nx**2 - ny**2),
@@ -355,7 +368,7 @@ claim(
     "line_image.eccentricity_squared",
     "Appendix 1",
     "eccentricity^2 of C_n = 1 - (across^2 / along^2) (signed squares, so one formula for both types)",
-    "equal",
+    Relation.EQUAL,
     D_N,
 )
 def eccentricity_squared() -> sp.Expr:
@@ -366,7 +379,7 @@ claim(
     "line_image.eccentricity",
     "Appendix 1 (derived here)",
     "eccentricity^2 of C_n = (1 - l^2)(n_x^2 + n_y^2) / (l^2 n_z^2)",
-    "equal",
+    Relation.EQUAL,
     D_N,
     eccentricity_squared,
     lambda: (1 - l**2) * (nx**2 + ny**2) / (l**2 * nz**2),
@@ -378,7 +391,7 @@ claim(
     "a^2 - b^2 = (l+m)^2 (1-l^2)(n_x^2+n_y^2) / (l^2 - n_x^2 - n_y^2)^2 >= 0: "
     "a (along the centre line) is the "
     "major semi-axis",
-    "equal",
+    Relation.EQUAL,
     D_N,
     lambda: sp.factor(axis_along_squared() - axis_across_squared()),
     lambda: (l + m) ** 2 * (1 - l**2) * (nx**2 + ny**2) / (l**2 - nx**2 - ny**2) ** 2,
@@ -397,7 +410,7 @@ claim(
     "line_image.degenerate.nz0",
     "Sec. 3.2 (n_z = 0: the plane contains the axis)",
     "for n_z = 0 the derived C_n is the double radial line (l^2 - 1)(n_x u + n_y v)^2: rank 1 for l < 1",
-    "equal",
+    Relation.EQUAL,
     D_N_EQ,
     lambda: conic().subs(nz, 0),
     lambda: (l**2 - 1) * sp.Matrix([nx, ny, 0]) * sp.Matrix([nx, ny, 0]).T,
@@ -407,7 +420,7 @@ claim(
     "line_image.degenerate.pole",
     "Sec. 3.2 (n = (0, 0, 1), excluded by the paper)",
     "for n = (0, 0, 1) the derived C_n is the horizon circle l^2 (u^2 + v^2) = (l + m)^2",
-    "equal",
+    Relation.EQUAL,
     domain("sphere model", SPHERE_LM),
     lambda: conic().subs({nx: 0, ny: 0, nz: 1}),
     lambda: sp.diag(l**2, l**2, -((l + m) ** 2)),
@@ -418,8 +431,8 @@ claim(
     "Sec. 3.2 (l = 0: perspective)",
     "for l = 0 the line image is the double line L L^T with L = (n_x, n_y, -m n_z), "
     "the perspective image of the plane",
-    "proportional",
-    domain("unit normal, m", UNIT_N, Factor((m,), lambda rng: {m: _q(rng, 0.1, 4)}, "m > 0")),
+    Relation.PROPORTIONAL,
+    domain("unit normal, m", UNIT_N, Factor((m,), lambda rng: {m: rational_between(rng, 0.1, 4)}, "m > 0")),
     lambda: conic().subs(l, 0),
     lambda: sp.Matrix([nx, ny, -m * nz]) * sp.Matrix([nx, ny, -m * nz]).T,
 )
@@ -429,7 +442,7 @@ claim(
     "line_image.major_axis",
     "Sec. 3.2, Eq. (3); Appendix 1",
     "major semi-axis of C_n (the one along the centre line: claim line_image.a_is_major)",
-    "equal",
+    Relation.EQUAL,
     D_N_ELLIPSE,
 )
 def major_axis() -> sp.Expr:
@@ -440,7 +453,7 @@ def major_axis() -> sp.Expr:
     "line_image.minor_axis",
     "Sec. 3.2, Eq. (3); Appendix 1",
     "minor semi-axis of C_n (across the centre line)",
-    "equal",
+    Relation.EQUAL,
     D_N_ELLIPSE,
 )
 def minor_axis() -> sp.Expr:
@@ -452,8 +465,8 @@ claim(
     "Sec. 3.2",
     "for l = 0 the fronto-parallel horizon (the line image of n = (0, 0, 1)) is the line at "
     "infinity w = 0 (double)",
-    "proportional",
-    domain("m > 0", Factor((m,), lambda rng: {m: _q(rng, 0.1, 4)}, "m > 0")),
+    Relation.PROPORTIONAL,
+    domain("m > 0", Factor((m,), lambda rng: {m: rational_between(rng, 0.1, 4)}, "m > 0")),
     lambda: conic().subs({nx: 0, ny: 0, nz: 1, l: 0}),
     lambda: sp.diag(0, 0, 1),
 )
@@ -463,7 +476,7 @@ claim(
     "line_image.vertex_is_kernel",
     "Sec. 3.2",
     "the kernel of the solved cone Q' is the vertex R^T B: Q' (R^T B) = 0",
-    "equal",
+    Relation.EQUAL,
     D_N,
     lambda: (cone_rotated() * cone_vertex()).applyfunc(sp.factor),
     lambda: sp.zeros(4, 1),
@@ -471,9 +484,14 @@ claim(
 
 
 def _cone_unknowns(rng):  # the cone's unknown entries, random rationals (the rows are identities in them)
-    from ..kernel.domains import _q
+    from ..kernel.domains import rational_between
 
-    return {S.kc: _q(rng, -3, 3), S.kf: _q(rng, -3, 3), S.kh: _q(rng, -3, 3), S.ki: _q(rng, -3, 3)}
+    return {
+        S.kc: rational_between(rng, -3, 3),
+        S.kf: rational_between(rng, -3, 3),
+        S.kh: rational_between(rng, -3, 3),
+        S.ki: rational_between(rng, -3, 3),
+    }
 
 
 D_N_CONE = domain(
@@ -488,7 +506,7 @@ D_N_CONE = domain(
     "line_image.kernel_rows",
     "Sec. 3.2",
     "the rows of Q' (R^T B) = 0 with a = e = 1, b = d = g = 0, j = -1 and the unknowns c, f, h, i",
-    "equal",
+    Relation.EQUAL,
     D_N_CONE,
 )
 def kernel_rows() -> sp.Matrix:

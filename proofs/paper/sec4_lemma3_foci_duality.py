@@ -12,6 +12,7 @@ import sympy as sp
 
 from ..kernel import symbols as S
 from ..kernel.domains import SPHERE_LM, UNIT_N, Factor, domain
+from ..kernel.engine import Relation
 from ..kernel.registry import claim, quantity
 from .sec3_lemma2_sphere_equivalence import spherical_projection_pair
 from .sec3p2_line_images import D_N, foci
@@ -25,7 +26,7 @@ D_LM = domain("sphere model", SPHERE_LM)
     "lemma3.dual_parameters",
     "Sec. 4, Lemma 3",
     "(l', m') solving l + m = l' + m', l^2 + l'^2 = 1, l' >= 0",
-    "equal",
+    Relation.EQUAL,
     D_LM,
 )
 def dual_parameters_lm() -> sp.Matrix:
@@ -43,8 +44,12 @@ def dual(ll: sp.Expr, mm: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     return d[0].subs({l: ll, m: mm}, simultaneous=True), d[1].subs({l: ll, m: mm}, simultaneous=True)
 
 
-quantity("lemma3.l_dual", "Sec. 4, Lemma 3", "l' of the dual plane", "equal", D_LM)(lambda: dual(l, m)[0])
-quantity("lemma3.m_dual", "Sec. 4, Lemma 3", "m' of the dual plane", "equal", D_LM)(lambda: dual(l, m)[1])
+quantity("lemma3.l_dual", "Sec. 4, Lemma 3", "l' of the dual plane", Relation.EQUAL, D_LM)(
+    lambda: dual(l, m)[0]
+)
+quantity("lemma3.m_dual", "Sec. 4, Lemma 3", "m' of the dual plane", Relation.EQUAL, D_LM)(
+    lambda: dual(l, m)[1]
+)
 
 
 def image_of(pair: tuple[sp.Matrix, sp.Matrix], X: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
@@ -56,7 +61,7 @@ claim(
     "lemma3.foci_are_dual_projection",
     "Sec. 4, Lemma 3",
     "the foci pair of C_n is s_{l',m'}(n) (as an unordered pair, up to scale)",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_N,
     foci,
     lambda: image_of(spherical_projection_pair(*dual(l, m)), sp.Matrix([nx, ny, nz])),
@@ -64,10 +69,10 @@ claim(
 
 
 def _dual_lm(rng):  # (l', m') with sqrt(1 - l'^2) rational
-    from ..kernel.domains import _q
+    from ..kernel.domains import rational_between
 
-    t = _q(rng, 0, 1)
-    return {ld: 2 * t / (1 + t * t), md: _q(rng, -3, 4)}
+    t = rational_between(rng, 0, 1)
+    return {ld: 2 * t / (1 + t * t), md: rational_between(rng, -3, 4)}
 
 
 D_N_DUAL = domain(
@@ -81,7 +86,7 @@ D_N_DUAL = domain(
     "lemma3.foci_dual_form",
     "Sec. 4, Lemma 3 proof",
     "foci of C_n written with the dual parameters (l = sqrt(1 - l'^2), m = l' + m' - l)",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_N_DUAL,
 )
 def foci_in_dual_parameters() -> tuple[sp.Matrix, sp.Matrix]:

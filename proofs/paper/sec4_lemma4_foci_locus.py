@@ -13,6 +13,7 @@ import sympy as sp
 
 from ..kernel import symbols as S
 from ..kernel.domains import ORTHONORMAL, SPHERE_LM, Factor, domain
+from ..kernel.engine import Relation
 from ..kernel.registry import claim, quantity
 from .sec3_lemma2_sphere_equivalence import spherical_projection_pair
 from .sec3p2_line_images import D_N, conic_direct_lm, foci
@@ -33,7 +34,7 @@ claim(
     "Sec. 4, Lemma 4 (proof)",
     "for every line through P = s_{l,m}(n) (normal m orthogonal to n) the foci of its image lie on "
     "the line image of n in the dual plane pi_{l',m'}",
-    "equal",
+    Relation.EQUAL,
     D_ORTHO,
     lambda: [sp.factor((F.T * conic_direct_lm(*dual(l, m)) * F)[0]) for F in _foci_of_m()],
     lambda: [0, 0],
@@ -44,7 +45,7 @@ claim(
     "lemma4.locus_foci_are_P",
     "Sec. 4, Lemma 4",
     "the foci of that locus conic (the line image of n in pi_{l',m'}) are the points of P = s_{l,m}(n)",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_N,
     lambda: tuple(F.subs({l: dual(l, m)[0], m: dual(l, m)[1]}, simultaneous=True) for F in foci()),
     lambda: image_of(spherical_projection_pair(l, m), sp.Matrix([nx, ny, nz])),
@@ -55,10 +56,10 @@ claim(
 
 
 def _circle_point(rng, cs, sn):  # rational point of the unit circle
-    from ..kernel.domains import _q, _sign
+    from ..kernel.domains import random_sign, rational_between
 
-    t = _q(rng, 0, 1)
-    return {cs: _sign(rng) * (1 - t * t) / (1 + t * t), sn: _sign(rng) * 2 * t / (1 + t * t)}
+    t = rational_between(rng, 0, 1)
+    return {cs: random_sign(rng) * (1 - t * t) / (1 + t * t), sn: random_sign(rng) * 2 * t / (1 + t * t)}
 
 
 D_PENCIL = domain(
@@ -80,7 +81,7 @@ D_PENCIL = domain(
     "lemma4.normals",
     "Sec. 4, Lemma 4 proof",
     "normals of the planes through n = (n_x, 0, n_z): cos(theta) e_y + sin(theta) (n x e_y)",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_PENCIL,
 )
 def pencil_normals() -> sp.Matrix:
@@ -90,7 +91,11 @@ def pencil_normals() -> sp.Matrix:
 
 
 @quantity(
-    "lemma4.foci", "Sec. 4, Lemma 4 proof", "foci of the line images of the pencil", "same_pair", D_PENCIL
+    "lemma4.foci",
+    "Sec. 4, Lemma 4 proof",
+    "foci of the line images of the pencil",
+    Relation.SAME_PAIR,
+    D_PENCIL,
 )
 def pencil_foci() -> tuple[sp.Matrix, sp.Matrix]:
     k = pencil_normals()
@@ -101,7 +106,7 @@ def pencil_foci() -> tuple[sp.Matrix, sp.Matrix]:
     "lemma4.locus_conic_foci",
     "Sec. 4, Lemma 4 proof",
     "foci of the locus conic (the line image of n in the dual plane), n_y = 0",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_PENCIL,
 )
 def locus_conic_foci() -> tuple[sp.Matrix, sp.Matrix]:

@@ -11,6 +11,7 @@ import sympy as sp
 
 from ..kernel import symbols as S
 from ..kernel.domains import ECC_CONIC, SPHERE_L1, SPHERE_LM, UNIT_M, UNIT_N, Factor, domain
+from ..kernel.engine import Relation
 from ..kernel.registry import claim, quantity
 from .sec3_lemma2_sphere_equivalence import lemma2_l, spherical_projection_pair
 from .sec3p2_line_images import D_N, _on_conic, conic, conic_direct_lm, foci
@@ -23,7 +24,7 @@ claim(
     "theorem2.involution",
     "Sec. 4, Theorem 2",
     "the duality is an involution: (l'', m'') = (l, m)",
-    "equal",
+    Relation.EQUAL,
     D_LM,
     lambda: sp.Matrix(dual(*dual(l, m))),
     lambda: sp.Matrix([l, m]),
@@ -42,7 +43,7 @@ claim(
     "theorem2.corollary1.circle",
     "Sec. 4, Theorem 2, Corollary 1",
     "parabolic (l = 1): the line image is a circle (C00 = C11, C01 = 0)",
-    "equal",
+    Relation.EQUAL,
     D_N1,
     lambda: [conic().subs(l, 1)[0, 0] - conic().subs(l, 1)[1, 1], conic().subs(l, 1)[0, 1]],
     lambda: [0, 0],
@@ -52,7 +53,7 @@ claim(
     "theorem2.corollary1.centre_is_perspective",
     "Sec. 4, Theorem 2, Corollary 1",
     "parabolic: both foci equal the perspective image s_{0, 1+m}(n) of the normal (focal length 1 + m)",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_N1,
     lambda: tuple(F.subs(l, 1) for F in foci()),
     lambda: (lambda P: (P, P))(image_of(spherical_projection_pair(0, 1 + m), sp.Matrix([nx, ny, nz]))[0]),
@@ -64,7 +65,7 @@ for _name, _dual_eps in (("minus", (1 - eps) / (1 + eps)), ("plus", (1 + eps) / 
         f"theorem2.corollary2.{_name}",
         "Sec. 4, Theorem 2, Corollary 2",
         f"eps is dual to |{_dual_eps}|: l(eps_dual)^2 = l'(eps)^2 = 1 - l(eps)^2 (both l >= 0)",
-        "equal",
+        Relation.EQUAL,
         D_ECC,
         (lambda e: lambda: sp.factor(lemma2_l().subs(eps, e) ** 2))(_dual_eps),
         lambda: sp.factor(dual(lemma2_l(), 0)[0] ** 2),
@@ -75,7 +76,7 @@ for _name, _dual_eps in (("minus", (1 - eps) / (1 + eps)), ("plus", (1 + eps) / 
     "duality.self_dual",
     "Sec. 4, Theorem 2, Corollary 3",
     "the eccentricities with l = l' (an unordered pair)",
-    "same_pair",
+    Relation.SAME_PAIR,
     domain("none"),
 )
 def self_dual_eccentricities() -> tuple[sp.Expr, sp.Expr]:
@@ -91,7 +92,7 @@ claim(
     "theorem2.corollary3.self_dual",
     "Sec. 4, Theorem 2, Corollary 3",
     "l = l' exactly for eps = sqrt(2) - 1 and sqrt(2) + 1, where l = 1/sqrt(2)",
-    "equal",
+    Relation.EQUAL,
     domain("none"),
     lambda: sp.Matrix(
         [*self_dual_eccentricities(), *[lemma2_l().subs(eps, e) for e in self_dual_eccentricities()]]
@@ -116,7 +117,7 @@ claim(
     "theorem2.join",
     "Sec. 4 (join on a catadioptric plane)",
     "P1 v P2 = s(s^-1(P1) v s^-1(P2)): both points of s_{l,m}(S1) and of s_{l,m}(S2) lie on C_{S1 x S2}",
-    "equal",
+    Relation.EQUAL,
     D_TWO,
     lambda: [
         _on_conic(line_image_of(N1.cross(N2), l, m), P)
@@ -130,7 +131,7 @@ claim(
     "theorem2.meet",
     "Sec. 4 (meet on a catadioptric plane)",
     "l1 ^ l2 = s(s^-1(l1) ^ s^-1(l2)): both points of s_{l,m}(n1 x n2) lie on C_{n1} and on C_{n2}",
-    "equal",
+    Relation.EQUAL,
     D_TWO,
     lambda: [
         _on_conic(line_image_of(Nv, l, m), P)
@@ -145,7 +146,7 @@ claim(
     "Sec. 4, Theorem 2 (incidence)",
     "the dual of the join is the meet of the duals: by Lemma 3 the foci of P1 v P2 = C_{S1 x S2} are "
     "s_{l',m'}(S1 x S2); this pair lies on both dual lines C_{S1}(l',m'), C_{S2}(l',m') (foci P1, P2)",
-    "equal",
+    Relation.EQUAL,
     D_TWO,
     lambda: [
         _on_conic(line_image_of(Nv, *dual(l, m)), P)
@@ -180,7 +181,7 @@ for _label, _l, _count in (("hyperbolic", sp.Rational(4, 5), 4), ("parabolic", s
             if _count == 4
             else "(exactly the meet: for circles the other two are the circular points)"
         ),
-        "equal",
+        Relation.EQUAL,
         domain("none"),
         (lambda ll: lambda: sp.Integer(common_real_points(ll, 1, _N1_EX, _N2_EX)))(_l),
         (lambda c: lambda: sp.Integer(c))(_count),
@@ -191,7 +192,7 @@ claim(
     "theorem2.corollary1.dual_of_perspective",
     "Sec. 4, Theorem 2, Corollary 1",
     "perspective (l = 0) is dual to parabolic: (l', m') = (1, m - 1)",
-    "equal",
+    Relation.EQUAL,
     D_LM,
     lambda: sp.Matrix(dual(0, m)),
     lambda: sp.Matrix([1, m - 1]),
@@ -218,7 +219,7 @@ claim(
     "parabolic: the images of an antipodal pair are inverse points in the circle that is the "
     "image of the dual "
     "great circle (the 'perpendicular bisector' of the pair in the inversive sense)",
-    "equal",
+    Relation.EQUAL,
     D_N1,
     _inverse_points_residual,
     lambda: [0, 0],
@@ -229,7 +230,7 @@ claim(
     "duality.self_dual_l",
     "Sec. 4, Theorem 2, Corollary 3",
     "l of a self-dual projection: l = l'",
-    "equal",
+    Relation.EQUAL,
     domain("none"),
 )
 def self_dual_l() -> sp.Expr:
@@ -245,7 +246,7 @@ claim(
     "for l = 1/sqrt(2) the dual plane is the plane itself: (l', m') = (l, m), so the foci of "
     "a line image are the "
     "projections of its dual points",
-    "equal",
+    Relation.EQUAL,
     D_LM,
     lambda: sp.Matrix(dual(self_dual_l(), m)),
     lambda: sp.Matrix([self_dual_l(), m]),
@@ -256,7 +257,7 @@ claim(
     "duality.eccentricities",
     "Sec. 4, Theorem 2, Corollary 2",
     "the eccentricities eps_d > 0 with l(eps_d) = l'(eps) (an unordered pair)",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_ECC,
 )
 def dual_eccentricities() -> tuple[sp.Expr, sp.Expr]:
@@ -284,7 +285,7 @@ claim(
     "Sec. 4 (duality on the sphere)",
     "P1 v P2 is the dual of (dual P1 ^ dual P2): the great circle through P1, P2 has the normal found by "
     "intersecting the two dual great circles",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_TWO,
     _sphere_meet_of_duals,
     lambda: N1.cross(N2),

@@ -45,7 +45,8 @@ import sympy as sp
 from sympy.polys.matrices import DomainMatrix
 
 from ..kernel import symbols as S
-from ..kernel.domains import FOCAL, MIRROR_P, UNIT_N, Factor, _q, _unit, domain
+from ..kernel.domains import FOCAL, MIRROR_P, UNIT_N, Factor, domain, rational_between, rational_unit
+from ..kernel.engine import Relation
 from ..kernel.registry import claim, quantity
 from .sec3_theorem1_projective_equivalence import sphere_parameters
 from .sec3p2_line_images import conic_direct_lm
@@ -71,23 +72,39 @@ SEED = 5
 # Domains
 # --------------------------------------------------------------------------------------------------
 
-CENTRE = Factor((cx, cy), lambda rng: {cx: _q(rng, -5, 5), cy: _q(rng, -5, 5)}, "c_x, c_y real")
+CENTRE = Factor(
+    (cx, cy),
+    lambda rng: {cx: rational_between(rng, -5, 5), cy: rational_between(rng, -5, 5)},
+    "c_x, c_y real",
+)
 CENTRE2 = Factor(
     (cxp, cyp, fp),
-    lambda rng: {cxp: _q(rng, -5, 5), cyp: _q(rng, -5, 5), fp: _q(rng, 0, 5)},
+    lambda rng: {
+        cxp: rational_between(rng, -5, 5),
+        cyp: rational_between(rng, -5, 5),
+        fp: rational_between(rng, 0, 5),
+    },
     "c_x', c_y' real, f' > 0",
 )
-CIRCLE_D = Factor((dx, dy), lambda rng: {dx: _q(rng, -5, 5), dy: _q(rng, -5, 5)}, "d_x, d_y real")
-ASPECT_SKEW = Factor(
-    (alpha, tau), lambda rng: {alpha: _q(rng, 0.2, 3), tau: _q(rng, -1, 1)}, "alpha > 0, tau real"
+CIRCLE_D = Factor(
+    (dx, dy),
+    lambda rng: {dx: rational_between(rng, -5, 5), dy: rational_between(rng, -5, 5)},
+    "d_x, d_y real",
 )
-HYP_L = Factor((l, g), lambda rng: {l: _q(rng, 0, 1), g: _q(rng, 0, 5)}, "0 < l < 1, g > 0")
-PIXEL_K = Factor((k,), lambda rng: {k: _q(rng, 0, 9)}, "k > 0")
+ASPECT_SKEW = Factor(
+    (alpha, tau),
+    lambda rng: {alpha: rational_between(rng, 0.2, 3), tau: rational_between(rng, -1, 1)},
+    "alpha > 0, tau real",
+)
+HYP_L = Factor(
+    (l, g), lambda rng: {l: rational_between(rng, 0, 1), g: rational_between(rng, 0, 5)}, "0 < l < 1, g > 0"
+)
+PIXEL_K = Factor((k,), lambda rng: {k: rational_between(rng, 0, 9)}, "k > 0")
 
 
 def _meridian(rng: random.Random) -> dict[sp.Symbol, sp.Rational]:
-    pt = _unit(rng, nx, ny, nz)
-    rho = sp.sqrt(pt[nx] ** 2 + pt[ny] ** 2)  # rational by construction of _unit
+    pt = rational_unit(rng, nx, ny, nz)
+    rho = sp.sqrt(pt[nx] ** 2 + pt[ny] ** 2)  # rational by construction of rational_unit
     return {nx: rho, nz: pt[nz]}
 
 
@@ -305,7 +322,7 @@ for _case in CASES:
             f"{', '.join(map(str, INTRINSICS[case]))}, 2 per normal, 1 scale per conic) for N = 1..4 "
             f"random rational lines equals the paper's count max(0, unknowns - constraints) "
             f"({PAPER_WORDS[case]})",
-            "equal",
+            Relation.EQUAL,
             D_CONST,
             lambda: deficits_by_n(case, 0),
             lambda: [sp.Integer(paper_count(case, N)) for N in NS],
@@ -317,7 +334,7 @@ for _case in CASES:
             f"{case}: number of intrinsic directions left free by N = 1..4 lines (the kernel of the Jacobian "
             f"projected on the intrinsics) = the paper's count: perspective never calibrates, parabolic "
             f"from 3 lines, hyperbolic from 2",
-            "equal",
+            Relation.EQUAL,
             D_CONST,
             lambda: deficits_by_n(case, 1),
             lambda: [sp.Integer(min(len(INTRINSICS[case]), paper_count(case, N))) for N in NS],
@@ -360,7 +377,7 @@ for _case in CASES:
                 if case == "parabolic"
                 else ""
             ),
-            "equal",
+            Relation.EQUAL,
             D_CONST,
             lambda: deficits_by_n(model, 0, NS_AFFINE),
             lambda: [sp.Integer(structural_count(model, N)) for N in NS_AFFINE],
@@ -388,7 +405,7 @@ for _name, (_case, _ns, _expected) in DEGENERATE.items():
             f"{case}: all normals on one great circle (lines parallel, or through one point) for N = "
             f"{', '.join(map(str, ns))}: exact rank deficit {expected} for every N"
             + (" (a parallel pencil never calibrates a parabolic camera)" if case == "parabolic" else ""),
-            "equal",
+            Relation.EQUAL,
             D_CONST,
             lambda: [sp.Integer(rank_deficits(case, random_normals(N, great_circle=PENCIL))[0]) for N in ns],
             lambda: [sp.Integer(expected)] * len(ns),
@@ -408,7 +425,7 @@ claim(
     "Sec. 5 (two sets of parallel lines; Fig. 10)",
     "parabolic: two parallel pencils (2 + 1, 2 + 2 and 3 + 3 lines, as on a planar grid) calibrate: exact "
     "rank deficit 0",
-    "equal",
+    Relation.EQUAL,
     D_CONST,
     lambda: [sp.Integer(rank_deficits("parabolic", two_pencils(*nn))[0]) for nn in ((2, 1), (2, 2), (3, 3))],
     lambda: [sp.Integer(0)] * 3,
@@ -432,7 +449,7 @@ claim(
     "for any two perspective cameras K, K' (centre, focal length) and any normal n, the normal "
     "n' = D K'^T K^-T D n (D = diag(1, 1, -1)) has the same observed line under K' as n under K: a "
     "3-parameter family of exact symmetries, so the rank deficit is >= 3 for every configuration",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_PER_SYM,
     lambda: coefficients(_perspective_shifted()),
     lambda: coefficients(observe(conic_direct_lm(0, 1), camera_matrix(f))),
@@ -454,7 +471,7 @@ claim(
     "the observed parabolic line image of the normal n is the circle with centre d = c - 2f (n_x, n_y)/n_z "
     "and radius^2 = 4 f^2 / n_z^2 (so the circle centre is c plus 2f times the central projection of -n: "
     "the paper's rectification remark)",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_PAR,
     lambda: coefficients(parabolic_observed()),
     lambda: coefficients(circle_matrix(*circle_centre_formula())),
@@ -466,7 +483,7 @@ claim(
     "Sec. 5 (fronto-parallel horizon)",
     "radius of the fronto-parallel horizon (image of the equator, n = e_z) of the parabolic mirror of "
     "Theorem 1 with focal length f (l = 1, m = 2f - 1), unit orthographic scale",
-    "equal",
+    Relation.EQUAL,
     domain("parabolic focal length", FOCAL),
 )
 def horizon_radius() -> sp.Expr:
@@ -480,7 +497,7 @@ claim(
     "calibration.parabolic.horizon_2f",
     "Sec. 5 (points a distance 2f from the image center); Sec. 2 (circle of radius twice the focal length)",
     "the fronto-parallel horizon of the parabolic mirror with focal length f has radius 2f",
-    "equal",
+    Relation.EQUAL,
     domain("parabolic focal length", FOCAL),
     horizon_radius,
     lambda: 2 * f,
@@ -499,7 +516,7 @@ claim(
     "Sec. 5 (which constant is 2f)",
     "for the parabolic mirror of Theorem 1 (focal length p: l = 1, m = 2p - 1) and an orthographic camera "
     "of pixel scale k, the horizon radius in pixels, k (l + m) / l, is 2 p k: the paper's f is p k",
-    "equal",
+    Relation.EQUAL,
     D_TWO_F,
     _two_f_pixels,
     lambda: 2 * p * k,
@@ -510,7 +527,7 @@ claim(
     "Sec. 5 (the image circle intersects the fronto-parallel horizon ... distance 2f)",
     "every observed parabolic line image passes through c +- 2f (n_y, -n_x)/sqrt(n_x^2 + n_y^2): two "
     "antipodal points of the horizon (centre c, radius 2f)",
-    "equal",
+    Relation.EQUAL,
     D_PAR,
     lambda: [
         sp.factor(
@@ -549,7 +566,7 @@ claim(
     "the sphere whose equator is a parabolic line image (centre d, radius r, read off the observed conic) "
     "contains (c_x, c_y, 2f): |c - d|^2 + (2f)^2 - r^2 = 0 (equivalently, the power of c with respect to "
     "every line image is -4f^2)",
-    "equal",
+    Relation.EQUAL,
     D_PAR,
     _sphere_residual,
     lambda: 0,
@@ -561,7 +578,7 @@ claim(
     "Sec. 5, Fig. 9",
     "the point above the image centre on the sphere whose equator is a parabolic line image: "
     "(c_x, c_y, sqrt(r^2 - |c - d|^2))",
-    "equal",
+    Relation.EQUAL,
     D_PAR,
 )
 def sphere_point() -> sp.Matrix:
@@ -574,7 +591,7 @@ claim(
     "calibration.parabolic.sphere_point",
     "Sec. 5, Fig. 9",
     "the point of the sphere above the image centre is (c_x, c_y, 2f)",
-    "equal",
+    Relation.EQUAL,
     D_PAR,
     sphere_point,
     lambda: sp.Matrix([cx, cy, 2 * f]),
@@ -592,7 +609,7 @@ claim(
     "conversely, for any circle (d, r) and any (c, f) on its sphere (r^2 = |c - d|^2 + 4f^2), the circle is "
     "the line image of n = ((c - d)/(2f), 1) under (c, f): the calibrations consistent with exact circles "
     "are exactly the common points of their spheres",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_CONVERSE,
     lambda: coefficients(_converse()),
     lambda: coefficients(circle_matrix(dx, dy, (cx - dx) ** 2 + (cy - dy) ** 2 + 4 * f**2)),
@@ -613,8 +630,8 @@ u_ = sp.Symbol("u", real=True)
 CIRCLES3 = Factor(
     (*DXS, *DYS, *RS),
     lambda rng: {
-        **{s: _q(rng, -5, 5) for s in (*DXS, *DYS)},
-        **{s: _q(rng, 0.1, 6) for s in RS},
+        **{s: rational_between(rng, -5, 5) for s in (*DXS, *DYS)},
+        **{s: rational_between(rng, 0.1, 6) for s in RS},
     },
     "d_i real, r_i > 0",
 )
@@ -623,11 +640,15 @@ D_CIRCLES = domain(
     CIRCLES3,
     CENTRE,
     FOCAL,
-    Factor((u_,), lambda rng: {u_: _q(rng, 0, 9)}, "u real"),
+    Factor((u_,), lambda rng: {u_: rational_between(rng, 0, 9)}, "u real"),
 )
 D_LINES3 = domain(
     "three normals (p_i, 1), image centre, focal length",
-    Factor((*PXS, *PYS), lambda rng: {s: _q(rng, -3, 3) for s in (*PXS, *PYS)}, "p_i real (normal (p_i, 1))"),
+    Factor(
+        (*PXS, *PYS),
+        lambda rng: {s: rational_between(rng, -3, 3) for s in (*PXS, *PYS)},
+        "p_i real (normal (p_i, 1))",
+    ),
     CENTRE,
     FOCAL,
 )
@@ -659,7 +680,7 @@ claim(
     "Sec. 5, Eq. (4)",
     "Eq. (4) (3 circles) equals |A x - b|^2 with rows A_i = (-2 d_x^i, -2 d_y^i, 1), b_i = r_i^2 - |d_i|^2 "
     "and x = (c_x, c_y, u), u = c_x^2 + c_y^2 + 4 f^2: a linear least-squares problem in (c_x, c_y, u)",
-    "equal",
+    Relation.EQUAL,
     D_CIRCLES,
     lambda: sp.expand(_eq4_as_lsq()[0]),
     lambda: sp.expand(_eq4_as_lsq()[1]),
@@ -688,7 +709,7 @@ claim(
     "grad_(c_x, c_y, f) Eq. (4) = M (2 A^T (A x - b)) at u = |c|^2 + 4 f^2, M = [[1,0,2c_x],[0,1,2c_y],"
     "[0,0,8f]] invertible for f != 0: the minimisers of Eq. (4) with f > 0 are the solutions of the "
     "normal equations A^T A x = A^T b with u > |c|^2, and f = sqrt(u - |c|^2)/2",
-    "equal",
+    Relation.EQUAL,
     D_CIRCLES,
     lambda: _eq4_gradients()[0],
     lambda: _eq4_gradients()[1],
@@ -719,7 +740,7 @@ claim(
     "Sec. 5, Eq. (4) (three spheres give (c_x, c_y, f))",
     "from the exact circles of 3 lines in general position (normals (p_i, 1)), the solution of the normal "
     "equations of Eq. (4) is exactly (c_x, c_y, f)",
-    "equal",
+    Relation.EQUAL,
     D_LINES3,
     lambda: eq4_closed_form(*exact_circles(list(zip(PXS, PYS, strict=True)))),
     lambda: sp.Matrix([cx, cy, f]),
@@ -802,7 +823,7 @@ claim(
     "the normal equations of Eq. (4) in the centred moments S_xx, S_xy, S_yy, T_x, T_y, B of n circles, "
     "solved for (c'_x, c'_y, u): on the exact circles of 3 lines, mean + c' is the image centre and "
     "u = |c'|^2 + 4 f^2 (so f = sqrt(u - |c'|^2)/2)",
-    "equal",
+    Relation.EQUAL,
     D_LINES3,
     lambda: _moment_form_on_exact_circles()[0],
     lambda: _moment_form_on_exact_circles()[1],
@@ -823,9 +844,18 @@ claim(
     "Sec. 5, Eq. (4)",
     "Eq. (4) is invariant under translating the circle centres and the image centre together (so it may "
     "be solved in coordinates centred on the mean of the circle centres)",
-    "equal",
-    domain("three circles, image centre, a translation", CIRCLES3, CENTRE, FOCAL,
-           Factor(MEAN, lambda rng: {MEAN[0]: _q(rng, -5, 5), MEAN[1]: _q(rng, -5, 5)}, "t real")),
+    Relation.EQUAL,
+    domain(
+        "three circles, image centre, a translation",
+        CIRCLES3,
+        CENTRE,
+        FOCAL,
+        Factor(
+            MEAN,
+            lambda rng: {MEAN[0]: rational_between(rng, -5, 5), MEAN[1]: rational_between(rng, -5, 5)},
+            "t real",
+        ),
+    ),
     lambda: _translated_objective()[0],
     lambda: _translated_objective()[1],
 )
@@ -848,7 +878,7 @@ claim(
     "Sec. 5 (the intersection of three spheres produces the points (c_x, c_y, +-2f)); Fig. 9 right",
     "the three spheres of 3 lines in general position meet exactly in the two points (c_x, c_y, +-2f) "
     "(homogeneous (X, Y, Z, 1))",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_LINES3,
     _three_sphere_points,
     lambda: (sp.Matrix([cx, cy, 2 * f, 1]), sp.Matrix([cx, cy, -2 * f, 1])),
@@ -862,7 +892,7 @@ N3 = sp.symbols("n_3x n_3y n_3z", real=True)
 def _unit_factor(sx: sp.Symbol, sy: sp.Symbol, sz: sp.Symbol) -> Factor:
     return Factor(
         (sz, sx, sy),
-        lambda rng: _unit(rng, sx, sy, sz),
+        lambda rng: rational_unit(rng, sx, sy, sz),
         f"|{sx}, {sy}, {sz}| = 1",
         relations=(sx**2 + sy**2 + sz**2 - 1,),
     )
@@ -885,7 +915,7 @@ claim(
     "det A = 16 f^2 det[n_1; n_2; n_3] / (n_1z n_2z n_3z): Eq. (4) determines (c_x, c_y, f) iff the circle "
     "centres are not collinear iff the normals are not on one great circle (the lines are neither parallel "
     "nor concurrent)",
-    "equal",
+    Relation.EQUAL,
     D_THREE_UNIT,
     _eq4_det,
     lambda: 16 * f**2 * sp.Matrix([N1, N2, N3]).det() / (N1[2] * N2[2] * N3[2]),
@@ -901,7 +931,7 @@ claim(
     "calibration.eq4.two_circles_singular",
     "Sec. 5 (two spheres give only the circle within which the point lies)",
     "with two circles the normal matrix A^T A of Eq. (4) is singular: det(A^T A) = 0",
-    "equal",
+    Relation.EQUAL,
     D_CIRCLES,
     _two_circles_det,
     lambda: 0,
@@ -922,7 +952,7 @@ claim(
     "for two exact circles (random rational lines) rank A = rank A^T A = rank [A | b] = 2: the consistent "
     "(c_x, c_y, u) form a line, i.e. (with calibration.parabolic.converse) a one-parameter family of exact "
     "calibrations (an arc of the circle where the two spheres meet)",
-    "equal",
+    Relation.EQUAL,
     D_CONST,
     _two_circles_rank,
     lambda: [sp.Integer(2)] * 3,
@@ -940,7 +970,7 @@ claim(
     "Sec. 5 (line images are ellipses with the same aspect ratio)",
     "with aspect ratio alpha and skew tau, the quadratic part of every observed parabolic line image is "
     "proportional to L^-T L^-1, L = [[1, tau], [0, alpha]]: the same ellipse shape for all lines",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_PAR_AFF,
     lambda: parabolic_observed(aspect=alpha, skew=tau)[:2, :2],
     lambda: (L_AFF.inv().T * L_AFF.inv()).applyfunc(sp.cancel),
@@ -957,7 +987,7 @@ claim(
     "Sec. 5 (aspect ratio and skew)",
     "any single exact line image gives the aspect ratio and skew: alpha^2 = Q_00^2 / det Q and "
     "tau / alpha = -Q_01 / Q_00 (Q the quadratic part of the observed conic)",
-    "equal",
+    Relation.EQUAL,
     D_PAR_AFF,
     _aspect_from_one_line,
     lambda: [alpha**2, tau / alpha],
@@ -985,7 +1015,7 @@ claim(
     "the linear maps q -> B q of aspect-skew form, B = [[1, sigma], [0, beta]] (modulo scale), that make "
     "every line image a circle are exactly sigma = -tau/alpha, beta = +-1/alpha: B = L^-1 (beta > 0) or "
     "its reflection; unique with a positive diagonal",
-    "same_pair",
+    Relation.SAME_PAIR,
     D_AFF,
     _restorers,
     lambda: (sp.Matrix([-tau / alpha, 1 / alpha, 1]), sp.Matrix([-tau / alpha, -1 / alpha, 1])),
@@ -1004,7 +1034,7 @@ claim(
     "calibration.affine.rotated_restorer",
     "Sec. 5 (aspect ratio and skew)",
     "B = R L^-1 with a rotation R (cos 3/5, sin 4/5) also maps every line image to a circle: B^-T Q B^-1 = I",
-    "equal",
+    Relation.EQUAL,
     D_AFF,
     lambda: _restores(ROT * L_AFF.inv()),
     lambda: sp.eye(2),
@@ -1017,7 +1047,7 @@ claim(
     "literal reading: every circle-restoring linear map is a multiple of L^-1. Expected to FAIL: R L^-1 "
     "(calibration.affine.rotated_restorer) restores too; the map is unique modulo similarity, or unique "
     "among aspect-skew (upper-triangular) maps (calibration.affine.restorer_upper_triangular)",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_AFF,
     lambda: ROT * L_AFF.inv(),
     lambda: L_AFF.inv(),
@@ -1050,7 +1080,7 @@ claim(
     "Sec. 3.2 (line images meet the horizon antipodally), used for calibration",
     "in the axis frame of a line image (centre offset delta from c, signed squared semi-axes A2 along the "
     "centre line, B2 across), the horizon radius satisfies R^2 = B2 (1 - delta^2 / A2) = (g / l)^2",
-    "equal",
+    Relation.EQUAL,
     D_HYP_MER,
     _chord,
     lambda: g**2 / l**2,
@@ -1069,7 +1099,7 @@ claim(
     "Sec. 5 (hyperbolic calibration; not in the paper)",
     "given c and the horizon radius R, one line image gives l^2 = (B2^2 - R^2 A2) / (B2 (B2 - R^2)) and "
     "n_x^2 + n_y^2 = l^2 - g^2 / B2 (g = l R)",
-    "equal",
+    Relation.EQUAL,
     D_HYP_MER,
     _l_from_one_conic,
     lambda: [l**2, nx**2],

@@ -19,7 +19,8 @@ from __future__ import annotations
 import sympy as sp
 
 from ..kernel import symbols as S
-from ..kernel.domains import Factor, _q, domain
+from ..kernel.domains import Factor, domain, rational_between
+from ..kernel.engine import Relation
 from ..kernel.registry import claim, quantity
 from .sec3p2_line_images import D_N, conic
 
@@ -27,7 +28,9 @@ l, m, nx, ny, nz = S.l, S.m, S.nx, S.ny, S.nz
 rho = sp.sqrt(nx**2 + ny**2)
 
 
-@quantity("appendix1.R", "Appendix 1", "image-plane rotation taking (n_x, n_y) to the x axis", "equal", D_N)
+@quantity(
+    "appendix1.R", "Appendix 1", "image-plane rotation taking (n_x, n_y) to the x axis", Relation.EQUAL, D_N
+)
 def rotation() -> sp.Matrix:
     c, s = nx / rho, ny / rho
     return sp.Matrix([[c, s, 0], [-s, c, 0], [0, 0, 1]])
@@ -37,13 +40,15 @@ def _unit_n(e: sp.Expr) -> sp.Expr:
     return sp.factor(sp.expand(sp.factor(e)).subs(nz**2, 1 - nx**2 - ny**2))
 
 
-@quantity("appendix1.RCRT", "Appendix 1", "R C_n R^T (up to the scale of C_n)", "proportional", D_N)
+@quantity("appendix1.RCRT", "Appendix 1", "R C_n R^T (up to the scale of C_n)", Relation.PROPORTIONAL, D_N)
 def rotated_conic() -> sp.Matrix:
     R = rotation()
     return (R * conic() * R.T).applyfunc(lambda e: sp.factor(sp.radsimp(sp.expand(e))))
 
 
-@quantity("appendix1.T", "Appendix 1", "T = [[1,0,0],[0,1,0],[t,0,1]] that centres R C_n R^T", "equal", D_N)
+@quantity(
+    "appendix1.T", "Appendix 1", "T = [[1,0,0],[0,1,0],[t,0,1]] that centres R C_n R^T", Relation.EQUAL, D_N
+)
 def centring() -> sp.Matrix:
     M = rotated_conic()
     t = sp.factor(-M[2, 0] / M[0, 0])
@@ -54,7 +59,7 @@ def centring() -> sp.Matrix:
     "appendix1.TRCRTT",
     "Appendix 1",
     "T R C_n R^T T^T (diagonal, up to the scale of C_n)",
-    "proportional",
+    Relation.PROPORTIONAL,
     D_N,
 )
 def centred_conic() -> sp.Matrix:
@@ -62,7 +67,9 @@ def centred_conic() -> sp.Matrix:
     return (T * rotated_conic() * T.T).applyfunc(lambda e: sp.factor(sp.cancel(e)))
 
 
-@quantity("appendix1.C_prime", "Appendix 1", "normal form C' = T R C_n R^T T^T / (-last entry)", "equal", D_N)
+@quantity(
+    "appendix1.C_prime", "Appendix 1", "normal form C' = T R C_n R^T T^T / (-last entry)", Relation.EQUAL, D_N
+)
 def normal_form() -> sp.Matrix:
     M = centred_conic()
     return (M / (-M[2, 2])).applyfunc(lambda e: sp.factor(sp.cancel(e)))
@@ -72,7 +79,7 @@ claim(
     "appendix1.diagonal",
     "Appendix 1",
     "T R C_n R^T T^T is diagonal",
-    "equal",
+    Relation.EQUAL,
     D_N,
     lambda: [centred_conic()[0, 1], centred_conic()[0, 2], centred_conic()[1, 2]],
     lambda: [0, 0, 0],
@@ -90,7 +97,7 @@ def foci_of_diagonal(alpha: sp.Expr, beta: sp.Expr) -> tuple[sp.Matrix, sp.Matri
     return sp.Matrix([roots[0], 0, 1]), sp.Matrix([roots[1], 0, 1])
 
 
-@quantity("appendix1.foci_normal_form", "Appendix 1", "foci of C' (on the x axis)", "same_pair", D_N)
+@quantity("appendix1.foci_normal_form", "Appendix 1", "foci of C' (on the x axis)", Relation.SAME_PAIR, D_N)
 def normal_form_foci() -> tuple[sp.Matrix, sp.Matrix]:
     Cp = normal_form()
     return foci_of_diagonal(Cp[0, 0], Cp[1, 1])
@@ -102,20 +109,24 @@ alpha, beta = S.alpha, S.beta
 A_AX, B_AX = S.a_axis, S.b_axis
 D_DIAG = domain(
     "diagonal conic",
-    Factor((alpha, beta), lambda rng: {alpha: _q(rng, 0.1, 3), beta: _q(rng, -3, 3)}, "alpha > 0, beta != 0"),
+    Factor(
+        (alpha, beta),
+        lambda rng: {alpha: rational_between(rng, 0.1, 3), beta: rational_between(rng, -3, 3)},
+        "alpha > 0, beta != 0",
+    ),
 )
 
 
 def _ellipse(rng):  # b = a sqrt(1 - eps^2) rational
-    t = _q(rng, 0, 1)
+    t = rational_between(rng, 0, 1)
     e = 2 * t / (1 + t * t)
-    a_ = _q(rng, 0.1, 3)
+    a_ = rational_between(rng, 0.1, 3)
     return {A_AX: a_, S.eps: e, B_AX: a_ * (1 - t * t) / (1 + t * t)}
 
 
 def _hyperbola(rng):  # b = a sqrt(eps^2 - 1) rational
-    t = _q(rng, 0, 1)
-    a_ = _q(rng, 0.1, 3)
+    t = rational_between(rng, 0, 1)
+    a_ = rational_between(rng, 0.1, 3)
     return {A_AX: a_, S.eps: (1 + t * t) / (1 - t * t), B_AX: a_ * 2 * t / (1 - t * t)}
 
 
@@ -142,17 +153,21 @@ D_HYPERBOLA = domain(
 )
 
 
-@quantity("appendix1.diag_foci", "Appendix 1", "foci of diag(alpha, beta, -1)", "same_pair", D_DIAG)
+@quantity("appendix1.diag_foci", "Appendix 1", "foci of diag(alpha, beta, -1)", Relation.SAME_PAIR, D_DIAG)
 def diag_foci() -> tuple[sp.Matrix, sp.Matrix]:
     return foci_of_diagonal(alpha, beta)
 
 
-@quantity("appendix1.ellipse.foci", "Appendix 1", "foci of diag(a^-2, b^-2, -1)", "same_pair", D_ELLIPSE)
+@quantity(
+    "appendix1.ellipse.foci", "Appendix 1", "foci of diag(a^-2, b^-2, -1)", Relation.SAME_PAIR, D_ELLIPSE
+)
 def ellipse_foci() -> tuple[sp.Matrix, sp.Matrix]:
     return foci_of_diagonal(A_AX**-2, B_AX**-2)
 
 
-@quantity("appendix1.hyperbola.foci", "Appendix 1", "foci of diag(a^-2, -b^-2, -1)", "same_pair", D_HYPERBOLA)
+@quantity(
+    "appendix1.hyperbola.foci", "Appendix 1", "foci of diag(a^-2, -b^-2, -1)", Relation.SAME_PAIR, D_HYPERBOLA
+)
 def hyperbola_foci() -> tuple[sp.Matrix, sp.Matrix]:
     return foci_of_diagonal(A_AX**-2, -(B_AX**-2))
 
@@ -161,7 +176,7 @@ def hyperbola_foci() -> tuple[sp.Matrix, sp.Matrix]:
     "appendix1.ellipse.eccentricity",
     "Appendix 1",
     "eccentricity |F1F2| / (2a) of diag(a^-2, b^-2, -1)",
-    "equal",
+    Relation.EQUAL,
     D_ELLIPSE,
 )
 def ellipse_eccentricity() -> sp.Expr:
@@ -172,7 +187,7 @@ def ellipse_eccentricity() -> sp.Expr:
     "appendix1.hyperbola.eccentricity",
     "Appendix 1",
     "eccentricity |F1F2| / (2a) of diag(a^-2, -b^-2, -1)",
-    "equal",
+    Relation.EQUAL,
     D_HYPERBOLA,
 )
 def hyperbola_eccentricity() -> sp.Expr:

@@ -18,6 +18,7 @@ import sympy as sp
 
 from ..kernel import symbols as S
 from ..kernel.domains import SPACE, SPHERE_LM, domain, r_xyz
+from ..kernel.engine import Relation
 from ..kernel.registry import claim, quantity
 from .sec3_lemma2_sphere_equivalence import spherical_projection_pair
 
@@ -60,13 +61,17 @@ def solve_parameters() -> dict[sp.Symbol, sp.Expr]:
     return sols[0]
 
 
-@quantity("unified.xi", "cv2.omnidir (not in the paper)", "OpenCV's xi for s_{l,m}", "equal", D_LM)
+@quantity("unified.xi", "cv2.omnidir (not in the paper)", "OpenCV's xi for s_{l,m}", Relation.EQUAL, D_LM)
 def unified_xi() -> sp.Expr:
     return sp.factor(solve_parameters()[xi])
 
 
 @quantity(
-    "unified.gamma", "cv2.omnidir (not in the paper)", "OpenCV's focal scale gamma for s_{l,m}", "equal", D_LM
+    "unified.gamma",
+    "cv2.omnidir (not in the paper)",
+    "OpenCV's focal scale gamma for s_{l,m}",
+    Relation.EQUAL,
+    D_LM,
 )
 def unified_gamma() -> sp.Expr:
     return sp.factor(solve_parameters()[gamma])
@@ -77,7 +82,7 @@ claim(
     "cv2.omnidir (not in the paper)",
     "OpenCV's unified model with (xi, gamma) as solved, on the frame rotated by pi about x, is s_{l,m} "
     "with the image v axis reversed",
-    "equal",
+    Relation.EQUAL,
     D_SPACE,
     lambda: omnidir_image(X_CV, unified_xi(), unified_gamma()),
     lambda: (lambda q: sp.Matrix([q[0], -q[1]]))(_sphere_image()),
