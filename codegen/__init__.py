@@ -2,7 +2,8 @@
 
 * :mod:`codegen.spec` -- what a function is: claims, parameters and checks, point input, intermediate values,
   outputs as proved branches;
-* :mod:`codegen.catalog` -- the specs of the generated library (``specs()``), built from :mod:`proofs`;
+* :mod:`codegen.functions` -- the specs of the generated library (``specs()``, ``spec(name)``), one
+  module per family of functions, built from :mod:`proofs`;
 * :mod:`codegen.verify` -- runs the claims and proves every emitted branch (``verify``, ``RefusedError``);
 * :mod:`codegen.generate` -- ``render``, ``write``, ``drift``; ``python -m codegen [--update]``;
 * :mod:`codegen.cbuild` -- compile the C with the strict flags, load it with cffi, call it on numpy arrays;

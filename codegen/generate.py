@@ -22,6 +22,8 @@ from .verify import verify
 GEN_DIR = Path(__file__).resolve().parent / "gen"
 #: The command that regenerates it (named in the first line of every generated file).
 COMMAND = "python -m codegen --update"
+#: where the specs live (named in the first line); the generated files still name the file they came from
+#: before the split into codegen/functions/ (changed with the next regeneration)
 SOURCE = "codegen/catalog.py"
 FILES = ("__init__.py", "catadioptric.h", "catadioptric.c", "catadioptric_np.py")
 
@@ -41,15 +43,15 @@ def lowered(specs: Sequence[FunctionSpec]) -> list[Lowered]:
 
 
 def render(specs: Sequence[FunctionSpec] | None = None) -> dict[str, str]:
-    """File name -> text of every generated file (the catalog's specs by default).
+    """File name -> text of every generated file (by default of :func:`codegen.functions.specs`).
 
     Every spec is verified first (:class:`~codegen.verify.RefusedError` if an obligation fails); claim
     verdicts are cached per process by :func:`codegen.verify.run_claim`, the identities are re-proved.
     """
     if specs is None:
-        from .catalog import specs as catalog
+        from .functions import specs as library
 
-        specs = catalog()
+        specs = library()
     fns = lowered(specs)
     init = "\n".join([
         first_line("#"),

@@ -20,7 +20,8 @@ from points import cube, decades, directions
 import codegen.__main__ as cli
 import codegen.generate as generate
 from codegen import cbuild
-from codegen.catalog import EPS_PARAM, P_PARAM, eps, specs
+from codegen.functions import specs
+from codegen.functions.parameters import EPS_PARAM, P_PARAM, eps
 from codegen.gen import catadioptric_np as cnp
 from codegen.generate import COMMAND, FILES, GEN_DIR, drift, render, write
 from codegen.spec import Branch, FunctionSpec, Output, Proof
@@ -565,7 +566,7 @@ def test_fast_batch_has_one_clone_per_vector_width(tmp_path):
 LINE_FUNCTIONS = ("line_image_conic", "line_image_foci")
 
 
-def test_catalog_functions():
+def test_library_functions():
     assert list(SPECS) == ["sphere_parameters", "perspective_parameters", "spherical_projection",
                            "projection_jacobian", "lift", "line_image_conic", "line_image_axes",
                            "line_image_foci",

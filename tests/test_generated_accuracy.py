@@ -25,7 +25,8 @@ import sympy as sp
 from points import circle, cube, decades, directions, signs
 
 from codegen import cbuild
-from codegen.catalog import lift_roots, specs
+from codegen.functions import specs
+from codegen.functions.lift import lift_roots
 from codegen.gen import catadioptric_np as cnp
 from proofs.kernel import symbols as S
 from proofs.paper.sec3_lemma2_sphere_equivalence import spherical_projection_pair

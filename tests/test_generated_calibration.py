@@ -16,7 +16,7 @@ import pytest
 import sympy as sp
 
 from codegen import cbuild
-from codegen.catalog import spec
+from codegen.functions import spec
 from codegen.gen import catadioptric_np as cnp
 from codegen.verify import RefusedError, verify
 from proofs.witnesses import calibrate

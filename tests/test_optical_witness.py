@@ -14,7 +14,7 @@ import pytest
 import sympy as sp
 
 from codegen import cbuild
-from codegen.catalog import spec
+from codegen.functions import spec
 from codegen.gen import catadioptric_np as cnp
 from proofs.kernel import symbols as S
 from proofs.paper.sec3_lemma2_sphere_equivalence import spherical_projection_pair

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from codegen import cbuild
-from codegen.catalog import spec
+from codegen.functions import spec
 from codegen.gen import catadioptric_np as gen
 from proofs.paper.sec_x_unified_model import from_omnidir, to_omnidir
 

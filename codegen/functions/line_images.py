@@ -1,0 +1,245 @@
+"""The images of lines (Section 3.2): the conic C_n of a great circle, its centre and semi-axes, its foci.
+
+Sources from :mod:`proofs` (never retyped): ``conic()``, ``center()``, ``axis_along_squared()``,
+``axis_across_squared()`` and ``foci()`` of Section 3.2, with Lemma 3 (the foci are the dual projection).
+Every function takes a plane normal ``n`` of any nonzero finite length (normalised). The emitted forms,
+each proved equal to its source:
+
+* ``line_image_conic``: ``C_n`` at the unit normal ``n/|n|`` (a normal of any nonzero length is
+  normalised), each entry a quadratic form in the power-of-two-scaled ``n`` divided by ``|n|^2``;
+* ``line_image_axes``: with ``D = l^2 |n|^2 - n_x^2 - n_y^2`` (scaled ``n``), the centre
+  ``-n_z (l + m) n_xy/D`` and the semi-axes ``a = l |n_z| |l + m| |n|/|D|``, ``b = |l + m| |n|/sqrt(|D|)``
+  (the square roots of ``|axis_along_squared()|``, ``|axis_across_squared()|``); at ``l = 0`` without
+  ``D`` (``-rho^2``, which underflows near the axis), and for ``0 < |n_z| < 2^-500 |n|`` through
+  ``E = D/n_z``;
+* ``line_image_foci``: the foci as ``s_{l',m'}(n)`` (Lemma 3), ``(l + m) n_xy/(l' r - n_z)`` and
+  ``-(l + m) n_xy/(l' r + n_z)`` (``l' = sqrt(1 - l^2)``, ``r = |n|``), proved equal to
+  ``line_images.foci()`` (componentwise, and as a pair with ``same_pair``); near the cone ``n_z = l' r``
+  the denominator is ``(l' rho - l n_z)(l' rho + l n_z)/(l' r + n_z)`` (symmetrically for the other).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import sympy as sp
+from sympy.codegen.cfunctions import exp2, hypot, log2
+
+from proofs.kernel import symbols as S
+from proofs.kernel.domains import SPHERE_LM, UNIT_N, domain
+from proofs.paper.sec3p2_line_images import (
+    D_N,
+    ELLIPSE_N,
+    HYPERBOLA_N,
+    axis_across_squared,
+    axis_along_squared,
+    center,
+    conic,
+    foci,
+)
+
+from ..devices import ScaledProduct as SP
+from ..spec import Branch, Fact, FunctionSpec, Local, Output, PointInput, Proof
+from .common import L_PARAM, LM_CHECKS, M_PARAM, UE, l, m, scale_factor
+
+N_INPUT = PointInput(
+    "n", (S.nx, S.ny, S.nz), ("n_x", "n_y", "n_z"),
+    "normals (n_x, n_y, n_z) of planes through the viewpoint; any nonzero length (normalised)",
+)
+
+
+def _normal_locals() -> tuple[tuple[Local, ...], sp.Symbol, tuple[sp.Symbol, ...]]:
+    """n scaled by a power of two near max |n_i| (exact), its length r and the unit normal (a, b, c)."""
+    nx_, ny_, nz_ = N_INPUT.code
+    n_max, u, v, w, rho, r, a, b, c = sp.symbols("n_max u v w rho r_n a b c", real=True)
+    n_scale = sp.Symbol("n_scale", positive=True)
+    locals_ = (
+        Local(n_max, sp.Max(sp.Abs(nx_), sp.Abs(ny_), sp.Abs(nz_)), "max |n_i|"),
+        Local(n_scale, exp2(sp.floor(log2(n_max))), "a power of two near max |n_i| (exact scaling)", True),
+        Local(u, nx_ / n_scale, "n / n_scale: max |component| in [1, 2)"),
+        Local(v, ny_ / n_scale),
+        Local(w, nz_ / n_scale),
+        Local(rho, hypot(u, v), "distance to the axis"),
+        Local(r, hypot(rho, w), "|n| (scaled)"),
+        Local(a, u / r, "the unit normal n/|n|"),
+        Local(b, v / r),
+        Local(c, w / r),
+    )
+    return locals_, n_max, (u, v, w, rho, r, a, b, c, n_scale)
+
+
+def _line_function(n_max: sp.Symbol, **fields: Any) -> FunctionSpec:
+    """A function of a plane normal n (l, m checked as for the projection): n is normalised, so a zero or
+    non-finite normal is an error in numpy, and the masks not asked for are returned on request only."""
+    return FunctionSpec(params=(L_PARAM, M_PARAM), checks=LM_CHECKS, point=N_INPUT,
+                        point_nonzero=((n_max, "n != 0"),), strict_point=True, returned_masks=(), **fields)
+
+
+def line_image_conic() -> FunctionSpec:
+    """The spec of line_image_conic."""
+    src = conic()
+    locals_, n_max, (u, v, w, _, _, _, _, _, n_scale) = _normal_locals()
+    k, l2, lp2, s2 = sp.symbols("k l2 lp2 s_n", real=True)
+    locals_ = tuple(loc for loc in locals_ if loc.symbol.name not in ("a", "b", "c", "rho", "r_n"))
+    locals_ += (
+        Local(k, l + m),
+        Local(l2, l * l, "l^2"),
+        Local(lp2, (1 - l) * (1 + l), "1 - l^2 without cancellation"),
+        Local(s2, u**2 + v**2 + w**2, "|n|^2 (scaled): C_n is homogeneous of degree 2 in n"),
+    )
+    exprs = tuple(e / s2 for e in (
+        l2 * w**2 - lp2 * u**2, -lp2 * u * v, k * u * w,
+        -lp2 * u * v, l2 * w**2 - lp2 * v**2, k * v * w,
+        k * u * w, k * v * w, -(k * w) ** 2,
+    ))
+    dom = domain("n / n_scale, unit normal, sphere model", UNIT_N, SPHERE_LM, scale_factor(n_scale))
+    out = Output("C", "the line-image conic C_n (row-major 3x3: C[3*i + j] in C)", (
+        Branch(sp.true, exprs, (Proof("proofs.line_images.conic() at n/|n|", tuple(src), dom),),
+               note="C_n at the unit normal n/|n|: n scaled by a power of two (exact), each entry a "
+                    "quadratic form in n divided by |n|^2 (no square root); 1 - l^2 as (1 - l)(1 + l), "
+                    "l^2 n_x^2 + l^2 n_z^2 - n_x^2 as l^2 n_z^2 - (1 - l^2) n_x^2"),
+    ), size=9, shape=(3, 3))
+    return _line_function(
+        n_max,
+        name="line_image_conic",
+        summary="the conic C_n, the image of the great circle with normal n (the line image, Section 3.2)",
+        doc=(
+            "Image points (u, v) of the sphere points orthogonal to n satisfy (u, v, 1) C_n (u, v, 1)^T = 0. "
+            "C_n is returned exactly as derived (proofs.line_images.conic(), not rescaled) for the unit "
+            "normal n/|n|: a normal of any nonzero finite length is normalised (not rejected). A zero or "
+            "non-finite normal raises ValueError in numpy; in C its status is CAT_NO_FINITE_IMAGE (zero) or "
+            "CAT_NONFINITE_INPUT (NaN, inf), its batch flag 0."
+        ),
+        claims=("line_image.two_routes", "line_image.points_project"),
+        locals=locals_,
+        outputs=(out,),
+    )
+
+
+def line_image_axes() -> FunctionSpec:
+    """The spec of line_image_axes."""
+    cen = center()
+    along, across = axis_along_squared(), axis_across_squared()
+    locals_, n_max, (u, v, w, rho, r, _, _, _, n_scale) = _normal_locals()
+    locals_ = tuple(loc for loc in locals_ if loc.symbol.name not in ("a", "b", "c"))
+    k, l2, lp2, D, E = sp.symbols("k l2 lp2 D E", real=True)
+    locals_ += (
+        Local(k, l + m),
+        Local(l2, l * l, "l^2"),
+        Local(lp2, (1 - l) * (1 + l), "1 - l^2 without cancellation"),
+        Local(D, l2 * w**2 - lp2 * rho**2, "l^2 |n|^2 - n_x^2 - n_y^2 (scaled): > 0 ellipse, < 0 hyperbola"),
+        Local(E, l2 * w - lp2 * rho**2 / w, "D/n_z (scaled): for tiny n_z, where D underflows at l ~ 1"),
+    )
+    scale = scale_factor(n_scale)
+    d_all = domain("n / n_scale, unit normal, sphere model", UNIT_N, SPHERE_LM, scale)
+    d_ell = domain("n / n_scale, elliptic line image", ELLIPSE_N, scale)
+    d_hyp = domain("n / n_scale, hyperbolic line image", HYPERBOLA_N, scale)
+    a_src, b_src = sp.sqrt(sp.Abs(along)), sp.sqrt(sp.Abs(across))
+    what = "sqrt(|proofs.line_images.axis_along_squared()|), sqrt(|axis_across_squared()|)"
+    src_c = "proofs.line_images.center()"
+    perspective = sp.Eq(l, 0)
+    big_w = (sp.Abs(w) >= sp.Integer(2) ** -500) | sp.Eq(w, 0)
+    tiny = "0 < |n_z| < 2^-500 |n|: D = n_z E, so n_z/D = 1/E and |D| = |n_z| |E| (D would underflow)"
+    at0 = ((S.l, 0),)
+    persp = "l = 0: D = -rho^2, never formed (it underflows for a normal near the axis)"
+    nx_, ny_, _ = N_INPUT.code
+    centre_out = Output("centre", "the centre of C_n", (
+        Branch(perspective, (SP(nx_, w * k / rho, n_scale, rho), SP(ny_, w * k / rho, n_scale, rho)),
+               (Proof(src_c, (cen[0], cen[1]), d_all, at=at0),), nonzero=(rho,), note=persp),
+        Branch(big_w, (SP(nx_, -w * k / D, n_scale), SP(ny_, -w * k / D, n_scale)),
+               (Proof(src_c, (cen[0], cen[1]), d_all),), nonzero=(D,), note="the direct form"),
+        Branch(sp.true, (SP(nx_, -k / E, n_scale), SP(ny_, -k / E, n_scale)),
+               (Proof(src_c, (cen[0], cen[1]), d_all),), nonzero=(E,), note=tiny),
+    ), size=2)
+    axes_doc = ("(a, b): a along the line through the image centre (the major axis of an ellipse: claim "
+                "line_image.a_is_major), b across it (a hyperbola's conjugate semi-axis)")
+    both = (Proof(what, (a_src, b_src), d_ell), Proof(what, (a_src, b_src), d_hyp))
+    axes_out = Output("semi_axes", axes_doc, (
+        Branch(perspective, (sp.S.Zero, sp.Abs(k) * UE(r / rho)),
+               (Proof(what, (a_src, b_src), d_hyp, at=at0),), nonzero=(rho,), note=persp),
+        Branch(big_w, (l * sp.Abs(w) * sp.Abs(k) * r / sp.Abs(D), sp.Abs(k) * r / sp.sqrt(sp.Abs(D))), both,
+               nonzero=(D,), note="an ellipse (D > 0) or a hyperbola (D < 0); D = 0, a parabola: invalid"),
+        Branch(sp.true, (l * sp.Abs(k) * r / sp.Abs(E),
+                         sp.Abs(k) * r / (sp.sqrt(sp.Abs(w)) * sp.sqrt(sp.Abs(E)))),
+               both, nonzero=(E,), note=tiny),
+    ), size=2)
+    return _line_function(
+        n_max,
+        name="line_image_axes",
+        summary="centre and semi-axes of the line-image conic C_n (Section 3.2, Eq. (3), Appendix 1)",
+        doc=(
+            "For the unit normal n/|n| (a normal of any nonzero finite length is normalised; zero or "
+            "non-finite raises in numpy): the centre of C_n on the line through the image centre, and the "
+            "semi-axes a (along that line) and b (across it). A parabola (l^2 |n|^2 = n_x^2 + n_y^2, D = 0) "
+            "has neither: it is reported invalid. Degenerate images give a = 0: l = 0 (a perspective camera: "
+            "the image of a line is a line) and n_z = 0 with l < 1 (a double line through the image centre; "
+            "at l = 1 this is a parabola, invalid)."
+        ),
+        claims=("line_image.two_routes", "line_image.a_is_major", "line_image.foci_collinear_with_centre"),
+        locals=locals_,
+        outputs=(centre_out, axes_out),
+    )
+
+
+def line_image_foci() -> FunctionSpec:
+    """The spec of line_image_foci."""
+    f1, f2 = foci()
+    src1, src2 = (f1[0] / f1[2], f1[1] / f1[2]), (f2[0] / f2[2], f2[1] / f2[2])
+    locals_, n_max, (u, v, w, rho, r, _, _, _, n_scale) = _normal_locals()
+    k, lp2, lp, dm, dp = sp.symbols("k lp2 l_dual d_minus d_plus", real=True)
+    locals_ = tuple(loc for loc in locals_ if loc.symbol.name not in ("a", "b", "c"))
+    locals_ += (
+        Local(k, l + m, "l + m = l' + m'"),
+        Local(lp2, (1 - l) * (1 + l), "l'^2 = 1 - l^2 without cancellation"),
+        Local(lp, sp.sqrt(lp2), "l' = sqrt(1 - l^2)"),
+        Local(dm, lp * rho - l * w, "l'^2 r^2 - n_z^2 = (l' rho - l n_z)(l' rho + l n_z) (l^2 + l'^2 = 1)"),
+        Local(dp, lp * rho + l * w),
+    )
+    dom = domain("n / n_scale, unit normal, sphere model", UNIT_N, SPHERE_LM, scale_factor(n_scale))
+    near_1 = (4 * w > lp * r) & (w < 4 * lp * r)
+    near_2 = (-4 * w > lp * r) & (-w < 4 * lp * r)
+    nx_, ny_, _ = N_INPUT.code
+    # ScaledProduct: n_x/n_scale can be subnormal while the focus coordinate is not
+    first = (SP(nx_, k / (lp * r - w), n_scale), SP(ny_, k / (lp * r - w), n_scale))
+    second = (SP(nx_, -k / (lp * r + w), n_scale), SP(ny_, -k / (lp * r + w), n_scale))
+    first_c = (SP(nx_, k * (lp * r + w) / dp, n_scale, dm), SP(ny_, k * (lp * r + w) / dp, n_scale, dm))
+    second_c = (SP(nx_, -k * (lp * r - w) / dm, n_scale, dp), SP(ny_, -k * (lp * r - w) / dm, n_scale, dp))
+    proofs = (Proof("the foci of proofs.line_images.foci() at n/|n|", (*src1, *src2), dom),)
+    out = Output("F", "the two foci (F[0] = (l + m) n_xy/(l' - n_z), F[1] = -(l + m) n_xy/(l' + n_z), "
+                 "n unit; row-major 2x2: focus i at F[2*i + 0..1])", (
+        Branch(near_1, (*first_c, *second), proofs, nonzero=(dm, dp, lp * r + w),
+               note="l' r/4 < n_z < 4 l' r: l' r - n_z = (l' rho - l n_z)(l' rho + l n_z)/(l' r + n_z), "
+                    "which cancels only where the focus is ill-conditioned (near infinity); "
+                    "n_xy/(l' rho - l n_z) first, so that nothing underflows near the axis "
+                    "(at l = 0: (n_xy/rho)(r + n_z)/rho)"),
+        Branch(near_2, (*first, *second_c), proofs, nonzero=(lp * r - w, dm, dp),
+               note="l' r/4 < -n_z < 4 l' r: l' r + n_z = (l' rho + l n_z)(l' rho - l n_z)/(l' r - n_z)"),
+        Branch(sp.true, (*first, *second), proofs, nonzero=(lp * r - w, lp * r + w),
+               note="elsewhere l' r -/+ n_z loses less than 1 bit"),
+    ), size=4, shape=(2, 2))
+    lp_s = sp.sqrt(1 - S.l**2)
+    n_xy = (S.nx, S.ny)
+    simple = (sp.Matrix([*((S.l + S.m) * c for c in n_xy), lp_s - S.nz]),
+              sp.Matrix([*((S.l + S.m) * c for c in n_xy), -lp_s - S.nz]))
+    facts = (
+        Fact("the foci pair of proofs.line_images.foci() = ((l + m) n_xy, l' -/+ n_z), l' = sqrt(1 - l^2)",
+             "same_pair", foci(), simple, D_N),
+    )
+    return _line_function(
+        n_max,
+        name="line_image_foci",
+        summary="the two foci of the line image C_n (Section 3.2; Lemma 3: s_{l',m'}(n), the dual "
+                "projection)",
+        doc=(
+            "The foci of C_n are the image and the antipodal image of n under the dual projection s_{l',m'}, "
+            "l' = sqrt(1 - l^2), m' = l + m - l' (Lemma 3). n of any nonzero finite length (normalised: "
+            "only its direction matters); a zero or non-finite normal raises ValueError in numpy, and in C "
+            "has status CAT_NO_FINITE_IMAGE (zero) or CAT_NONFINITE_INPUT, batch flag 0. A focus at infinity "
+            "(l' |n| = +-n_z: a parabolic line image) makes the point "
+            "invalid (both foci NaN). At l = 0 (a double line) the foci are the limit of the formula."
+        ),
+        claims=("line_image.foci_collinear_with_centre", "lemma3.foci_are_dual_projection"),
+        locals=locals_,
+        outputs=(out,),
+        facts=facts,
+    )
