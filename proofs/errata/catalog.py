@@ -331,16 +331,11 @@ def _latex_raw(v: Any) -> str:
     return tex(v)
 
 
-_CLAIM_CACHE: dict[str, Verdict] = {}
-
-
 def claim_verdict(cid: str) -> Verdict:
-    """The verdict of a registered claim (memoised: the verification runs each claim once)."""
+    """The verdict of a registered claim (cached on the claim: the verification decides each claim once)."""
     from ..kernel.registry import CLAIMS
 
-    if cid not in _CLAIM_CACHE:
-        _CLAIM_CACHE[cid] = CLAIMS[cid].run()
-    return _CLAIM_CACHE[cid]
+    return CLAIMS[cid].verdict()
 
 
 def _judge_by_claims(entry: Entry, base: dict[str, Any]) -> dict[str, Any]:

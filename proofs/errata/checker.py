@@ -2,10 +2,10 @@
 
 >>> from proofs.kernel.registry import load_all
 >>> load_all()
->>> check("theorem1.hyperbolic.l", r"\\frac{2\\epsilon}{1+\\epsilon^2}").verdict
-'holds'
->>> check("theorem1.hyperbolic.l", r"\\frac{2\\epsilon}{1-\\epsilon^2}").verdict
-'fails'
+>>> print(check("theorem1.hyperbolic.l", r"\\frac{2\\epsilon}{1+\\epsilon^2}").verdict)
+holds
+>>> print(check("theorem1.hyperbolic.l", r"\\frac{2\\epsilon}{1-\\epsilon^2}").verdict)
+fails
 """
 
 from __future__ import annotations

@@ -24,11 +24,9 @@ VOLATILE = ("seconds",)  # fields that differ between runs
 
 def run_claim(c: Claim) -> dict[str, Any]:
     """One claim's verdict as a JSON-able dict (``_verdict`` keeps the Verdict object, not written)."""
-    from .catalog import _CLAIM_CACHE
-
     t0 = time.perf_counter()
     try:
-        v = c.run()
+        v = c.verdict()
     except Exception as exc:  # a derivation that crashes is reported, not hidden
         return {
             "id": c.id,
@@ -40,7 +38,6 @@ def run_claim(c: Claim) -> dict[str, Any]:
             "seconds": round(time.perf_counter() - t0, 3),
             "traceback": traceback.format_exc(limit=3),
         }
-    _CLAIM_CACHE[c.id] = v  # catalog entries decided by this claim reuse the verdict
     return {
         "id": c.id,
         "where": c.where,
@@ -295,7 +292,7 @@ def claims_table(ids: list[str] | tuple[str, ...], require_holds: bool = False) 
     rows = ["| claim | paper | statement | verdict | certificate | s |", "|---|---|---|---|---|---|"]
     for cid in ids:
         c = CLAIMS[cid]
-        v = c.run()
+        v = c.verdict()
         if require_holds and not v.holds:
             raise AssertionError(f"{cid}: {v.verdict}: {v.certificate.detail}")
         extra = f"; labelling: {v.labelling}" if v.labelling else ""

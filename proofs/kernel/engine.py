@@ -768,8 +768,9 @@ def spot_check(domain: Domain, exprs: Sequence[sp.Expr], rng: random.Random, n: 
     return f"spot check at {done} random points, 50 digits: max |residual| = {mpmath.nstr(worst, 3)}"
 
 
-def _pairing(relation: str, a: Any, b: Any, labelled: bool) -> list[tuple[str, Any, Any]]:
-    """The orderings in which two pairs may be matched: as labelled only, for a labelled pair."""
+def pair_orderings(relation: str, a: Any, b: Any, labelled: bool) -> list[tuple[str, Any, Any]]:
+    """The orderings in which two pairs may be matched, as ``(label, (a1, a2), (b1, b2))``: as labelled
+    only, for a labelled pair (the one place that knows the labellings)."""
     (p1, p2), (q1, q2) = a, b
     out = [("as labelled", (p1, p2), (q1, q2))]
     if not labelled:
@@ -801,7 +802,7 @@ def refuted(
             if relation == Relation.SAME_PAIR:
                 member = _member(a[0])
                 ok = False
-                for _label, (p1, p2), (r1, r2) in _pairing(relation, a, b, labelled):
+                for _label, (p1, p2), (r1, r2) in pair_orderings(relation, a, b, labelled):
                     res = residuals(member, p1, r1) + residuals(member, p2, r2)
                     if all(exact_zero(evaluate(e, {})) is not False for e in res):
                         ok = True
@@ -838,12 +839,12 @@ def decide(
 
     >>> from proofs.kernel.domains import PLANE_POINT
     >>> from proofs.kernel.symbols import x, y
-    >>> decide("equal", (x + y) ** 2, x**2 + 2 * x * y + y**2, PLANE_POINT).verdict
-    'holds'
-    >>> decide("equal", (x + y) ** 2, x**2 + y**2, PLANE_POINT).verdict
-    'fails'
-    >>> decide("proportional", [x, y], [x * y, y**2], PLANE_POINT).verdict  # zero vector where y = 0
-    'holds-generically'
+    >>> print(decide("equal", (x + y) ** 2, x**2 + 2 * x * y + y**2, PLANE_POINT).verdict)
+    holds
+    >>> print(decide("equal", (x + y) ** 2, x**2 + y**2, PLANE_POINT).verdict)
+    fails
+    >>> print(decide("proportional", [x, y], [x * y, y**2], PLANE_POINT).verdict)  # zero vector at y = 0
+    holds-generically
     """
     t0 = time.perf_counter()
     rng = random.Random(seed)
@@ -1059,7 +1060,7 @@ def _decide_pair(
     (p1, p2), (q1, q2) = a, b
     member = _member(p1)
     swapped_only = False
-    for label, (r1, r2) in (("as labelled", (q1, q2)), ("labels swapped", (q2, q1))):
+    for label, _, (r1, r2) in pair_orderings(Relation.SAME_PAIR, a, b, labelled=False):
         v1 = _decide_plain(member, p1, r1, domain, budget=budget, rng=rng, tries=0)
         v2 = _decide_plain(member, p2, r2, domain, budget=budget, rng=rng, tries=0)
         if v1.verdict in (HOLDS, HOLDS_GENERICALLY) and v2.verdict in (HOLDS, HOLDS_GENERICALLY):
@@ -1085,7 +1086,7 @@ def _decide_pair(
         # non-zero iff no admissible labelling matches at this point
         P = tuple(_at(v, point) for v in (p1, p2))
         Qs = tuple(_at(v, point) for v in (q1, q2))
-        for _label, (P1, P2), (R1, R2) in _pairing(Relation.SAME_PAIR, P, Qs, labelled):
+        for _label, (P1, P2), (R1, R2) in pair_orderings(Relation.SAME_PAIR, P, Qs, labelled):
             res = [evaluate(e, point) for e in residuals(member, P1, R1) + residuals(member, P2, R2)]
             zs = [exact_zero(e) for e in res]
             if any(z is None for z in zs):
@@ -1170,7 +1171,9 @@ def recheck(cert: Certificate, domain: Domain | None = None) -> bool:
         a, b = _at(d["a"], point), _at(d["b"], point)
         if d["relation"] == Relation.SAME_PAIR:
             member = _member(a[0])
-            for _label, (p1, p2), (r1, r2) in _pairing(Relation.SAME_PAIR, a, b, bool(d.get("labelled"))):
+            for _label, (p1, p2), (r1, r2) in pair_orderings(
+                Relation.SAME_PAIR, a, b, bool(d.get("labelled"))
+            ):
                 res = residuals(member, p1, r1) + residuals(member, p2, r2)
                 if all(exact_zero(evaluate(e, {})) is not False for e in res):
                     return False

@@ -66,8 +66,17 @@ class Claim:
     tags: tuple[str, ...] = field(default_factory=tuple)
     #: a pair claim whose two sides carry the same labels (see :attr:`Quantity.labelled`)
     labelled: bool = False
+    _verdict: Verdict | None = field(default=None, init=False, repr=False, compare=False)
+
+    def verdict(self) -> Verdict:
+        """The claim's verdict, decided once per process (the catalog, the report and the code generator
+        all read this one)."""
+        if self._verdict is None:
+            self._verdict = self.run()
+        return self._verdict
 
     def run(self) -> Verdict:
+        """Decide the claim afresh (uncached)."""
         return decide(
             self.relation,
             self.derived(),
@@ -109,19 +118,49 @@ def quantity(
 
 def claim(
     id: str,
+    *,
     where: str,
     statement: str,
-    relation: str,
-    domain: Domain,
-    derived: Callable[[], Any],
-    candidate: Callable[[], Any],
+    relation: Relation,
+    on: Domain,
+    derived: Callable[[], Any] | None = None,
+    candidate: Callable[[], Any] | None = None,
     **kw: Any,
-) -> Claim:
+) -> Any:
+    """Register a claim: ``derived`` and ``candidate`` (zero-argument builders) stand in ``relation`` on
+    the domain ``on``.
+
+    Used as a call with both builders, or as a decorator over one function that returns both sides, so
+    that the claim reads as the equation it checks:
+
+    >>> from proofs.kernel.domains import PLANE_POINT
+    >>> from proofs.kernel.symbols import x, y
+    >>> @claim("example.binomial", where="nowhere", statement="(x + y)^2 expands", relation=Relation.EQUAL,
+    ...        on=PLANE_POINT)
+    ... def _binomial():
+    ...     return (x + y) ** 2, x**2 + 2 * x * y + y**2
+    >>> print(CLAIMS.pop("example.binomial").verdict().verdict)
+    holds
+    """
     if id in CLAIMS:
         raise ValueError(f"claim {id} registered twice")
-    c = Claim(id, where, statement, relation, domain, derived, candidate, **kw)
-    CLAIMS[id] = c
-    return c
+    if (derived is None) != (candidate is None):
+        raise ValueError(f"claim {id}: give both sides, or decorate a function that returns both")
+
+    def register(lhs: Callable[[], Any], rhs: Callable[[], Any]) -> Claim:
+        c = Claim(id, where, statement, relation, on, lhs, rhs, **kw)
+        CLAIMS[id] = c
+        return c
+
+    if derived is not None and candidate is not None:
+        return register(derived, candidate)
+
+    def deco(both: Callable[[], tuple[Any, Any]]) -> Callable[[], tuple[Any, Any]]:
+        sides = functools.cache(both)
+        register(lambda: sides()[0], lambda: sides()[1])
+        return both
+
+    return deco
 
 
 def q(name: str) -> Any:

@@ -78,21 +78,22 @@ def definition2_2d() -> sp.Matrix:
 
 claim(
     "lemma1.2d",
-    "Sec. 2, Lemma 1",
-    "Definitions 1 and 2 give the same point: Q = Q'",
-    Relation.EQUAL,
-    D2,
-    definition1_2d,
-    definition2_2d,
+    where="Sec. 2, Lemma 1",
+    statement="Definitions 1 and 2 give the same point: Q = Q'",
+    relation=Relation.EQUAL,
+    on=D2,
+    derived=definition1_2d,
+    candidate=definition2_2d,
 )
 claim(
     "lemma1.3d",
-    "Sec. 2, Discussion after Lemma 1",
-    "in 3D, parabolic projection = central projection to the sphere, then stereographic projection from N",
-    Relation.EQUAL,
-    D3,
-    lambda: _definitions(3)[0],
-    lambda: _definitions(3)[1],
+    where="Sec. 2, Discussion after Lemma 1",
+    statement="in 3D, parabolic projection = central projection to the sphere, then stereographic "
+    "projection from N",
+    relation=Relation.EQUAL,
+    on=D3,
+    derived=lambda: _definitions(3)[0],
+    candidate=lambda: _definitions(3)[1],
 )
 
 
@@ -115,12 +116,12 @@ def projection_jacobian_gram(ll: sp.Expr) -> tuple[sp.Matrix, sp.Matrix]:
 
 claim(
     "theorem1.corollary1.conformal",
-    "Sec. 3, Theorem 1, Corollary 1",
-    "parabolic projection is conformal: J^T J is a multiple of the tangent-plane projector",
-    Relation.PROPORTIONAL,
-    D_CONF,
-    lambda: projection_jacobian_gram(1)[0],
-    lambda: projection_jacobian_gram(1)[1],
+    where="Sec. 3, Theorem 1, Corollary 1",
+    statement="parabolic projection is conformal: J^T J is a multiple of the tangent-plane projector",
+    relation=Relation.PROPORTIONAL,
+    on=D_CONF,
+    derived=lambda: projection_jacobian_gram(1)[0],
+    candidate=lambda: projection_jacobian_gram(1)[1],
 )
 
 
@@ -208,7 +209,15 @@ _PROOF_STEPS = [
 ]
 
 for _sid, _text, _lhs, _rhs in _PROOF_STEPS:
-    claim(f"lemma1.proof.{_sid}", "Sec. 2, proof of Lemma 1", _text, Relation.EQUAL, D2, _lhs, _rhs)
+    claim(
+        f"lemma1.proof.{_sid}",
+        where="Sec. 2, proof of Lemma 1",
+        statement=_text,
+        relation=Relation.EQUAL,
+        on=D2,
+        derived=_lhs,
+        candidate=_rhs,
+    )
 
 
 def _circle_parabola_meet() -> sp.Matrix:
@@ -221,20 +230,21 @@ def _circle_parabola_meet() -> sp.Matrix:
 
 claim(
     "lemma1.circle_parabola",
-    "Sec. 2, Definition 2",
-    "the circle (centre F, radius 2a) and the parabola meet exactly twice, on l, at (-2a, 0) and (2a, 0)",
-    Relation.EQUAL,
-    domain("focal length", FOCAL_A),
-    _circle_parabola_meet,
-    lambda: sp.Matrix([[-2 * a, 0], [2 * a, 0]]),
+    where="Sec. 2, Definition 2",
+    statement="the circle (centre F, radius 2a) and the parabola meet exactly twice, on l, at (-2a, 0) and "
+    "(2a, 0)",
+    relation=Relation.EQUAL,
+    on=domain("focal length", FOCAL_A),
+    derived=_circle_parabola_meet,
+    candidate=lambda: sp.Matrix([[-2 * a, 0], [2 * a, 0]]),
 )
 
 claim(
     "lemma1.directrix_tangent",
-    "Sec. 2, Definition 2",
-    "the directrix y = -2a touches the circle: x^2 + (-2a)^2 - (2a)^2 has the double root x = 0",
-    Relation.EQUAL,
-    domain("focal length", FOCAL_A),
-    lambda: sp.Matrix(sp.Poly(x**2 + (-2 * a) ** 2 - (2 * a) ** 2, x).all_roots()),
-    lambda: sp.Matrix([0, 0]),
+    where="Sec. 2, Definition 2",
+    statement="the directrix y = -2a touches the circle: x^2 + (-2a)^2 - (2a)^2 has the double root x = 0",
+    relation=Relation.EQUAL,
+    on=domain("focal length", FOCAL_A),
+    derived=lambda: sp.Matrix(sp.Poly(x**2 + (-2 * a) ** 2 - (2 * a) ** 2, x).all_roots()),
+    candidate=lambda: sp.Matrix([0, 0]),
 )

@@ -343,33 +343,33 @@ def spherical_projection() -> tuple[sp.Matrix, sp.Matrix]:
 
 claim(
     "lemma2.equivalence",
-    "Sec. 3, Lemma 2 (Step 3)",
-    "q(c, F1, F2, l) = q(c', F1, B, l') with B = (0, l, 1), l' = [0, 1, -m] for the solved l, m",
-    Relation.SAME_PAIR,
-    D_2D,
-    catadioptric_images_2d,
-    lambda: sphere_images_2d(lemma2_l(), lemma2_m()),
+    where="Sec. 3, Lemma 2 (Step 3)",
+    statement="q(c, F1, F2, l) = q(c', F1, B, l') with B = (0, l, 1), l' = [0, 1, -m] for the solved l, m",
+    relation=Relation.SAME_PAIR,
+    on=D_2D,
+    derived=catadioptric_images_2d,
+    candidate=lambda: sphere_images_2d(lemma2_l(), lemma2_m()),
     labelled=True,
 )
 
 claim(
     "lemma2.step3.two_solutions",
-    "Sec. 3, Step 3",
-    "Step 3 has exactly two solutions, one per labelling; they describe the same unordered pair",
-    Relation.SAME_PAIR,
-    D_2D,
-    lambda: sphere_images_2d(step3_solutions()[0]["l"], step3_solutions()[0]["m"]),
-    lambda: sphere_images_2d(step3_solutions()[1]["l"], step3_solutions()[1]["m"]),
+    where="Sec. 3, Step 3",
+    statement="Step 3 has exactly two solutions, one per labelling; they describe the same unordered pair",
+    relation=Relation.SAME_PAIR,
+    on=D_2D,
+    derived=lambda: sphere_images_2d(step3_solutions()[0]["l"], step3_solutions()[0]["m"]),
+    candidate=lambda: sphere_images_2d(step3_solutions()[1]["l"], step3_solutions()[1]["m"]),
 )
 
 claim(
     "lemma2.3d.equivalence",
-    "Sec. 3, Extension to three dimensions",
-    "the 3D catadioptric projection equals s_{l,m} with the l and m of Step 3 (m sign changed)",
-    Relation.SAME_PAIR,
-    D_3D,
-    lambda: catadioptric_images_3d(quadric_3d(), second_focus_3d(), vec(0, 0, 1, -mu)),
-    lambda: spherical_projection_pair(lemma2_l(), -lemma2_m()),
+    where="Sec. 3, Extension to three dimensions",
+    statement="the 3D catadioptric projection equals s_{l,m} with the l and m of Step 3 (m sign changed)",
+    relation=Relation.SAME_PAIR,
+    on=D_3D,
+    derived=lambda: catadioptric_images_3d(quadric_3d(), second_focus_3d(), vec(0, 0, 1, -mu)),
+    candidate=lambda: spherical_projection_pair(lemma2_l(), -lemma2_m()),
     convention=SIGN_M,
     labelled=True,
 )
@@ -409,12 +409,12 @@ def _reflection_residual() -> sp.Matrix:
 
 claim(
     "lemma2.focal_reflection",
-    "Sec. 3, Fig. 4",
-    "a ray from F1 reflected by the conic (law of reflection at R) passes through F2",
-    Relation.EQUAL,
-    domain("plane direction, mirror", PLANE, ECC_CONIC, LAMBDA),
-    lambda: _reflection_residual().subs(w, 0),
-    lambda: sp.Matrix([0]),
+    where="Sec. 3, Fig. 4",
+    statement="a ray from F1 reflected by the conic (law of reflection at R) passes through F2",
+    relation=Relation.EQUAL,
+    on=domain("plane direction, mirror", PLANE, ECC_CONIC, LAMBDA),
+    derived=lambda: _reflection_residual().subs(w, 0),
+    candidate=lambda: sp.Matrix([0]),
 )
 
 
@@ -427,12 +427,13 @@ _th = sp.Symbol("theta_i")
 
 claim(
     "lemma2.step1.expansion",
-    "Sec. 3, Step 1",
-    "(F1 + theta P) Q (F1 + theta P)^T = F1 Q F1^T + 2 theta F1 Q P^T + theta^2 P Q P^T for symmetric Q",
-    Relation.EQUAL,
-    domain("generic", Factor((), lambda rng: {}, "any symmetric Q, any F1, P, theta")),
-    lambda: sp.expand(((_Fg + _th * _Pg).T * _Qg * (_Fg + _th * _Pg))[0]),
-    lambda: sp.expand(
+    where="Sec. 3, Step 1",
+    statement="(F1 + theta P) Q (F1 + theta P)^T = F1 Q F1^T + 2 theta F1 Q P^T + theta^2 P Q P^T for "
+    "symmetric Q",
+    relation=Relation.EQUAL,
+    on=domain("generic", Factor((), lambda rng: {}, "any symmetric Q, any F1, P, theta")),
+    derived=lambda: sp.expand(((_Fg + _th * _Pg).T * _Qg * (_Fg + _th * _Pg))[0]),
+    candidate=lambda: sp.expand(
         (_Fg.T * _Qg * _Fg)[0] + 2 * _th * (_Fg.T * _Qg * _Pg)[0] + _th**2 * (_Pg.T * _Qg * _Pg)[0]
     ),
 )
@@ -458,10 +459,11 @@ def _generic_point(rng):  # random rationals for the generic symmetric matrix an
 
 claim(
     "lemma2.step1.quadratic_formula",
-    "Sec. 3, Step 1",
-    "theta_i = (-2 F1QP^T + (-1)^i sqrt(4 (F1QP^T)^2 - 4 (PQP^T)(F1QF1^T))) / (2 PQP^T) solve the quadratic",
-    Relation.EQUAL,
-    domain("generic symmetric Q, points F1, P", Factor(_GENERIC, _generic_point, "generic")),
-    _quadratic_formula_residuals,
-    lambda: [0, 0],
+    where="Sec. 3, Step 1",
+    statement="theta_i = (-2 F1QP^T + (-1)^i sqrt(4 (F1QP^T)^2 - 4 (PQP^T)(F1QF1^T))) / (2 PQP^T) solve "
+    "the quadratic",
+    relation=Relation.EQUAL,
+    on=domain("generic symmetric Q, points F1, P", Factor(_GENERIC, _generic_point, "generic")),
+    derived=_quadratic_formula_residuals,
+    candidate=lambda: [0, 0],
 )

@@ -127,12 +127,12 @@ for _n, _dim, _kind in ((2, "2d", "line"), (3, "3d", "plane")):
     for _name, _relation, _build, _statement in GENERIC:
         claim(
             f"note1.{_name}.{_dim}",
-            WHERE,
-            _statement.format(kind=_kind),
-            _relation,
-            _D,
-            lambda b=_build, n=_n: b(n)[0],
-            lambda b=_build, n=_n: b(n)[1],
+            where=WHERE,
+            statement=_statement.format(kind=_kind),
+            relation=_relation,
+            on=_D,
+            derived=lambda b=_build, n=_n: b(n)[0],
+            candidate=lambda b=_build, n=_n: b(n)[1],
         )
 
 
@@ -184,10 +184,10 @@ for _n, _name, _points, _statement in (
     )
     claim(
         f"note1.catadioptric.{_n}d",
-        WHERE,
-        _statement,
-        Relation.SAME_PAIR,
-        domain(_name, *_points, ECC_CONIC, LAMBDA, MU, _tilted),
-        lambda n=_n: tilted_images(n)[0],
-        lambda n=_n: tilted_images(n)[1],
+        where=WHERE,
+        statement=_statement,
+        relation=Relation.SAME_PAIR,
+        on=domain(_name, *_points, ECC_CONIC, LAMBDA, MU, _tilted),
+        derived=lambda n=_n: tilted_images(n)[0],
+        candidate=lambda n=_n: tilted_images(n)[1],
     )

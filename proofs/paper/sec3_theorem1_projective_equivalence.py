@@ -128,12 +128,13 @@ for _case in CASES:
         )(lambda: mirror(case)[0])
         claim(
             f"theorem1.{case}.equivalence",
-            WHERE[case],
-            f"the {case} catadioptric projection q(c, F1, F2, p) equals s_(l,m) with the derived l, m",
-            Relation.SAME_PAIR,
-            D3[case],
-            lambda: catadioptric_images_3d(*mirror(case)),
-            lambda: spherical_projection_pair(*sphere_parameters(case)),
+            where=WHERE[case],
+            statement=f"the {case} catadioptric projection q(c, F1, F2, p) equals s_(l,m) with the derived "
+            f"l, m",
+            relation=Relation.SAME_PAIR,
+            on=D3[case],
+            derived=lambda: catadioptric_images_3d(*mirror(case)),
+            candidate=lambda: spherical_projection_pair(*sphere_parameters(case)),
             convention=SIGN_M,
             labelled=True,
         )
@@ -143,12 +144,12 @@ for _case in CASES:
 
 claim(
     "theorem1.corollary3.reciprocal",
-    "Sec. 3, Theorem 1, Corollary 3",
-    "reciprocal eccentricities give the same l: l(1/eps) = l(eps)",
-    Relation.EQUAL,
-    D_HYP,
-    lambda: lemma2_l().subs(eps, 1 / eps),
-    lemma2_l,
+    where="Sec. 3, Theorem 1, Corollary 3",
+    statement="reciprocal eccentricities give the same l: l(1/eps) = l(eps)",
+    relation=Relation.EQUAL,
+    on=D_HYP,
+    derived=lambda: lemma2_l().subs(eps, 1 / eps),
+    candidate=lemma2_l,
 )
 
 
@@ -201,13 +202,13 @@ def perspective_mirror_plane() -> sp.Matrix:
 
 claim(
     "theorem1.fig5.limits",
-    "Sec. 3, Fig. 5",
-    "the second projection centre is the north pole (l = 1) for the parabola and the centre "
+    where="Sec. 3, Fig. 5",
+    statement="the second projection centre is the north pole (l = 1) for the parabola and the centre "
     "(l -> 0) as eps -> oo",
-    Relation.EQUAL,
-    domain("none"),
-    lambda: sp.Matrix([lemma2_l().subs(eps, 1), sp.limit(lemma2_l(), eps, sp.oo)]),
-    lambda: sp.Matrix([1, 0]),
+    relation=Relation.EQUAL,
+    on=domain("none"),
+    derived=lambda: sp.Matrix([lemma2_l().subs(eps, 1), sp.limit(lemma2_l(), eps, sp.oo)]),
+    candidate=lambda: sp.Matrix([1, 0]),
 )
 
 _d = sp.Symbol("d", positive=True)
@@ -223,12 +224,13 @@ def _bisector_camera() -> tuple[sp.Expr, sp.Expr]:
 
 claim(
     "theorem1.perspective.bisector_focal_length",
-    "Sec. 3 (degenerate line conic)",
-    "with the image plane on the mirror line, the perspective focal length is half the distance F1F2",
-    Relation.EQUAL,
-    domain("distance d", Factor((_d,), lambda rng: {_d: rational_between(rng, 0, 5)}, "d > 0")),
-    lambda: _bisector_camera()[0],
-    lambda: _bisector_camera()[1],
+    where="Sec. 3 (degenerate line conic)",
+    statement="with the image plane on the mirror line, the perspective focal length is half the distance "
+    "F1F2",
+    relation=Relation.EQUAL,
+    on=domain("distance d", Factor((_d,), lambda rng: {_d: rational_between(rng, 0, 5)}, "d > 0")),
+    derived=lambda: _bisector_camera()[0],
+    candidate=lambda: _bisector_camera()[1],
 )
 
 
@@ -248,11 +250,11 @@ def _orthogonality_residual() -> sp.Expr:
 
 claim(
     "theorem1.corollary1.orthogonal_horizons",
-    "Sec. 3, Theorem 1, Corollary 1",
-    "parabolic: the images of two perpendicular great circles are orthogonal circles "
+    where="Sec. 3, Theorem 1, Corollary 1",
+    statement="parabolic: the images of two perpendicular great circles are orthogonal circles "
     "(|c1 - c2|^2 = r1^2 + r2^2)",
-    Relation.EQUAL,
-    domain("orthonormal n, m; parabolic m", ORTHONORMAL, SPHERE_L1),
-    _orthogonality_residual,
-    lambda: 0,
+    relation=Relation.EQUAL,
+    on=domain("orthonormal n, m; parabolic m", ORTHONORMAL, SPHERE_L1),
+    derived=_orthogonality_residual,
+    candidate=lambda: 0,
 )

@@ -55,26 +55,27 @@ def horizon_radius() -> sp.Expr:
 
 claim(
     "point_images.parabolic.inside_outside",
-    "Sec. 3.1",
-    "parabolic: (|q|^2 - R_h^2)(r - z) = 2 z (1+m)^2, so z < 0 maps inside the horizon and z > 0 outside",
-    Relation.EQUAL,
-    D_L1_SPACE,
-    lambda: (
+    where="Sec. 3.1",
+    statement="parabolic: (|q|^2 - R_h^2)(r - z) = 2 z (1+m)^2, so z < 0 maps inside the horizon and z > 0 "
+    "outside",
+    relation=Relation.EQUAL,
+    on=D_L1_SPACE,
+    derived=lambda: (
         lambda q: sp.factor(
             (q[0] ** 2 + q[1] ** 2 - horizon_radius().subs(l, 1) ** 2) * (sp.sqrt(x**2 + y**2 + z**2) - z)
         )
     )(image_cartesian(1, m)),
-    lambda: 2 * z * (1 + m) ** 2,
+    candidate=lambda: 2 * z * (1 + m) ** 2,
 )
 
 claim(
     "point_images.north_pole",
-    "Sec. 3.1",
-    "parabolic: the north pole's homogeneous image is (0, 0, 0)",
-    Relation.EQUAL,
-    D_L1,
-    north_pole_image,
-    lambda: sp.Matrix([0, 0, 0]),
+    where="Sec. 3.1",
+    statement="parabolic: the north pole's homogeneous image is (0, 0, 0)",
+    relation=Relation.EQUAL,
+    on=D_L1,
+    derived=north_pole_image,
+    candidate=lambda: sp.Matrix([0, 0, 0]),
 )
 
 
@@ -103,44 +104,48 @@ def lift() -> tuple[sp.Matrix, sp.Matrix]:
 
 claim(
     "point_images.lift_on_sphere",
-    "Sec. 3.1",
-    "both lifted points lie on the unit sphere",
-    Relation.EQUAL,
-    D_LIFT,
-    lambda: [sp.expand(Sp.dot(Sp)) for Sp in lift()],
-    lambda: [1, 1],
+    where="Sec. 3.1",
+    statement="both lifted points lie on the unit sphere",
+    relation=Relation.EQUAL,
+    on=D_LIFT,
+    derived=lambda: [sp.expand(Sp.dot(Sp)) for Sp in lift()],
+    candidate=lambda: [1, 1],
 )
 
 
 claim(
     "point_images.hyperbolic.two_sheets",
-    "Sec. 3.1 (double covering, Fig. 6)",
-    "the two lifts S1, S2 of an image point satisfy "
+    where="Sec. 3.1 (double covering, Fig. 6)",
+    statement="the two lifts S1, S2 of an image point satisfy "
     "(S1_z - l)(S2_z - l) = -(1 - l^2)(l+m)^2 / ((l+m)^2 + x^2 + y^2): "
     "for l < 1 one is below B and one above",
-    Relation.EQUAL,
-    D_LIFT,
-    lambda: sp.factor(sp.radsimp(sp.expand((lift()[0][2] - l) * (lift()[1][2] - l)))),
-    lambda: -(1 - l**2) * (l + m) ** 2 / ((l + m) ** 2 + x**2 + y**2),
+    relation=Relation.EQUAL,
+    on=D_LIFT,
+    derived=lambda: sp.factor(sp.radsimp(sp.expand((lift()[0][2] - l) * (lift()[1][2] - l)))),
+    candidate=lambda: -(1 - l**2) * (l + m) ** 2 / ((l + m) ** 2 + x**2 + y**2),
 )
 
 claim(
     "point_images.hyperbolic.infinity",
-    "Sec. 3.1",
-    "points of the sphere at the height of B (z = l |X|) have W = 0: they map to the line at infinity",
-    Relation.EQUAL,
-    domain("plane point, sphere model", PLANE, SPHERE_LM),
-    lambda: spherical_projection_pair(l, m)[0][2].subs(z, l * sp.sqrt(x**2 + y**2) / sp.sqrt(1 - l**2)),
-    lambda: 0,
+    where="Sec. 3.1",
+    statement="points of the sphere at the height of B (z = l |X|) have W = 0: they map to the line at "
+    "infinity",
+    relation=Relation.EQUAL,
+    on=domain("plane point, sphere model", PLANE, SPHERE_LM),
+    derived=lambda: spherical_projection_pair(l, m)[0][2].subs(
+        z, l * sp.sqrt(x**2 + y**2) / sp.sqrt(1 - l**2)
+    ),
+    candidate=lambda: 0,
 )
 
 
 claim(
     "point_images.lift_projects_back",
-    "Sec. 3.1",
-    "both lifted points map back to the image point: (l+m) S_xy / (l |S| - S_z) = (x, y) with |S| = 1",
-    Relation.EQUAL,
-    D_LIFT,
-    lambda: [sp.factor((l + m) * Sp[k] / (l - Sp[2])) for Sp in lift() for k in (0, 1)],
-    lambda: [x, y, x, y],
+    where="Sec. 3.1",
+    statement="both lifted points map back to the image point: (l+m) S_xy / (l |S| - S_z) = (x, y) with "
+    "|S| = 1",
+    relation=Relation.EQUAL,
+    on=D_LIFT,
+    derived=lambda: [sp.factor((l + m) * Sp[k] / (l - Sp[2])) for Sp in lift() for k in (0, 1)],
+    candidate=lambda: [x, y, x, y],
 )

@@ -163,12 +163,13 @@ def conic() -> sp.Matrix:
 
 claim(
     "line_image.two_routes",
-    "Sec. 3.2",
-    "the paper's route (rotation, cone, section) and the direct route give the same conic up to scale",
-    Relation.PROPORTIONAL,
-    D_N,
-    conic_paper_route,
-    conic,
+    where="Sec. 3.2",
+    statement="the paper's route (rotation, cone, section) and the direct route give the same conic up to "
+    "scale",
+    relation=Relation.PROPORTIONAL,
+    on=D_N,
+    derived=conic_paper_route,
+    candidate=conic,
 )
 
 
@@ -178,27 +179,28 @@ def _on_conic(C: sp.Matrix, pt: sp.Matrix) -> sp.Expr:
 
 claim(
     "line_image.points_project",
-    "Sec. 3.2",
-    "images of sphere points orthogonal to n lie on C_n (the point n x e_z and n x (n x e_z))",
-    Relation.EQUAL,
-    D_N,
-    lambda: [
+    where="Sec. 3.2",
+    statement="images of sphere points orthogonal to n lie on C_n (the point n x e_z and n x (n x e_z))",
+    relation=Relation.EQUAL,
+    on=D_N,
+    derived=lambda: [
         _on_conic(conic(), sp.Matrix([(l + m) * P[0], (l + m) * P[1], l - P[2]]))
         for P in (sp.Matrix([ny, -nx, 0]) / rho, sp.Matrix([nx * nz, ny * nz, -(nx**2 + ny**2)]) / rho)
     ],
-    lambda: [0, 0],
+    candidate=lambda: [0, 0],
 )
 
 claim(
     "line_image.horizon_antipodal",
-    "Sec. 3.2",
-    "every line image meets the horizon (radius (l+m)/l) in two antipodal points +-(l+m)/l (n_y, -n_x)/rho",
-    Relation.EQUAL,
-    D_N,
-    lambda: [
+    where="Sec. 3.2",
+    statement="every line image meets the horizon (radius (l+m)/l) in two antipodal points +-(l+m)/l (n_y, "
+    "-n_x)/rho",
+    relation=Relation.EQUAL,
+    on=D_N,
+    derived=lambda: [
         _on_conic(conic(), sp.Matrix([k * (l + m) * ny / rho, -k * (l + m) * nx / rho, l])) for k in (1, -1)
     ],
-    lambda: [0, 0],
+    candidate=lambda: [0, 0],
 )
 
 
@@ -316,12 +318,12 @@ def conic_type_det() -> sp.Expr:
 
 claim(
     "line_image.foci_collinear_with_centre",
-    "Sec. 3.2 (after Eq. (3))",
-    "the foci and the image centre are collinear: det[f_1; f_2; (0,0,1)] = 0",
-    Relation.EQUAL,
-    D_N,
-    lambda: sp.Matrix.hstack(*foci(), sp.Matrix([0, 0, 1])).det(),
-    lambda: 0,
+    where="Sec. 3.2 (after Eq. (3))",
+    statement="the foci and the image centre are collinear: det[f_1; f_2; (0,0,1)] = 0",
+    relation=Relation.EQUAL,
+    on=D_N,
+    derived=lambda: sp.Matrix.hstack(*foci(), sp.Matrix([0, 0, 1])).det(),
+    candidate=lambda: 0,
 )
 
 
@@ -331,18 +333,19 @@ def _rotz(c: sp.Expr, s: sp.Expr) -> sp.Matrix:
 
 claim(
     "line_image.rotational_equivariance",
-    "Sec. 3.2 (used for the foci, as in Appendix 1)",
-    "rotating n about the axis rotates C_n: C_{Rn} = R^-T C_n R^-1 (here R of angle with cos 3/5, sin 4/5)",
-    Relation.PROPORTIONAL,
-    D_N,
-    lambda: conic().subs(
+    where="Sec. 3.2 (used for the foci, as in Appendix 1)",
+    statement="rotating n about the axis rotates C_n: C_{Rn} = R^-T C_n R^-1 (here R of angle with cos "
+    "3/5, sin 4/5)",
+    relation=Relation.PROPORTIONAL,
+    on=D_N,
+    derived=lambda: conic().subs(
         {
             nx: sp.Rational(3, 5) * nx - sp.Rational(4, 5) * ny,
             ny: sp.Rational(4, 5) * nx + sp.Rational(3, 5) * ny,
         },
         simultaneous=True,
     ),
-    lambda: (
+    candidate=lambda: (
         _rotz(sp.Rational(3, 5), sp.Rational(4, 5)).inv().T
         * conic()
         * _rotz(sp.Rational(3, 5), sp.Rational(4, 5)).inv()
@@ -354,13 +357,14 @@ claim(
 
 claim(
     "line_image.type_by_l",
-    "Sec. 3.2",
-    "det of the quadratic part of C_n = l^2 n_z^2 (l^2 - n_x^2 - n_y^2): ellipse iff l^2 > n_x^2 + n_y^2, "
+    where="Sec. 3.2",
+    statement="det of the quadratic part of C_n = l^2 n_z^2 (l^2 - n_x^2 - n_y^2): ellipse iff l^2 > n_x^2 "
+    "+ n_y^2, "
     "parabola iff equal, hyperbola iff smaller",
-    Relation.EQUAL,
-    D_N,
-    conic_type_det,
-    lambda: l**2 * nz**2 * (l**2 - nx**2 - ny**2),
+    relation=Relation.EQUAL,
+    on=D_N,
+    derived=conic_type_det,
+    candidate=lambda: l**2 * nz**2 * (l**2 - nx**2 - ny**2),
 )
 
 
@@ -377,24 +381,24 @@ def eccentricity_squared() -> sp.Expr:
 
 claim(
     "line_image.eccentricity",
-    "Appendix 1 (derived here)",
-    "eccentricity^2 of C_n = (1 - l^2)(n_x^2 + n_y^2) / (l^2 n_z^2)",
-    Relation.EQUAL,
-    D_N,
-    eccentricity_squared,
-    lambda: (1 - l**2) * (nx**2 + ny**2) / (l**2 * nz**2),
+    where="Appendix 1 (derived here)",
+    statement="eccentricity^2 of C_n = (1 - l^2)(n_x^2 + n_y^2) / (l^2 n_z^2)",
+    relation=Relation.EQUAL,
+    on=D_N,
+    derived=eccentricity_squared,
+    candidate=lambda: (1 - l**2) * (nx**2 + ny**2) / (l**2 * nz**2),
 )
 
 claim(
     "line_image.a_is_major",
-    "Sec. 3.2 (after Eq. (3)) against Appendix 1",
-    "a^2 - b^2 = (l+m)^2 (1-l^2)(n_x^2+n_y^2) / (l^2 - n_x^2 - n_y^2)^2 >= 0: "
+    where="Sec. 3.2 (after Eq. (3)) against Appendix 1",
+    statement="a^2 - b^2 = (l+m)^2 (1-l^2)(n_x^2+n_y^2) / (l^2 - n_x^2 - n_y^2)^2 >= 0: "
     "a (along the centre line) is the "
     "major semi-axis",
-    Relation.EQUAL,
-    D_N,
-    lambda: sp.factor(axis_along_squared() - axis_across_squared()),
-    lambda: (l + m) ** 2 * (1 - l**2) * (nx**2 + ny**2) / (l**2 - nx**2 - ny**2) ** 2,
+    relation=Relation.EQUAL,
+    on=D_N,
+    derived=lambda: sp.factor(axis_along_squared() - axis_across_squared()),
+    candidate=lambda: (l + m) ** 2 * (1 - l**2) * (nx**2 + ny**2) / (l**2 - nx**2 - ny**2) ** 2,
 )
 
 
@@ -408,33 +412,36 @@ D_N_EQ = domain(
 
 claim(
     "line_image.degenerate.nz0",
-    "Sec. 3.2 (n_z = 0: the plane contains the axis)",
-    "for n_z = 0 the derived C_n is the double radial line (l^2 - 1)(n_x u + n_y v)^2: rank 1 for l < 1",
-    Relation.EQUAL,
-    D_N_EQ,
-    lambda: conic().subs(nz, 0),
-    lambda: (l**2 - 1) * sp.Matrix([nx, ny, 0]) * sp.Matrix([nx, ny, 0]).T,
+    where="Sec. 3.2 (n_z = 0: the plane contains the axis)",
+    statement="for n_z = 0 the derived C_n is the double radial line (l^2 - 1)(n_x u + n_y v)^2: rank 1 "
+    "for l < 1",
+    relation=Relation.EQUAL,
+    on=D_N_EQ,
+    derived=lambda: conic().subs(nz, 0),
+    candidate=lambda: (l**2 - 1) * sp.Matrix([nx, ny, 0]) * sp.Matrix([nx, ny, 0]).T,
 )
 
 claim(
     "line_image.degenerate.pole",
-    "Sec. 3.2 (n = (0, 0, 1), excluded by the paper)",
-    "for n = (0, 0, 1) the derived C_n is the horizon circle l^2 (u^2 + v^2) = (l + m)^2",
-    Relation.EQUAL,
-    domain("sphere model", SPHERE_LM),
-    lambda: conic().subs({nx: 0, ny: 0, nz: 1}),
-    lambda: sp.diag(l**2, l**2, -((l + m) ** 2)),
+    where="Sec. 3.2 (n = (0, 0, 1), excluded by the paper)",
+    statement="for n = (0, 0, 1) the derived C_n is the horizon circle l^2 (u^2 + v^2) = (l + m)^2",
+    relation=Relation.EQUAL,
+    on=domain("sphere model", SPHERE_LM),
+    derived=lambda: conic().subs({nx: 0, ny: 0, nz: 1}),
+    candidate=lambda: sp.diag(l**2, l**2, -((l + m) ** 2)),
 )
 
 claim(
     "line_image.limit.perspective",
-    "Sec. 3.2 (l = 0: perspective)",
-    "for l = 0 the line image is the double line L L^T with L = (n_x, n_y, -m n_z), "
+    where="Sec. 3.2 (l = 0: perspective)",
+    statement="for l = 0 the line image is the double line L L^T with L = (n_x, n_y, -m n_z), "
     "the perspective image of the plane",
-    Relation.PROPORTIONAL,
-    domain("unit normal, m", UNIT_N, Factor((m,), lambda rng: {m: rational_between(rng, 0.1, 4)}, "m > 0")),
-    lambda: conic().subs(l, 0),
-    lambda: sp.Matrix([nx, ny, -m * nz]) * sp.Matrix([nx, ny, -m * nz]).T,
+    relation=Relation.PROPORTIONAL,
+    on=domain(
+        "unit normal, m", UNIT_N, Factor((m,), lambda rng: {m: rational_between(rng, 0.1, 4)}, "m > 0")
+    ),
+    derived=lambda: conic().subs(l, 0),
+    candidate=lambda: sp.Matrix([nx, ny, -m * nz]) * sp.Matrix([nx, ny, -m * nz]).T,
 )
 
 
@@ -462,24 +469,24 @@ def minor_axis() -> sp.Expr:
 
 claim(
     "line_image.horizon.perspective",
-    "Sec. 3.2",
-    "for l = 0 the fronto-parallel horizon (the line image of n = (0, 0, 1)) is the line at "
+    where="Sec. 3.2",
+    statement="for l = 0 the fronto-parallel horizon (the line image of n = (0, 0, 1)) is the line at "
     "infinity w = 0 (double)",
-    Relation.PROPORTIONAL,
-    domain("m > 0", Factor((m,), lambda rng: {m: rational_between(rng, 0.1, 4)}, "m > 0")),
-    lambda: conic().subs({nx: 0, ny: 0, nz: 1, l: 0}),
-    lambda: sp.diag(0, 0, 1),
+    relation=Relation.PROPORTIONAL,
+    on=domain("m > 0", Factor((m,), lambda rng: {m: rational_between(rng, 0.1, 4)}, "m > 0")),
+    derived=lambda: conic().subs({nx: 0, ny: 0, nz: 1, l: 0}),
+    candidate=lambda: sp.diag(0, 0, 1),
 )
 
 
 claim(
     "line_image.vertex_is_kernel",
-    "Sec. 3.2",
-    "the kernel of the solved cone Q' is the vertex R^T B: Q' (R^T B) = 0",
-    Relation.EQUAL,
-    D_N,
-    lambda: (cone_rotated() * cone_vertex()).applyfunc(sp.factor),
-    lambda: sp.zeros(4, 1),
+    where="Sec. 3.2",
+    statement="the kernel of the solved cone Q' is the vertex R^T B: Q' (R^T B) = 0",
+    relation=Relation.EQUAL,
+    on=D_N,
+    derived=lambda: (cone_rotated() * cone_vertex()).applyfunc(sp.factor),
+    candidate=lambda: sp.zeros(4, 1),
 )
 
 

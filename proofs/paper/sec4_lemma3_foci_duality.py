@@ -59,12 +59,12 @@ def image_of(pair: tuple[sp.Matrix, sp.Matrix], X: sp.Matrix) -> tuple[sp.Matrix
 
 claim(
     "lemma3.foci_are_dual_projection",
-    "Sec. 4, Lemma 3",
-    "the foci pair of C_n is s_{l',m'}(n) (as an unordered pair, up to scale)",
-    Relation.SAME_PAIR,
-    D_N,
-    foci,
-    lambda: image_of(spherical_projection_pair(*dual(l, m)), sp.Matrix([nx, ny, nz])),
+    where="Sec. 4, Lemma 3",
+    statement="the foci pair of C_n is s_{l',m'}(n) (as an unordered pair, up to scale)",
+    relation=Relation.SAME_PAIR,
+    on=D_N,
+    derived=foci,
+    candidate=lambda: image_of(spherical_projection_pair(*dual(l, m)), sp.Matrix([nx, ny, nz])),
 )
 
 

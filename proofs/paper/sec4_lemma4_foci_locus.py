@@ -31,24 +31,25 @@ def _foci_of_m() -> tuple[sp.Matrix, sp.Matrix]:
 
 claim(
     "lemma4.foci_on_dual_line_image",
-    "Sec. 4, Lemma 4 (proof)",
-    "for every line through P = s_{l,m}(n) (normal m orthogonal to n) the foci of its image lie on "
+    where="Sec. 4, Lemma 4 (proof)",
+    statement="for every line through P = s_{l,m}(n) (normal m orthogonal to n) the foci of its image lie on "
     "the line image of n in the dual plane pi_{l',m'}",
-    Relation.EQUAL,
-    D_ORTHO,
-    lambda: [sp.factor((F.T * conic_direct_lm(*dual(l, m)) * F)[0]) for F in _foci_of_m()],
-    lambda: [0, 0],
+    relation=Relation.EQUAL,
+    on=D_ORTHO,
+    derived=lambda: [sp.factor((F.T * conic_direct_lm(*dual(l, m)) * F)[0]) for F in _foci_of_m()],
+    candidate=lambda: [0, 0],
     budget=60.0,
 )
 
 claim(
     "lemma4.locus_foci_are_P",
-    "Sec. 4, Lemma 4",
-    "the foci of that locus conic (the line image of n in pi_{l',m'}) are the points of P = s_{l,m}(n)",
-    Relation.SAME_PAIR,
-    D_N,
-    lambda: tuple(F.subs({l: dual(l, m)[0], m: dual(l, m)[1]}, simultaneous=True) for F in foci()),
-    lambda: image_of(spherical_projection_pair(l, m), sp.Matrix([nx, ny, nz])),
+    where="Sec. 4, Lemma 4",
+    statement="the foci of that locus conic (the line image of n in pi_{l',m'}) are the points of P = "
+    "s_{l,m}(n)",
+    relation=Relation.SAME_PAIR,
+    on=D_N,
+    derived=lambda: tuple(F.subs({l: dual(l, m)[0], m: dual(l, m)[1]}, simultaneous=True) for F in foci()),
+    candidate=lambda: image_of(spherical_projection_pair(l, m), sp.Matrix([nx, ny, nz])),
 )
 
 

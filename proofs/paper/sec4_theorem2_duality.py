@@ -22,12 +22,12 @@ nx, ny, nz = S.nx, S.ny, S.nz
 
 claim(
     "theorem2.involution",
-    "Sec. 4, Theorem 2",
-    "the duality is an involution: (l'', m'') = (l, m)",
-    Relation.EQUAL,
-    D_LM,
-    lambda: sp.Matrix(dual(*dual(l, m))),
-    lambda: sp.Matrix([l, m]),
+    where="Sec. 4, Theorem 2",
+    statement="the duality is an involution: (l'', m'') = (l, m)",
+    relation=Relation.EQUAL,
+    on=D_LM,
+    derived=lambda: sp.Matrix(dual(*dual(l, m))),
+    candidate=lambda: sp.Matrix([l, m]),
 )
 
 
@@ -41,34 +41,37 @@ D_N1 = domain(
 
 claim(
     "theorem2.corollary1.circle",
-    "Sec. 4, Theorem 2, Corollary 1",
-    "parabolic (l = 1): the line image is a circle (C00 = C11, C01 = 0)",
-    Relation.EQUAL,
-    D_N1,
-    lambda: [conic().subs(l, 1)[0, 0] - conic().subs(l, 1)[1, 1], conic().subs(l, 1)[0, 1]],
-    lambda: [0, 0],
+    where="Sec. 4, Theorem 2, Corollary 1",
+    statement="parabolic (l = 1): the line image is a circle (C00 = C11, C01 = 0)",
+    relation=Relation.EQUAL,
+    on=D_N1,
+    derived=lambda: [conic().subs(l, 1)[0, 0] - conic().subs(l, 1)[1, 1], conic().subs(l, 1)[0, 1]],
+    candidate=lambda: [0, 0],
 )
 
 claim(
     "theorem2.corollary1.centre_is_perspective",
-    "Sec. 4, Theorem 2, Corollary 1",
-    "parabolic: both foci equal the perspective image s_{0, 1+m}(n) of the normal (focal length 1 + m)",
-    Relation.SAME_PAIR,
-    D_N1,
-    lambda: tuple(F.subs(l, 1) for F in foci()),
-    lambda: (lambda P: (P, P))(image_of(spherical_projection_pair(0, 1 + m), sp.Matrix([nx, ny, nz]))[0]),
+    where="Sec. 4, Theorem 2, Corollary 1",
+    statement="parabolic: both foci equal the perspective image s_{0, 1+m}(n) of the normal (focal length "
+    "1 + m)",
+    relation=Relation.SAME_PAIR,
+    on=D_N1,
+    derived=lambda: tuple(F.subs(l, 1) for F in foci()),
+    candidate=lambda: (lambda P: (P, P))(
+        image_of(spherical_projection_pair(0, 1 + m), sp.Matrix([nx, ny, nz]))[0]
+    ),
 )
 
 D_ECC = domain("eccentricity", ECC_CONIC)
 for _name, _dual_eps in (("minus", (1 - eps) / (1 + eps)), ("plus", (1 + eps) / (1 - eps))):
     claim(
         f"theorem2.corollary2.{_name}",
-        "Sec. 4, Theorem 2, Corollary 2",
-        f"eps is dual to |{_dual_eps}|: l(eps_dual)^2 = l'(eps)^2 = 1 - l(eps)^2 (both l >= 0)",
-        Relation.EQUAL,
-        D_ECC,
-        (lambda e: lambda: sp.factor(lemma2_l().subs(eps, e) ** 2))(_dual_eps),
-        lambda: sp.factor(dual(lemma2_l(), 0)[0] ** 2),
+        where="Sec. 4, Theorem 2, Corollary 2",
+        statement=f"eps is dual to |{_dual_eps}|: l(eps_dual)^2 = l'(eps)^2 = 1 - l(eps)^2 (both l >= 0)",
+        relation=Relation.EQUAL,
+        on=D_ECC,
+        derived=(lambda e: lambda: sp.factor(lemma2_l().subs(eps, e) ** 2))(_dual_eps),
+        candidate=lambda: sp.factor(dual(lemma2_l(), 0)[0] ** 2),
     )
 
 
@@ -90,14 +93,14 @@ def self_dual_eccentricities() -> tuple[sp.Expr, sp.Expr]:
 
 claim(
     "theorem2.corollary3.self_dual",
-    "Sec. 4, Theorem 2, Corollary 3",
-    "l = l' exactly for eps = sqrt(2) - 1 and sqrt(2) + 1, where l = 1/sqrt(2)",
-    Relation.EQUAL,
-    domain("none"),
-    lambda: sp.Matrix(
+    where="Sec. 4, Theorem 2, Corollary 3",
+    statement="l = l' exactly for eps = sqrt(2) - 1 and sqrt(2) + 1, where l = 1/sqrt(2)",
+    relation=Relation.EQUAL,
+    on=domain("none"),
+    derived=lambda: sp.Matrix(
         [*self_dual_eccentricities(), *[lemma2_l().subs(eps, e) for e in self_dual_eccentricities()]]
     ),
-    lambda: sp.Matrix([sp.sqrt(2) - 1, sp.sqrt(2) + 1, 1 / sp.sqrt(2), 1 / sp.sqrt(2)]),
+    candidate=lambda: sp.Matrix([sp.sqrt(2) - 1, sp.sqrt(2) + 1, 1 / sp.sqrt(2), 1 / sp.sqrt(2)]),
 )
 
 
@@ -115,45 +118,47 @@ def line_image_of(normal: sp.Matrix, ll: sp.Expr, mm: sp.Expr) -> sp.Matrix:
 
 claim(
     "theorem2.join",
-    "Sec. 4 (join on a catadioptric plane)",
-    "P1 v P2 = s(s^-1(P1) v s^-1(P2)): both points of s_{l,m}(S1) and of s_{l,m}(S2) lie on C_{S1 x S2}",
-    Relation.EQUAL,
-    D_TWO,
-    lambda: [
+    where="Sec. 4 (join on a catadioptric plane)",
+    statement="P1 v P2 = s(s^-1(P1) v s^-1(P2)): both points of s_{l,m}(S1) and of s_{l,m}(S2) lie on "
+    "C_{S1 x S2}",
+    relation=Relation.EQUAL,
+    on=D_TWO,
+    derived=lambda: [
         _on_conic(line_image_of(N1.cross(N2), l, m), P)
         for Sv in (N1, N2)
         for P in image_of(spherical_projection_pair(l, m), Sv)
     ],
-    lambda: [0, 0, 0, 0],
+    candidate=lambda: [0, 0, 0, 0],
 )
 
 claim(
     "theorem2.meet",
-    "Sec. 4 (meet on a catadioptric plane)",
-    "l1 ^ l2 = s(s^-1(l1) ^ s^-1(l2)): both points of s_{l,m}(n1 x n2) lie on C_{n1} and on C_{n2}",
-    Relation.EQUAL,
-    D_TWO,
-    lambda: [
+    where="Sec. 4 (meet on a catadioptric plane)",
+    statement="l1 ^ l2 = s(s^-1(l1) ^ s^-1(l2)): both points of s_{l,m}(n1 x n2) lie on C_{n1} and on C_{n2}",
+    relation=Relation.EQUAL,
+    on=D_TWO,
+    derived=lambda: [
         _on_conic(line_image_of(Nv, l, m), P)
         for Nv in (N1, N2)
         for P in image_of(spherical_projection_pair(l, m), N1.cross(N2))
     ],
-    lambda: [0, 0, 0, 0],
+    candidate=lambda: [0, 0, 0, 0],
 )
 
 claim(
     "theorem2.incidence",
-    "Sec. 4, Theorem 2 (incidence)",
-    "the dual of the join is the meet of the duals: by Lemma 3 the foci of P1 v P2 = C_{S1 x S2} are "
+    where="Sec. 4, Theorem 2 (incidence)",
+    statement="the dual of the join is the meet of the duals: by Lemma 3 the foci of P1 v P2 = C_{S1 x S2} "
+    "are "
     "s_{l',m'}(S1 x S2); this pair lies on both dual lines C_{S1}(l',m'), C_{S2}(l',m') (foci P1, P2)",
-    Relation.EQUAL,
-    D_TWO,
-    lambda: [
+    relation=Relation.EQUAL,
+    on=D_TWO,
+    derived=lambda: [
         _on_conic(line_image_of(Nv, *dual(l, m)), P)
         for Nv in (N1, N2)
         for P in image_of(spherical_projection_pair(*dual(l, m)), N1.cross(N2))
     ],
-    lambda: [0, 0, 0, 0],
+    candidate=lambda: [0, 0, 0, 0],
 )
 
 
@@ -174,28 +179,29 @@ _N2_EX = sp.Matrix([sp.Rational(840, 2329), sp.Rational(1575, 2329), sp.Rational
 for _label, _l, _count in (("hyperbolic", sp.Rational(4, 5), 4), ("parabolic", sp.Integer(1), 2)):
     claim(
         f"theorem2.meet_by_intersection.{_label}",
-        "Sec. 4 (is the meet the plain intersection of the two conics?)",
-        f"for l = {_l}, m = 1 and two rational normals the line images have {_count} common real points "
+        where="Sec. 4 (is the meet the plain intersection of the two conics?)",
+        statement=f"for l = {_l}, m = 1 and two rational normals the line images have {_count} common real "
+        f"points "
         + (
             "(the 2 of the meet and 2 spurious: the plain intersection is not the meet)"
             if _count == 4
             else "(exactly the meet: for circles the other two are the circular points)"
         ),
-        Relation.EQUAL,
-        domain("none"),
-        (lambda ll: lambda: sp.Integer(common_real_points(ll, 1, _N1_EX, _N2_EX)))(_l),
-        (lambda c: lambda: sp.Integer(c))(_count),
+        relation=Relation.EQUAL,
+        on=domain("none"),
+        derived=(lambda ll: lambda: sp.Integer(common_real_points(ll, 1, _N1_EX, _N2_EX)))(_l),
+        candidate=(lambda c: lambda: sp.Integer(c))(_count),
     )
 
 
 claim(
     "theorem2.corollary1.dual_of_perspective",
-    "Sec. 4, Theorem 2, Corollary 1",
-    "perspective (l = 0) is dual to parabolic: (l', m') = (1, m - 1)",
-    Relation.EQUAL,
-    D_LM,
-    lambda: sp.Matrix(dual(0, m)),
-    lambda: sp.Matrix([1, m - 1]),
+    where="Sec. 4, Theorem 2, Corollary 1",
+    statement="perspective (l = 0) is dual to parabolic: (l', m') = (1, m - 1)",
+    relation=Relation.EQUAL,
+    on=D_LM,
+    derived=lambda: sp.Matrix(dual(0, m)),
+    candidate=lambda: sp.Matrix([1, m - 1]),
 )
 
 
@@ -215,14 +221,14 @@ def _inverse_points_residual() -> list[sp.Expr]:
 
 claim(
     "theorem2.corollary1.inverse_points",
-    "Sec. 4, Theorem 2, Corollary 1",
-    "parabolic: the images of an antipodal pair are inverse points in the circle that is the "
+    where="Sec. 4, Theorem 2, Corollary 1",
+    statement="parabolic: the images of an antipodal pair are inverse points in the circle that is the "
     "image of the dual "
     "great circle (the 'perpendicular bisector' of the pair in the inversive sense)",
-    Relation.EQUAL,
-    D_N1,
-    _inverse_points_residual,
-    lambda: [0, 0],
+    relation=Relation.EQUAL,
+    on=D_N1,
+    derived=_inverse_points_residual,
+    candidate=lambda: [0, 0],
 )
 
 
@@ -242,14 +248,14 @@ def self_dual_l() -> sp.Expr:
 
 claim(
     "theorem2.corollary3.fixed_point",
-    "Sec. 4, Theorem 2, Corollary 3",
-    "for l = 1/sqrt(2) the dual plane is the plane itself: (l', m') = (l, m), so the foci of "
+    where="Sec. 4, Theorem 2, Corollary 3",
+    statement="for l = 1/sqrt(2) the dual plane is the plane itself: (l', m') = (l, m), so the foci of "
     "a line image are the "
     "projections of its dual points",
-    Relation.EQUAL,
-    D_LM,
-    lambda: sp.Matrix(dual(self_dual_l(), m)),
-    lambda: sp.Matrix([self_dual_l(), m]),
+    relation=Relation.EQUAL,
+    on=D_LM,
+    derived=lambda: sp.Matrix(dual(self_dual_l(), m)),
+    candidate=lambda: sp.Matrix([self_dual_l(), m]),
 )
 
 
@@ -282,11 +288,12 @@ def _sphere_meet_of_duals() -> sp.Matrix:
 
 claim(
     "theorem2.sphere_duality",
-    "Sec. 4 (duality on the sphere)",
-    "P1 v P2 is the dual of (dual P1 ^ dual P2): the great circle through P1, P2 has the normal found by "
+    where="Sec. 4 (duality on the sphere)",
+    statement="P1 v P2 is the dual of (dual P1 ^ dual P2): the great circle through P1, P2 has the normal "
+    "found by "
     "intersecting the two dual great circles",
-    Relation.PROPORTIONAL,
-    D_TWO,
-    _sphere_meet_of_duals,
-    lambda: N1.cross(N2),
+    relation=Relation.PROPORTIONAL,
+    on=D_TWO,
+    derived=_sphere_meet_of_duals,
+    candidate=lambda: N1.cross(N2),
 )

@@ -317,27 +317,29 @@ for _case in CASES:
     def _register_count(case: str) -> None:
         claim(
             f"calibration.count.{case}",
-            "Sec. 5 (counting argument)",
-            f"{case}: the exact rank deficit of the Jacobian of the observed line-image conics (unknowns: "
+            where="Sec. 5 (counting argument)",
+            statement=f"{case}: the exact rank deficit of the Jacobian of the observed line-image conics "
+            f"(unknowns: "
             f"{', '.join(map(str, INTRINSICS[case]))}, 2 per normal, 1 scale per conic) for N = 1..4 "
             f"random rational lines equals the paper's count max(0, unknowns - constraints) "
             f"({PAPER_WORDS[case]})",
-            Relation.EQUAL,
-            D_CONST,
-            lambda: deficits_by_n(case, 0),
-            lambda: [sp.Integer(paper_count(case, N)) for N in NS],
+            relation=Relation.EQUAL,
+            on=D_CONST,
+            derived=lambda: deficits_by_n(case, 0),
+            candidate=lambda: [sp.Integer(paper_count(case, N)) for N in NS],
             budget=60,
         )
         claim(
             f"calibration.identifiable.{case}",
-            "Sec. 5 (counting argument); Sec. 6",
-            f"{case}: number of intrinsic directions left free by N = 1..4 lines (the kernel of the Jacobian "
+            where="Sec. 5 (counting argument); Sec. 6",
+            statement=f"{case}: number of intrinsic directions left free by N = 1..4 lines (the kernel of "
+            f"the Jacobian "
             f"projected on the intrinsics) = the paper's count: perspective never calibrates, parabolic "
             f"from 3 lines, hyperbolic from 2",
-            Relation.EQUAL,
-            D_CONST,
-            lambda: deficits_by_n(case, 1),
-            lambda: [sp.Integer(min(len(INTRINSICS[case]), paper_count(case, N))) for N in NS],
+            relation=Relation.EQUAL,
+            on=D_CONST,
+            derived=lambda: deficits_by_n(case, 1),
+            candidate=lambda: [sp.Integer(min(len(INTRINSICS[case]), paper_count(case, N))) for N in NS],
             budget=60,
         )
 
@@ -369,18 +371,19 @@ for _case in CASES:
         model = f"{case}+affine"
         claim(
             f"calibration.count.{case}_affine",
-            "Sec. 5 (aspect ratio and skew)",
-            f"{case} with aspect ratio and skew (unknowns {', '.join(map(str, INTRINSICS[model]))}): exact "
+            where="Sec. 5 (aspect ratio and skew)",
+            statement=f"{case} with aspect ratio and skew (unknowns "
+            f"{', '.join(map(str, INTRINSICS[model]))}): exact "
             f"rank deficits for N = 1..3 lines equal the structural count"
             + (
                 " 3 - N (not the naive 5 + 2N - 5N: the ellipses share their shape)"
                 if case == "parabolic"
                 else ""
             ),
-            Relation.EQUAL,
-            D_CONST,
-            lambda: deficits_by_n(model, 0, NS_AFFINE),
-            lambda: [sp.Integer(structural_count(model, N)) for N in NS_AFFINE],
+            relation=Relation.EQUAL,
+            on=D_CONST,
+            derived=lambda: deficits_by_n(model, 0, NS_AFFINE),
+            candidate=lambda: [sp.Integer(structural_count(model, N)) for N in NS_AFFINE],
             budget=60,
         )
 
@@ -401,14 +404,17 @@ for _name, (_case, _ns, _expected) in DEGENERATE.items():
     def _register_degenerate(name: str, case: str, ns: list[int], expected: int) -> None:
         claim(
             f"calibration.degenerate.{name}",
-            "Sec. 5 (degenerate configurations)",
-            f"{case}: all normals on one great circle (lines parallel, or through one point) for N = "
+            where="Sec. 5 (degenerate configurations)",
+            statement=f"{case}: all normals on one great circle (lines parallel, or through one point) for "
+            f"N = "
             f"{', '.join(map(str, ns))}: exact rank deficit {expected} for every N"
             + (" (a parallel pencil never calibrates a parabolic camera)" if case == "parabolic" else ""),
-            Relation.EQUAL,
-            D_CONST,
-            lambda: [sp.Integer(rank_deficits(case, random_normals(N, great_circle=PENCIL))[0]) for N in ns],
-            lambda: [sp.Integer(expected)] * len(ns),
+            relation=Relation.EQUAL,
+            on=D_CONST,
+            derived=lambda: [
+                sp.Integer(rank_deficits(case, random_normals(N, great_circle=PENCIL))[0]) for N in ns
+            ],
+            candidate=lambda: [sp.Integer(expected)] * len(ns),
             budget=60,
         )
 
@@ -422,13 +428,16 @@ def two_pencils(n1: int, n2: int) -> list:
 
 claim(
     "calibration.degenerate.parabolic_two_pencils",
-    "Sec. 5 (two sets of parallel lines; Fig. 10)",
-    "parabolic: two parallel pencils (2 + 1, 2 + 2 and 3 + 3 lines, as on a planar grid) calibrate: exact "
+    where="Sec. 5 (two sets of parallel lines; Fig. 10)",
+    statement="parabolic: two parallel pencils (2 + 1, 2 + 2 and 3 + 3 lines, as on a planar grid) "
+    "calibrate: exact "
     "rank deficit 0",
-    Relation.EQUAL,
-    D_CONST,
-    lambda: [sp.Integer(rank_deficits("parabolic", two_pencils(*nn))[0]) for nn in ((2, 1), (2, 2), (3, 3))],
-    lambda: [sp.Integer(0)] * 3,
+    relation=Relation.EQUAL,
+    on=D_CONST,
+    derived=lambda: [
+        sp.Integer(rank_deficits("parabolic", two_pencils(*nn))[0]) for nn in ((2, 1), (2, 2), (3, 3))
+    ],
+    candidate=lambda: [sp.Integer(0)] * 3,
 )
 
 # Structural lower bounds -----------------------------------------------------------------------------
@@ -445,14 +454,14 @@ def _perspective_shifted() -> sp.Matrix:
 
 claim(
     "calibration.count.perspective_symmetry",
-    "Sec. 5 (perspective: always short by three)",
-    "for any two perspective cameras K, K' (centre, focal length) and any normal n, the normal "
+    where="Sec. 5 (perspective: always short by three)",
+    statement="for any two perspective cameras K, K' (centre, focal length) and any normal n, the normal "
     "n' = D K'^T K^-T D n (D = diag(1, 1, -1)) has the same observed line under K' as n under K: a "
     "3-parameter family of exact symmetries, so the rank deficit is >= 3 for every configuration",
-    Relation.PROPORTIONAL,
-    D_PER_SYM,
-    lambda: coefficients(_perspective_shifted()),
-    lambda: coefficients(observe(conic_direct_lm(0, 1), camera_matrix(f))),
+    relation=Relation.PROPORTIONAL,
+    on=D_PER_SYM,
+    derived=lambda: coefficients(_perspective_shifted()),
+    candidate=lambda: coefficients(observe(conic_direct_lm(0, 1), camera_matrix(f))),
 )
 
 # --------------------------------------------------------------------------------------------------
@@ -467,14 +476,15 @@ def circle_centre_formula() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
 
 claim(
     "calibration.parabolic.circle",
-    "Sec. 5 (the projection of any line is a circle); Sec. 3.2",
-    "the observed parabolic line image of the normal n is the circle with centre d = c - 2f (n_x, n_y)/n_z "
+    where="Sec. 5 (the projection of any line is a circle); Sec. 3.2",
+    statement="the observed parabolic line image of the normal n is the circle with centre d = c - 2f "
+    "(n_x, n_y)/n_z "
     "and radius^2 = 4 f^2 / n_z^2 (so the circle centre is c plus 2f times the central projection of -n: "
     "the paper's rectification remark)",
-    Relation.PROPORTIONAL,
-    D_PAR,
-    lambda: coefficients(parabolic_observed()),
-    lambda: coefficients(circle_matrix(*circle_centre_formula())),
+    relation=Relation.PROPORTIONAL,
+    on=D_PAR,
+    derived=lambda: coefficients(parabolic_observed()),
+    candidate=lambda: coefficients(circle_matrix(*circle_centre_formula())),
 )
 
 
@@ -495,12 +505,13 @@ def horizon_radius() -> sp.Expr:
 
 claim(
     "calibration.parabolic.horizon_2f",
-    "Sec. 5 (points a distance 2f from the image center); Sec. 2 (circle of radius twice the focal length)",
-    "the fronto-parallel horizon of the parabolic mirror with focal length f has radius 2f",
-    Relation.EQUAL,
-    domain("parabolic focal length", FOCAL),
-    horizon_radius,
-    lambda: 2 * f,
+    where="Sec. 5 (points a distance 2f from the image center); Sec. 2 (circle of radius twice the focal "
+    "length)",
+    statement="the fronto-parallel horizon of the parabolic mirror with focal length f has radius 2f",
+    relation=Relation.EQUAL,
+    on=domain("parabolic focal length", FOCAL),
+    derived=horizon_radius,
+    candidate=lambda: 2 * f,
 )
 
 
@@ -513,23 +524,25 @@ def _two_f_pixels() -> sp.Expr:
 
 claim(
     "calibration.parabolic.two_f",
-    "Sec. 5 (which constant is 2f)",
-    "for the parabolic mirror of Theorem 1 (focal length p: l = 1, m = 2p - 1) and an orthographic camera "
+    where="Sec. 5 (which constant is 2f)",
+    statement="for the parabolic mirror of Theorem 1 (focal length p: l = 1, m = 2p - 1) and an "
+    "orthographic camera "
     "of pixel scale k, the horizon radius in pixels, k (l + m) / l, is 2 p k: the paper's f is p k",
-    Relation.EQUAL,
-    D_TWO_F,
-    _two_f_pixels,
-    lambda: 2 * p * k,
+    relation=Relation.EQUAL,
+    on=D_TWO_F,
+    derived=_two_f_pixels,
+    candidate=lambda: 2 * p * k,
 )
 
 claim(
     "calibration.parabolic.horizon_antipodal",
-    "Sec. 5 (the image circle intersects the fronto-parallel horizon ... distance 2f)",
-    "every observed parabolic line image passes through c +- 2f (n_y, -n_x)/sqrt(n_x^2 + n_y^2): two "
+    where="Sec. 5 (the image circle intersects the fronto-parallel horizon ... distance 2f)",
+    statement="every observed parabolic line image passes through c +- 2f (n_y, -n_x)/sqrt(n_x^2 + n_y^2): "
+    "two "
     "antipodal points of the horizon (centre c, radius 2f)",
-    Relation.EQUAL,
-    D_PAR,
-    lambda: [
+    relation=Relation.EQUAL,
+    on=D_PAR,
+    derived=lambda: [
         sp.factor(
             (
                 sp.Matrix(
@@ -551,7 +564,7 @@ claim(
         )
         for e in (1, -1)
     ],
-    lambda: [0, 0],
+    candidate=lambda: [0, 0],
 )
 
 
@@ -562,14 +575,15 @@ def _sphere_residual() -> sp.Expr:
 
 claim(
     "calibration.parabolic.sphere_fig9",
-    "Sec. 5, Fig. 9",
-    "the sphere whose equator is a parabolic line image (centre d, radius r, read off the observed conic) "
+    where="Sec. 5, Fig. 9",
+    statement="the sphere whose equator is a parabolic line image (centre d, radius r, read off the "
+    "observed conic) "
     "contains (c_x, c_y, 2f): |c - d|^2 + (2f)^2 - r^2 = 0 (equivalently, the power of c with respect to "
     "every line image is -4f^2)",
-    Relation.EQUAL,
-    D_PAR,
-    _sphere_residual,
-    lambda: 0,
+    relation=Relation.EQUAL,
+    on=D_PAR,
+    derived=_sphere_residual,
+    candidate=lambda: 0,
 )
 
 
@@ -589,12 +603,12 @@ def sphere_point() -> sp.Matrix:
 
 claim(
     "calibration.parabolic.sphere_point",
-    "Sec. 5, Fig. 9",
-    "the point of the sphere above the image centre is (c_x, c_y, 2f)",
-    Relation.EQUAL,
-    D_PAR,
-    sphere_point,
-    lambda: sp.Matrix([cx, cy, 2 * f]),
+    where="Sec. 5, Fig. 9",
+    statement="the point of the sphere above the image centre is (c_x, c_y, 2f)",
+    relation=Relation.EQUAL,
+    on=D_PAR,
+    derived=sphere_point,
+    candidate=lambda: sp.Matrix([cx, cy, 2 * f]),
 )
 
 
@@ -605,14 +619,15 @@ def _converse() -> sp.Matrix:
 
 claim(
     "calibration.parabolic.converse",
-    "Sec. 5 (Fig. 9, converse)",
-    "conversely, for any circle (d, r) and any (c, f) on its sphere (r^2 = |c - d|^2 + 4f^2), the circle is "
+    where="Sec. 5 (Fig. 9, converse)",
+    statement="conversely, for any circle (d, r) and any (c, f) on its sphere (r^2 = |c - d|^2 + 4f^2), "
+    "the circle is "
     "the line image of n = ((c - d)/(2f), 1) under (c, f): the calibrations consistent with exact circles "
     "are exactly the common points of their spheres",
-    Relation.PROPORTIONAL,
-    D_CONVERSE,
-    lambda: coefficients(_converse()),
-    lambda: coefficients(circle_matrix(dx, dy, (cx - dx) ** 2 + (cy - dy) ** 2 + 4 * f**2)),
+    relation=Relation.PROPORTIONAL,
+    on=D_CONVERSE,
+    derived=lambda: coefficients(_converse()),
+    candidate=lambda: coefficients(circle_matrix(dx, dy, (cx - dx) ** 2 + (cy - dy) ** 2 + 4 * f**2)),
 )
 
 # --------------------------------------------------------------------------------------------------
@@ -677,13 +692,14 @@ def _eq4_as_lsq() -> tuple[sp.Expr, sp.Expr]:
 
 claim(
     "calibration.eq4.linear",
-    "Sec. 5, Eq. (4)",
-    "Eq. (4) (3 circles) equals |A x - b|^2 with rows A_i = (-2 d_x^i, -2 d_y^i, 1), b_i = r_i^2 - |d_i|^2 "
+    where="Sec. 5, Eq. (4)",
+    statement="Eq. (4) (3 circles) equals |A x - b|^2 with rows A_i = (-2 d_x^i, -2 d_y^i, 1), b_i = r_i^2 "
+    "- |d_i|^2 "
     "and x = (c_x, c_y, u), u = c_x^2 + c_y^2 + 4 f^2: a linear least-squares problem in (c_x, c_y, u)",
-    Relation.EQUAL,
-    D_CIRCLES,
-    lambda: sp.expand(_eq4_as_lsq()[0]),
-    lambda: sp.expand(_eq4_as_lsq()[1]),
+    relation=Relation.EQUAL,
+    on=D_CIRCLES,
+    derived=lambda: sp.expand(_eq4_as_lsq()[0]),
+    candidate=lambda: sp.expand(_eq4_as_lsq()[1]),
 )
 
 
@@ -705,14 +721,15 @@ def _eq4_gradients() -> tuple[list[sp.Expr], list[sp.Expr]]:
 
 claim(
     "calibration.eq4.normal_equations",
-    "Sec. 5, Eq. (4)",
-    "grad_(c_x, c_y, f) Eq. (4) = M (2 A^T (A x - b)) at u = |c|^2 + 4 f^2, M = [[1,0,2c_x],[0,1,2c_y],"
+    where="Sec. 5, Eq. (4)",
+    statement="grad_(c_x, c_y, f) Eq. (4) = M (2 A^T (A x - b)) at u = |c|^2 + 4 f^2, M = "
+    "[[1,0,2c_x],[0,1,2c_y],"
     "[0,0,8f]] invertible for f != 0: the minimisers of Eq. (4) with f > 0 are the solutions of the "
     "normal equations A^T A x = A^T b with u > |c|^2, and f = sqrt(u - |c|^2)/2",
-    Relation.EQUAL,
-    D_CIRCLES,
-    lambda: _eq4_gradients()[0],
-    lambda: _eq4_gradients()[1],
+    relation=Relation.EQUAL,
+    on=D_CIRCLES,
+    derived=lambda: _eq4_gradients()[0],
+    candidate=lambda: _eq4_gradients()[1],
 )
 
 
@@ -737,13 +754,14 @@ def eq4_closed_form(ddx: Sequence[sp.Expr], ddy: Sequence[sp.Expr], rr2: Sequenc
 
 claim(
     "calibration.eq4.recovers",
-    "Sec. 5, Eq. (4) (three spheres give (c_x, c_y, f))",
-    "from the exact circles of 3 lines in general position (normals (p_i, 1)), the solution of the normal "
+    where="Sec. 5, Eq. (4) (three spheres give (c_x, c_y, f))",
+    statement="from the exact circles of 3 lines in general position (normals (p_i, 1)), the solution of "
+    "the normal "
     "equations of Eq. (4) is exactly (c_x, c_y, f)",
-    Relation.EQUAL,
-    D_LINES3,
-    lambda: eq4_closed_form(*exact_circles(list(zip(PXS, PYS, strict=True)))),
-    lambda: sp.Matrix([cx, cy, f]),
+    relation=Relation.EQUAL,
+    on=D_LINES3,
+    derived=lambda: eq4_closed_form(*exact_circles(list(zip(PXS, PYS, strict=True)))),
+    candidate=lambda: sp.Matrix([cx, cy, f]),
 )
 
 
@@ -819,14 +837,15 @@ def _moment_form_on_exact_circles() -> tuple[sp.Matrix, sp.Matrix]:
 
 claim(
     "calibration.eq4.moments",
-    "Sec. 5, Eq. (4) (any number of circles)",
-    "the normal equations of Eq. (4) in the centred moments S_xx, S_xy, S_yy, T_x, T_y, B of n circles, "
+    where="Sec. 5, Eq. (4) (any number of circles)",
+    statement="the normal equations of Eq. (4) in the centred moments S_xx, S_xy, S_yy, T_x, T_y, B of n "
+    "circles, "
     "solved for (c'_x, c'_y, u): on the exact circles of 3 lines, mean + c' is the image centre and "
     "u = |c'|^2 + 4 f^2 (so f = sqrt(u - |c'|^2)/2)",
-    Relation.EQUAL,
-    D_LINES3,
-    lambda: _moment_form_on_exact_circles()[0],
-    lambda: _moment_form_on_exact_circles()[1],
+    relation=Relation.EQUAL,
+    on=D_LINES3,
+    derived=lambda: _moment_form_on_exact_circles()[0],
+    candidate=lambda: _moment_form_on_exact_circles()[1],
 )
 
 
@@ -841,11 +860,12 @@ def _translated_objective() -> tuple[sp.Expr, sp.Expr]:
 
 claim(
     "calibration.eq4.translation",
-    "Sec. 5, Eq. (4)",
-    "Eq. (4) is invariant under translating the circle centres and the image centre together (so it may "
+    where="Sec. 5, Eq. (4)",
+    statement="Eq. (4) is invariant under translating the circle centres and the image centre together (so "
+    "it may "
     "be solved in coordinates centred on the mean of the circle centres)",
-    Relation.EQUAL,
-    domain(
+    relation=Relation.EQUAL,
+    on=domain(
         "three circles, image centre, a translation",
         CIRCLES3,
         CENTRE,
@@ -856,8 +876,8 @@ claim(
             "t real",
         ),
     ),
-    lambda: _translated_objective()[0],
-    lambda: _translated_objective()[1],
+    derived=lambda: _translated_objective()[0],
+    candidate=lambda: _translated_objective()[1],
 )
 
 
@@ -875,13 +895,14 @@ def _three_sphere_points() -> tuple[sp.Matrix, sp.Matrix]:
 
 claim(
     "calibration.parabolic.three_spheres",
-    "Sec. 5 (the intersection of three spheres produces the points (c_x, c_y, +-2f)); Fig. 9 right",
-    "the three spheres of 3 lines in general position meet exactly in the two points (c_x, c_y, +-2f) "
+    where="Sec. 5 (the intersection of three spheres produces the points (c_x, c_y, +-2f)); Fig. 9 right",
+    statement="the three spheres of 3 lines in general position meet exactly in the two points (c_x, c_y, "
+    "+-2f) "
     "(homogeneous (X, Y, Z, 1))",
-    Relation.SAME_PAIR,
-    D_LINES3,
-    _three_sphere_points,
-    lambda: (sp.Matrix([cx, cy, 2 * f, 1]), sp.Matrix([cx, cy, -2 * f, 1])),
+    relation=Relation.SAME_PAIR,
+    on=D_LINES3,
+    derived=_three_sphere_points,
+    candidate=lambda: (sp.Matrix([cx, cy, 2 * f, 1]), sp.Matrix([cx, cy, -2 * f, 1])),
 )
 
 N1 = sp.symbols("n_1x n_1y n_1z", real=True)
@@ -911,14 +932,15 @@ def _eq4_det() -> sp.Expr:
 
 claim(
     "calibration.eq4.det",
-    "Sec. 5, Eq. (4) (when the three spheres meet in one point)",
-    "det A = 16 f^2 det[n_1; n_2; n_3] / (n_1z n_2z n_3z): Eq. (4) determines (c_x, c_y, f) iff the circle "
+    where="Sec. 5, Eq. (4) (when the three spheres meet in one point)",
+    statement="det A = 16 f^2 det[n_1; n_2; n_3] / (n_1z n_2z n_3z): Eq. (4) determines (c_x, c_y, f) iff "
+    "the circle "
     "centres are not collinear iff the normals are not on one great circle (the lines are neither parallel "
     "nor concurrent)",
-    Relation.EQUAL,
-    D_THREE_UNIT,
-    _eq4_det,
-    lambda: 16 * f**2 * sp.Matrix([N1, N2, N3]).det() / (N1[2] * N2[2] * N3[2]),
+    relation=Relation.EQUAL,
+    on=D_THREE_UNIT,
+    derived=_eq4_det,
+    candidate=lambda: 16 * f**2 * sp.Matrix([N1, N2, N3]).det() / (N1[2] * N2[2] * N3[2]),
 )
 
 
@@ -929,12 +951,12 @@ def _two_circles_det() -> sp.Expr:
 
 claim(
     "calibration.eq4.two_circles_singular",
-    "Sec. 5 (two spheres give only the circle within which the point lies)",
-    "with two circles the normal matrix A^T A of Eq. (4) is singular: det(A^T A) = 0",
-    Relation.EQUAL,
-    D_CIRCLES,
-    _two_circles_det,
-    lambda: 0,
+    where="Sec. 5 (two spheres give only the circle within which the point lies)",
+    statement="with two circles the normal matrix A^T A of Eq. (4) is singular: det(A^T A) = 0",
+    relation=Relation.EQUAL,
+    on=D_CIRCLES,
+    derived=_two_circles_det,
+    candidate=lambda: 0,
 )
 
 
@@ -948,14 +970,15 @@ def _two_circles_rank() -> list[sp.Integer]:
 
 claim(
     "calibration.eq4.two_circles_rank",
-    "Sec. 5 (fewer than three spheres)",
-    "for two exact circles (random rational lines) rank A = rank A^T A = rank [A | b] = 2: the consistent "
+    where="Sec. 5 (fewer than three spheres)",
+    statement="for two exact circles (random rational lines) rank A = rank A^T A = rank [A | b] = 2: the "
+    "consistent "
     "(c_x, c_y, u) form a line, i.e. (with calibration.parabolic.converse) a one-parameter family of exact "
     "calibrations (an arc of the circle where the two spheres meet)",
-    Relation.EQUAL,
-    D_CONST,
-    _two_circles_rank,
-    lambda: [sp.Integer(2)] * 3,
+    relation=Relation.EQUAL,
+    on=D_CONST,
+    derived=_two_circles_rank,
+    candidate=lambda: [sp.Integer(2)] * 3,
 )
 
 # --------------------------------------------------------------------------------------------------
@@ -967,13 +990,14 @@ L_AFF = sp.Matrix([[1, tau], [0, alpha]])  # linear part of K / f
 
 claim(
     "calibration.affine.same_quadratic_part",
-    "Sec. 5 (line images are ellipses with the same aspect ratio)",
-    "with aspect ratio alpha and skew tau, the quadratic part of every observed parabolic line image is "
+    where="Sec. 5 (line images are ellipses with the same aspect ratio)",
+    statement="with aspect ratio alpha and skew tau, the quadratic part of every observed parabolic line "
+    "image is "
     "proportional to L^-T L^-1, L = [[1, tau], [0, alpha]]: the same ellipse shape for all lines",
-    Relation.PROPORTIONAL,
-    D_PAR_AFF,
-    lambda: parabolic_observed(aspect=alpha, skew=tau)[:2, :2],
-    lambda: (L_AFF.inv().T * L_AFF.inv()).applyfunc(sp.cancel),
+    relation=Relation.PROPORTIONAL,
+    on=D_PAR_AFF,
+    derived=lambda: parabolic_observed(aspect=alpha, skew=tau)[:2, :2],
+    candidate=lambda: (L_AFF.inv().T * L_AFF.inv()).applyfunc(sp.cancel),
 )
 
 
@@ -984,13 +1008,13 @@ def _aspect_from_one_line() -> list[sp.Expr]:
 
 claim(
     "calibration.affine.from_one_line",
-    "Sec. 5 (aspect ratio and skew)",
-    "any single exact line image gives the aspect ratio and skew: alpha^2 = Q_00^2 / det Q and "
+    where="Sec. 5 (aspect ratio and skew)",
+    statement="any single exact line image gives the aspect ratio and skew: alpha^2 = Q_00^2 / det Q and "
     "tau / alpha = -Q_01 / Q_00 (Q the quadratic part of the observed conic)",
-    Relation.EQUAL,
-    D_PAR_AFF,
-    _aspect_from_one_line,
-    lambda: [alpha**2, tau / alpha],
+    relation=Relation.EQUAL,
+    on=D_PAR_AFF,
+    derived=_aspect_from_one_line,
+    candidate=lambda: [alpha**2, tau / alpha],
 )
 
 
@@ -1011,14 +1035,15 @@ def _restorers() -> tuple[sp.Matrix, sp.Matrix]:
 
 claim(
     "calibration.affine.restorer_upper_triangular",
-    "Sec. 5 (a single linear transformation, modulo scale, restores circles)",
-    "the linear maps q -> B q of aspect-skew form, B = [[1, sigma], [0, beta]] (modulo scale), that make "
+    where="Sec. 5 (a single linear transformation, modulo scale, restores circles)",
+    statement="the linear maps q -> B q of aspect-skew form, B = [[1, sigma], [0, beta]] (modulo scale), "
+    "that make "
     "every line image a circle are exactly sigma = -tau/alpha, beta = +-1/alpha: B = L^-1 (beta > 0) or "
     "its reflection; unique with a positive diagonal",
-    Relation.SAME_PAIR,
-    D_AFF,
-    _restorers,
-    lambda: (sp.Matrix([-tau / alpha, 1 / alpha, 1]), sp.Matrix([-tau / alpha, -1 / alpha, 1])),
+    relation=Relation.SAME_PAIR,
+    on=D_AFF,
+    derived=_restorers,
+    candidate=lambda: (sp.Matrix([-tau / alpha, 1 / alpha, 1]), sp.Matrix([-tau / alpha, -1 / alpha, 1])),
 )
 
 ROT = sp.Matrix([[Q(3, 5), -Q(4, 5)], [Q(4, 5), Q(3, 5)]])
@@ -1032,25 +1057,27 @@ def _restores(B: sp.Matrix) -> sp.Matrix:
 
 claim(
     "calibration.affine.rotated_restorer",
-    "Sec. 5 (aspect ratio and skew)",
-    "B = R L^-1 with a rotation R (cos 3/5, sin 4/5) also maps every line image to a circle: B^-T Q B^-1 = I",
-    Relation.EQUAL,
-    D_AFF,
-    lambda: _restores(ROT * L_AFF.inv()),
-    lambda: sp.eye(2),
+    where="Sec. 5 (aspect ratio and skew)",
+    statement="B = R L^-1 with a rotation R (cos 3/5, sin 4/5) also maps every line image to a circle: "
+    "B^-T Q B^-1 = I",
+    relation=Relation.EQUAL,
+    on=D_AFF,
+    derived=lambda: _restores(ROT * L_AFF.inv()),
+    candidate=lambda: sp.eye(2),
 )
 
 claim(
     "calibration.affine.unique_modulo_scale_literal",
-    "Sec. 5 ('There is a single linear transformation, modulo scale, which transforms this distorted "
+    where="Sec. 5 ('There is a single linear transformation, modulo scale, which transforms this distorted "
     "image to one in which line images are again circles')",
-    "literal reading: every circle-restoring linear map is a multiple of L^-1. Expected to FAIL: R L^-1 "
+    statement="literal reading: every circle-restoring linear map is a multiple of L^-1. Expected to FAIL: "
+    "R L^-1 "
     "(calibration.affine.rotated_restorer) restores too; the map is unique modulo similarity, or unique "
     "among aspect-skew (upper-triangular) maps (calibration.affine.restorer_upper_triangular)",
-    Relation.PROPORTIONAL,
-    D_AFF,
-    lambda: ROT * L_AFF.inv(),
-    lambda: L_AFF.inv(),
+    relation=Relation.PROPORTIONAL,
+    on=D_AFF,
+    derived=lambda: ROT * L_AFF.inv(),
+    candidate=lambda: L_AFF.inv(),
 )
 
 # --------------------------------------------------------------------------------------------------
@@ -1077,13 +1104,14 @@ def _chord() -> sp.Expr:
 
 claim(
     "calibration.hyperbolic.horizon_chord",
-    "Sec. 3.2 (line images meet the horizon antipodally), used for calibration",
-    "in the axis frame of a line image (centre offset delta from c, signed squared semi-axes A2 along the "
+    where="Sec. 3.2 (line images meet the horizon antipodally), used for calibration",
+    statement="in the axis frame of a line image (centre offset delta from c, signed squared semi-axes A2 "
+    "along the "
     "centre line, B2 across), the horizon radius satisfies R^2 = B2 (1 - delta^2 / A2) = (g / l)^2",
-    Relation.EQUAL,
-    D_HYP_MER,
-    _chord,
-    lambda: g**2 / l**2,
+    relation=Relation.EQUAL,
+    on=D_HYP_MER,
+    derived=_chord,
+    candidate=lambda: g**2 / l**2,
 )
 
 
@@ -1096,13 +1124,14 @@ def _l_from_one_conic() -> list[sp.Expr]:
 
 claim(
     "calibration.hyperbolic.l_from_one_conic",
-    "Sec. 5 (hyperbolic calibration; not in the paper)",
-    "given c and the horizon radius R, one line image gives l^2 = (B2^2 - R^2 A2) / (B2 (B2 - R^2)) and "
+    where="Sec. 5 (hyperbolic calibration; not in the paper)",
+    statement="given c and the horizon radius R, one line image gives l^2 = (B2^2 - R^2 A2) / (B2 (B2 - "
+    "R^2)) and "
     "n_x^2 + n_y^2 = l^2 - g^2 / B2 (g = l R)",
-    Relation.EQUAL,
-    D_HYP_MER,
-    _l_from_one_conic,
-    lambda: [l**2, nx**2],
+    relation=Relation.EQUAL,
+    on=D_HYP_MER,
+    derived=_l_from_one_conic,
+    candidate=lambda: [l**2, nx**2],
 )
 
 

@@ -77,12 +77,12 @@ def normal_form() -> sp.Matrix:
 
 claim(
     "appendix1.diagonal",
-    "Appendix 1",
-    "T R C_n R^T T^T is diagonal",
-    Relation.EQUAL,
-    D_N,
-    lambda: [centred_conic()[0, 1], centred_conic()[0, 2], centred_conic()[1, 2]],
-    lambda: [0, 0, 0],
+    where="Appendix 1",
+    statement="T R C_n R^T T^T is diagonal",
+    relation=Relation.EQUAL,
+    on=D_N,
+    derived=lambda: [centred_conic()[0, 1], centred_conic()[0, 2], centred_conic()[1, 2]],
+    candidate=lambda: [0, 0, 0],
 )
 
 

@@ -79,13 +79,14 @@ def unified_gamma() -> sp.Expr:
 
 claim(
     "unified.equivalence",
-    "cv2.omnidir (not in the paper)",
-    "OpenCV's unified model with (xi, gamma) as solved, on the frame rotated by pi about x, is s_{l,m} "
+    where="cv2.omnidir (not in the paper)",
+    statement="OpenCV's unified model with (xi, gamma) as solved, on the frame rotated by pi about x, is "
+    "s_{l,m} "
     "with the image v axis reversed",
-    Relation.EQUAL,
-    D_SPACE,
-    lambda: omnidir_image(X_CV, unified_xi(), unified_gamma()),
-    lambda: (lambda q: sp.Matrix([q[0], -q[1]]))(_sphere_image()),
+    relation=Relation.EQUAL,
+    on=D_SPACE,
+    derived=lambda: omnidir_image(X_CV, unified_xi(), unified_gamma()),
+    candidate=lambda: (lambda q: sp.Matrix([q[0], -q[1]]))(_sphere_image()),
 )
 
 
