@@ -48,7 +48,7 @@ from proofs.kernel import symbols as S
 from proofs.kernel.registry import load_all
 from proofs.paper import sec3_lemma2_sphere_equivalence as lemma2
 from proofs.paper import sec5_calibration as sec5
-from proofs.witnesses import calibrate
+from proofs.witnesses import calibration as calibrate
 
 load_all()
 

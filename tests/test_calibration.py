@@ -20,7 +20,7 @@ import sympy as sp
 from proofs.kernel.engine import decide, recheck
 from proofs.kernel.registry import CLAIMS
 from proofs.paper import sec5_calibration as sec5
-from proofs.witnesses import calibrate as cal
+from proofs.witnesses import calibration as cal
 
 TRUTH = {"cx": 517.3, "cy": 503.9, "f": 200.0}
 

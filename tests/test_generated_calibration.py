@@ -19,7 +19,7 @@ from codegen import cbuild
 from codegen.functions import spec
 from codegen.gen import catadioptric_np as cnp
 from codegen.verify import RefusedError, verify
-from proofs.witnesses import calibrate
+from proofs.witnesses import calibration as calibrate
 
 SPEC = spec("parabolic_calibration")
 
