@@ -94,51 +94,52 @@ def mirror(case: str) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
 CASES = ("elliptic", "parabolic", "hyperbolic", "perspective")
 WHERE = {c: f"Sec. 3, Theorem 1, case {i + 1}" for i, c in enumerate(CASES)}
 
+
+def _register(case: str) -> None:
+    """The quantities l, m, F2, mirror and the equivalence claim of one case of Theorem 1 (table CASES)."""
+    quantity(
+        f"theorem1.{case}.l",
+        WHERE[case],
+        f"l of s_(l,m) for the {case} case",
+        Relation.EQUAL,
+        DOMAIN[case],
+    )(lambda: sphere_parameters(case)[0])
+    quantity(
+        f"theorem1.{case}.m",
+        WHERE[case],
+        f"m of s_(l,m) for the {case} case",
+        Relation.EQUAL,
+        DOMAIN[case],
+        convention=SIGN_M,
+    )(lambda: sphere_parameters(case)[1])
+    quantity(
+        f"theorem1.{case}.F2",
+        WHERE[case],
+        f"second focus F2 of the {case} mirror",
+        Relation.PROPORTIONAL,
+        DOMAIN[case],
+    )(lambda: mirror(case)[1])
+    quantity(
+        f"theorem1.{case}.mirror",
+        WHERE[case],
+        f"quadric of the {case} mirror",
+        Relation.PROPORTIONAL,
+        DOMAIN[case],
+    )(lambda: mirror(case)[0])
+    claim(
+        f"theorem1.{case}.equivalence",
+        where=WHERE[case],
+        statement=f"the {case} catadioptric projection q(c, F1, F2, p) equals s_(l,m) with the derived l, m",
+        relation=Relation.SAME_PAIR,
+        on=D3[case],
+        derived=lambda: catadioptric_images_3d(*mirror(case)),
+        candidate=lambda: spherical_projection_pair(*sphere_parameters(case)),
+        convention=SIGN_M,
+        labelled=True,
+    )
+
+
 for _case in CASES:
-
-    def _register(case: str) -> None:
-        quantity(
-            f"theorem1.{case}.l",
-            WHERE[case],
-            f"l of s_(l,m) for the {case} case",
-            Relation.EQUAL,
-            DOMAIN[case],
-        )(lambda: sphere_parameters(case)[0])
-        quantity(
-            f"theorem1.{case}.m",
-            WHERE[case],
-            f"m of s_(l,m) for the {case} case",
-            Relation.EQUAL,
-            DOMAIN[case],
-            convention=SIGN_M,
-        )(lambda: sphere_parameters(case)[1])
-        quantity(
-            f"theorem1.{case}.F2",
-            WHERE[case],
-            f"second focus F2 of the {case} mirror",
-            Relation.PROPORTIONAL,
-            DOMAIN[case],
-        )(lambda: mirror(case)[1])
-        quantity(
-            f"theorem1.{case}.mirror",
-            WHERE[case],
-            f"quadric of the {case} mirror",
-            Relation.PROPORTIONAL,
-            DOMAIN[case],
-        )(lambda: mirror(case)[0])
-        claim(
-            f"theorem1.{case}.equivalence",
-            where=WHERE[case],
-            statement=f"the {case} catadioptric projection q(c, F1, F2, p) equals s_(l,m) with the derived "
-            f"l, m",
-            relation=Relation.SAME_PAIR,
-            on=D3[case],
-            derived=lambda: catadioptric_images_3d(*mirror(case)),
-            candidate=lambda: spherical_projection_pair(*sphere_parameters(case)),
-            convention=SIGN_M,
-            labelled=True,
-        )
-
     _register(_case)
 
 

@@ -312,37 +312,39 @@ PAPER_WORDS = {
     "hyperbolic": "when we have two lines we have 8 unknowns and 10 constraints",
 }
 
+
+def _register_count(case: str) -> None:
+    """The counting claims of one camera (table CASES)."""
+    claim(
+        f"calibration.count.{case}",
+        where="Sec. 5 (counting argument)",
+        statement=f"{case}: the exact rank deficit of the Jacobian of the observed line-image conics "
+        f"(unknowns: "
+        f"{', '.join(map(str, INTRINSICS[case]))}, 2 per normal, 1 scale per conic) for N = 1..4 "
+        f"random rational lines equals the paper's count max(0, unknowns - constraints) "
+        f"({PAPER_WORDS[case]})",
+        relation=Relation.EQUAL,
+        on=D_CONST,
+        derived=lambda: deficits_by_n(case, 0),
+        candidate=lambda: [sp.Integer(paper_count(case, N)) for N in NS],
+        budget=60,
+    )
+    claim(
+        f"calibration.identifiable.{case}",
+        where="Sec. 5 (counting argument); Sec. 6",
+        statement=f"{case}: number of intrinsic directions left free by N = 1..4 lines (the kernel of "
+        f"the Jacobian "
+        f"projected on the intrinsics) = the paper's count: perspective never calibrates, parabolic "
+        f"from 3 lines, hyperbolic from 2",
+        relation=Relation.EQUAL,
+        on=D_CONST,
+        derived=lambda: deficits_by_n(case, 1),
+        candidate=lambda: [sp.Integer(min(len(INTRINSICS[case]), paper_count(case, N))) for N in NS],
+        budget=60,
+    )
+
+
 for _case in CASES:
-
-    def _register_count(case: str) -> None:
-        claim(
-            f"calibration.count.{case}",
-            where="Sec. 5 (counting argument)",
-            statement=f"{case}: the exact rank deficit of the Jacobian of the observed line-image conics "
-            f"(unknowns: "
-            f"{', '.join(map(str, INTRINSICS[case]))}, 2 per normal, 1 scale per conic) for N = 1..4 "
-            f"random rational lines equals the paper's count max(0, unknowns - constraints) "
-            f"({PAPER_WORDS[case]})",
-            relation=Relation.EQUAL,
-            on=D_CONST,
-            derived=lambda: deficits_by_n(case, 0),
-            candidate=lambda: [sp.Integer(paper_count(case, N)) for N in NS],
-            budget=60,
-        )
-        claim(
-            f"calibration.identifiable.{case}",
-            where="Sec. 5 (counting argument); Sec. 6",
-            statement=f"{case}: number of intrinsic directions left free by N = 1..4 lines (the kernel of "
-            f"the Jacobian "
-            f"projected on the intrinsics) = the paper's count: perspective never calibrates, parabolic "
-            f"from 3 lines, hyperbolic from 2",
-            relation=Relation.EQUAL,
-            on=D_CONST,
-            derived=lambda: deficits_by_n(case, 1),
-            candidate=lambda: [sp.Integer(min(len(INTRINSICS[case]), paper_count(case, N))) for N in NS],
-            budget=60,
-        )
-
     _register_count(_case)
 
 
@@ -365,28 +367,29 @@ def structural_count(model: str, N: int) -> int:
     return max(0, ni + 2 * N - 5 * N)
 
 
+def _register_affine(case: str) -> None:
+    """The counting claim with aspect ratio and skew of one camera (table CASES)."""
+    model = f"{case}+affine"
+    claim(
+        f"calibration.count.{case}_affine",
+        where="Sec. 5 (aspect ratio and skew)",
+        statement=f"{case} with aspect ratio and skew (unknowns "
+        f"{', '.join(map(str, INTRINSICS[model]))}): exact "
+        f"rank deficits for N = 1..3 lines equal the structural count"
+        + (
+            " 3 - N (not the naive 5 + 2N - 5N: the ellipses share their shape)"
+            if case == "parabolic"
+            else ""
+        ),
+        relation=Relation.EQUAL,
+        on=D_CONST,
+        derived=lambda: deficits_by_n(model, 0, NS_AFFINE),
+        candidate=lambda: [sp.Integer(structural_count(model, N)) for N in NS_AFFINE],
+        budget=60,
+    )
+
+
 for _case in CASES:
-
-    def _register_affine(case: str) -> None:
-        model = f"{case}+affine"
-        claim(
-            f"calibration.count.{case}_affine",
-            where="Sec. 5 (aspect ratio and skew)",
-            statement=f"{case} with aspect ratio and skew (unknowns "
-            f"{', '.join(map(str, INTRINSICS[model]))}): exact "
-            f"rank deficits for N = 1..3 lines equal the structural count"
-            + (
-                " 3 - N (not the naive 5 + 2N - 5N: the ellipses share their shape)"
-                if case == "parabolic"
-                else ""
-            ),
-            relation=Relation.EQUAL,
-            on=D_CONST,
-            derived=lambda: deficits_by_n(model, 0, NS_AFFINE),
-            candidate=lambda: [sp.Integer(structural_count(model, N)) for N in NS_AFFINE],
-            budget=60,
-        )
-
     _register_affine(_case)
 
 #: A direction (u, v, w): normals orthogonal to it (lines parallel to it, or through one point of it).
@@ -399,25 +402,27 @@ DEGENERATE = {
     "hyperbolic_parallel": ("hyperbolic", [3, 4], 0),
 }
 
+
+def _register_degenerate(name: str, case: str, ns: list[int], expected: int) -> None:
+    """One degenerate configuration (table DEGENERATE)."""
+    claim(
+        f"calibration.degenerate.{name}",
+        where="Sec. 5 (degenerate configurations)",
+        statement=f"{case}: all normals on one great circle (lines parallel, or through one point) for "
+        f"N = "
+        f"{', '.join(map(str, ns))}: exact rank deficit {expected} for every N"
+        + (" (a parallel pencil never calibrates a parabolic camera)" if case == "parabolic" else ""),
+        relation=Relation.EQUAL,
+        on=D_CONST,
+        derived=lambda: [
+            sp.Integer(rank_deficits(case, random_normals(N, great_circle=PENCIL))[0]) for N in ns
+        ],
+        candidate=lambda: [sp.Integer(expected)] * len(ns),
+        budget=60,
+    )
+
+
 for _name, (_case, _ns, _expected) in DEGENERATE.items():
-
-    def _register_degenerate(name: str, case: str, ns: list[int], expected: int) -> None:
-        claim(
-            f"calibration.degenerate.{name}",
-            where="Sec. 5 (degenerate configurations)",
-            statement=f"{case}: all normals on one great circle (lines parallel, or through one point) for "
-            f"N = "
-            f"{', '.join(map(str, ns))}: exact rank deficit {expected} for every N"
-            + (" (a parallel pencil never calibrates a parabolic camera)" if case == "parabolic" else ""),
-            relation=Relation.EQUAL,
-            on=D_CONST,
-            derived=lambda: [
-                sp.Integer(rank_deficits(case, random_normals(N, great_circle=PENCIL))[0]) for N in ns
-            ],
-            candidate=lambda: [sp.Integer(expected)] * len(ns),
-            budget=60,
-        )
-
     _register_degenerate(_name, _case, _ns, _expected)
 
 
