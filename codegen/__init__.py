@@ -5,6 +5,8 @@
 * :mod:`codegen.functions` -- the specs of the generated library (``specs()``, ``spec(name)``), one
   module per family of functions, built from :mod:`proofs`;
 * :mod:`codegen.verify` -- runs the claims and proves every emitted branch (``verify``, ``RefusedError``);
+* :mod:`codegen.docs` -- one documentation model per function (``FunctionDoc``), printed as the C comment
+  and as the numpy docstring;
 * :mod:`codegen.generate` -- ``render``, ``write``, ``drift``; ``python -m codegen [--update]``;
 * :mod:`codegen.cbuild` -- compile the C with the strict flags, load it with cffi, call it on numpy arrays;
 * :mod:`codegen.gen` -- the generated files (``catadioptric.h``, ``catadioptric.c``, ``catadioptric_np``).

@@ -3,8 +3,9 @@
 Per function ``f`` with a point input: ``cat_f`` (one point, returns a status, writes through pointers) and
 ``cat_f_batch`` (n points, a per-point ``unsigned char`` mask, returns the status of the parameters); a
 function of the parameters only has ``cat_f`` alone. The mathematics is printed by
-:class:`codegen.printing.CPrinter` after ``sympy.cse``; this module only writes the frame around it
-(signatures, parameter checks, finiteness tests, NaN fill).
+:class:`codegen.printing.CPrinter` after ``sympy.cse``, the prototypes from ``sympy.codegen.ast`` nodes
+(:func:`prototype`); this module writes the frame around them (parameter checks, finiteness tests, NaN
+fill) and prints each function's :class:`codegen.docs.FunctionDoc` as its comment (:func:`doc_comment`).
 """
 
 from __future__ import annotations
@@ -12,11 +13,14 @@ from __future__ import annotations
 import textwrap
 from collections.abc import Callable
 
-from .lowering import Lowered, branch_notes
-from .printing import CPrinter, FastCPrinter, Line, block
+import sympy as sp
+from sympy.codegen.ast import FunctionPrototype, Pointer, Type, Variable, float64, intc, value_const
+
+from .docs import FunctionDoc
+from .lowering import Lowered
+from .printing import WIDTH, Array, CPrinter, FastCPrinter, Line, block
 from .spec import code_symbol
 
-WIDTH = 110
 STATUS = (
     ("CAT_OK", 0, "success: every output of the call (or of the point) is finite"),
     ("CAT_INVALID_PARAMETERS", 1, "a parameter is NaN or infinite or outside its range (see each function); "
@@ -46,46 +50,71 @@ def _comment(paragraphs: list[str], indent: str = "") -> list[str]:
 
 # -- signatures ----------------------------------------------------------------------------------------
 
+SIZE, FLAG = Type("size_t"), Type("unsigned char")
+
+
+def point_count(point: str | None) -> str:
+    """The batch functions' point count: ``n``, or ``count`` where the point input itself is named ``n``."""
+    return "count" if point == "n" else "n"
+
 
 def count_name(lw: Lowered) -> str:
-    """The batch functions' point count: ``n``, or ``count`` where the point input itself is named ``n``."""
-    pt = lw.spec.point
-    return "count" if pt is not None and pt.name == "n" else "n"
+    return point_count(None if lw.spec.point is None else lw.spec.point.name)
 
 
-def _out_decl(name: str, size: int | None, batch: bool) -> str:
-    if batch:
-        return f"double *{name}"
-    return f"double *{name}" if size is None else f"double {name}[{size}]"
+def _real(name: str) -> Variable:
+    """``double name``."""
+    return Variable(sp.Symbol(name), type=float64)
+
+
+def _reals(name: str, size: int | None = None, const: bool = False) -> Pointer:
+    """``double *name``, or ``double name[size]`` (an :class:`~codegen.printing.Array`); ``const`` for an
+    input."""
+    attrs = {value_const} if const else set()
+    if size is None:
+        return Pointer(sp.Symbol(name), type=float64, attrs=attrs)
+    return Array(sp.Symbol(name), type=float64, size=size, attrs=attrs)
+
+
+def _flags(names: tuple[str, ...]) -> list[Variable]:
+    """``unsigned char *mask`` for each validity mask."""
+    return [Pointer(sp.Symbol(mk), type=FLAG) for mk in names]
+
+
+def prototype(lw: Lowered, batch: bool = False) -> FunctionPrototype:
+    """``int cat_f(...)`` (``cat_f_batch`` with ``batch``): parameters, the point input, outputs, flags.
+
+    A scalar function writes a vector output through ``double name[size]``, a scalar one through
+    ``double *name``; a batch function (and a fit) reads and writes whole arrays through pointers.
+    """
+    s, pt = lw.spec, lw.spec.point
+    args: list[Variable] = [_real(p.name) for p in s.params]
+    if s.reduction is not None and pt is not None:
+        args += [Variable(sp.Symbol("count"), type=SIZE), _reals(pt.name, const=True)]
+        args += [_reals(o.name, o.size) for o in s.outputs]
+        return FunctionPrototype(intc, f"cat_{s.name}", args)
+    if pt is not None and batch:
+        args += [Variable(sp.Symbol(count_name(lw)), type=SIZE), _reals(pt.name, const=True)]
+    elif pt is not None:
+        args.append(_reals(pt.name, len(pt.symbols), const=True))
+    args += [_reals(o.name, None if batch else o.size) for o in s.outputs]
+    if pt is not None:
+        args += _flags(s.masks if batch else s.masks[1:])
+    return FunctionPrototype(intc, f"cat_{s.name}_batch" if batch else f"cat_{s.name}", args)
 
 
 def signature(lw: Lowered, batch: bool = False) -> str:
-    s = lw.spec
-    args = [f"double {p.name}" for p in s.params]
-    if s.reduction is not None and s.point is not None:
-        args += ["size_t count", f"const double *{s.point.name}"]
-        args += [_out_decl(o.name, o.size, False) for o in s.outputs]
-        return f"int cat_{s.name}({', '.join(args)})"
-    if s.point is not None:
-        n = len(s.point.symbols)
-        if batch:
-            args += [f"size_t {count_name(lw)}", f"const double *{s.point.name}"]
-        else:
-            args.append(f"const double {s.point.name}[{n}]")
-    args += [_out_decl(o.name, o.size, batch) for o in s.outputs]
-    if s.point is not None:
-        masks = s.masks if batch else s.masks[1:]
-        args += [f"unsigned char *{mk}" for mk in masks]
-    name = f"cat_{s.name}_batch" if batch else f"cat_{s.name}"
-    return f"int {name}({', '.join(args)})"
+    """The printed :func:`prototype`."""
+    return CPrinter().doprint(prototype(lw, batch))
 
 
 def _kernel_signature(lw: Lowered) -> str:
+    """The careful kernel of one point (``static``): every output a pointer, the secondary flags."""
     s = lw.spec
     assert s.point is not None
-    args = [f"double {p.name}" for p in s.params] + [f"const double *{s.point.name}"]
-    args += [f"double *{o.name}" for o in s.outputs] + [f"unsigned char *{mk}" for mk in s.masks[1:]]
-    return f"static int cat_{s.name}_point({', '.join(args)})"
+    args = [_real(p.name) for p in s.params] + [_reals(s.point.name, const=True)]
+    args += [_reals(o.name) for o in s.outputs] + _flags(s.masks[1:])
+    return "static " + CPrinter().doprint(FunctionPrototype(intc, f"cat_{s.name}_point", args))
 
 
 def _room(indent: int) -> Callable[[str], int]:
@@ -94,104 +123,105 @@ def _room(indent: int) -> Callable[[str], int]:
     return lambda name: WIDTH - indent - len(name) - 17
 
 
-# -- documentation ----------------------------------------------------------------------------------------
+# -- documentation: a printer of codegen.docs.FunctionDoc ---------------------------------------------------
 
 
-def _reduction_doc(lw: Lowered) -> list[str]:
-    s, red = lw.spec, lw.spec.reduction
-    assert s.point is not None and red is not None
-    pt, d = s.point, len(lw.spec.point.symbols)
-    paras = [f"cat_{s.name} -- {s.summary}.", "", s.doc, ""]
-    paras.append(f"  count: number of {pt.name} (at least {red.min_count}); {pt.name}: count*{d} doubles, "
-                 f"item i = ({', '.join(pt.names)}) at {pt.name}[{d}*i + 0..{d - 1}]")
-    for o in s.outputs:
+def _claims(doc: FunctionDoc) -> list[str]:
+    return ["Claims it rests on (each runs to \"holds\" before emission):",
+            *[f"  {c.id} ({c.where})" for c in doc.claims]]
+
+
+def _proofs(doc: FunctionDoc) -> list[str]:
+    return [f"Emitted forms, proved with {doc.decided_by} before emission:",
+            *[f"  {line}" for line in doc.proofs]]
+
+
+def _fit_comment(doc: FunctionDoc) -> list[str]:
+    pt, fit = doc.point, doc.fit
+    assert pt is not None and fit is not None
+    d = pt.dim
+    paras = [f"cat_{doc.name} -- {doc.summary}.", "", doc.description, ""]
+    paras.append(f"  count: number of {pt.name} (at least {fit.min_count}); {pt.name}: count*{d} doubles, "
+                 f"item i = ({', '.join(pt.components)}) at {pt.name}[{d}*i + 0..{d - 1}]")
+    for o in doc.outputs:
         shape = "" if o.size is None else f" ({o.size} doubles)"
         paras.append(f"  {o.name}: out, {o.doc}{shape}")
-    paras += ["", f"Returns CAT_INVALID_PARAMETERS if count < {red.min_count}; CAT_NONFINITE_INPUT if an "
-                  f"input is NaN or inf; CAT_DEGENERATE if {red.failure}, or if a result overflows; else "
+    paras += ["", f"Returns CAT_INVALID_PARAMETERS if count < {fit.min_count}; CAT_NONFINITE_INPUT if an "
+                  f"input is NaN or inf; CAT_DEGENERATE if {fit.failure}, or if a result overflows; else "
                   "CAT_OK. On failure every output is NaN.", ""]
-    return _comment(paras + _claims(lw) + _proofs(lw))
+    return _comment(paras + _claims(doc) + _proofs(doc))
 
 
-def _claims(lw: Lowered) -> list[str]:
-    return ["Claims it rests on (each runs to \"holds\" before emission):",
-            *[f"  {cid} ({where})" for cid, where in lw.evidence.claims]]
-
-
-def _proofs(lw: Lowered) -> list[str]:
-    return ["Emitted forms, proved with proofs.engine.decide before emission:",
-            *[f"  {line}" for line in lw.evidence.proofs]]
-
-
-def _doc(lw: Lowered, batch: bool) -> list[str]:
-    s = lw.spec
-    if s.reduction is not None:
-        return _reduction_doc(lw)
-    name = f"cat_{s.name}_batch" if batch else f"cat_{s.name}"
-    paras = [f"{name} -- {s.summary}.", "", s.doc, ""]
-    for p in s.params:
-        paras.append(f"  {p.name}: {p.doc}")
-    if s.point is not None:
-        pt = s.point
-        comps = ", ".join(pt.names)
+def doc_comment(doc: FunctionDoc, batch: bool = False, stack_kib: int = 0) -> list[str]:
+    """The block comment of ``cat_f`` (or ``cat_f_batch``) in the header; ``stack_kib``: what the batch
+    fast form keeps on the stack."""
+    if doc.fit is not None:
+        return _fit_comment(doc)
+    name = f"cat_{doc.name}_batch" if batch else f"cat_{doc.name}"
+    pt, primary = doc.point, doc.primary.name
+    cnt = point_count(None if pt is None else pt.name)
+    paras = [f"{name} -- {doc.summary}.", "", doc.description, ""]
+    paras += [f"  {a.name}: {a.doc}" for a in doc.params]
+    if pt is not None:
         if batch:
-            d = len(pt.symbols)
-            cnt = count_name(lw)
-            paras.append(f"  {cnt}: number of points; {pt.name}: {cnt}*{d} doubles, point i = ({comps}) at "
-                         f"{pt.name}[{d}*i + 0..{d - 1}]")
+            d = pt.dim
+            paras.append(f"  {cnt}: number of points; {pt.name}: {cnt}*{d} doubles, point i = "
+                         f"({', '.join(pt.components)}) at {pt.name}[{d}*i + 0..{d - 1}]")
         else:
-            paras.append(f"  {pt.name}: {pt.doc}, {len(pt.symbols)} doubles")
-    for o in s.outputs:
-        shape = "" if o.size is None else (f" ({count_name(lw)}*{o.size} doubles)" if batch
-                                           else f" ({o.size} doubles)")
-        secondary = s.point is not None and (batch or o.mask != s.masks[0])
+            paras.append(f"  {pt.name}: {pt.doc}, {pt.dim} doubles")
+    for o in doc.outputs:
+        shape = "" if o.size is None else (f" ({cnt}*{o.size} doubles)" if batch else f" ({o.size} doubles)")
+        secondary = pt is not None and (batch or o.mask != primary)
         flag = f"; its validity is {o.mask}" if secondary else ""
         paras.append(f"  {o.name}: out, {o.doc}{shape}{flag}")
-    if s.point is not None:
-        for mk in s.masks if batch else s.masks[1:]:
-            outs = ", ".join(o.name for o in s.outputs_of(mk))
-            what = f"{count_name(lw)} flags, one per point" if batch else "out flag"
-            paras.append(f"  {mk}: {what}: 1 where {outs} is finite and valid, else 0 (and {outs} NaN)")
+    if pt is not None:
+        for mk in doc.masks if batch else doc.masks[1:]:
+            outs = ", ".join(mk.outputs)
+            what = f"{cnt} flags, one per point" if batch else "out flag"
+            paras.append(f"  {mk.name}: {what}: 1 where {outs} is finite and valid, else 0 (and {outs} NaN)")
     paras.append("")
-    checks = "; ".join(msg for _, msg in lw.checks)
-    params = ", ".join(p.name for p in s.params) + (" are" if len(s.params) > 1 else " is")
+    checks = "; ".join(doc.checks)
+    params = ", ".join(a.name for a in doc.params) + (" are" if len(doc.params) > 1 else " is")
     if batch:
         paras.append(f"Returns CAT_INVALID_PARAMETERS (all outputs NaN, all flags 0) unless {params} "
-                     f"finite and: {checks}; otherwise CAT_OK, with each point's status in {s.masks[0]}.")
-    elif s.point is not None:
+                     f"finite and: {checks}; otherwise CAT_OK, with each point's status in {primary}.")
+    elif pt is not None:
+        why = "; ".join(doc.point_conditions) + (", " if doc.point_conditions else "")
         paras.append(f"Returns CAT_INVALID_PARAMETERS unless {params} finite and: {checks}; "
-                     f"CAT_NONFINITE_INPUT if {s.point.name} has a NaN or inf; CAT_NO_FINITE_IMAGE if "
-                     f"{s.outputs[0].name} is not finite or not valid ("
-                     + "; ".join(d for _, d in s.point_nonzero) + (", " if s.point_nonzero else "")
-                     + "a vanishing denominator, an overflow); else CAT_OK. Outputs are NaN exactly where "
-                     "they are reported invalid.")
+                     f"CAT_NONFINITE_INPUT if {pt.name} has a NaN or inf; CAT_NO_FINITE_IMAGE if "
+                     f"{doc.outputs[0].name} is not finite or not valid ({why}a vanishing denominator, an "
+                     "overflow); else CAT_OK. Outputs are NaN exactly where they are reported invalid.")
     else:
         paras.append(f"Returns CAT_INVALID_PARAMETERS unless {params} finite and: {checks}; "
                      "CAT_NO_FINITE_IMAGE if a result overflows; else CAT_OK. On failure the outputs are "
                      "NaN.")
-    paras += ["", *_claims(lw)]
+    paras += ["", *_claims(doc)]
     if batch:
-        paras += [f"The batch form of cat_{s.name}; the proofs of the emitted forms are listed there."]
-        if lw.fast is not None:
-            stack = (len(_fast_parts(lw)[2]) + 1) * 2 * CHUNK_POINTS * 8 // 1024
-            paras += ["", f"Where the guard of the batch fast form holds (see cat_{s.name}), points are "
+        paras += [f"The batch form of cat_{doc.name}; the proofs of the emitted forms are listed there."]
+        if doc.fast:
+            paras += ["", f"Where the guard of the batch fast form holds (see cat_{doc.name}), points are "
                       "computed by that vectorised form: the values can differ from the scalar function's by "
                       "a few ulp (both stay within the tested accuracy bounds) and equal the numpy module's "
                       "bit for bit; the validity flags are the same. It works in chunks of "
                       f"{CHUNK_POINTS} points and keeps the factors and flags of two chunks on the stack "
-                      f"({stack} KiB)."]
+                      f"({stack_kib} KiB)."]
         return _comment(paras)
-    paras += _proofs(lw)
-    notes = branch_notes(lw)
-    if notes:
-        paras += ["Numerics:"] + [f"  {n}" for n in notes]
+    paras += _proofs(doc)
+    if doc.numerics:
+        paras += ["Numerics:"] + [f"  {n}" for n in doc.numerics]
     return _comment(paras)
 
 
-def _short_doc(lw: Lowered, batch: bool) -> list[str]:
-    name = f"cat_{lw.spec.name}_batch" if batch else f"cat_{lw.spec.name}"
-    claims = ", ".join(cid for cid, _ in lw.evidence.claims)
-    return _comment([f"{name} -- {lw.spec.summary}. Documented in catadioptric.h. Claims: {claims}."])
+def short_comment(doc: FunctionDoc, batch: bool = False) -> list[str]:
+    """The one-paragraph comment above a definition in the source (the header has the full one)."""
+    name = f"cat_{doc.name}_batch" if batch else f"cat_{doc.name}"
+    claims = ", ".join(c.id for c in doc.claims)
+    return _comment([f"{name} -- {doc.summary}. Documented in catadioptric.h. Claims: {claims}."])
+
+
+def _fast_stack_kib(lw: Lowered) -> int:
+    """The stack the fast batch loop keeps: the carried factors and the flags of two chunks."""
+    return (len(_fast_parts(lw)[2]) + 1) * 2 * CHUNK_POINTS * 8 // 1024
 
 
 # -- bodies ------------------------------------------------------------------------------------------
@@ -213,9 +243,9 @@ def _nan_fill(lw: Lowered, index: str | None = None, masks: tuple[str, ...] = ()
 
 def _check_function(lw: Lowered, printer: CPrinter) -> list[str]:
     s = lw.spec
-    args = ", ".join(f"double {p.name}" for p in s.params)
+    check = FunctionPrototype(intc, f"cat_{s.name}_check", [_real(p.name) for p in s.params])
     finite = " && ".join(f"isfinite({p.name})" for p in s.params)
-    body = [f"static int cat_{s.name}_check({args})", "{",
+    body = ["static " + printer.doprint(check), "{",
             f"    if (!({finite})) return CAT_INVALID_PARAMETERS;"]
     for cond, msg in lw.checks:
         body.append(f"    if (!({printer.doprint(cond)})) return CAT_INVALID_PARAMETERS; /* {msg} */")
@@ -267,7 +297,7 @@ def _point_functions(lw: Lowered, printer: CPrinter) -> list[str]:
     out += [f"        return ok_{masks[0]} ? CAT_OK : CAT_NO_FINITE_IMAGE;", "    }", "}", ""]
 
     call = ", ".join(params + [pt.name] + [o.name for o in s.outputs] + list(masks[1:]))
-    out += _short_doc(lw, batch=False) + [signature(lw), "{",
+    out += short_comment(lw.doc) + [signature(lw), "{",
                                           f"    const int status = cat_{s.name}_check({', '.join(params)});",
                                           "    if (status != CAT_OK) {"]
     out += [f"        {ln}" for ln in _nan_fill(lw, masks=masks[1:])]
@@ -275,7 +305,7 @@ def _point_functions(lw: Lowered, printer: CPrinter) -> list[str]:
 
     if lw.fast is not None:
         return out + _fast_batch(lw, printer)
-    out += _short_doc(lw, batch=True) + [signature(lw, batch=True), "{",
+    out += short_comment(lw.doc, batch=True) + [signature(lw, batch=True), "{",
                                    f"    const int status = cat_{s.name}_check({', '.join(params)});",
                                    "    size_t i;", f"    for (i = 0; i < {count_name(lw)}; ++i) {{",
                                    "        if (status != CAT_OK) {"]
@@ -417,7 +447,8 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
         "}",
         "return status;",
     ]
-    return _short_doc(lw, batch=True) + [f"{CLONES} {signature(lw, batch=True)}", "{", *_nested(code, 1), "}"]
+    head = [f"{CLONES} {signature(lw, batch=True)}", "{"]
+    return short_comment(lw.doc, batch=True) + head + [*_nested(code, 1), "}"]
 
 
 CLONES = "CAT_TARGET_CLONES"
@@ -459,7 +490,7 @@ def _reduction_function(lw: Lowered, printer: CPrinter) -> list[str]:
     ind, ind2 = "    ", "        "
     means = [m.name for m in red.means]
     sums = [sym.name for sym, _ in red.sums]
-    out = _short_doc(lw, batch=False) + [signature(lw), "{", f"{ind}size_t i;"]
+    out = short_comment(lw.doc) + [signature(lw), "{", f"{ind}size_t i;"]
     out += [f"{ind}double {n} = 0;" for n in means + sums]
     nan = [f"{ind2}{ln}" for ln in _nan_fill(lw)]
     out += [f"{ind}if (count < {red.min_count}) {{", *nan, f"{ind2}return CAT_INVALID_PARAMETERS;",
@@ -493,7 +524,7 @@ def _reduction_function(lw: Lowered, printer: CPrinter) -> list[str]:
 def _parameter_function(lw: Lowered, printer: CPrinter) -> list[str]:
     s = lw.spec
     params = ", ".join(p.name for p in s.params)
-    out = _short_doc(lw, batch=False) + [signature(lw), "{",
+    out = short_comment(lw.doc) + [signature(lw), "{",
                                          f"    const int status = cat_{s.name}_check({params});",
                                          "    if (status != CAT_OK) {"]
     out += [f"        {ln}" for ln in _nan_fill(lw)]
@@ -536,9 +567,10 @@ def header(functions: list[Lowered], first_line: str) -> str:
     lines += [f"    {STATUS[-1][0]} = {STATUS[-1][1]}"]
     lines += ["};", ""]
     for lw in functions:
-        lines += _doc(lw, batch=False) + [signature(lw) + ";", ""]
+        lines += doc_comment(lw.doc) + [signature(lw) + ";", ""]
         if lw.spec.point is not None and lw.spec.reduction is None:
-            lines += _doc(lw, batch=True) + [signature(lw, batch=True) + ";", ""]
+            stack = _fast_stack_kib(lw) if lw.fast is not None else 0
+            lines += doc_comment(lw.doc, batch=True, stack_kib=stack) + [signature(lw, batch=True) + ";", ""]
     lines += [END, "", "#ifdef __cplusplus", "}", "#endif", "", "#endif /* CATADIOPTRIC_H */", ""]
     return "\n".join(lines)
 

@@ -2,7 +2,8 @@
 
 The mathematics is printed by :class:`codegen.printing.NumpyPrinter` after ``sympy.cse``; this module
 writes the frame (parameter validation raising ``ValueError``, the validity masks, NaN only where a mask
-says invalid).
+says invalid) and prints each function's :class:`codegen.docs.FunctionDoc` as its docstring
+(:func:`docstring`).
 """
 
 from __future__ import annotations
@@ -14,11 +15,10 @@ from collections.abc import Callable
 
 import sympy as sp
 
-from .lowering import Lowered, branch_notes
-from .printing import NumpyPrinter, block, python_condition
+from .docs import FunctionDoc
+from .lowering import Lowered
+from .printing import WIDTH, NumpyPrinter, block, python_condition
 from .spec import code_symbol
-
-WIDTH = 110
 
 HELPERS = '''
 
@@ -79,68 +79,96 @@ def _pack(valid: NDArray[numpy.bool_], *components: ArrayLike) -> NDArray[numpy.
 '''
 
 
-def _docstring(lw: Lowered, indent: str) -> list[str]:
-    s = lw.spec
-    paras = [f"{s.summary}.", s.doc]
-    args = [f"{p.name}: {p.doc}." for p in s.params]
-    if s.point is not None:
-        args.append(f"{s.point.name}: {s.point.doc}, shape (..., {len(s.point.symbols)}).")
+# -- documentation: a printer of codegen.docs.FunctionDoc ---------------------------------------------------
+
+
+def _items(items: list[str], indent: str, bullet: str = "    ", hang: str = "        ") -> list[str]:
+    """Each item wrapped with a hanging indent."""
+    out: list[str] = []
+    for it in items:
+        out += textwrap.wrap(it, WIDTH - len(indent) - 4, initial_indent=bullet, subsequent_indent=hang)
+    return out
+
+
+def _quoted(body: list[str], indent: str) -> list[str]:
+    """``body`` as the lines of a docstring (backslashes escaped)."""
+    body = [ln.replace("\\", "\\\\") for ln in body]
+    return [f'{indent}"""{body[0]}'] + [f"{indent}{ln}".rstrip() for ln in body[1:]] + [f'{indent}"""']
+
+
+def _fit_docstring(doc: FunctionDoc, indent: str) -> list[str]:
+    pt, fit = doc.point, doc.fit
+    assert pt is not None and fit is not None
+    shape = f"shape (n, {pt.dim}) with n >= {fit.min_count}"
+    body = [*textwrap.wrap(f"{doc.summary[0].upper()}{doc.summary[1:]}.", WIDTH - len(indent) - 3), ""]
+    body += textwrap.wrap(doc.description, WIDTH - len(indent)) + ["", "Args:"]
+    body += _items([f"{pt.name}: {pt.doc}, {shape}."], indent)
+    body += ["", "Returns:"]
+    body += _items([f"{o.name}: {o.doc}" + (f", shape ({o.size},)" if o.size else "") + "."
+                    for o in doc.outputs], indent)
+    body += ["", "Raises:"]
+    body += _items([f"ValueError: if {pt.name} is not of {shape}, has a NaN or inf, or if {fit.failure}."],
+                   indent)
+    claims = ", ".join(c.id for c in doc.claims)
+    body += ["", *textwrap.wrap(f"Claims (each runs to \"holds\" before emission): {claims}.",
+                                WIDTH - len(indent)), "",
+             f"Proved with {doc.decided_by} before emission:"]
+    body += _items(list(doc.proofs), indent, "* ", "  ")
+    return _quoted(body, indent)
+
+
+def docstring(doc: FunctionDoc, indent: str) -> list[str]:
+    """The docstring of the numpy function (Args, Returns, Raises; claims, proofs, numerics)."""
+    if doc.fit is not None:
+        return _fit_docstring(doc, indent)
+    pt = doc.point
+    args = [f"{a.name}: {a.doc}." for a in doc.params]
+    if pt is not None:
+        args.append(f"{pt.name}: {pt.doc}, shape (..., {pt.dim}).")
     rets = []
-    for o in s.outputs:
-        dims = ", ".join(map(str, o.shape or (o.size,)))
-        shape = f", shape (..., {dims})" if o.size else ""
-        nan = f"; NaN exactly where {o.mask} is False." if s.point else "."
+    for o in doc.outputs:
+        shape = f", shape (..., {', '.join(map(str, o.shape))})" if o.shape else ""
+        nan = f"; NaN exactly where {o.mask} is False." if pt else "."
         rets.append(f"{o.name}: {o.doc}{shape}{nan}")
-    if s.point is not None:
-        for mk in s.masks:
-            outs = ", ".join(o.name for o in s.outputs_of(mk))
-            why = "; ".join(d for _, d in s.point_nonzero)
-            hidden = s.returned_masks is not None and mk not in s.returned_masks
-            rets.append(f"{mk}: boolean, shape (...): {outs} is finite and valid (input finite"
-                        + (f", {why}" if why else "") + ", no vanishing denominator, no overflow)"
-                        + (" -- returned only with return_masks=True." if hidden else "."))
-        if s.returned_masks is not None:
+    if pt is not None:
+        why = "; ".join(doc.point_conditions)
+        why = f", {why}" if why else ""
+        for mk in doc.masks:
+            rets.append(f"{mk.name}: boolean, shape (...): {', '.join(mk.outputs)} is finite and valid "
+                        f"(input finite{why}, no vanishing denominator, no overflow)"
+                        + ("." if mk.returned else " -- returned only with return_masks=True."))
+        if doc.masks_on_request:
             args.append("return_masks: also return the masks not returned by default (all outputs, then "
-                        f"every mask: {', '.join(s.masks)}).")
-    checks = "; ".join(m for _, m in lw.checks)
-    many = len(s.params) > 1
-    params = ", ".join(p.name for p in s.params)
-    params += " are finite real scalars" if many else " is a finite real scalar"
+                        f"every mask: {', '.join(mk.name for mk in doc.masks)}).")
+    checks = "; ".join(doc.checks)
+    params = ", ".join(a.name for a in doc.params)
+    params += " are finite real scalars" if len(doc.params) > 1 else " is a finite real scalar"
     raises = f"ValueError: unless {params} and: {checks}"
-    if s.point is None:
+    if pt is None:
         raises += "; or if a result overflows"
     else:
-        raises += f"; or if {s.point.name} does not have shape (..., {len(s.point.symbols)})"
-        if s.strict_point:
-            why = "".join(f" and {d}" for _, d in s.point_nonzero)
-            raises += f"; or unless every point of {s.point.name} is finite{why}"
+        raises += f"; or if {pt.name} does not have shape (..., {pt.dim})"
+        if doc.strict_point:
+            why = "".join(f" and {c}" for c in doc.point_conditions)
+            raises += f"; or unless every point of {pt.name} is finite{why}"
     proofs = ["Claims (each runs to \"holds\" before emission): "
-              + ", ".join(f"{cid} ({where})" for cid, where in lw.evidence.claims) + "."]
-    proofs += ["Proved with proofs.engine.decide before emission:"]
-    body: list[str] = []
-    for para in paras:
-        body += textwrap.wrap(para, WIDTH - len(indent)) + [""]
-    for title, items in (("Args", args), ("Returns", rets), ("Raises", [raises])):
-        body.append(f"{title}:")
-        for it in items:
-            body += textwrap.wrap(it, WIDTH - len(indent) - 4, initial_indent="    ",
-                                  subsequent_indent="        ")
-        body.append("")
-    if lw.fast is not None:
+              + ", ".join(f"{c.id} ({c.where})" for c in doc.claims) + ".",
+              f"Proved with {doc.decided_by} before emission:"]
+    if doc.fast:
         proofs.append("Points where the batch fast form's guard holds (see Numerics) are computed by that "
                       "form, as in the C batch function (bit for bit); the C scalar function uses the "
                       "careful form and can differ by a few ulp.")
+    body: list[str] = []
+    for para in (f"{doc.summary}.", doc.description):
+        body += textwrap.wrap(para, WIDTH - len(indent)) + [""]
+    for title, items in (("Args", args), ("Returns", rets), ("Raises", [raises])):
+        body += [f"{title}:", *_items(items, indent), ""]
     for para in proofs:
         body += textwrap.wrap(para, WIDTH - len(indent)) + [""]
-    for line in lw.evidence.proofs:
-        body += textwrap.wrap(line, WIDTH - len(indent) - 4, initial_indent="* ", subsequent_indent="  ")
-    notes = branch_notes(lw)
-    if notes:
-        body += ["", "Numerics:"]
-        for n in notes:
-            body += textwrap.wrap(n, WIDTH - len(indent) - 4, initial_indent="* ", subsequent_indent="  ")
-    body = [ln.replace("\\", "\\\\") for ln in body]
-    return [f'{indent}"""{body[0]}'] + [f"{indent}{ln}".rstrip() for ln in body[1:]] + [f'{indent}"""']
+    body += _items(list(doc.proofs), indent, "* ", "  ")
+    if doc.numerics:
+        body += ["", "Numerics:", *_items(list(doc.numerics), indent, "* ", "  ")]
+    return _quoted(body, indent)
 
 
 def _room(indent: str) -> Callable[[str], int]:
@@ -189,26 +217,7 @@ def _reduction_function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     d = len(pt.symbols)
     rtypes = ["NDArray[numpy.float64]" if o.size else "float" for o in s.outputs]
     out = [f"def {s.name}({pt.name}: ArrayLike) -> tuple[{', '.join(rtypes)}]:"]
-    body = [*textwrap.wrap(f"{s.summary[0].upper()}{s.summary[1:]}.", WIDTH - 7), ""]
-    body += textwrap.wrap(s.doc, WIDTH - 4) + ["", "Args:"]
-    body += textwrap.wrap(f"{pt.name}: {pt.doc}, shape (n, {d}) with n >= {red.min_count}.", WIDTH - 8,
-                          initial_indent="    ", subsequent_indent="        ")
-    body += ["", "Returns:"]
-    for o in s.outputs:
-        shape = f", shape ({o.size},)" if o.size else ""
-        body += textwrap.wrap(f"{o.name}: {o.doc}{shape}.", WIDTH - 8, initial_indent="    ",
-                              subsequent_indent="        ")
-    body += ["", "Raises:"]
-    body += textwrap.wrap(f"ValueError: if {pt.name} is not of shape (n, {d}) with n >= {red.min_count}, has "
-                          f"a NaN or inf, or if {red.failure}.", WIDTH - 8, initial_indent="    ",
-                          subsequent_indent="        ")
-    body += ["", *textwrap.wrap("Claims (each runs to \"holds\" before emission): "
-                                + ", ".join(cid for cid, _ in lw.evidence.claims) + ".", WIDTH - 4), "",
-             "Proved with proofs.engine.decide before emission:"]
-    for line in lw.evidence.proofs:
-        body += textwrap.wrap(line, WIDTH - 8, initial_indent="* ", subsequent_indent="  ")
-    body = [ln.replace("\\", "\\\\") for ln in body]
-    out += [f'{ind}"""{body[0]}'] + [f"{ind}{ln}".rstrip() for ln in body[1:]] + [f'{ind}"""']
+    out += docstring(lw.doc, ind)
     out.append(f'{ind}{pt.name} = _points("{s.name}", "{pt.name}", {pt.name}, {d})')
     out += [f"{ind}if {pt.name}.ndim != 2 or {pt.name}.shape[0] < {red.min_count}:"]
     out += _raise(ind2, f"{s.name}: ", f"{pt.name} must have shape (n, {d}) with n >= {red.min_count}",
@@ -260,7 +269,7 @@ def _function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
         short = rtypes[:len(s.outputs)] + ["NDArray[numpy.bool_]"] * len(s.returned_masks)
         rtype = f"{short[0]} | _Arrays" if n_short == 1 else "_Arrays"
     out = [f"def {s.name}(", *[f"{ind}{a}," for a in args], f") -> {rtype}:"]
-    out += _docstring(lw, ind)
+    out += docstring(lw.doc, ind)
     for p in s.params:
         out.append(f'{ind}{p.name} = _param("{s.name}", "{p.name}", {p.name})')
     got = ", ".join(f"{p.name}={{{p.name}!r}}" for p in s.params)

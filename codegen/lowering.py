@@ -3,7 +3,8 @@
 Nothing here changes the mathematics (the expressions are already in the code's symbols): the branches of an
 output become one ``Piecewise``, and each validity mask becomes one sympy Boolean (the point conditions
 and each branch's ``nonzero``/``positive`` conditions). The finiteness of inputs and results is added by
-the emitters around these expressions.
+the emitters around these expressions. The function's documentation is gathered here once
+(:func:`codegen.docs.document`), for both emitters to print.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy.logic.boolalg import ITE
 
+from .docs import FunctionDoc, document
 from .spec import Branch, FunctionSpec, Local, Output
 from .verify import Evidence
 
@@ -40,6 +42,8 @@ class Lowered:
     components: dict[str, tuple[str, ...]]
     conditions: dict[str, str]
     unused_params: tuple[str, ...]
+    #: the function's documentation (printed as the C comment and the numpy docstring)
+    doc: FunctionDoc
     fast: LoweredFast | None = None
 
     @property
@@ -142,7 +146,7 @@ def _lower_fast(spec: FunctionSpec) -> LoweredFast | None:
 
 
 def lower(spec: FunctionSpec, evidence: Evidence) -> Lowered:
-    """Assemble the Piecewise outputs and the mask conditions, drop unused intermediates."""
+    """Assemble the Piecewise outputs and the mask conditions, drop unused intermediates, document."""
     targets, components = _outputs(spec.outputs)
     conditions: dict[str, str] = {}
     for mask in spec.masks:
@@ -164,18 +168,6 @@ def lower(spec: FunctionSpec, evidence: Evidence) -> Lowered:
         components=components,
         conditions=conditions,
         unused_params=unused,
+        doc=document(spec, evidence),
         fast=_lower_fast(spec),
     )
-
-
-def branch_notes(lw: Lowered) -> list[str]:
-    """The numerical rationale of every branch that has one (for the doc comments)."""
-    outs = lw.spec.outputs
-    notes = [f"{o.name} branch {i + 1}: {b.note}" for o in outs for i, b in enumerate(o.branches) if b.note]
-    if lw.spec.fast is not None:
-        fo = lw.spec.fast.outputs
-        notes += [f"batch fast form, {o.name} branch {i + 1}: {b.note}"
-                  for o in fo for i, b in enumerate(o.branches) if b.note]
-        if lw.spec.fast.note:
-            notes.append(f"batch fast form: {lw.spec.fast.note}")
-    return notes

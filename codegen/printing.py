@@ -14,6 +14,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import sympy as sp
+from sympy.codegen.ast import Declaration, Integer, Pointer, none, value_const
 from sympy.logic.boolalg import Boolean
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
@@ -21,6 +22,18 @@ from sympy.printing.precedence import precedence
 from sympy.printing.pycode import PythonCodePrinter
 
 from .devices import ScaledProduct
+
+#: the width of every generated line (code and comments)
+WIDTH = 110
+
+
+class Array(Pointer):
+    """A C parameter declared as an array of ``size`` elements, ``double q[2]`` (passed as a pointer; the
+    extent says how many elements the function reads or writes)."""
+
+    __slots__ = ("size",)
+    _fields = Pointer._fields + __slots__
+    _construct_size = Integer
 
 
 def power_of_two(expr: sp.Rational, style: str) -> str | None:
@@ -47,7 +60,16 @@ class _PowerOfTwoLiterals:
 
 
 class CPrinter(C99CodePrinter):
-    """C99 printer: one-line ternaries, integer booleans."""
+    """C99 printer: one-line ternaries, integer booleans; declarations ``double *x`` and ``double q[2]``."""
+
+    def _print_Declaration(self, decl: Declaration) -> str:
+        var = decl.variable
+        if not isinstance(var, Pointer) or var.value != none or set(var.attrs) - {value_const}:
+            return super()._print_Declaration(decl)
+        const = "const " if value_const in var.attrs else ""
+        name = self._print(var.symbol)
+        typ = self._print(var.type)
+        return f"{const}{typ} {name}[{var.size}]" if isinstance(var, Array) else f"{const}{typ} *{name}"
 
     def _print_ScaledProduct(self, expr: ScaledProduct) -> str:
         return f"cat_scaled_product({', '.join(_scaled_product_args(self, expr))})"

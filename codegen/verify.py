@@ -35,12 +35,18 @@ class RefusedError(Exception):
     """The generator refuses to emit a function: an obligation does not hold (or the spec is malformed)."""
 
 
+#: the decision procedure every proof obligation goes through (named in the generated doc comments)
+DECIDED_BY = "proofs.engine.decide"
+
+
 @dataclass
 class Evidence:
-    """What was established for one function (quoted in the generated doc comments)."""
+    """What was established for one function (quoted in the generated doc comments): the claims (id,
+    where), the proofs and the procedure that decided them."""
 
     claims: list[tuple[str, str]] = field(default_factory=list)
     proofs: list[str] = field(default_factory=list)
+    decided_by: str = DECIDED_BY
 
 
 _CLAIM_VERDICTS: dict[str, Verdict] = {}

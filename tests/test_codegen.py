@@ -19,13 +19,14 @@ from points import cube, decades, directions
 
 import codegen.__main__ as cli
 import codegen.generate as generate
-from codegen import cbuild
+from codegen import cbuild, emit_c, emit_numpy
+from codegen.docs import document
 from codegen.functions import specs
 from codegen.functions.parameters import EPS_PARAM, P_PARAM, eps
 from codegen.gen import catadioptric_np as cnp
 from codegen.generate import COMMAND, FILES, GEN_DIR, drift, render, write
 from codegen.spec import Branch, FunctionSpec, Output, Proof
-from codegen.verify import RefusedError, verify
+from codegen.verify import Evidence, RefusedError, verify
 from proofs.kernel import symbols as S
 from proofs.kernel.engine import decide
 from proofs.kernel.registry import CLAIMS, Claim
@@ -88,6 +89,32 @@ def test_doc_comments_name_their_claims():
         for cid in s.claims:
             assert cid in doc and cid in pydoc, (s.name, cid)
         assert "proofs.engine.decide" in doc and "proofs.engine.decide" in pydoc
+
+
+def _squeezed(lines: list[str]) -> str:
+    """Printed documentation without its layout: comment markers, escapes, whitespace and case removed."""
+    text = "".join(ln.strip().removeprefix("/*").removeprefix("*/").removeprefix("*") for ln in lines)
+    return re.sub(r"\s+", "", text.replace('"""', "").replace("\\\\", "\\")).lower()
+
+
+@pytest.mark.parametrize("name", list(SPECS))
+def test_one_documentation_model(name):
+    """The C comment and the numpy docstring print the same FunctionDoc: everything it holds appears in
+    both (checked on stand-in evidence: no verification needed)."""
+    spec = SPECS[name]
+    ev = Evidence(claims=[(cid, f"where {cid} is stated") for cid in spec.claims],
+                  proofs=[f"proof {i} of {name}" for i in range(3)])
+    doc = document(spec, ev)
+    printed = {"C": _squeezed(emit_c.doc_comment(doc)), "numpy": _squeezed(emit_numpy.docstring(doc, "    "))}
+    said = [doc.summary, doc.description, doc.decided_by, *doc.proofs, *doc.numerics, *doc.checks,
+            *(c.id for c in doc.claims), *(a.doc for a in doc.params), *(o.doc for o in doc.outputs)]
+    if doc.fit is None:
+        said += [c.where for c in doc.claims]
+    if doc.point is not None:
+        said.append(doc.point.doc if doc.fit is None else doc.point.name)
+    for lang, text in printed.items():
+        for item in said:
+            assert _squeezed([item]) in text, (lang, item)
 
 
 def test_cli_check_and_update(rendered, tmp_path, monkeypatch, capsys):
@@ -199,12 +226,12 @@ def test_fast_form_needs_a_flag_per_point():
     from codegen.spec import code_symbol
 
     spec = SPECS["spherical_projection"]
-    assert lower(spec, evidence=None).fast is not None  # the real one passes
+    assert lower(spec, Evidence()).fast is not None  # the real one passes
     outputs = tuple(dataclasses.replace(o, branches=tuple(dataclasses.replace(b, nonzero=(), positive=())
                                                           for b in o.branches)) for o in spec.fast.outputs)
     fast = dataclasses.replace(spec.fast, guard=code_symbol("l") > 0, outputs=outputs)
     with pytest.raises(ValueError, match="must depend on the point"):
-        lower(dataclasses.replace(spec, fast=fast), evidence=None)
+        lower(dataclasses.replace(spec, fast=fast), Evidence())
 
 
 def test_fast_form_guard_edges(clib):
