@@ -13,7 +13,7 @@ $(VENV)/bin/python:
 	$(PY) -m pip install -q --upgrade pip
 
 $(STAMP): pyproject.toml | $(VENV)/bin/python
-	$(PY) -m pip install -q -e '.[test,notebooks]'
+	$(PY) -m pip install -q -e '.[verify,test,notebooks]'
 	touch $(STAMP)
 
 # Runs every claim and every catalog entry, prints the table with timings, rewrites report.json and REPORT.md.

@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
 BUILD = HERE / "_build"
 #: Seconds a single cell may run before the build fails (the notebooks are designed for < 60 s in all).
 CELL_TIMEOUT = 300
@@ -57,6 +58,9 @@ def execute(nb, cwd: Path, timeout: int = CELL_TIMEOUT, backend: str = INLINE): 
 
     old = os.environ.get("MPLBACKEND")
     os.environ["MPLBACKEND"] = backend  # inherited by the kernel process
+    # the lectures import the repository's proofs/ and codegen/, which are not installed under those names
+    old_path = os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), old_path) if p)
     try:
         client = NotebookClient(
             nb,
@@ -71,6 +75,10 @@ def execute(nb, cwd: Path, timeout: int = CELL_TIMEOUT, backend: str = INLINE): 
             os.environ.pop("MPLBACKEND", None)
         else:
             os.environ["MPLBACKEND"] = old
+        if old_path is None:
+            os.environ.pop("PYTHONPATH", None)
+        else:
+            os.environ["PYTHONPATH"] = old_path
     return nb
 
 

@@ -290,7 +290,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if args.lenient or not counts.get("error") else 1
 
 
-def main(argv: list[str] | None = None) -> int:
+def _main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m proofs", description=__doc__)
     ap.add_argument("--json", help="write the verdicts as JSON to this file")
     ap.add_argument("--report", help="write the errata report (Markdown) to this file")
@@ -322,6 +322,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     qp = sub.add_parser("quantities", help="list the derived quantities and the symbols each accepts")
     qp.add_argument("--json", action="store_true")
+    vp = sub.add_parser("verify", help="the full verification (the default when no subcommand is given)")
+    vp.add_argument("--json", help="write the verdicts as JSON to this file")
+    vp.add_argument("--report", help="write the errata report (Markdown) to this file")
+    vp.add_argument("--only", help="run only claims whose id starts with this prefix")
+    vp.add_argument("--lenient", action="store_true", help="exit 0 even if a claim raised an error")
+    vp.add_argument("--check", action="store_true", help="compare with the --json/--report files")
     args = ap.parse_args(formula_after_dashes(sys.argv[1:] if argv is None else list(argv)))
     if args.cmd == "check":
         return cmd_check(args)
@@ -330,11 +336,17 @@ def main(argv: list[str] | None = None) -> int:
     return cmd_run(args)
 
 
-if __name__ == "__main__":
+def main(argv: list[str] | None = None) -> int:
+    """``python -m proofs`` and the console script ``catadioptric-proofs``: output piped into ``head``
+    ends quietly."""
     try:
-        code = main()
+        code = _main(argv)
         sys.stdout.flush()
     except BrokenPipeError:  # output piped into head: end quietly
         _silence_stdout()
         code = 0
-    sys.exit(code)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
