@@ -22,9 +22,8 @@ from .verify import verify
 GEN_DIR = Path(__file__).resolve().parent / "gen"
 #: The command that regenerates it (named in the first line of every generated file).
 COMMAND = "python -m codegen --update"
-#: where the specs live (named in the first line); the generated files still name the file they came from
-#: before the split into codegen/functions/ (changed with the next regeneration)
-SOURCE = "codegen/catalog.py"
+#: Where the specs live (named in the first line of every generated file).
+SOURCE = "codegen/functions/"
 FILES = ("__init__.py", "catadioptric.h", "catadioptric.c", "catadioptric_np.py")
 
 
@@ -55,7 +54,7 @@ def render(specs: Sequence[FunctionSpec] | None = None) -> dict[str, str]:
     fns = lowered(specs)
     init = "\n".join([
         first_line("#"),
-        '"""Generated code: catadioptric.h/.c (C99) and catadioptric_np (numpy). See codegen/catalog.py."""',
+        '"""Generated code: catadioptric.h/.c (C99) and catadioptric_np (numpy). See codegen/functions/."""',
         "",
     ])
     return {

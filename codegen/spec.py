@@ -11,12 +11,34 @@ prints anything.
 
 from __future__ import annotations
 
+import inspect
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import sympy as sp
 
 from proofs.kernel.engine import Domain
+from proofs.kernel.registry import Quantity
+
+
+def cited(fn: Callable[..., Any]) -> str:
+    """How the generated documentation names a source function of :mod:`proofs`: ``module.qualname``,
+    taken from the function itself, so that a citation follows the function when it moves.
+
+    A derived quantity is registered by ``proofs.kernel.registry.quantity``, which returns a wrapper
+    (``lambda: q.value``) without the builder's name: it is cited by the builder of the registered
+    :class:`~proofs.kernel.registry.Quantity` it reads. Anything else without a module-level name is an
+    error, not a guess.
+    """
+    target = fn
+    if "<" in fn.__qualname__:
+        held = [v for v in inspect.getclosurevars(fn).nonlocals.values() if isinstance(v, Quantity)]
+        if len(held) == 1:
+            target = held[0].build
+    if "<" in target.__qualname__:
+        raise ValueError(f"{fn!r} has no module-level name to cite")
+    return f"{target.__module__}.{target.__qualname__}"
 
 
 def code_symbol(name: str) -> sp.Symbol:
@@ -90,7 +112,7 @@ class Local:
 class Proof:
     """Obligation: the branch's expressions equal ``source`` on ``domain``, after substituting ``at``.
 
-    Decided with ``proofs.engine.decide("equal", source, emitted, domain)``; ``at`` pins symbols
+    Decided with ``proofs.kernel.engine.decide("equal", source, emitted, domain)``; ``at`` pins symbols
     (e.g. ``l = 1`` for a branch used only at ``l = 1``) in both sides first. A pinned *local* whose
     value is ``Abs(t)`` may be pinned to ``t`` (or ``-t``) in a branch whose condition says ``t > 0``
     (or, after such a branch, in the next one, where ``t <= 0``); the pin replaces the local's value.

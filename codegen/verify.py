@@ -2,9 +2,9 @@
 
 For a :class:`~codegen.spec.FunctionSpec` the generator requires
 
-1. every claim it names to run to ``holds`` (``proofs.registry.CLAIMS[id].run()``);
+1. every claim it names to run to ``holds`` (``proofs.kernel.registry.CLAIMS[id].run()``);
 2. every branch of every output to be proved equal to its certified symbolic source with
-   ``proofs.engine.decide("equal", source, emitted, domain)`` (``holds``), where ``emitted`` is the
+   ``proofs.kernel.engine.decide("equal", source, emitted, domain)`` (``holds``), where ``emitted`` is the
    branch's expression with the intermediate values substituted (:func:`proof_form`);
 3. every extra :class:`~codegen.spec.Fact` to hold;
 4. the spec to be well formed (symbols, sizes, a final catch-all branch, at least one proof per branch
@@ -28,7 +28,7 @@ from proofs.kernel.registry import CLAIMS, load_all
 
 from .devices import strip_devices
 from .printing import power_of_two
-from .spec import Branch, FunctionSpec, Local, Output, Proof, code_symbol
+from .spec import Branch, FunctionSpec, Local, Output, Proof, cited, code_symbol
 
 
 class RefusedError(Exception):
@@ -36,7 +36,7 @@ class RefusedError(Exception):
 
 
 #: the decision procedure every proof obligation goes through (named in the generated doc comments)
-DECIDED_BY = "proofs.engine.decide"
+DECIDED_BY = cited(decide)
 
 
 @dataclass

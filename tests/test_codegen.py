@@ -25,7 +25,7 @@ from codegen.functions import specs
 from codegen.functions.parameters import EPS_PARAM, P_PARAM, eps
 from codegen.gen import catadioptric_np as cnp
 from codegen.generate import COMMAND, FILES, GEN_DIR, drift, render, write
-from codegen.spec import Branch, FunctionSpec, Output, Proof
+from codegen.spec import Branch, FunctionSpec, Output, Proof, cited
 from codegen.verify import Evidence, RefusedError, verify
 from proofs.kernel import symbols as S
 from proofs.kernel.engine import decide
@@ -88,7 +88,46 @@ def test_doc_comments_name_their_claims():
         pydoc = getattr(cnp, s.name).__doc__
         for cid in s.claims:
             assert cid in doc and cid in pydoc, (s.name, cid)
-        assert "proofs.engine.decide" in doc and "proofs.engine.decide" in pydoc
+        assert "proofs.kernel.engine.decide" in doc and "proofs.kernel.engine.decide" in pydoc
+
+
+def test_doc_comments_cite_sources_that_exist():
+    """Every ``proofs.<module>[.<name>]`` the generated documentation cites is a module of proofs/ (and an
+    attribute of it): the citations are taken from the imported functions, so they cannot go stale."""
+    paths = set()
+    for name in ("catadioptric.h", "catadioptric_np.py"):
+        paths |= set(re.findall(r"\bproofs(?:\.\w+)+", (GEN_DIR / name).read_text()))
+    assert {"proofs.kernel.engine.decide", "proofs.paper.sec3p2_line_images.conic"} <= paths
+    for path in sorted(paths):
+        _resolve(path)
+
+
+def _resolve(path: str) -> object:
+    """The object a dotted path of proofs/ names: its longest importable prefix (a module below proofs),
+    then attributes; AttributeError or AssertionError if there is none."""
+    import importlib
+
+    parts = path.split(".")
+    for k in range(len(parts), 1, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:k]))
+        except ModuleNotFoundError:
+            continue
+        for attr in parts[k:]:
+            obj = getattr(obj, attr)
+        return obj
+    raise AssertionError(f"{path} names no module of proofs/")
+
+
+def test_cited_names_the_defining_module():
+    from proofs.paper.sec3p2_line_images import conic
+    from proofs.paper.sec5_calibration import eq4_moment_solution
+
+    assert cited(decide) == "proofs.kernel.engine.decide"
+    assert cited(eq4_moment_solution) == "proofs.paper.sec5_calibration.eq4_moment_solution"
+    assert cited(conic) == "proofs.paper.sec3p2_line_images.conic"  # a registered quantity (a wrapper)
+    with pytest.raises(ValueError, match="no module-level name"):
+        cited(lambda: 0)
 
 
 def _squeezed(lines: list[str]) -> str:

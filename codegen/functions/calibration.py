@@ -20,7 +20,7 @@ from proofs.paper.sec5_calibration import EX as EQ4_EX
 from proofs.paper.sec5_calibration import EY as EQ4_EY
 from proofs.paper.sec5_calibration import MEAN as EQ4_MEAN
 
-from ..spec import Branch, FunctionSpec, Local, Output, PointInput, Proof, Reduction, code_symbol
+from ..spec import Branch, FunctionSpec, Local, Output, PointInput, Proof, Reduction, cited, code_symbol
 
 
 def _moments_factor() -> Factor:
@@ -41,7 +41,7 @@ def parabolic_calibration() -> FunctionSpec:
     S_xx, S_xy, S_yy, T_x, T_y, B_sum = (sym for sym, _ in EQ4_SUMS)
     det, ccx, ccy, u, h2 = sp.symbols("det cc_x cc_y u h2", real=True)
     dom = domain("centred moments", _moments_factor())
-    what = "the solved normal equations of Eq. (4) (calibration_section5.eq4_moment_solution)"
+    what = f"the solved normal equations of Eq. (4) ({cited(eq4_moment_solution)})"
     centre_src = (EQ4_MEAN[0] + cxm, EQ4_MEAN[1] + cym)
     f_src = sp.sqrt(u_src - cxm**2 - cym**2) / 2
     return FunctionSpec(

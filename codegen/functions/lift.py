@@ -27,7 +27,7 @@ Q_INPUT = PointInput("q", (S.x, S.y), ("q_x", "q_y"), "image points (q_x, q_y)")
 
 
 def lift_roots() -> tuple[sp.Matrix, sp.Matrix]:
-    """The two points of ``proofs.point_images.lift_pair(l, m)`` as ``('+' root, '-' root)``.
+    """The two points of ``proofs.paper.sec3p1_point_images.lift_pair(l, m)`` as ``('+' root, '-' root)``.
 
     On the line ``B + t (q - B)`` from ``B = (0, 0, l)`` through ``(x, y, -m)``, the '+' root has the larger
     ``t`` (``t k > 0`` when ``k = l + m > 0``); identified at a sample point, not by sympy's root order.

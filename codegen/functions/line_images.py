@@ -14,7 +14,7 @@ each proved equal to its source:
   ``E = D/n_z``;
 * ``line_image_foci``: the foci as ``s_{l',m'}(n)`` (Lemma 3), ``(l + m) n_xy/(l' r - n_z)`` and
   ``-(l + m) n_xy/(l' r + n_z)`` (``l' = sqrt(1 - l^2)``, ``r = |n|``), proved equal to
-  ``line_images.foci()`` (componentwise, and as a pair with ``same_pair``); near the cone ``n_z = l' r``
+  ``foci()`` (componentwise, and as a pair with ``same_pair``); near the cone ``n_z = l' r``
   the denominator is ``(l' rho - l n_z)(l' rho + l n_z)/(l' r + n_z)`` (symmetrically for the other).
 """
 
@@ -39,7 +39,7 @@ from proofs.paper.sec3p2_line_images import (
 )
 
 from ..devices import ScaledProduct as SP
-from ..spec import Branch, Fact, FunctionSpec, Local, Output, PointInput, Proof
+from ..spec import Branch, Fact, FunctionSpec, Local, Output, PointInput, Proof, cited
 from .common import L_PARAM, LM_CHECKS, M_PARAM, UE, l, m, scale_factor
 
 N_INPUT = PointInput(
@@ -94,7 +94,7 @@ def line_image_conic() -> FunctionSpec:
     ))
     dom = domain("n / n_scale, unit normal, sphere model", UNIT_N, SPHERE_LM, scale_factor(n_scale))
     out = Output("C", "the line-image conic C_n (row-major 3x3: C[3*i + j] in C)", (
-        Branch(sp.true, exprs, (Proof("proofs.line_images.conic() at n/|n|", tuple(src), dom),),
+        Branch(sp.true, exprs, (Proof(f"{cited(conic)}() at n/|n|", tuple(src), dom),),
                note="C_n at the unit normal n/|n|: n scaled by a power of two (exact), each entry a "
                     "quadratic form in n divided by |n|^2 (no square root); 1 - l^2 as (1 - l)(1 + l), "
                     "l^2 n_x^2 + l^2 n_z^2 - n_x^2 as l^2 n_z^2 - (1 - l^2) n_x^2"),
@@ -105,7 +105,7 @@ def line_image_conic() -> FunctionSpec:
         summary="the conic C_n, the image of the great circle with normal n (the line image, Section 3.2)",
         doc=(
             "Image points (u, v) of the sphere points orthogonal to n satisfy (u, v, 1) C_n (u, v, 1)^T = 0. "
-            "C_n is returned exactly as derived (proofs.line_images.conic(), not rescaled) for the unit "
+            f"C_n is returned exactly as derived ({cited(conic)}(), not rescaled) for the unit "
             "normal n/|n|: a normal of any nonzero finite length is normalised (not rejected). A zero or "
             "non-finite normal raises ValueError in numpy; in C its status is CAT_NO_FINITE_IMAGE (zero) or "
             "CAT_NONFINITE_INPUT (NaN, inf), its batch flag 0."
@@ -135,8 +135,8 @@ def line_image_axes() -> FunctionSpec:
     d_ell = domain("n / n_scale, elliptic line image", ELLIPSE_N, scale)
     d_hyp = domain("n / n_scale, hyperbolic line image", HYPERBOLA_N, scale)
     a_src, b_src = sp.sqrt(sp.Abs(along)), sp.sqrt(sp.Abs(across))
-    what = "sqrt(|proofs.line_images.axis_along_squared()|), sqrt(|axis_across_squared()|)"
-    src_c = "proofs.line_images.center()"
+    what = f"sqrt(|{cited(axis_along_squared)}()|), sqrt(|{cited(axis_across_squared)}()|)"
+    src_c = f"{cited(center)}()"
     perspective = sp.Eq(l, 0)
     big_w = (sp.Abs(w) >= sp.Integer(2) ** -500) | sp.Eq(w, 0)
     tiny = "0 < |n_z| < 2^-500 |n|: D = n_z E, so n_z/D = 1/E and |D| = |n_z| |E| (D would underflow)"
@@ -204,7 +204,7 @@ def line_image_foci() -> FunctionSpec:
     second = (SP(nx_, -k / (lp * r + w), n_scale), SP(ny_, -k / (lp * r + w), n_scale))
     first_c = (SP(nx_, k * (lp * r + w) / dp, n_scale, dm), SP(ny_, k * (lp * r + w) / dp, n_scale, dm))
     second_c = (SP(nx_, -k * (lp * r - w) / dm, n_scale, dp), SP(ny_, -k * (lp * r - w) / dm, n_scale, dp))
-    proofs = (Proof("the foci of proofs.line_images.foci() at n/|n|", (*src1, *src2), dom),)
+    proofs = (Proof(f"the foci of {cited(foci)}() at n/|n|", (*src1, *src2), dom),)
     out = Output("F", "the two foci (F[0] = (l + m) n_xy/(l' - n_z), F[1] = -(l + m) n_xy/(l' + n_z), "
                  "n unit; row-major 2x2: focus i at F[2*i + 0..1])", (
         Branch(near_1, (*first_c, *second), proofs, nonzero=(dm, dp, lp * r + w),
@@ -222,7 +222,7 @@ def line_image_foci() -> FunctionSpec:
     simple = (sp.Matrix([*((S.l + S.m) * c for c in n_xy), lp_s - S.nz]),
               sp.Matrix([*((S.l + S.m) * c for c in n_xy), -lp_s - S.nz]))
     facts = (
-        Fact("the foci pair of proofs.line_images.foci() = ((l + m) n_xy, l' -/+ n_z), l' = sqrt(1 - l^2)",
+        Fact(f"the foci pair of {cited(foci)}() = ((l + m) n_xy, l' -/+ n_z), l' = sqrt(1 - l^2)",
              "same_pair", foci(), simple, D_N),
     )
     return _line_function(

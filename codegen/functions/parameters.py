@@ -20,13 +20,14 @@ from proofs.kernel import symbols as S
 from proofs.kernel.domains import SPHERE_LM, Factor, domain
 from proofs.paper import sec3_theorem1_projective_equivalence as theorem1
 from proofs.paper import sec3p1_point_images as point_images
+from proofs.paper import sec_x_unified_model as unified_model
 from proofs.paper.sec3_theorem1_projective_equivalence import DOMAIN
 from proofs.paper.sec4_lemma3_foci_duality import dual
 from proofs.paper.sec_x_unified_model import gamma as U_GAMMA
 from proofs.paper.sec_x_unified_model import unified_gamma, unified_xi
 from proofs.paper.sec_x_unified_model import xi as U_XI
 
-from ..spec import Branch, Check, FunctionSpec, Output, Param, Proof, code_symbol
+from ..spec import Branch, Check, FunctionSpec, Output, Param, Proof, cited, code_symbol
 from ..verify import RefusedError
 from .common import L_PARAM, LM_CHECKS, M_PARAM, l, m
 
@@ -136,22 +137,22 @@ def omnidir_parameters() -> FunctionSpec:
         name="omnidir_parameters",
         summary="(xi, gamma) of OpenCV's unified camera model (cv2.omnidir) for s_{l,m}",
         doc=(
-            "Solved (proofs.unified_model), not from the paper: cv2.omnidir images X_cv = (x, -y, -z) (the "
-            "frame rotated by pi about x) at (gamma x_s/(z_s + xi), gamma y_s/(z_s + xi)) = (q_x, -q_y); "
-            "in pixels its camera matrix K = [[gamma s_u, 0, c_u], [0, gamma s_v, c_v], [0, 0, 1]] for "
-            "s_u, s_v pixels per unit of the image plane. A negative gamma (l + m < 0) is valid "
-            "s_{l,m} but OpenCV's calibration assumes gamma > 0."
+            f"Solved ({unified_model.__name__}), not from the paper: cv2.omnidir images X_cv = (x, -y, -z) "
+            "(the frame rotated by pi about x) at (gamma x_s/(z_s + xi), gamma y_s/(z_s + xi)) = "
+            "(q_x, -q_y); in pixels its camera matrix K = [[gamma s_u, 0, c_u], [0, gamma s_v, c_v], "
+            "[0, 0, 1]] for s_u, s_v pixels per unit of the image plane. A negative gamma (l + m < 0) is "
+            "valid s_{l,m} but OpenCV's calibration assumes gamma > 0."
         ),
         claims=("unified.equivalence",),
         params=(L_PARAM, M_PARAM),
         checks=LM_CHECKS,
         outputs=(
             Output("xi", "OpenCV's xi (the projection centre (0, 0, -xi) in its frame)", (
-                Branch(sp.true, (l,), (Proof("proofs.unified_model.unified_xi()", (unified_xi(),), dom),)),
+                Branch(sp.true, (l,), (Proof(f"{cited(unified_xi)}()", (unified_xi(),), dom),)),
             )),
             Output("gamma", "OpenCV's generalised focal length (before pixel scaling)", (
                 Branch(sp.true, (l + m,),
-                       (Proof("proofs.unified_model.unified_gamma()", (unified_gamma(),), dom),)),
+                       (Proof(f"{cited(unified_gamma)}()", (unified_gamma(),), dom),)),
             )),
         ),
     )
@@ -202,7 +203,7 @@ def horizon_radius() -> FunctionSpec:
         outputs=(
             Output("radius", "the horizon radius", (
                 Branch(sp.true, (sp.Abs(l + m) / l,),
-                       (Proof("proofs.point_images.horizon_radius()", (point_images.horizon_radius(),),
+                       (Proof(f"{cited(point_images.horizon_radius)}()", (point_images.horizon_radius(),),
                               domain("sphere model", SPHERE_LM)),)),
             )),
         ),

@@ -31,7 +31,7 @@ from proofs.kernel.domains import SPACE, SPHERE_L1, SPHERE_LM, domain
 from proofs.paper.sec3_lemma2_sphere_equivalence import spherical_projection_pair
 
 from ..devices import ScaledProduct as SP
-from ..spec import Branch, FastPath, FunctionSpec, Local, Output, PointInput, Proof
+from ..spec import Branch, FastPath, FunctionSpec, Local, Output, PointInput, Proof, cited
 from .common import L_PARAM, LM_CHECKS, M_PARAM, UE, l, m, scale_factor
 
 X_INPUT = PointInput("X", (S.x, S.y, S.z), ("x", "y", "z"), "scene points (x, y, z)")
@@ -280,8 +280,8 @@ def projection_jacobian() -> FunctionSpec:
         summary="the Jacobian of the image q of s_{l,m} with respect to the scene point X and to (l, m)",
         doc=(
             "q = (l + m) (x, y)/(l r - z), r = |X| (spherical_projection); J_X = dq/dX (2x3), "
-            "J_lm = dq/d(l, m) (2x2), derived by differentiating proofs.lemma2_sphere_equivalence."
-            "spherical_projection_pair(l, m)[0]. A point without a finite image (l r - z = 0, X = 0) or "
+            f"J_lm = dq/d(l, m) (2x2), derived by differentiating {cited(spherical_projection_pair)}"
+            "(l, m)[0]. A point without a finite image (l r - z = 0, X = 0) or "
             "whose Jacobian overflows is invalid (NaN, flag 0)."
         ),
         claims=PROJECTION_CLAIMS,
