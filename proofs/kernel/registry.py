@@ -111,7 +111,7 @@ def quantity(
             raise ValueError(f"quantity {name} registered twice")
         q = Quantity(name, where, description, relation, domain, fn, convention, labelled)
         QUANTITIES[name] = q
-        return lambda: q.value
+        return functools.wraps(fn)(lambda: q.value)  # keeps the builder's name (cited by codegen)
 
     return deco
 
