@@ -12,17 +12,20 @@ import multiprocessing
 import os
 import sys
 import time
-from typing import Any
 
-from .errata.checker import CheckError, check
+from .errata.checker import CheckError, check, counterexample_words, exit_code
 from .errata.latex import LatexError
-from .kernel.engine import FAILS, HOLDS, HOLDS_GENERICALLY, Verdict, WitnessDisagreement
+from .kernel.engine import Verdict, WitnessDisagreement
 from .kernel.registry import QUANTITIES, load_all
 from .kernel.symbols import LATEX
 
 
 def _verdict_line(v) -> str:  # type: ignore[no-untyped-def]
-    lines = [f"verdict: {v.verdict}", f"certificate ({v.certificate.kind}): {v.certificate.detail}"]
+    words = counterexample_words(v)  # the two values and their difference, in words
+    cert = (
+        f"counterexample: {words}" if words else f"certificate ({v.certificate.kind}): {v.certificate.detail}"
+    )
+    lines = [f"verdict: {v.verdict}", cert]
     if v.labelling:
         lines.append(f"labelling: {v.labelling}")
     if v.convention:
@@ -46,6 +49,20 @@ exit codes:
 """
 
 
+CHECK_TEX_EPILOG = r"""example (notes_example.tex):
+  % check: theorem1.hyperbolic.l
+  \[ l = \frac{2\epsilon}{1+\epsilon^2} \]
+  python -m proofs check-tex notebooks/notes_example.tex --json /tmp/verdicts.json
+
+exit codes:
+  0  every marked formula holds
+  1  a marked formula fails (its counterexample and, where one exists, the smallest edit that fixes it
+     are printed)
+  2  otherwise: bad input (unknown quantity, a mark with no formula after it, LaTeX that does not
+     parse; each reported with its line, the rest still checked), unproven, or the time limit reached
+"""
+
+
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split())
     return text if len(text) <= 2000 else text[:2000] + " ..."
@@ -53,22 +70,7 @@ def _one_line(exc: BaseException) -> str:
 
 def _exit_code(v: Verdict) -> int:
     """0 holds; 1 fails, or holds only generically with an exact degenerate point; 2 otherwise."""
-    if v.verdict == HOLDS:
-        return 0
-    if v.verdict == FAILS:
-        return 1
-    if v.verdict == HOLDS_GENERICALLY and _degenerate_point(v.certificate) is not None:
-        return 1
-    return 2
-
-
-def _degenerate_point(cert: Any) -> Any:
-    if "degenerate_point" in cert.data:
-        return cert.data["degenerate_point"]
-    for part in cert.data.get("parts", []):
-        if "degenerate_point" in part.data:
-            return part.data["degenerate_point"]
-    return None
+    return exit_code(v)
 
 
 def _check_result(quantity: str, latex: str) -> tuple[str, str, int]:
@@ -131,6 +133,9 @@ def _check_in_worker(quantity: str, latex: str, timeout: float) -> tuple[str, st
 def cmd_check(args: argparse.Namespace) -> int:
     """One wall-clock limit covers parsing and the exact decision; every failure is exit 2, one line."""
     try:
+        from .kernel import cache
+
+        cache.ENABLED = not getattr(args, "no_cache", False)  # derived values, keyed by the sources' digest
         load_all()
         out, err, code = _check_in_worker(args.quantity, args.latex, args.timeout)
     except Exception as exc:  # noqa: BLE001
@@ -239,12 +244,12 @@ def cmd_quantities(args: argparse.Namespace) -> int:
     else:
         for r in rows:
             syms = " ".join(s["latex"] for s in r["symbols"])
-            print(f"{r['name']:<34} {r['relation']:<12} [{syms}]  {r['description']}")
+            print(f"{r['name']:<34} {r['relation']:<12} [{syms}]  {r['description']}  (on: {r['domain']})")
     return 0
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .errata.report import errata_markdown, public, run_all, stable, write_outputs
+    from .errata.report import drift, run_all, write_outputs
 
     load_all()
     t0 = time.perf_counter()
@@ -259,18 +264,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     slow = sorted(results, key=lambda r: -r["seconds"])[:5]
     print("slowest: " + ", ".join(f"{r['id']} {r['seconds']:.1f} s" for r in slow))
-    if args.check:
-        committed = json.loads(open(args.json).read()) if args.json else None
-        drift = []
-        if committed is not None and stable(committed) != stable(public(results)):
-            old = {r["id"]: r for r in stable(committed)}
-            new = {r["id"]: r for r in stable(public(results))}
-            drift = sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
-            print(f"report.json differs from a fresh run for: {', '.join(drift[:20])}")
-        if args.report and open(args.report).read() != errata_markdown(results):
-            drift.append(args.report)
-            print(f"{args.report} differs from a fresh run")
-        if drift:
+    if args.check:  # exactly the comparison of tests/test_report.py, shown as a unified diff
+        diff = drift(results, args.json, args.report)
+        if diff:
+            sys.stdout.write(diff)
             print("run `make verify` to regenerate the committed reports")
             return 1
         print("committed reports match a fresh run")
@@ -320,6 +317,30 @@ def _main(argv: list[str] | None = None) -> int:
         metavar="S",
         help="wall-clock limit in seconds for the whole check, parsing included (default 60)",
     )
+    c.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="derive the quantity afresh (derived values are cached, keyed by a digest of the sources)",
+    )
+    ct = sub.add_parser(
+        "check-tex",
+        help="check the formulas marked in LaTeX or Markdown notes",
+        description="Check every formula marked with '%% check: QUANTITY' (LaTeX) or "
+        "'<!-- check: QUANTITY -->' (Markdown) on the line before it (see proofs/errata/notes.py).",
+        epilog=CHECK_TEX_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    ct.add_argument("file", help="the notes (LaTeX or Markdown)")
+    ct.add_argument(
+        "--json", metavar="FILE", help="write a list of {line, quantity, latex, verdict, certificate, fix}"
+    )
+    ct.add_argument(
+        "--timeout",
+        type=_positive_seconds,
+        default=300.0,
+        metavar="S",
+        help="wall-clock limit in seconds for the whole run (default 300)",
+    )
     qp = sub.add_parser("quantities", help="list the derived quantities and the symbols each accepts")
     qp.add_argument("--json", action="store_true")
     vp = sub.add_parser("verify", help="the full verification (the default when no subcommand is given)")
@@ -333,6 +354,10 @@ def _main(argv: list[str] | None = None) -> int:
         return cmd_check(args)
     if args.cmd == "quantities":
         return cmd_quantities(args)
+    if args.cmd == "check-tex":
+        from .errata.notes import check_file
+
+        return check_file(args.file, timeout=args.timeout, json_path=args.json)
     return cmd_run(args)
 
 

@@ -36,7 +36,15 @@ class Quantity:
 
     @functools.cached_property
     def value(self) -> Any:
-        return self.build()
+        from . import cache
+
+        if not cache.ENABLED:
+            return self.build()
+        v = cache.load(self.name)
+        if v is None:
+            v = self.build()
+            cache.store(self.name, v)
+        return v
 
     def symbols(self) -> list[sp.Symbol]:
         syms: set[sp.Symbol] = set()

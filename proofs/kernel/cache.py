@@ -1,0 +1,76 @@
+"""A persistent cache of derived quantities, for ``check`` only.
+
+Deriving a quantity can take seconds (Lemma 2's Step 3 solves a linear system in l, m from the
+cross-ratio minors); a ``check`` in a new process should not pay for it each time. The cache stores
+each derived value as ``sympy.srepr`` text, keyed by a digest of every source file of ``proofs/`` and
+the sympy version, so a changed derivation or sympy can never be served a stale value. The full
+verification never reads it (``make verify`` derives everything afresh); ``check --no-cache`` neither.
+
+Where: ``$CATADIOPTRIC_CACHE`` if set, else ``$XDG_CACHE_HOME/catadioptric-proofs`` (``~/.cache/...``).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+from pathlib import Path
+from typing import Any
+
+import sympy as sp
+
+#: off unless a command turns it on (the CLI's check does)
+ENABLED = False
+
+_PROOFS = Path(__file__).resolve().parents[1]
+
+
+@functools.cache
+def source_digest() -> str:
+    """SHA-256 over every .py and .toml file of proofs/ (path and content) and the sympy version."""
+    h = hashlib.sha256(sp.__version__.encode())
+    for f in sorted(_PROOFS.rglob("*")):
+        if f.suffix in (".py", ".toml") and "__pycache__" not in f.parts:
+            h.update(str(f.relative_to(_PROOFS)).encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:32]
+
+
+def directory() -> Path:
+    root = os.environ.get("CATADIOPTRIC_CACHE")
+    if root:
+        return Path(root) / source_digest()
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "catadioptric-proofs" / source_digest()
+
+
+def _encode(v: Any) -> str:
+    if isinstance(v, tuple):
+        return "(" + ", ".join(_encode(e) for e in v) + ",)"
+    return sp.srepr(v)
+
+
+def load(name: str) -> Any | None:
+    """The cached value of quantity ``name``, or None."""
+    path = directory() / f"{name}.srepr"
+    try:
+        text = path.read_text()
+    except OSError:
+        return None
+    namespace: dict[str, Any] = {k: getattr(sp, k) for k in dir(sp) if not k.startswith("_")}
+    try:
+        return eval(text, {"__builtins__": {}}, namespace)  # noqa: S307 - our own srepr output
+    except Exception:  # a damaged cache entry is derived again, never trusted
+        return None
+
+
+def store(name: str, value: Any) -> None:
+    """Write the value of ``name`` (best effort: a read-only cache directory is not an error)."""
+    try:
+        d = directory()
+        d.mkdir(parents=True, exist_ok=True)
+        tmp = d / f".{name}.{os.getpid()}.tmp"
+        tmp.write_text(_encode(value))
+        tmp.replace(d / f"{name}.srepr")
+    except OSError:
+        pass
