@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -30,27 +31,13 @@ def test_a_damaged_entry_is_derived_again(tmp_path, monkeypatch):
 
 
 def test_check_with_and_without_the_cache_agree(tmp_path):
-    env = {"CATADIOPTRIC_CACHE": str(tmp_path), "PATH": "/usr/bin:/bin"}
-    args = [
-        sys.executable,
-        "-m",
-        "proofs",
-        "check",
-        "theorem1.hyperbolic.l",
-        r"\frac{2\epsilon}{1-\epsilon^2}",
-    ]
-    runs = [
-        subprocess.run(
-            [sys.executable, "-m", "proofs", "check", *extra, "theorem1.hyperbolic.l", tex],
-            capture_output=True,
-            text=True,
-            env=env,
-            timeout=300,
-        )
-        for extra in ([], [], ["--no-cache"])
-    ]
-    assert [r.returncode for r in runs] == [1, 1, 1]
-    assert (
-        runs[0].stdout.splitlines()[:2] == runs[1].stdout.splitlines()[:2] == runs[2].stdout.splitlines()[:2]
-    )
+    env = {**os.environ, "CATADIOPTRIC_CACHE": str(tmp_path)}
+    tex = r"\frac{2\epsilon}{1-\epsilon^2}"
+    runs = []
+    for extra in ([], [], ["--no-cache"]):
+        cmd = [sys.executable, "-m", "proofs", "check", *extra, "theorem1.hyperbolic.l", tex]
+        runs.append(subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300))
+    assert [r.returncode for r in runs] == [1, 1, 1], [r.stderr for r in runs]
+    first = [r.stdout.splitlines()[:2] for r in runs]
+    assert first[0] == first[1] == first[2], first
     assert any(tmp_path.rglob("theorem1.hyperbolic.l.srepr"))
