@@ -15,22 +15,25 @@ from .generate import GEN_DIR
 from .spec import FunctionSpec
 
 #: The compiler flags the generated C must build with (warnings are errors).
-FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O3", "-fno-math-errno", "-shared", "-fPIC")
+FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O3", "-fno-math-errno",
+         "-ffp-contract=off", "-shared", "-fPIC")
 
 
 def compile_library(
-    out_dir: Path, gen_dir: Path = GEN_DIR, cc: str = "gcc", extra: Sequence[str] = ()
+    out_dir: Path, gen_dir: Path = GEN_DIR, cc: str = "gcc", extra: Sequence[str] = (),
+    flags: Sequence[str] = FLAGS,
 ) -> Path:
     """Build ``gen_dir/catadioptric.c`` into ``out_dir/libcatadioptric.so`` (reused if already there).
 
-    ``extra``: flags after :data:`FLAGS` (e.g. ``-march=native`` in the benchmark).
+    ``extra``: flags after ``flags`` (e.g. ``-march=native`` in the benchmark); ``flags``: instead of
+    :data:`FLAGS` (the tests build other modes: ``-O0``, gcc's default language mode).
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     lib = out_dir / "libcatadioptric.so"
     src = gen_dir / "catadioptric.c"
     if lib.exists() and lib.stat().st_mtime >= src.stat().st_mtime:
         return lib
-    cmd = [cc, *FLAGS, *extra, f"-I{gen_dir}", "-o", str(lib), str(src), "-lm"]
+    cmd = [cc, *flags, *extra, f"-I{gen_dir}", "-o", str(lib), str(src), "-lm"]
     done = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if done.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{done.stdout}{done.stderr}")

@@ -43,6 +43,25 @@ class ScaledProduct(sp.Function):
         return scaled, sp.UnevaluatedExpr(scaled * t), sp.UnevaluatedExpr(a * small)
 
 
+class PowerOfTwo(sp.Function):
+    """``2^(e - 1)`` for ``v = f 2^e``, ``1/2 <= |f| < 1`` (``frexp``): the power of two at or below ``|v|``,
+    exactly (``v`` subnormal included). A scale whose value the proofs never use (an arbitrary positive
+    :class:`~codegen.spec.Local`); printed as ``frexp``/``ldexp`` in C and numpy alike (no ``log2``, whose
+    last bit differs between libm and numpy's SIMD kernels and so moves ``floor(log2(v))`` near a power of
+    two). ``v = 0`` gives ``1/2`` (the caller rejects a zero input).
+    """
+
+    @classmethod
+    def eval(cls, v: sp.Basic) -> None:  # never evaluates: a way of computing
+        return None
+
+    def _eval_is_positive(self) -> bool:
+        return True
+
+    def _eval_is_real(self) -> bool:
+        return True
+
+
 def strip_devices(e: sp.Basic) -> sp.Basic:
     """Every device replaced by its algebraic value."""
     return e.replace(lambda x: isinstance(x, ScaledProduct), lambda x: x.algebraic())

@@ -200,13 +200,16 @@ def doc_comment(doc: FunctionDoc, batch: bool = False, stack_kib: int = 0) -> li
         paras += [f"The batch form of cat_{doc.name}; the proofs of the emitted forms are listed there."]
         if doc.fast:
             paras += ["", f"Where the guard of the batch fast form holds (see cat_{doc.name}), points are "
-                      "computed by that vectorised form: the values can differ from the scalar function's by "
-                      "a few ulp (both stay within the tested accuracy bounds) and equal the numpy module's "
-                      "bit for bit; the validity flags are the same. It works in chunks of "
+                      "computed by that vectorised form, as by the scalar function and the numpy module: the "
+                      "three agree bit for bit, values and validity flags. It works in chunks of "
                       f"{CHUNK_POINTS} points and keeps the factors and flags of two chunks on the stack "
                       f"({stack_kib} KiB)."]
         return _comment(paras)
     paras += _proofs(doc)
+    if doc.fast:
+        paras += ["Where the guard of the batch fast form holds (see Numerics), this function computes the "
+                  f"point by that form too: cat_{doc.name}, cat_{doc.name}_batch and the numpy function "
+                  "agree bit for bit, values and validity flags; elsewhere all three use the careful form."]
     if doc.numerics:
         paras += ["Numerics:"] + [f"  {n}" for n in doc.numerics]
     return _comment(paras)
@@ -301,7 +304,9 @@ def _point_functions(lw: Lowered, printer: CPrinter) -> list[str]:
                                           f"    const int status = cat_{s.name}_check({', '.join(params)});",
                                           "    if (status != CAT_OK) {"]
     out += [f"        {ln}" for ln in _nan_fill(lw, masks=masks[1:])]
-    out += ["        return status;", "    }", f"    return cat_{s.name}_point({call});", "}", ""]
+    out += ["        return status;", "    }"]
+    out += _fast_scalar(lw) if lw.fast is not None else []
+    out += [f"    return cat_{s.name}_point({call});", "}", ""]
 
     if lw.fast is not None:
         return out + _fast_batch(lw, printer)
@@ -343,6 +348,21 @@ SCALED_PRODUCT_HELPER = [
     "",
 ]
 
+#: codegen.devices.PowerOfTwo: the power of two at or below |v|, exactly (frexp, as numpy's _power_of_two)
+POWER_OF_TWO_HELPER = [
+    "/* 2^(e - 1) for v = f 2^e, 1/2 <= |f| < 1 (codegen.devices.PowerOfTwo): the power of two at or below",
+    " * |v|, exactly, subnormal v included (frexp and ldexp are exact; log2 is not) */",
+    "static double cat_power_of_two(double v)",
+    "{",
+    "    int e;",
+    "    (void)frexp(v, &e);",
+    "    return ldexp(1.0, e - 1);",
+    "}",
+    "",
+]
+#: (what a body calls, the helper that defines it), in the order they are printed
+HELPERS = (("cat_scaled_product(", SCALED_PRODUCT_HELPER), ("cat_power_of_two(", POWER_OF_TWO_HELPER))
+
 
 #: indentation level of a statement in the pipelined loop bodies (each part in its own block)
 _FAST_DEPTH = 6
@@ -358,6 +378,27 @@ def _fast_parts(lw: Lowered) -> tuple[list[Line], list[Line], list[str]]:
     final = [ln for ln in body if ln.name in comp]
     point_or_param = set(s.point.names) | {p.name for p in s.params}
     return body, final, sorted(set().union(*[ln.uses for ln in final]) - point_or_param)
+
+
+def _fast_scalar(lw: Lowered) -> list[str]:
+    """In the scalar function: the batch fast form for the one point, where its guard holds (the same
+    operations as the vectorised loop, so the same bits and flags as the batch and numpy); else the careful
+    kernel decides."""
+    s, fast = lw.spec, lw.fast
+    assert s.point is not None and fast is not None
+    pt = s.point
+    body, _, _ = _fast_parts(lw)
+    code: Code = [
+        f"if ({FastCPrinter().doprint(fast.param_guard)}) {{ /* the batch fast form where its guard holds */",
+        [f"const double {nm} = {pt.name}[{j}];" for j, nm in enumerate(pt.names)]
+        + [f"const {'int' if ln.boolean else 'double'} {ln.name} = {ln.code};" for ln in body]
+        + [f"if ({fast.ok}) {{",
+           [f"{o.name}[{j}] = {c};" for o in s.outputs for j, c in enumerate(lw.components[o.name])]
+           + [f"*{mk} = 1;" for mk in s.masks[1:]] + ["return CAT_OK;"],
+           "}"],
+        "}",
+    ]
+    return _nested(code, 1)
 
 
 def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
@@ -456,14 +497,29 @@ CLONES = "CAT_TARGET_CLONES"
 CLONES_DEFINITION = [
     "/* The vectorised batch loops are built once per vector width (GCC function multiversioning on x86-64",
     " * with glibc: the loader picks the AVX-512, AVX2 or baseline clone for the host, so the default flags",
-    " * run at the host's vector width). Every clone computes the same bits: -std=c99 turns floating-point",
-    " * contraction off, and vector sqrt, division, products and sums round as the scalar ones. Define",
+    " * run at the host's vector width). Every clone computes the same bits: floating-point contraction is",
+    " * off (above), and vector sqrt, division, products and sums round as the scalar ones. Define",
     " * CAT_NO_TARGET_CLONES to build a single version. */",
     "#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__GLIBC__) \\",
     "    && !defined(CAT_NO_TARGET_CLONES)",
     f'#define {CLONES} __attribute__((target_clones("avx512f", "avx2", "default")))',
     "#else",
     f"#define {CLONES}",
+    "#endif",
+    "",
+]
+
+
+#: printed after the includes: no fused multiply-add anywhere (the numpy module rounds every operation)
+CONTRACTION_OFF = [
+    "/* Floating-point contraction off: a*b + c rounds twice, as in the numpy module, never as one fused",
+    " * multiply-add (gcc's default, -std=gnu17, contracts under -march=native). C99's pragma says so; gcc",
+    " * ignores it and takes its own (the translation unit's optimize options); build with -ffp-contract=off",
+    " * as well, for a compiler that honours neither. */",
+    "#if defined(__GNUC__) && !defined(__clang__)",
+    '#pragma GCC optimize("fp-contract=off")',
+    "#else",
+    "#pragma STDC FP_CONTRACT OFF",
     "#endif",
     "",
 ]
@@ -556,10 +612,16 @@ def header(functions: list[Lowered], first_line: str) -> str:
         "flag per point: 1 valid, 0 invalid, in which case that point's outputs are NaN). Outputs must not "
         "overlap the inputs. NaN appears in an output only together with a status or flag saying invalid.",
         "",
-        "Build catadioptric.c with -O3 -fno-math-errno (the batch loops vectorise only with both), never "
-        "-ffast-math (the numerics rely on IEEE semantics). With gcc on x86-64 glibc the vectorised batch "
-        "loop is built once per vector width and the loader picks the host's (define CAT_NO_TARGET_CLONES "
-        "for a single build); neither the clones nor -march=native change a result.",
+        "Build catadioptric.c with -O3 -fno-math-errno (the batch loops vectorise only with both) and "
+        "-ffp-contract=off, never -ffast-math (the numerics rely on IEEE semantics). Floating-point "
+        "contraction (fused multiply-adds) must be off for the C to compute the numpy module's bits: the "
+        "source turns it off itself (#pragma STDC FP_CONTRACT OFF; for gcc, which ignores that pragma, "
+        "#pragma GCC optimize(\"fp-contract=off\")), and -ffp-contract=off says the same to a compiler that "
+        "honours neither. Squares are emitted as products (glibc's pow(x, 2) is not always x*x). With "
+        "these, C and numpy agree bit for bit at -O0, -O2, -O3, with -march=native, with -std=c99 and with "
+        "gcc's default mode (gnu17; tested). With gcc on x86-64 glibc the vectorised batch loop is built "
+        "once per vector width and the loader picks the host's (define CAT_NO_TARGET_CLONES for a single "
+        "build); neither the clones nor -march=native change a result.",
     ])
     lines += ["#ifndef CATADIOPTRIC_H", "#define CATADIOPTRIC_H", "", "#include <stddef.h>", "",
               "#ifdef __cplusplus", 'extern "C" {', "#endif", "", BEGIN, "", "enum cat_status {"]
@@ -583,6 +645,7 @@ def source(functions: list[Lowered], first_line: str) -> str:
                        "Compile with -fno-math-errno; no -ffast-math (the numerics rely on IEEE semantics)."])
     lines += ['#include "catadioptric.h"', ""]
     lines += ["#include <math.h>", "#include <stddef.h>", "#include <string.h>", ""]
+    lines += CONTRACTION_OFF
     helper_at = len(lines)
     if any(lw.fast is not None for lw in functions):
         lines += ["/* points per chunk of a batch with a fast form: the factors and flags of two chunks live",
@@ -599,6 +662,6 @@ def source(functions: list[Lowered], first_line: str) -> str:
         else:
             lines += _parameter_function(lw, printer)
         lines.append("")
-    if any("cat_scaled_product(" in ln for ln in lines[body_start:]):
-        lines[helper_at:helper_at] = SCALED_PRODUCT_HELPER
+    helpers = [ln for call, text in HELPERS if any(call in b for b in lines[body_start:]) for ln in text]
+    lines[helper_at:helper_at] = helpers
     return "\n".join(lines)

@@ -64,6 +64,12 @@ def _scaled_product(a: ArrayLike, t: ArrayLike, d1: ArrayLike, d2: ArrayLike) ->
     return numpy.where((a == 0) | normal, scaled * t, a * ((t / d2) / d1))
 
 
+def _power_of_two(v: ArrayLike) -> NDArray[numpy.float64]:
+    """2^(e - 1) for v = f 2^e, 1/2 <= |f| < 1 (codegen.devices.PowerOfTwo): the power of two at or below
+    |v|, exactly (frexp and ldexp, as the C helper; log2 is not exact)."""
+    return numpy.ldexp(1.0, numpy.frexp(v)[1] - 1)
+
+
 def _mask(ok: ArrayLike, shape: tuple[int, ...], *components: ArrayLike) -> NDArray[numpy.bool_]:
     """ok and every component finite, as a fresh boolean array of the points' shape."""
     out = numpy.array(numpy.broadcast_to(ok, shape), dtype=bool)
@@ -156,8 +162,8 @@ def docstring(doc: FunctionDoc, indent: str) -> list[str]:
               f"Proved with {doc.decided_by} before emission:"]
     if doc.fast:
         proofs.append("Points where the batch fast form's guard holds (see Numerics) are computed by that "
-                      "form, as in the C batch function (bit for bit); the C scalar function uses the "
-                      "careful form and can differ by a few ulp.")
+                      "form, as by the C batch and scalar functions (bit for bit, values and masks); the "
+                      "other points by the careful form.")
     body: list[str] = []
     for para in (f"{doc.summary}.", doc.description):
         body += textwrap.wrap(para, WIDTH - len(indent)) + [""]

@@ -21,7 +21,7 @@ from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.precedence import precedence
 from sympy.printing.pycode import PythonCodePrinter
 
-from .devices import ScaledProduct
+from .devices import PowerOfTwo, ScaledProduct
 
 #: the width of every generated line (code and comments)
 WIDTH = 110
@@ -74,6 +74,21 @@ class CPrinter(C99CodePrinter):
     def _print_ScaledProduct(self, expr: ScaledProduct) -> str:
         return f"cat_scaled_product({', '.join(_scaled_product_args(self, expr))})"
 
+    def _print_PowerOfTwo(self, expr: PowerOfTwo) -> str:
+        return f"cat_power_of_two({self._print(expr.args[0])})"
+
+    def _print_Pow(self, expr: sp.Pow) -> str:
+        """A square as a product ``(b*b)`` (glibc's ``pow(b, 2)`` is not always ``b*b``: at -O0, where gcc
+        does not fold it, the two differ in the last bit), parenthesised so that ``l**2*rho**2`` is
+        ``(l*l)*(rho*rho)``, the operations numpy evaluates; reciprocals and square roots as sympy prints
+        them (``1.0/b``, ``sqrt(b)``). No other power is emitted (no ``pow`` call at all)."""
+        if expr.exp == 2:
+            b = self.parenthesize(expr.base, precedence(expr))
+            return f"({b}*{b})"
+        if expr.exp in (-1, sp.S.Half, -sp.S.Half):
+            return super()._print_Pow(expr)
+        raise ValueError(f"no C form for the power {expr} (only squares, reciprocals, square roots)")
+
     def _print_BooleanTrue(self, expr: sp.Basic) -> str:
         return "1"
 
@@ -118,6 +133,9 @@ class NumpyPrinter(_PowerOfTwoLiterals, NumPyPrinter):
 
     def _print_ScaledProduct(self, expr: ScaledProduct) -> str:
         return f"_scaled_product({', '.join(_scaled_product_args(self, expr))})"
+
+    def _print_PowerOfTwo(self, expr: PowerOfTwo) -> str:
+        return f"_power_of_two({self._print(expr.args[0])})"
 
     def _print_Piecewise(self, expr: sp.Piecewise) -> str:
         *init, (last, cond) = expr.args

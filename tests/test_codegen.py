@@ -15,7 +15,7 @@ import pytest
 import sympy as sp
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
-from points import cube, decades, directions
+from points import circle, cube, decades, directions, signs
 
 import codegen.__main__ as cli
 import codegen.generate as generate
@@ -273,9 +273,17 @@ def test_fast_form_needs_a_flag_per_point():
         lower(dataclasses.replace(spec, fast=fast), Evidence())
 
 
+def _careful(l: float, m: float, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """q and its validity by the careful form alone (numpy's ``_spherical_projection_careful``: the
+    operations of the C careful kernel), for comparison with the fast form the public functions take."""
+    q, _, valid, _ = cnp._spherical_projection_careful(l, m, np.asarray(pts, dtype=float).reshape(-1, 3))
+    return q, valid
+
+
 def test_fast_form_guard_edges(clib):
-    """Points at the edges of the fast form's guard, on both sides: the batch (fast form where the guard
-    holds) agrees with the scalar function (the careful form) to a few ulp, and every value is finite."""
+    """Points at the edges of the fast form's guard, on both sides: the batch and the scalar function (fast
+    form where the guard holds) agree bit for bit, and with the careful form to a few ulp; every value is
+    finite."""
     ffi, lib = clib
     spec = SPECS["spherical_projection"]
     rng = np.random.default_rng(11)
@@ -292,23 +300,25 @@ def test_fast_form_guard_edges(clib):
         status, batch = cbuild.call_batch(ffi, lib, spec, (l, m), pts)
         assert status == 0
         q, qa, v, va = cnp.spherical_projection(l, m, pts, return_masks=True)
+        q_careful, v_careful = _careful(l, m, pts)
         for i, pt in enumerate(pts):
             st, one = cbuild.call_scalar(ffi, lib, spec, (l, m), pt)
-            assert bool(batch["valid"][i]) == (st == lib.CAT_OK) == v[i]
+            assert bool(batch["valid"][i]) == (st == lib.CAT_OK) == v[i] == v_careful[i]
             if st == lib.CAT_OK:
+                assert np.array_equal(batch["q"][i], one["q"]) and np.array_equal(q[i], one["q"])
                 r = np.linalg.norm(pt)
                 with np.errstate(divide="ignore"):  # kappa of q: near the cone l r = z it grows
                     kappa = 1 + (l * r + abs(pt[2])) / abs(l * r - pt[2])
-                for got in (batch["q"][i], q[i]):
-                    assert np.all(np.isfinite(got))
-                    assert _ulp_diff(got, np.array(one["q"])) <= 8 + 4 * kappa, (l, m, pt)
+                assert np.all(np.isfinite(q[i]))
+                assert _ulp_diff(q[i], q_careful[i]) <= 8 + 4 * kappa, (l, m, pt)
                 checked += 1
     assert checked > 500
 
 
 def test_fast_batch_chunks_mix_fast_and_careful_points(clib):
     """Chunks (256 points in C, 8192 in numpy) where some points fail the guard: a single point, a chunk
-    boundary, an all-careful chunk; the batch agrees with the scalar function point by point."""
+    boundary, an all-careful chunk; the batch agrees with the scalar function point by point, bit for
+    bit."""
     ffi, lib = clib
     spec = SPECS["spherical_projection"]
     rng = np.random.default_rng(13)
@@ -323,12 +333,34 @@ def test_fast_batch_chunks_mix_fast_and_careful_points(clib):
                 st, one = cbuild.call_scalar(ffi, lib, spec, (1.0, 0.5), pts[i])
                 assert bool(batch["valid"][i]) == (st == lib.CAT_OK) == bool(v[i]), (n, where, i)
                 if st == lib.CAT_OK:
-                    assert _ulp_diff(batch["q"][i], np.array(one["q"])) <= 16
-                    assert _ulp_diff(q[i], np.array(one["q"])) <= 16
+                    assert np.array_equal(batch["q"][i], one["q"]) and np.array_equal(q[i], one["q"])
                 else:
                     assert np.isnan(batch["q"][i]).all() and np.isnan(q[i]).all()
     status, batch = cbuild.call_batch(ffi, lib, spec, (1.0, 0.5), careful)  # no point takes the fast form
     assert batch["valid"].tolist() == [False, True, True, False]
+
+
+def test_scalar_and_batch_are_identical_within_an_ulp_of_the_cone(clib):
+    """Within a few ulp of the cone l r = +-z the careful and the fast form can land on different sides of
+    infinity (a flag 0 against a huge finite value): before, the scalar function (careful) and the batch
+    (fast) disagreed there (3070 of these 10^5 points at l = 0.6). The scalar function takes the fast form
+    where its guard holds, as the batch does: values and both flags identical at every point."""
+    ffi, lib = clib
+    spec = SPECS["spherical_projection"]
+    rng = np.random.default_rng(7)
+    l, m, n = 0.6, 0.4, 20000
+    (c, s), lp = circle(rng, n), math.sqrt((1 - l) * (1 + l))
+    z = signs(rng, n) * l * (1 + rng.integers(-4, 5, n) * 2.0**-52)
+    X = np.stack([lp * c, lp * s, z], 1) * decades(rng, -3, 3, (n, 1))
+    _, batch = cbuild.call_batch(ffi, lib, spec, (l, m), X)
+    q, qa, v, va = cnp.spherical_projection(l, m, X, return_masks=True)
+    assert np.array_equal(batch["valid"], v) and np.array_equal(batch["valid_antipodal"], va)
+    assert not v.all() and v.any()  # both sides of infinity occur
+    for i in range(n):
+        st, one = cbuild.call_scalar(ffi, lib, spec, (l, m), X[i])
+        assert (st == lib.CAT_OK) == v[i] and one["valid_antipodal"] == va[i], X[i]
+        assert np.array_equal(one["q"], q[i], equal_nan=True), X[i]
+        assert np.array_equal(one["q_antipodal"], qa[i], equal_nan=True), X[i]
 
 
 @pytest.mark.parametrize("n", [0, 1, 255, 256, 257, 511, 512, 513, 1000, 2 * 256 * 3 + 17])
@@ -361,10 +393,12 @@ _coord = st.floats(allow_nan=False, allow_infinity=False, width=64)
 @given(l_=st.sampled_from([0.0, 2.0**-101, 2.0**-99, 0.3, 0.8, 1 - 2.0**-40, 1.0]),
        m_=st.floats(-1e3, 1e3), pts=st.lists(st.tuples(_coord, _coord, _coord), min_size=1, max_size=40))
 def test_fast_batch_agrees_with_the_careful_kernel(clib_fresh, l_, m_, pts):
-    """Property: for any finite points (hypothesis draws across the whole double range), the batch
-    (fast form where its guard holds) and the scalar function (careful form) agree on validity, and on
-    the value to within 8 + 4 kappa ulp (kappa: the condition number of q, large near the cone l r = z);
-    the pipelined loop (more than two chunks) gives the same bits as the loop for a first chunk."""
+    """Property: for any finite points (hypothesis draws across the whole double range), the batch, the
+    scalar function and numpy (fast form where its guard holds) give the same bits and flags; they agree
+    with the careful form on validity except within a few ulp of the cone l r = z (kappa > 2^50: which side
+    of infinity the rounding lands on), and on the value to within 8 + 4 kappa ulp (kappa: the condition
+    number of q); the pipelined loop (more than two chunks) gives the same bits as the loop for a first
+    chunk."""
     ffi, lib = clib_fresh
     if l_ + m_ == 0:
         return
@@ -372,13 +406,17 @@ def test_fast_batch_agrees_with_the_careful_kernel(clib_fresh, l_, m_, pts):
     P = np.array(pts, dtype=float)
     _, batch = cbuild.call_batch(ffi, lib, spec, (l_, m_), P)
     q, _, v = cnp.spherical_projection(l_, m_, P)
+    q_careful, v_careful = _careful(l_, m_, P)
     assert np.array_equal(batch["valid"], v)
     for i, pt in enumerate(P):
         st_, one = cbuild.call_scalar(ffi, lib, spec, (l_, m_), pt)
         assert bool(v[i]) == (st_ == lib.CAT_OK)
-        if v[i]:
+        assert np.array_equal(np.array(one["q"]), batch["q"][i], equal_nan=True)
+        if v[i] != v_careful[i]:
+            assert _projection_kappa(l_, pt) > 2.0**50, (l_, m_, pt)
+        elif v[i]:
             kappa = _projection_kappa(l_, pt)
-            assert _ulp_diff(batch["q"][i], np.array(one["q"])) <= 8 + 4 * kappa
+            assert _ulp_diff(batch["q"][i], q_careful[i]) <= 8 + 4 * kappa
             assert _ulp_diff(q[i], batch["q"][i]) == 0  # numpy and C: the same operations
     # the same points tiled over more than two chunks go through the pipelined loop: the same results
     reps = -(-600 // len(P))
@@ -505,7 +543,7 @@ def test_c_header_declares_status_codes(clib):
 
 
 def test_build_flags_are_strict():
-    flags = "-std=c99 -Wall -Wextra -Werror -pedantic -O3 -fno-math-errno -shared -fPIC"
+    flags = "-std=c99 -Wall -Wextra -Werror -pedantic -O3 -fno-math-errno -ffp-contract=off -shared -fPIC"
     assert " ".join(cbuild.FLAGS) == flags
     assert Path(cbuild.__file__).parent / "gen" == GEN_DIR
 
@@ -584,7 +622,8 @@ def test_batches_stay_in_bounds_under_sanitizers(tmp_path):
 
 
 def test_host_vector_width_changes_no_result(clib, tmp_path):
-    """README: the vector width changes no result, because -std=c99 turns floating-point contraction off.
+    """README: the vector width changes no result, because floating-point contraction is off (the source's
+    pragma; tests/test_generated_bits.py compares every build mode with numpy bit for bit).
     Every batch function of points, bit for bit, in three builds: the default one (the loader picks the
     host's clone of the fast batch loop), the baseline alone (-DCAT_NO_TARGET_CLONES: SSE2) and
     -march=native."""

@@ -13,13 +13,14 @@ proved equal to its source:
 from __future__ import annotations
 
 import sympy as sp
-from sympy.codegen.cfunctions import exp2, hypot, log2
+from sympy.codegen.cfunctions import hypot
 
 from proofs.kernel import symbols as S
 from proofs.kernel.domains import PLANE, SPHERE_LM, domain
 from proofs.paper.sec3_lemma2_sphere_equivalence import spherical_projection_pair
 from proofs.paper.sec3p1_point_images import lift_pair
 
+from ..devices import PowerOfTwo
 from ..spec import Branch, Fact, FunctionSpec, Local, Output, PointInput, Proof
 from .common import L_PARAM, LM_CHECKS, M_PARAM, UE, l, m, scale_factor
 
@@ -48,7 +49,7 @@ def lift() -> FunctionSpec:
     locals_ = (
         Local(k, l + m),
         Local(q_max, sp.Max(sp.Abs(x), sp.Abs(y), sp.Abs(k)), "max(|q_x|, |q_y|, |l + m|)"),
-        Local(q_scale, exp2(sp.floor(log2(q_max))), "a power of two (S is homogeneous of degree 0 in (q, k))",
+        Local(q_scale, PowerOfTwo(q_max), "a power of two (S is homogeneous of degree 0 in (q, k))",
               True),
         Local(a, x / q_scale),
         Local(b, y / q_scale),

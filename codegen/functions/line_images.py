@@ -23,7 +23,7 @@ from __future__ import annotations
 from typing import Any
 
 import sympy as sp
-from sympy.codegen.cfunctions import exp2, hypot, log2
+from sympy.codegen.cfunctions import hypot
 
 from proofs.kernel import symbols as S
 from proofs.kernel.domains import SPHERE_LM, UNIT_N, domain
@@ -38,6 +38,7 @@ from proofs.paper.sec3p2_line_images import (
     foci,
 )
 
+from ..devices import PowerOfTwo
 from ..devices import ScaledProduct as SP
 from ..spec import Branch, Fact, FunctionSpec, Local, Output, PointInput, Proof, cited
 from .common import L_PARAM, LM_CHECKS, M_PARAM, UE, l, m, scale_factor
@@ -55,7 +56,7 @@ def _normal_locals() -> tuple[tuple[Local, ...], sp.Symbol, tuple[sp.Symbol, ...
     n_scale = sp.Symbol("n_scale", positive=True)
     locals_ = (
         Local(n_max, sp.Max(sp.Abs(nx_), sp.Abs(ny_), sp.Abs(nz_)), "max |n_i|"),
-        Local(n_scale, exp2(sp.floor(log2(n_max))), "a power of two near max |n_i| (exact scaling)", True),
+        Local(n_scale, PowerOfTwo(n_max), "a power of two near max |n_i| (exact scaling)", True),
         Local(u, nx_ / n_scale, "n / n_scale: max |component| in [1, 2)"),
         Local(v, ny_ / n_scale),
         Local(w, nz_ / n_scale),

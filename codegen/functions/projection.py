@@ -24,12 +24,13 @@ and one division per point, no branch.
 from __future__ import annotations
 
 import sympy as sp
-from sympy.codegen.cfunctions import exp2, hypot, log2
+from sympy.codegen.cfunctions import hypot
 
 from proofs.kernel import symbols as S
 from proofs.kernel.domains import SPACE, SPHERE_L1, SPHERE_LM, domain
 from proofs.paper.sec3_lemma2_sphere_equivalence import spherical_projection_pair
 
+from ..devices import PowerOfTwo
 from ..devices import ScaledProduct as SP
 from ..spec import Branch, FastPath, FunctionSpec, Local, Output, PointInput, Proof, cited
 from .common import L_PARAM, LM_CHECKS, M_PARAM, UE, l, m, scale_factor
@@ -59,7 +60,7 @@ def spherical_projection() -> FunctionSpec:
     d_l1 = domain("X / X_scale, parabolic sphere model", SPACE, SPHERE_L1, scaled)
     locals_ = (
         Local(X_max, sp.Max(sp.Abs(x), sp.Abs(y), sp.Abs(z)), "max |X_i|"),
-        Local(X_scale, exp2(sp.floor(log2(X_max))), "a power of two near max |X_i| (exact scaling)", True),
+        Local(X_scale, PowerOfTwo(X_max), "a power of two near max |X_i| (exact scaling)", True),
         Local(u, x / X_scale, "X / X_scale: max |component| in [1, 2)"),
         Local(v, y / X_scale),
         Local(w, z / X_scale),
@@ -199,7 +200,7 @@ def projection_jacobian() -> FunctionSpec:
     d_l1 = domain("X / X_scale, parabolic sphere model", SPACE, SPHERE_L1, scaled)
     locals_ = (
         Local(X_max, sp.Max(sp.Abs(x), sp.Abs(y), sp.Abs(z)), "max |X_i|"),
-        Local(X_scale, exp2(sp.floor(log2(X_max))), "a power of two near max |X_i| (exact scaling: J_X is "
+        Local(X_scale, PowerOfTwo(X_max), "a power of two near max |X_i| (exact scaling: J_X is "
               "homogeneous of degree -1 in X, J_lm of degree 0)", True),
         Local(u, x / X_scale, "X / X_scale: max |component| in [1, 2)"),
         Local(v, y / X_scale),

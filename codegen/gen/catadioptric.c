@@ -9,6 +9,16 @@
 #include <stddef.h>
 #include <string.h>
 
+/* Floating-point contraction off: a*b + c rounds twice, as in the numpy module, never as one fused
+ * multiply-add (gcc's default, -std=gnu17, contracts under -march=native). C99's pragma says so; gcc
+ * ignores it and takes its own (the translation unit's optimize options); build with -ffp-contract=off
+ * as well, for a compiler that honours neither. */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("fp-contract=off")
+#else
+#pragma STDC FP_CONTRACT OFF
+#endif
+
 /* a t/(d1 d2) for a component a of a scaled input (codegen.devices.ScaledProduct): (a/d1/d2) t where
  * a/d1 and a/d1/d2 are normal (or a = 0), else a ((t/d2)/d1), which keeps the digits of a component
  * far below the largest one. */
@@ -20,14 +30,23 @@ static double cat_scaled_product(double a, double t, double d1, double d2)
     return (a == 0 || normal) ? scaled*t : a*((t/d2)/d1);
 }
 
+/* 2^(e - 1) for v = f 2^e, 1/2 <= |f| < 1 (codegen.devices.PowerOfTwo): the power of two at or below
+ * |v|, exactly, subnormal v included (frexp and ldexp are exact; log2 is not) */
+static double cat_power_of_two(double v)
+{
+    int e;
+    (void)frexp(v, &e);
+    return ldexp(1.0, e - 1);
+}
+
 /* points per chunk of a batch with a fast form: the factors and flags of two chunks live
  * on the stack (2 x CAT_BATCH_CHUNK doubles each) */
 #define CAT_BATCH_CHUNK 256
 
 /* The vectorised batch loops are built once per vector width (GCC function multiversioning on x86-64
  * with glibc: the loader picks the AVX-512, AVX2 or baseline clone for the host, so the default flags
- * run at the host's vector width). Every clone computes the same bits: -std=c99 turns floating-point
- * contraction off, and vector sqrt, division, products and sums round as the scalar ones. Define
+ * run at the host's vector width). Every clone computes the same bits: floating-point contraction is
+ * off (above), and vector sqrt, division, products and sums round as the scalar ones. Define
  * CAT_NO_TARGET_CLONES to build a single version. */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__GLIBC__) \
     && !defined(CAT_NO_TARGET_CLONES)
@@ -58,7 +77,7 @@ int cat_sphere_parameters(double eps, double p, double *l, double *m)
         return status;
     }
     {
-        const double t_0 = 2*eps/(pow(eps, 2) + 1);
+        const double t_0 = 2*eps/((eps*eps) + 1);
         const int t_1 = eps <= 1;
         const double t_2 = 2/(eps + 1.0/eps);
         const double t_3 = 2*p - 1;
@@ -125,14 +144,14 @@ static int cat_spherical_projection_point(double l, double m, const double *X, d
     }
     {
         const double X_max = fmax(fabs(x), fmax(fabs(y), fabs(z)));
-        const double X_scale = exp2(floor(log2(X_max)));
+        const double X_scale = cat_power_of_two(X_max);
         const double u = x/X_scale;
         const double v = y/X_scale;
         const double w = z/X_scale;
         const double rho = hypot(u, v);
         const double r_X = hypot(rho, w);
         const double k = l + m;
-        const double N = pow(l, 2)*pow(rho, 2) + pow(w, 2)*(l - 1)*(l + 1);
+        const double N = (l*l)*(rho*rho) + (w*w)*(l - 1)*(l + 1);
         const double t_0 = k/rho;
         const double t_1 = t_0*(r_X + w);
         const int t_2 = l == 1;
@@ -204,6 +223,39 @@ int cat_spherical_projection(double l, double m, const double X[3], double q[2],
         *valid_antipodal = 0;
         return status;
     }
+    if ((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100) & ((l == 0) | (l >= 0x1p-100))) { /* the batch fast form where its guard holds */
+        const double x = X[0];
+        const double y = X[1];
+        const double z = X[2];
+        const double rho2 = (x*x) + (y*y);
+        const double zz = (z*z);
+        const double r2 = rho2 + zz;
+        const double r = sqrt(r2);
+        const double a = fabs(z);
+        const double P = a + l*r;
+        const double c_l = (l - 1)*(l + 1);
+        const double N = c_l*zz + (l*l)*rho2;
+        const double k = l + m;
+        const double G = k/(N*P);
+        const double g_P = G*N;
+        const double g_N = G*(P*P);
+        const int t_0 = z > 0;
+        const double t_1 = ((t_0) ? (g_N) : (g_P));
+        const double t_2 = -((t_0) ? (g_P) : (g_N));
+        const double q_0 = t_1*x;
+        const double q_1 = t_1*y;
+        const double q_antipodal_0 = t_2*x;
+        const double q_antipodal_1 = t_2*y;
+        const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
+        if (fast_ok) {
+            q[0] = q_0;
+            q[1] = q_1;
+            q_antipodal[0] = q_antipodal_0;
+            q_antipodal[1] = q_antipodal_1;
+            *valid_antipodal = 1;
+            return CAT_OK;
+        }
+    }
     return cat_spherical_projection_point(l, m, X, q, q_antipodal, valid_antipodal);
 }
 
@@ -258,18 +310,18 @@ CAT_TARGET_CLONES int cat_spherical_projection_batch(double l, double m, size_t 
                         const double x = X_c[3 * i + 0];
                         const double y = X_c[3 * i + 1];
                         const double z = X_c[3 * i + 2];
-                        const double rho2 = pow(x, 2) + pow(y, 2);
-                        const double zz = pow(z, 2);
+                        const double rho2 = (x*x) + (y*y);
+                        const double zz = (z*z);
                         const double r2 = rho2 + zz;
                         const double r = sqrt(r2);
                         const double a = fabs(z);
                         const double P = a + l*r;
                         const double c_l = (l - 1)*(l + 1);
-                        const double N = c_l*zz + pow(l, 2)*rho2;
+                        const double N = c_l*zz + (l*l)*rho2;
                         const double k = l + m;
                         const double G = k/(N*P);
                         const double g_P = G*N;
-                        const double g_N = G*pow(P, 2);
+                        const double g_N = G*(P*P);
                         const int t_0 = z > 0;
                         const double t_1 = ((t_0) ? (g_N) : (g_P));
                         const double t_2 = -((t_0) ? (g_P) : (g_N));
@@ -315,18 +367,18 @@ CAT_TARGET_CLONES int cat_spherical_projection_batch(double l, double m, size_t 
                         const double x = X_c[3 * i + 0];
                         const double y = X_c[3 * i + 1];
                         const double z = X_c[3 * i + 2];
-                        const double rho2 = pow(x, 2) + pow(y, 2);
-                        const double zz = pow(z, 2);
+                        const double rho2 = (x*x) + (y*y);
+                        const double zz = (z*z);
                         const double r2 = rho2 + zz;
                         const double r = sqrt(r2);
                         const double a = fabs(z);
                         const double P = a + l*r;
                         const double c_l = (l - 1)*(l + 1);
-                        const double N = c_l*zz + pow(l, 2)*rho2;
+                        const double N = c_l*zz + (l*l)*rho2;
                         const double k = l + m;
                         const double G = k/(N*P);
                         const double g_P = G*N;
-                        const double g_N = G*pow(P, 2);
+                        const double g_N = G*(P*P);
                         const int t_0 = z > 0;
                         const double t_1 = ((t_0) ? (g_N) : (g_P));
                         const double t_2 = -((t_0) ? (g_P) : (g_N));
@@ -390,7 +442,7 @@ static int cat_projection_jacobian_point(double l, double m, const double *X, do
     }
     {
         const double X_max = fmax(fabs(x), fmax(fabs(y), fabs(z)));
-        const double X_scale = exp2(floor(log2(X_max)));
+        const double X_scale = cat_power_of_two(X_max);
         const double u = x/X_scale;
         const double v = y/X_scale;
         const double w = z/X_scale;
@@ -398,23 +450,23 @@ static int cat_projection_jacobian_point(double l, double m, const double *X, do
         const double r_X = hypot(rho, w);
         const double k = l + m;
         const double lp2 = (1 - l)*(l + 1);
-        const double N = pow(l, 2)*pow(rho, 2) - lp2*pow(w, 2);
+        const double N = (l*l)*(rho*rho) - lp2*(w*w);
         const double t_0 = k/(X_scale*r_X);
         const double t_2 = r_X + w;
         const double t_3 = (t_2/rho)/rho;
-        const double t_4 = pow(t_3, 2);
-        const double t_5 = l*pow(v, 2);
+        const double t_4 = (t_3*t_3);
+        const double t_5 = l*(v*v);
         const double t_6 = rho/t_2;
         const double t_7 = -rho*t_6*w;
         const int t_8 = l == 1;
         const int t_9 = w > 0;
         const int t_10 = t_8 && t_9;
         const double t_11 = l*w;
-        const double t_12 = (lp2*pow(w, 2) + pow(rho, 2))/(r_X + t_11);
+        const double t_12 = (lp2*(w*w) + (rho*rho))/(r_X + t_11);
         const double t_13 = -t_12*w;
         const double t_14 = l*r_X;
         const double t_15 = t_14 + w;
-        const double t_16 = pow(t_15, 2)/pow(N, 2);
+        const double t_16 = (t_15*t_15)/(N*N);
         const double t_17 = t_0*t_16;
         const int t_18 = w > (1.0/4.0)*t_14;
         const int t_19 = w < 4*t_14;
@@ -423,9 +475,9 @@ static int cat_projection_jacobian_point(double l, double m, const double *X, do
         const double t_22 = -t_21*w;
         const double t_23 = -w;
         const double t_24 = t_14 + t_23;
-        const double t_26 = t_0/pow(t_24, 2);
+        const double t_26 = t_0/(t_24*t_24);
         const double t_27 = l*t_0;
-        const double t_56 = cat_scaled_product(y, -t_27/pow(t_24, 2), X_scale, 1.0);
+        const double t_56 = cat_scaled_product(y, -t_27/(t_24*t_24), X_scale, 1.0);
         const double t_57 = cat_scaled_product(x, t_56, X_scale, 1.0);
         const double t_58 = cat_scaled_product(y, -t_16*t_27, X_scale, 1.0);
         const double t_59 = cat_scaled_product(x, t_58, X_scale, 1.0);
@@ -435,9 +487,9 @@ static int cat_projection_jacobian_point(double l, double m, const double *X, do
         const double t_29 = rho*t_0*t_4*t_6;
         const double t_30 = t_12*t_17;
         const double t_31 = t_21*t_26;
-        const double t_32 = l*pow(u, 2);
+        const double t_32 = l*(u*u);
         const double t_33 = r_X*(m + 1) - rho*t_6;
-        const double t_34 = -pow(t_3, 2)*t_33;
+        const double t_34 = -(t_3*t_3)*t_33;
         const double t_35 = 2*w;
         const int t_36 = r_X < t_35;
         const int t_37 = t_36 && t_8 && t_9;
@@ -446,10 +498,10 @@ static int cat_projection_jacobian_point(double l, double m, const double *X, do
         const double t_40 = -t_16*t_33;
         const int t_41 = t_18 && t_19 && t_36;
         const double t_42 = -t_16*t_38;
-        const double t_43 = -t_33/pow(t_24, 2);
-        const double t_44 = -(r_X*(m - 1) + rho*(rho/(r_X + t_23)))/pow(t_24, 2);
+        const double t_43 = -t_33/(t_24*t_24);
+        const double t_44 = -(r_X*(m - 1) + rho*(rho/(r_X + t_23)))/(t_24*t_24);
         const int t_45 = r_X < -t_35;
-        const double t_46 = -t_38/pow(t_24, 2);
+        const double t_46 = -t_38/(t_24*t_24);
         const int t_47 = t_8 && t_9 && (t_36 || t_8) && (t_36 || t_9) && (t_8 || t_9);
         const double t_48 = t_15/N;
         const int t_49 = t_18 && t_19 && (t_18 || t_19) && (t_18 || t_36) && (t_19 || t_36);
@@ -594,7 +646,7 @@ static int cat_lift_point(double l, double m, const double *q, double *S)
     {
         const double k = l + m;
         const double q_max = fmax(fabs(k), fmax(fabs(q_x), fabs(q_y)));
-        const double q_scale = exp2(floor(log2(q_max)));
+        const double q_scale = cat_power_of_two(q_max);
         const double a = q_x/q_scale;
         const double b = q_y/q_scale;
         const double c = k/q_scale;
@@ -602,8 +654,8 @@ static int cat_lift_point(double l, double m, const double *q, double *S)
         const double sqrt_D = hypot(c, rho*sqrt((1 - l)*(l + 1)));
         const double t_0 = c*l;
         const double t_1 = sqrt_D + t_0;
-        const double t_2 = pow(rho, 2);
-        const double t_3 = pow(c, 2) + t_2;
+        const double t_2 = (rho*rho);
+        const double t_3 = (c*c) + t_2;
         const double t_5 = a/t_3;
         const int t_6 = c > 0;
         const double t_7 = -sqrt_D + t_0;
@@ -690,30 +742,30 @@ static int cat_line_image_conic_point(double l, double m, const double *n, doubl
     }
     {
         const double n_max = fmax(fabs(n_x), fmax(fabs(n_y), fabs(n_z)));
-        const double n_scale = exp2(floor(log2(n_max)));
+        const double n_scale = cat_power_of_two(n_max);
         const double u = n_x/n_scale;
         const double v = n_y/n_scale;
         const double w = n_z/n_scale;
         const double k = l + m;
-        const double l2 = pow(l, 2);
+        const double l2 = (l*l);
         const double lp2 = (1 - l)*(l + 1);
-        const double s_n = pow(u, 2) + pow(v, 2) + pow(w, 2);
-        const double t_1 = pow(w, 2);
+        const double s_n = (u*u) + (v*v) + (w*w);
+        const double t_1 = (w*w);
         const double t_2 = l2*t_1;
         const double t_3 = u/s_n;
         const double t_4 = -lp2*t_3*v;
         const double t_5 = k*w;
         const double t_6 = t_3*t_5;
         const double t_7 = t_5*v/s_n;
-        const double C_0 = (-lp2*pow(u, 2) + t_2)/s_n;
+        const double C_0 = (-lp2*(u*u) + t_2)/s_n;
         const double C_1 = t_4;
         const double C_2 = t_6;
         const double C_3 = t_4;
-        const double C_4 = (-lp2*pow(v, 2) + t_2)/s_n;
+        const double C_4 = (-lp2*(v*v) + t_2)/s_n;
         const double C_5 = t_7;
         const double C_6 = t_6;
         const double C_7 = t_7;
-        const double C_8 = -pow(k, 2)*t_1/s_n;
+        const double C_8 = -(k*k)*t_1/s_n;
         const int cond_valid = n_max != 0;
         const int ok_valid = cond_valid && isfinite(C_0) && isfinite(C_1) && isfinite(C_2) && isfinite(C_3) && isfinite(C_4) && isfinite(C_5) && isfinite(C_6) && isfinite(C_7) && isfinite(C_8);
         C[0] = ok_valid ? C_0 : NAN;
@@ -800,17 +852,17 @@ static int cat_line_image_axes_point(double l, double m, const double *n, double
     }
     {
         const double n_max = fmax(fabs(n_x), fmax(fabs(n_y), fabs(n_z)));
-        const double n_scale = exp2(floor(log2(n_max)));
+        const double n_scale = cat_power_of_two(n_max);
         const double u = n_x/n_scale;
         const double v = n_y/n_scale;
         const double w = n_z/n_scale;
         const double rho = hypot(u, v);
         const double r_n = hypot(rho, w);
         const double k = l + m;
-        const double l2 = pow(l, 2);
+        const double l2 = (l*l);
         const double lp2 = (1 - l)*(l + 1);
-        const double D = l2*pow(w, 2) - lp2*pow(rho, 2);
-        const double E = l2*w - lp2*pow(rho, 2)/w;
+        const double D = l2*(w*w) - lp2*(rho*rho);
+        const double E = l2*w - lp2*(rho*rho)/w;
         const double t_1 = k*w;
         const double t_2 = t_1/rho;
         const int t_3 = l == 0;
@@ -908,7 +960,7 @@ static int cat_line_image_foci_point(double l, double m, const double *n, double
     }
     {
         const double n_max = fmax(fabs(n_x), fmax(fabs(n_y), fabs(n_z)));
-        const double n_scale = exp2(floor(log2(n_max)));
+        const double n_scale = cat_power_of_two(n_max);
         const double u = n_x/n_scale;
         const double v = n_y/n_scale;
         const double w = n_z/n_scale;
@@ -1165,9 +1217,9 @@ int cat_parabolic_calibration(size_t count, const double *circles, double centre
         const double e_x = circles[3 * i + 0] - mean_x;
         const double e_y = circles[3 * i + 1] - mean_y;
         const double r = circles[3 * i + 2];
-        const double t_0 = pow(e_x, 2);
-        const double t_1 = pow(e_y, 2);
-        const double t_2 = pow(r, 2) - t_0 - t_1;
+        const double t_0 = (e_x*e_x);
+        const double t_1 = (e_y*e_y);
+        const double t_2 = (r*r) - t_0 - t_1;
         const double term_S_xx = t_0;
         const double term_S_xy = e_x*e_y;
         const double term_S_yy = t_1;
@@ -1183,11 +1235,11 @@ int cat_parabolic_calibration(size_t count, const double *circles, double centre
     }
     {
         const double n_circles = (double)count;
-        const double det = S_xx*S_yy - pow(S_xy, 2);
+        const double det = S_xx*S_yy - (S_xy*S_xy);
         const double cc_x = (1.0/2.0)*(S_xy*T_y - S_yy*T_x)/det;
         const double cc_y = (1.0/2.0)*(-S_xx*T_y + S_xy*T_x)/det;
         const double u = B_sum/n_circles;
-        const double h2 = -pow(cc_x, 2) - pow(cc_y, 2) + u;
+        const double h2 = -(cc_x*cc_x) - (cc_y*cc_y) + u;
         const double centre_0 = cc_x + mean_x;
         const double centre_1 = cc_y + mean_y;
         const double f_value = (1.0/2.0)*sqrt(h2);

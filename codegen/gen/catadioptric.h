@@ -22,10 +22,16 @@
  * valid, 0 invalid, in which case that point's outputs are NaN). Outputs must not overlap the inputs. NaN
  * appears in an output only together with a status or flag saying invalid.
  *
- * Build catadioptric.c with -O3 -fno-math-errno (the batch loops vectorise only with both), never -ffast-math
- * (the numerics rely on IEEE semantics). With gcc on x86-64 glibc the vectorised batch loop is built once per
- * vector width and the loader picks the host's (define CAT_NO_TARGET_CLONES for a single build); neither the
- * clones nor -march=native change a result.
+ * Build catadioptric.c with -O3 -fno-math-errno (the batch loops vectorise only with both) and
+ * -ffp-contract=off, never -ffast-math (the numerics rely on IEEE semantics). Floating-point contraction
+ * (fused multiply-adds) must be off for the C to compute the numpy module's bits: the source turns it off
+ * itself (#pragma STDC FP_CONTRACT OFF; for gcc, which ignores that pragma, #pragma GCC
+ * optimize("fp-contract=off")), and -ffp-contract=off says the same to a compiler that honours neither.
+ * Squares are emitted as products (glibc's pow(x, 2) is not always x*x). With these, C and numpy agree bit
+ * for bit at -O0, -O2, -O3, with -march=native, with -std=c99 and with gcc's default mode (gnu17; tested).
+ * With gcc on x86-64 glibc the vectorised batch loop is built once per vector width and the loader picks the
+ * host's (define CAT_NO_TARGET_CLONES for a single build); neither the clones nor -march=native change a
+ * result.
  */
 #ifndef CATADIOPTRIC_H
 #define CATADIOPTRIC_H
@@ -148,6 +154,9 @@ int cat_perspective_parameters(double f, double *l, double *m);
  *       y, z) != 0; 0 < l < 1, m real]: holds
  *   batch fast form: q_antipodal, branch 2 (otherwise) = the antipodal image of s_{l,m}, at a = -z on [(x, y,
  *       z) != 0; 0 < l < 1, m real]: holds
+ * Where the guard of the batch fast form holds (see Numerics), this function computes the point by that form
+ * too: cat_spherical_projection, cat_spherical_projection_batch and the numpy function agree bit for bit,
+ * values and validity flags; elsewhere all three use the careful form.
  * Numerics:
  *   q branch 1: l = 1, z > 0: r - z = rho^2/(r + z), rho by hypot (no cancellation near the axis)
  *   q branch 2: l r/4 < z < 4 l r: l r - z = (l^2 r^2 - z^2)/(l r + z), no cancellation
@@ -200,9 +209,9 @@ int cat_spherical_projection(double l, double m, const double X[3], double q[2],
  * The batch form of cat_spherical_projection; the proofs of the emitted forms are listed there.
  *
  * Where the guard of the batch fast form holds (see cat_spherical_projection), points are computed by that
- * vectorised form: the values can differ from the scalar function's by a few ulp (both stay within the tested
- * accuracy bounds) and equal the numpy module's bit for bit; the validity flags are the same. It works in
- * chunks of 256 points and keeps the factors and flags of two chunks on the stack (12 KiB).
+ * vectorised form, as by the scalar function and the numpy module: the three agree bit for bit, values and
+ * validity flags. It works in chunks of 256 points and keeps the factors and flags of two chunks on the stack
+ * (12 KiB).
  */
 int cat_spherical_projection_batch(double l, double m, size_t n, const double *X, double *q, double *q_antipodal, unsigned char *valid, unsigned char *valid_antipodal);
 

@@ -74,6 +74,12 @@ def _scaled_product(a: ArrayLike, t: ArrayLike, d1: ArrayLike, d2: ArrayLike) ->
     return numpy.where((a == 0) | normal, scaled * t, a * ((t / d2) / d1))
 
 
+def _power_of_two(v: ArrayLike) -> NDArray[numpy.float64]:
+    """2^(e - 1) for v = f 2^e, 1/2 <= |f| < 1 (codegen.devices.PowerOfTwo): the power of two at or below
+    |v|, exactly (frexp and ldexp, as the C helper; log2 is not exact)."""
+    return numpy.ldexp(1.0, numpy.frexp(v)[1] - 1)
+
+
 def _mask(ok: ArrayLike, shape: tuple[int, ...], *components: ArrayLike) -> NDArray[numpy.bool_]:
     """ok and every component finite, as a fresh boolean array of the points' shape."""
     out = numpy.array(numpy.broadcast_to(ok, shape), dtype=bool)
@@ -245,8 +251,8 @@ def spherical_projection(
 
     Proved with proofs.kernel.engine.decide before emission:
 
-    Points where the batch fast form's guard holds (see Numerics) are computed by that form, as in the C batch
-    function (bit for bit); the C scalar function uses the careful form and can differ by a few ulp.
+    Points where the batch fast form's guard holds (see Numerics) are computed by that form, as by the C batch
+    and scalar functions (bit for bit, values and masks); the other points by the careful form.
 
     * q, branch 1 (where Eq(l, 1) & (w > 0)) = the image (X/W, Y/W) of s_{l,m}, at l = 1 on [(x, y, z) !=
       0; m real; X_scale > 0 arbitrary]: holds
@@ -383,7 +389,7 @@ def _spherical_projection_careful(
     z = X[..., 2]
     with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
         X_max = functools.reduce(numpy.maximum, [abs(x), abs(y), abs(z)])
-        X_scale = numpy.exp2(numpy.floor(numpy.log2(X_max)))
+        X_scale = _power_of_two(X_max)
         u = x/X_scale
         v = y/X_scale
         w = z/X_scale
@@ -532,7 +538,7 @@ def projection_jacobian(
     z = X[..., 2]
     with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
         X_max = functools.reduce(numpy.maximum, [abs(x), abs(y), abs(z)])
-        X_scale = numpy.exp2(numpy.floor(numpy.log2(X_max)))
+        X_scale = _power_of_two(X_max)
         u = x/X_scale
         v = y/X_scale
         w = z/X_scale
@@ -733,7 +739,7 @@ def lift(
     with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
         k = l + m
         q_max = functools.reduce(numpy.maximum, [abs(k), abs(q_x), abs(q_y)])
-        q_scale = numpy.exp2(numpy.floor(numpy.log2(q_max)))
+        q_scale = _power_of_two(q_max)
         a = q_x/q_scale
         b = q_y/q_scale
         c = k/q_scale
@@ -829,7 +835,7 @@ def line_image_conic(
     n_z = n[..., 2]
     with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
         n_max = functools.reduce(numpy.maximum, [abs(n_x), abs(n_y), abs(n_z)])
-        n_scale = numpy.exp2(numpy.floor(numpy.log2(n_max)))
+        n_scale = _power_of_two(n_max)
         u = n_x/n_scale
         v = n_y/n_scale
         w = n_z/n_scale
@@ -963,7 +969,7 @@ def line_image_axes(
     n_z = n[..., 2]
     with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
         n_max = functools.reduce(numpy.maximum, [abs(n_x), abs(n_y), abs(n_z)])
-        n_scale = numpy.exp2(numpy.floor(numpy.log2(n_max)))
+        n_scale = _power_of_two(n_max)
         u = n_x/n_scale
         v = n_y/n_scale
         w = n_z/n_scale
@@ -1088,7 +1094,7 @@ def line_image_foci(
     n_z = n[..., 2]
     with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
         n_max = functools.reduce(numpy.maximum, [abs(n_x), abs(n_y), abs(n_z)])
-        n_scale = numpy.exp2(numpy.floor(numpy.log2(n_max)))
+        n_scale = _power_of_two(n_max)
         u = n_x/n_scale
         v = n_y/n_scale
         w = n_z/n_scale
