@@ -291,7 +291,6 @@ def _parallel_lines(k=4):
         ([_arc(0, 0, 5), _arc(3, 1, 7), np.array([[0.0, 1.0], [np.nan, 2.0], [3.0, 4.0]])], "NaN"),
         ([_arc(0, 0, 5), _arc(3, 1, 7), _arc(1, 1, 4)[:2]], "at least 3 needed"),
         ([_arc(0, 0, 5), _arc(3, 1, 7), np.zeros((4, 3))], "shape"),
-        ([_arc(0, 0, 5), _arc(3, 1, 7), np.column_stack([np.arange(5.0), 2 * np.arange(5.0)])], "collinear"),
         (_parallel_lines(), "circle centres are collinear"),
         ([_arc(0, 0, 1), _arc(100, 0, 1), _arc(0, 100, 1)], "no real focal length"),
     ],
@@ -299,6 +298,16 @@ def _parallel_lines(k=4):
 def test_parabolic_bad_input(lines, message):
     with pytest.raises(ValueError, match=message):
         cal.calibrate_parabolic(lines)
+
+
+def test_straight_line_image_is_a_constraint_not_an_error():
+    # collinear points are a straight line image (a line through the image centre), not bad input: with
+    # two circles they fix (c, f) exactly (3 conditions, 3 unknowns)
+    lines = [_arc(0, 0, 5), _arc(3, 1, 7), np.column_stack([np.arange(5.0), 2 * np.arange(5.0)])]
+    r = cal.calibrate_parabolic(lines)
+    assert r.straight == (2,) and abs(r.cy - 2 * r.cx) < 1e-9 and r.rms < 1e-9
+    for c in r.circles[:2]:  # the circles are images under the returned camera: |d - c|^2 + 4 f^2 = r^2
+        assert abs((c.cx - r.cx) ** 2 + (c.cy - r.cy) ** 2 + 4 * r.f**2 - c.r**2) < 1e-8
 
 
 def test_bad_input_misc():

@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike
 from .camera import camera_matrix, lift
 from .fits import fit_circle, fit_conic
 from .inputs import Array, _as_lines, _check_not_collinear
-from .lm import _covariance, _Model
+from .lm import _Model, identifiability
 from .parabolic import _orient, eq4_closed_form
 
 #: Line images with (a^2 - b^2)/a^2 below this are treated as circles when locating the centre by axes.
@@ -220,8 +220,9 @@ def calibrate_central(
     if best is None:
         raise ValueError("calibrate_central: the refinement diverged from every initialisation")
     _, name, init, vals, n, r, J, model, at_bound = best
-    cov = _covariance(J, r, len(model.free))
-    std = {k: math.sqrt(max(cov[i, i], 0.0)) for i, k in enumerate(model.free)}
+    gs = float(vals["g"])
+    ident = identifiability(J, r, model.free, [gs if k in ("cx", "cy", "g") else 1.0 for k in model.free])
+    std = ident.std
     return CentralCalibration(
         cx=float(vals["cx"]),
         cy=float(vals["cy"]),

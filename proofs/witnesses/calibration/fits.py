@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+import mpmath
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .inputs import Array, _as_points, _check_not_collinear
+from .inputs import Array, _as_points, _check_not_collinear, _spread
 from .lm import _levenberg_marquardt
+
+#: Significance level of the straight-line test of :func:`fit_circle_or_line`: a line image whose
+#: circle fit is not better than the straight-line fit at this level is straight.
+STRAIGHT_ALPHA = 1e-3
 
 
 @dataclass(frozen=True)
@@ -20,6 +25,8 @@ class Circle:
     cy: float
     r: float
     rms: float = float("nan")
+    #: first-order covariance of ``(cx, cy, r)`` of a geometric fit (``None`` when not fitted geometrically)
+    cov: Array | None = field(default=None, compare=False, repr=False)
 
     @property
     def centre(self) -> Array:
@@ -103,10 +110,17 @@ def refine_circle(points: ArrayLike, circle: Circle, iterations: int = 50) -> Ci
         rho = np.maximum(np.hypot(P[:, 0] - v[0], P[:, 1] - v[1]), 1e-300)
         return np.column_stack([-(P[:, 0] - v[0]) / rho, -(P[:, 1] - v[1]) / rho, -np.ones(len(P))])
 
-    x, _ = _levenberg_marquardt(res, x, jac, iterations=iterations)
+    x, J = _levenberg_marquardt(res, x, jac, iterations=iterations)
     if not (np.all(np.isfinite(x)) and x[2] > 0):
         raise ValueError("geometric circle fit diverged")
-    return Circle(float(x[0]), float(x[1]), float(abs(x[2])), _circle_rms(P, x[0], x[1], abs(x[2])))
+    r = res(x)
+    cov = None
+    if len(P) > 3:
+        try:
+            cov = np.linalg.inv(J.T @ J) * float(r @ r) / (len(P) - 3)
+        except np.linalg.LinAlgError:
+            cov = None
+    return Circle(float(x[0]), float(x[1]), float(abs(x[2])), _circle_rms(P, x[0], x[1], abs(x[2])), cov)
 
 
 def fit_circle(points: ArrayLike, method: str = "pratt", geometric: bool = True) -> Circle:
@@ -152,3 +166,192 @@ def fit_conic(points: ArrayLike) -> Array:
     T = np.array([[1 / rms, 0, -mean[0] / rms], [0, 1 / rms, -mean[1] / rms], [0, 0, 1]])
     C = T.T @ Cn @ T
     return C / np.linalg.norm(C)
+
+
+# --------------------------------------------------------------------------------------------------
+# Circle or straight line: one parametrisation for both, and the test between them
+# --------------------------------------------------------------------------------------------------
+
+
+def f_upper_tail(x: float, d1: int, d2: int) -> float:
+    """``P(F > x)`` for Fisher's ``F(d1, d2)``: ``I_{d2 / (d2 + d1 x)}(d2/2, d1/2)`` (mpmath)."""
+    if not x > 0:
+        return 1.0
+    if math.isinf(x):
+        return 0.0
+    z = mpmath.mpf(d2) / (d2 + d1 * mpmath.mpf(x))
+    return float(mpmath.betainc(mpmath.mpf(d2) / 2, mpmath.mpf(d1) / 2, 0, z, regularized=True))
+
+
+def _arc_residuals(Z: Array, v: Array) -> Array:
+    """Signed geometric distances of ``Z`` to the curve ``(kappa, phi, d) = v`` (Karimaki's circle).
+
+    The curve passes through ``d n``, ``n = (cos phi, sin phi)``, with normal ``n`` there and curvature
+    ``kappa`` (centre ``(d + 1/kappa) n``); ``H = kappa/2 |z - d n|^2 - (z.n - d)`` and the distance is
+    ``2 H / (1 + sqrt(1 + 2 kappa H))``: finite and smooth through ``kappa = 0``, the straight line
+    ``z.n = d``.
+    """
+    kappa, phi, d = v
+    n = np.array([math.cos(phi), math.sin(phi)])
+    W = Z - d * n
+    H = 0.5 * kappa * (W**2).sum(axis=1) - W @ n
+    return 2 * H / (1 + np.sqrt(np.maximum(1 + 2 * kappa * H, 0.0)))
+
+
+def _arc_jacobian(Z: Array, v: Array) -> Array:
+    """Derivatives of :func:`_arc_residuals` with respect to ``(kappa, phi, d)``.
+
+    With ``W = z - d n``, ``t = (-sin phi, cos phi)``: ``dH/dkappa = |W|^2 / 2``, ``dH/dphi = -(1 + kappa d)
+    W.t``, ``dH/dd = 1 - kappa W.n``; ``e = 2H / (1 + w)``, ``w = sqrt(1 + 2 kappa H)``, so ``de = a dH - b
+    dkappa`` with ``a = 2/(1+w) - 2 kappa H / (w (1+w)^2)`` and ``b = 2 H^2 / (w (1+w)^2)``.
+    """
+    kappa, phi, d = v
+    n = np.array([math.cos(phi), math.sin(phi)])
+    tg = np.array([-n[1], n[0]])
+    W = Z - d * n
+    W2, Wn, Wt = (W**2).sum(axis=1), W @ n, W @ tg
+    H = 0.5 * kappa * W2 - Wn
+    w = np.sqrt(np.maximum(1 + 2 * kappa * H, 1e-300))
+    D = 1 + w
+    a = 2 / D - 2 * kappa * H / (w * D * D)
+    b = 2 * H * H / (w * D * D)
+    return np.column_stack([a * W2 / 2 - b, -a * (1 + kappa * d) * Wt, a * (1 - kappa * Wn)])
+
+
+@dataclass(frozen=True)
+class CircleOrLine:
+    """A line image fitted by a circle and by a straight line, and the test between them.
+
+    Coordinates are those of the input. The circle is ``(kappa, phi, d)`` about ``origin`` (the centroid
+    of the points, see :func:`_arc_residuals`; ``kappa = 1/r``, signed), ``cov`` its first-order
+    covariance ``s^2 (J^T J)^-1`` with ``s^2 = rss_circle / (k - 3)``; the line is ``(phi, d)`` with
+    ``kappa = 0`` (total least squares), ``line_cov`` its covariance (``s^2 = rss_line / (k - 2)``).
+
+    The test: ``F = (rss_line - rss_circle) / (rss_circle / (k - 3))`` is, for a straight line image
+    under Gaussian noise, ``F(1, k - 3)``-distributed (nested least squares, one extra parameter, the
+    curvature); ``p`` is its upper tail and the line image is ``straight`` when ``p >= alpha``
+    (:data:`STRAIGHT_ALPHA`), i.e. when the circle is not significantly better than the line. An exactly
+    straight set of points is straight; with 3 points there is no test (``straight`` is False).
+    """
+
+    origin: Array
+    kappa: float
+    phi: float
+    d: float
+    cov: Array
+    line_phi: float
+    line_d: float
+    line_cov: Array
+    rss_circle: float
+    rss_line: float
+    k: int
+    F: float
+    p: float
+    alpha: float
+    straight: bool
+
+    @property
+    def normal(self) -> Array:
+        """Unit normal ``n`` of the curve at its point closest to ``origin`` (of the line if straight)."""
+        phi = self.line_phi if self.straight else self.phi
+        return np.array([math.cos(phi), math.sin(phi)])
+
+    def circle(self) -> Circle | None:
+        """The fitted circle as a :class:`Circle` (None for ``kappa == 0``)."""
+        if self.kappa == 0:
+            return None
+        n = np.array([math.cos(self.phi), math.sin(self.phi)])
+        m = self.origin + (self.d + 1 / self.kappa) * n
+        rms = math.sqrt(self.rss_circle / self.k)
+        return Circle(float(m[0]), float(m[1]), abs(1 / self.kappa), rms)
+
+
+def fit_circle_or_line(points: ArrayLike, alpha: float = STRAIGHT_ALPHA) -> CircleOrLine:
+    """Geometric circle fit and straight-line fit of one line image, and the F-test between them.
+
+    The circle fit is Levenberg-Marquardt on ``(kappa, phi, d)`` from the straight line and from the
+    Pratt circle (the better optimum is kept), so a straight or nearly straight line image is fitted
+    without the centre running off to infinity.
+    """
+    P = _as_points(points, "circle or line fit", 3)
+    mean, rms, _ = _spread(P)
+    if rms == 0:
+        raise ValueError("circle or line fit: all points coincide")
+    Z = (P - mean) / rms
+    k = len(Z)
+    _, sv, Vt = np.linalg.svd(Z, full_matrices=False)
+    nl = Vt[-1]
+    line_phi = math.atan2(nl[1], nl[0])
+    rss_line = float(sv[-1] ** 2)
+    starts = [np.array([0.0, line_phi, 0.0])]
+    try:
+        c = fit_circle_pratt(Z)
+        m = np.array([c.cx, c.cy])
+        nm = float(np.hypot(*m))
+        if nm > 0:
+            starts.append(np.array([1 / c.r, math.atan2(m[1], m[0]), nm - c.r]))
+    except ValueError:
+        pass
+
+    def res(v: Array) -> Array:
+        return _arc_residuals(Z, v)
+
+    def jac(v: Array) -> Array:
+        return _arc_jacobian(Z, v)
+
+    best = None
+    for x0 in starts:
+        x, _ = _levenberg_marquardt(res, x0, jac, iterations=100)
+        r = res(x)
+        cost = float(r @ r)
+        if np.all(np.isfinite(x)) and (best is None or cost < best[1]):
+            best = (x, cost)
+    assert best is not None
+    x, rss_circle = best
+    rss_circle = min(rss_circle, rss_line)
+    exact = rss_line <= k * 1e-24
+    if exact:
+        F = 0.0
+    elif k > 3 and rss_circle > 0:
+        F = (rss_line - rss_circle) / (rss_circle / (k - 3))
+    else:
+        F = math.inf if k > 3 else math.nan
+    pval = 1.0 if exact else (f_upper_tail(F, 1, k - 3) if k > 3 else math.nan)
+    straight = bool(exact or (k > 3 and pval >= alpha))
+    if x[0] < 0:  # one representative of (kappa, n, d) ~ (-kappa, -n, -d)
+        x = np.array([-x[0], x[1] + math.pi, -x[2]])
+    x[1] = math.remainder(x[1], 2 * math.pi)
+    # covariances in the normalised coordinates, then of (kappa, phi, d) in input units
+    Jc = jac(x)
+    cov = _scaled_inverse(Jc.T @ Jc) * (rss_circle / (k - 3) if k > 3 else math.nan)
+    Jl = _arc_jacobian(Z, np.array([0.0, line_phi, 0.0]))[:, 1:]
+    line_cov = _scaled_inverse(Jl.T @ Jl) * rss_line / max(k - 2, 1)
+    S = np.diag([1 / rms, 1.0, rms])
+    return CircleOrLine(
+        origin=mean,
+        kappa=float(x[0]) / rms,
+        phi=float(x[1]),
+        d=float(x[2]) * rms,
+        cov=S @ cov @ S,
+        line_phi=line_phi,
+        line_d=0.0,
+        line_cov=S[1:, 1:] @ line_cov @ S[1:, 1:],
+        rss_circle=rss_circle * rms**2,
+        rss_line=rss_line * rms**2,
+        k=k,
+        F=float(F),
+        p=pval,
+        alpha=alpha,
+        straight=straight,
+    )
+
+
+def _scaled_inverse(A: Array) -> Array:
+    """Inverse of a symmetric positive semi-definite matrix, infinite along a null direction."""
+    d = np.sqrt(np.maximum(np.diag(A), 1e-300))
+    w, V = np.linalg.eigh(A / np.outer(d, d))
+    w = np.where(w > 1e-14 * max(w.max(), 1e-300), w, 0.0)
+    with np.errstate(divide="ignore"):
+        inv_w = np.where(w > 0, 1 / np.where(w > 0, w, 1.0), np.inf)
+    out = (V * inv_w) @ V.T if np.all(np.isfinite(inv_w)) else np.full(A.shape, np.inf)
+    return out / np.outer(d, d)

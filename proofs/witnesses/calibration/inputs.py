@@ -13,6 +13,49 @@ Array = NDArray[np.float64]
 DEGENERATE_TOL = 1e-9
 
 
+class DegenerateDataError(ValueError):
+    """The data do not determine the unknowns (a family of solutions fits them within the noise).
+
+    ``kind`` names the degeneracy; ``worst_std`` is, where known, the first-order standard deviation of
+    the worst-determined combination of the intrinsics (relative to the focal scale, see
+    :func:`.lm.identifiability`), ``direction`` that combination (unit vector over ``names``).
+    """
+
+    kind = "degenerate data"
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        worst_std: float | None = None,
+        direction: Sequence[float] | None = None,
+        names: Sequence[str] = (),
+    ) -> None:
+        super().__init__(message)
+        self.worst_std = worst_std
+        self.direction = None if direction is None else tuple(float(v) for v in direction)
+        self.names = tuple(names)
+
+
+class TooFewLinesError(DegenerateDataError):
+    """Fewer independent line images than unknowns they must determine."""
+
+    kind = "too few independent lines"
+
+
+class ConcurrentLinesError(DegenerateDataError):
+    """The lines are concurrent (or parallel) in space: their normals lie on one great circle."""
+
+    kind = "concurrent lines"
+
+
+class CollinearCentresError(ConcurrentLinesError):
+    """The centres of the line images are collinear (parabolic: the circle centres; central: the conic
+    centres lie on one line through the image centre) -- the image-side face of concurrent lines."""
+
+    kind = "collinear centres"
+
+
 def _as_points(points: ArrayLike, what: str, min_points: int) -> Array:
     try:
         P = np.asarray(points, dtype=float)

@@ -3,9 +3,12 @@ model of all line images of one camera, and the Gauss-Newton covariance."""
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
+import mpmath
 import numpy as np
 
 from .camera import camera_matrix, line_image_conics, sampson_distances
@@ -113,13 +116,182 @@ class _Model:
 
     def solve(self, iterations: int = 100) -> tuple[dict[str, float], Array, Array, Array]:
         x, J = _levenberg_marquardt(self.residuals, self.x0(), self.jacobian, iterations=iterations)
+        self.x_opt = x
         vals, n = self.unpack(x)
         return vals, n, self.residuals(x), J
 
 
-def _covariance(J: Array, r: Array, n_free: int) -> Array:
-    """``s^2 (J^T J)^-1`` on the first ``n_free`` parameters, ``s^2 = |r|^2 / (#residuals - #params)``."""
-    dof = max(len(r) - J.shape[1], 1)
-    s2 = float(r @ r) / dof
-    cov = np.linalg.pinv(J.T @ J) * s2
-    return cov[:n_free, :n_free]
+#: Identifiability threshold: the data determine the intrinsics when the worst-determined combination
+#: of them (scaled: the centre and the focal scale relative to the focal scale; ``l``, the aspect ratio
+#: and the skew as they are) has a first-order standard deviation of at most this (see
+#: :func:`identifiability`). Chosen from a Monte Carlo over good, near-degenerate and degenerate
+#: configurations (``tests/test_calibration_honesty.py``): up to about 0.1 the first-order standard
+#: deviations are honest (|err|/std < 4 in 500 accepted trials), beyond it the linearisation starts to fail
+#: (|err|/std = 6.4 at 0.11). Exactly concurrent lines, which noise makes look determined (0.09 and more),
+#: are caught first by :func:`great_circle_test`.
+MAX_REL_STD = 0.1
+#: Significance level of the great-circle test (:func:`great_circle_test`): the normals must lie off every
+#: great circle at this level, or the lines count as concurrent (or parallel).
+GREAT_CIRCLE_ALPHA = 1e-3
+
+
+@dataclass(frozen=True)
+class Identifiability:
+    """The linearised problem at a solution: noise, covariance, and whether the data determine it.
+
+    ``s`` is the noise estimated from the residuals (``|r|^2 / (m - p)``, ``m`` residuals, ``p``
+    parameters), ``std`` the first-order standard deviations of the free intrinsics (normals
+    eliminated: the intrinsics block of ``s^2 (J^T J)^-1``), ``worst`` the largest standard deviation of a
+    unit combination of the scaled intrinsics, ``direction`` that combination, ``sv_min = s / worst`` the
+    smallest singular value of the scaled Jacobian with the normals eliminated (the Schur complement).
+    ``identified`` is ``worst <= threshold``.
+    """
+
+    s: float
+    names: tuple[str, ...]
+    cov: Array
+    std: dict[str, float]
+    worst: float
+    direction: Array
+    sv_min: float
+    threshold: float
+
+    @property
+    def identified(self) -> bool:
+        return bool(self.worst <= self.threshold)
+
+
+def identifiability(
+    J: Array,
+    r: Array,
+    names: Sequence[str],
+    scales: Sequence[float],
+    *,
+    noise_floor: float = 0.0,
+    threshold: float = MAX_REL_STD,
+) -> Identifiability:
+    """Covariance and identifiability test at a least-squares solution (see :class:`Identifiability`).
+
+    ``J`` (m, p) has the free intrinsics ``names`` first (scaled by ``scales``: the parameter
+    ``theta_j = x_j / scales[j]``), then the normals. ``noise_floor`` bounds ``s`` from below (exact data:
+    rounding noise would otherwise make a singular problem look determined).
+    """
+    nf = len(names)
+    m, p = J.shape
+    dof = m - p
+    if dof < 1:
+        s = math.inf
+    else:
+        s = max(math.sqrt(float(r @ r) / dof), noise_floor)
+    sc = np.asarray(scales, dtype=float)
+    Js = J.copy()
+    Js[:, :nf] *= sc
+    col = np.linalg.norm(Js, axis=0)
+    col[col == 0] = 1.0
+    _, S, Vt = np.linalg.svd(Js / col, full_matrices=False)
+    if not (S[-1] > 1e-13 * S[0] and math.isfinite(s)):
+        inf = np.full((nf, nf), np.inf)
+        return Identifiability(
+            s,
+            tuple(names),
+            inf,
+            dict.fromkeys(names, math.inf),
+            math.inf,
+            np.ones(nf) / math.sqrt(nf),
+            0.0,
+            threshold,
+        )
+    W = (Vt[:, :].T / S) / col[:, None]  # (J^T J)^-1 = W W^T in the scaled parameters
+    M = (W[:nf] @ W[:nf].T) * s * s
+    w, V = np.linalg.eigh(M)
+    worst = math.sqrt(max(float(w[-1]), 0.0))
+    cov = M * np.outer(sc, sc)
+    std = {k: math.sqrt(max(float(cov[i, i]), 0.0)) for i, k in enumerate(names)}
+    return Identifiability(
+        s, tuple(names), cov, std, worst, V[:, -1], s / worst if worst > 0 else math.inf, threshold
+    )
+
+
+def normal_covariances(model: _Model, x: Array, J: Array, s: float) -> Array:
+    """First-order covariances (N, 3, 3) of the fitted unit normals with the intrinsics held fixed.
+
+    Line ``i``'s residuals depend on the intrinsics and its own normal only, so given the intrinsics its
+    two tangent parameters have the covariance ``s^2 (J_i^T J_i)^-1`` (``J_i`` its own rows and columns);
+    mapped to the normal by ``dn / d(u, v)``.
+    """
+    nf = len(model.free)
+    uv = x[nf:].reshape(model.N, 2)
+    out = np.zeros((model.N, 3, 3))
+    for i in range(model.N):
+        rows = model.idx == i
+        Ji = J[np.ix_(rows, [nf + 2 * i, nf + 2 * i + 1])]
+        try:
+            cov_uv = np.linalg.inv(Ji.T @ Ji) * s * s
+        except np.linalg.LinAlgError:
+            out[i] = np.inf
+            continue
+        m = model.n0[i] + uv[i, 0] * model.e1[i] + uv[i, 1] * model.e2[i]
+        nm = np.linalg.norm(m)
+        n = m / nm
+        D = np.column_stack([(e - n * (n @ e)) / nm for e in (model.e1[i], model.e2[i])])
+        out[i] = D @ cov_uv @ D.T
+    return out
+
+
+@functools.lru_cache(maxsize=256)
+def chi2_upper_tail(x: float, dof: int) -> float:
+    """``P(chi^2_dof > x)`` (mpmath's regularised incomplete gamma function)."""
+    if not x > 0:
+        return 1.0
+    return float(mpmath.gammainc(mpmath.mpf(dof) / 2, mpmath.mpf(x) / 2, mpmath.inf, regularized=True))
+
+
+@dataclass(frozen=True)
+class GreatCircleTest:
+    """Are the normals on one great circle ``v^perp`` within their noise (the lines concurrent or parallel)?
+
+    ``T = min_v sum_i (n_i . v)^2 / (v^T Sigma_i v)`` (``Sigma_i`` the covariance of ``n_i``), under that
+    hypothesis ``chi^2`` with ``N - 2`` degrees of freedom; ``p`` its upper tail. ``rejected`` (the normals
+    are significantly off every great circle) when ``p < alpha``.
+    """
+
+    T: float
+    dof: int
+    p: float
+    v: Array
+    alpha: float
+
+    @property
+    def rejected(self) -> bool:
+        return bool(self.p < self.alpha)
+
+
+def great_circle_test(normals: Array, covs: Array, alpha: float = GREAT_CIRCLE_ALPHA) -> GreatCircleTest:
+    """The test of :class:`GreatCircleTest` (the weighted problem solved by reweighted eigenvectors)."""
+    N = len(normals)
+    if N < 3:
+        return GreatCircleTest(0.0, max(N - 2, 0), 1.0, np.array([0.0, 0.0, 1.0]), alpha)
+    _, _, Vt = np.linalg.svd(normals)
+    best = (math.inf, Vt[-1])
+    starts = [Vt[-1], Vt[-2]]
+    for v in starts:
+        nv = np.linalg.norm(v)
+        if not nv > 1e-12:
+            continue
+        v = v / nv
+        for _ in range(20):
+            var = np.einsum("i,nij,j->n", v, covs, v)
+            w = 1 / np.maximum(var, 1e-300)
+            M = np.einsum("n,ni,nj->ij", w, normals, normals)
+            _, V = np.linalg.eigh(M)
+            v_new = V[:, 0]
+            if abs(abs(v_new @ v) - 1) < 1e-15:
+                v = v_new
+                break
+            v = v_new
+        var = np.einsum("i,nij,j->n", v, covs, v)
+        T = float(((normals @ v) ** 2 / np.maximum(var, 1e-300)).sum())
+        if T < best[0]:
+            best = (T, v)
+    T, v = best
+    return GreatCircleTest(T, N - 2, chi2_upper_tail(T, N - 2), v, alpha)
