@@ -442,6 +442,54 @@ def test_lift_accuracy(clib):
         check("lift", impl, res[impl])
 
 
+def lift_defining(l: mp.mpf, m: mp.mpf, x: mp.mpf, y: mp.mpf) -> list[mp.mpf]:
+    """The lift from its definition (Section 3.1), not from the generated code nor lift_pair: the line
+    B + t (Q - B) from B = (0, 0, l) through Q = (x, y, -m) meets the unit sphere where
+    |Q - B|^2 t^2 + 2 t B.(Q - B) + l^2 - 1 = 0; the lift is the root below B (S_z < l: t (Q - B)_z < 0)."""
+    dx, dy, dz = x, y, -m - l
+    a = dx * dx + dy * dy + dz * dz
+    h = l * dz
+    disc = mp.sqrt(h * h - a * (l * l - 1))
+    t = next(t for t in ((-h + disc) / a, (-h - disc) / a) if t * dz < 0)
+    return [t * dx, t * dy, l + t * dz]
+
+
+def test_lift_branches_on_the_sign_of_l_plus_m(clib):
+    """lift(2^-1022, 0, (1e20, 0)) returned the point on the wrong side of the sphere (-1, 0, l), flagged
+    valid: the root was chosen by the sign of k/q_scale, which underflows to 0, instead of that of
+    k = l + m. Now every point with |q| far above |l + m| (both signs, l from 0 to 1) is within 4 + 2 kappa
+    ulp of the definition, C (scalar and batch) and numpy; at l = 0 none is reported invalid (the form
+    (q, -k)/|(q, k)| has no denominator that vanishes when k/q_scale underflows)."""
+    ffi, lib = clib
+    spec = SPECS["lift"]
+    S_np, valid = cnp.lift(2.0**-1022, 0.0, [1e20, 0.0])
+    assert bool(valid) and S_np.tolist() == [1.0, 0.0, 2.0**-1022]
+    plus, minus = lift_roots()
+    args, point = (S.l, S.m, S.x, S.y), (S.x, S.y)
+    sources = {1: Source(list(plus), args, point), -1: Source(list(minus), args, point)}
+    rng = np.random.default_rng(RNG_SEED)
+    res: list[tuple[float, float]] = []
+    for l in (0.0, 2.0**-1074, 2.0**-1022, 1e-300, 1e-20, 0.3, 1.0):
+        for k in (2.0**-1074, 2.0**-1022, 1e-300, 1e-200, -1e-300, -(2.0**-1060), 3.0, -2.0):
+            m = k - l
+            if l + m == 0:  # k below the rounding of l
+                continue
+            Q = np.concatenate([cube(rng, (4, 2)) * 10.0**e for e in (20, 100, 300, 307)])
+            _, batch = cbuild.call_batch(ffi, lib, spec, (l, m), Q)
+            S_np, valid = cnp.lift(l, m, Q)
+            assert valid.all() and batch["valid"].all(), (l, m)
+            for i, q in enumerate(Q):
+                ref = reference(lift_defining, [l, m, *q])
+                _, kap = sources[1 if l + m > 0 else -1].at([l, m, *q])
+                status, one = cbuild.call_scalar(ffi, lib, spec, (l, m), q)
+                assert status == lib.CAT_OK
+                for got in (S_np[i], batch["S"][i], one["S"]):
+                    res += [(ulp_error(g, r), kk) for g, r, kk in zip(got, ref, kap, strict=True)]
+    worst = max(e for e, kk in res if kk <= KAPPA_WELL)
+    print(f"\nlift, |q| >> |l + m|: worst {worst:.2f} ulp where kappa <= 4 ({len(res)} components)")
+    assert all(e <= BOUND_WELL + BOUND_SLOPE * kk for e, kk in res)
+
+
 def test_lift_inverts_the_projection():
     rng = np.random.default_rng(RNG_SEED)
     for l, m in LM_LIFT:

@@ -5,9 +5,10 @@ a given image), and ``spherical_projection_pair(l, m)`` of Lemma 2 for the round
 proved equal to its source:
 
 * ``lift``: the sphere point below the projection centre ``(0, 0, l)`` on the line through the image point
-  ``(q, -m)``; the root is chosen by the sign of ``l + m`` so that no sum cancels, and its height is
-  written as ``(l^2 rho^2 - k^2)/(l rho^2 + |k| sqrt(D))`` (``k = l + m``), which cancels only where the
-  height itself is ill-conditioned (near the height 0).
+  ``(q, -m)``; the root is chosen by the sign of ``l + m`` (of ``k = l + m`` itself: its scaled copy
+  ``k/q_scale`` underflows to 0 for ``|q|`` far above ``|k|``) so that no sum cancels, and its height is
+  written as ``(l^2 rho^2 - k^2)/(l rho^2 + |k| sqrt(D))``, which cancels only where the height itself is
+  ill-conditioned (near the height 0); at ``l = 0`` it is the unit vector ``+-(q, -k)/|(q, k)|``.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import sympy as sp
 from sympy.codegen.cfunctions import hypot
 
 from proofs.kernel import symbols as S
-from proofs.kernel.domains import PLANE, SPHERE_LM, domain
+from proofs.kernel.domains import PLANE, SPHERE_L1, SPHERE_LM, domain
 from proofs.paper.sec3_lemma2_sphere_equivalence import spherical_projection_pair
 from proofs.paper.sec3p1_point_images import lift_pair
 
@@ -63,10 +64,21 @@ def lift() -> FunctionSpec:
               UE((l * rho - c) / (l * rho**2 + c * sD)) * (l * rho + c))
     S_minus = (a * (l * c - sD) / den, b * (l * c - sD) / den,
                UE((l * rho + c) / (l * rho**2 - c * sD)) * (l * rho - c))
+    at0 = ((S.l, 0),)
+    # at l = 0 only m is free (SPHERE_L1 is the factor "m real")
+    dom0 = domain("q / q_scale, perspective sphere model (l = 0)", PLANE, SPHERE_L1, scale_factor(q_scale))
     out = Output("S", "the lifted point on the unit sphere", (
-        Branch(c > 0, S_plus, (Proof("the '+' root of lift_pair", tuple(plus), dom),),
+        Branch(sp.Eq(l, 0) & (k > 0), (a / sD, b / sD, -c / sD),
+               (Proof("the '+' root of lift_pair", tuple(plus), dom0, at=at0),), positive=(sD,),
+               note="l = 0, l + m > 0: S = (q, -k)/|(q, k)| (rho^2 + k^2 = D): no denominator that vanishes "
+                    "when k/q_scale underflows"),
+        Branch(sp.Eq(l, 0), (-a / sD, -b / sD, c / sD),
+               (Proof("the '-' root of lift_pair", tuple(minus), dom0, at=at0),), positive=(sD,),
+               note="l = 0, l + m < 0: S = -(q, -k)/|(q, k)|"),
+        Branch(k > 0, S_plus, (Proof("the '+' root of lift_pair", tuple(plus), dom),),
                positive=(den, l * rho**2 + c * sD),
-               note="l + m > 0: t = (l k + sqrt(D))/(rho^2 + k^2) > 0, a sum of nonnegative terms"),
+               note="l + m > 0 (its sign, not that of the scaled c = k/q_scale, which can underflow to 0): "
+                    "t = (l k + sqrt(D))/(rho^2 + k^2) > 0, a sum of nonnegative terms"),
         Branch(sp.true, S_minus, (Proof("the '-' root of lift_pair", tuple(minus), dom),),
                positive=(den, l * rho**2 - c * sD),
                note="l + m < 0: t = (l k - sqrt(D))/(rho^2 + k^2) < 0, no cancellation either"),

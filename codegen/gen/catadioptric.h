@@ -324,17 +324,25 @@ int cat_projection_jacobian_batch(double l, double m, size_t n, const double *X,
  *   point_images.lift_on_sphere (Sec. 3.1)
  *   lemma2.3d.equivalence (Sec. 3, Extension to three dimensions)
  * Emitted forms, proved with proofs.kernel.engine.decide before emission:
- *   S, branch 1 (where c > 0) = the '+' root of lift_pair on [(x, y) != 0; 0 < l < 1, m real; q_scale > 0
+ *   S, branch 1 (where Eq(l, 0) & (k > 0)) = the '+' root of lift_pair, at l = 0 on [(x, y) != 0; m real;
+ *       q_scale > 0 arbitrary]: holds
+ *   S, branch 2 (where Eq(l, 0)) = the '-' root of lift_pair, at l = 0 on [(x, y) != 0; m real; q_scale > 0
  *       arbitrary]: holds
- *   S, branch 2 (otherwise) = the '-' root of lift_pair on [(x, y) != 0; 0 < l < 1, m real; q_scale > 0
+ *   S, branch 3 (where k > 0) = the '+' root of lift_pair on [(x, y) != 0; 0 < l < 1, m real; q_scale > 0
+ *       arbitrary]: holds
+ *   S, branch 4 (otherwise) = the '-' root of lift_pair on [(x, y) != 0; 0 < l < 1, m real; q_scale > 0
  *       arbitrary]: holds
  *   s_{l,m}(S) = q for the '+' root (|S| = 1 by point_images.lift_on_sphere) (proportional) on [(x, y) != 0;
  *       0 < l < 1, m real]: holds
  *   s_{l,m}(S) = q for the '-' root (|S| = 1 by point_images.lift_on_sphere) (proportional) on [(x, y) != 0;
  *       0 < l < 1, m real]: holds
  * Numerics:
- *   S branch 1: l + m > 0: t = (l k + sqrt(D))/(rho^2 + k^2) > 0, a sum of nonnegative terms
- *   S branch 2: l + m < 0: t = (l k - sqrt(D))/(rho^2 + k^2) < 0, no cancellation either
+ *   S branch 1: l = 0, l + m > 0: S = (q, -k)/|(q, k)| (rho^2 + k^2 = D): no denominator that vanishes when
+ *       k/q_scale underflows
+ *   S branch 2: l = 0, l + m < 0: S = -(q, -k)/|(q, k)|
+ *   S branch 3: l + m > 0 (its sign, not that of the scaled c = k/q_scale, which can underflow to 0): t = (l
+ *       k + sqrt(D))/(rho^2 + k^2) > 0, a sum of nonnegative terms
+ *   S branch 4: l + m < 0: t = (l k - sqrt(D))/(rho^2 + k^2) < 0, no cancellation either
  */
 int cat_lift(double l, double m, const double q[2], double S[3]);
 

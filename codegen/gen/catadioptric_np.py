@@ -708,9 +708,13 @@ def lift(
 
     Proved with proofs.kernel.engine.decide before emission:
 
-    * S, branch 1 (where c > 0) = the '+' root of lift_pair on [(x, y) != 0; 0 < l < 1, m real; q_scale >
+    * S, branch 1 (where Eq(l, 0) & (k > 0)) = the '+' root of lift_pair, at l = 0 on [(x, y) != 0; m
+      real; q_scale > 0 arbitrary]: holds
+    * S, branch 2 (where Eq(l, 0)) = the '-' root of lift_pair, at l = 0 on [(x, y) != 0; m real; q_scale
+      > 0 arbitrary]: holds
+    * S, branch 3 (where k > 0) = the '+' root of lift_pair on [(x, y) != 0; 0 < l < 1, m real; q_scale >
       0 arbitrary]: holds
-    * S, branch 2 (otherwise) = the '-' root of lift_pair on [(x, y) != 0; 0 < l < 1, m real; q_scale > 0
+    * S, branch 4 (otherwise) = the '-' root of lift_pair on [(x, y) != 0; 0 < l < 1, m real; q_scale > 0
       arbitrary]: holds
     * s_{l,m}(S) = q for the '+' root (|S| = 1 by point_images.lift_on_sphere) (proportional) on [(x, y)
       != 0; 0 < l < 1, m real]: holds
@@ -718,8 +722,12 @@ def lift(
       != 0; 0 < l < 1, m real]: holds
 
     Numerics:
-    * S branch 1: l + m > 0: t = (l k + sqrt(D))/(rho^2 + k^2) > 0, a sum of nonnegative terms
-    * S branch 2: l + m < 0: t = (l k - sqrt(D))/(rho^2 + k^2) < 0, no cancellation either
+    * S branch 1: l = 0, l + m > 0: S = (q, -k)/|(q, k)| (rho^2 + k^2 = D): no denominator that vanishes
+      when k/q_scale underflows
+    * S branch 2: l = 0, l + m < 0: S = -(q, -k)/|(q, k)|
+    * S branch 3: l + m > 0 (its sign, not that of the scaled c = k/q_scale, which can underflow to 0): t
+      = (l k + sqrt(D))/(rho^2 + k^2) > 0, a sum of nonnegative terms
+    * S branch 4: l + m < 0: t = (l k - sqrt(D))/(rho^2 + k^2) < 0, no cancellation either
     """
     l = _param("lift", "l", l)
     m = _param("lift", "m", m)
@@ -745,25 +753,34 @@ def lift(
         c = k/q_scale
         rho = numpy.hypot(a, b)
         sqrt_D = numpy.hypot(c, rho*numpy.sqrt((1 - l)*(l + 1)))
-        t_0 = c*l
-        t_1 = sqrt_D + t_0
-        t_2 = numpy.square(rho)
-        t_3 = numpy.square(c) + t_2
-        t_5 = a/t_3
-        t_6 = numpy.greater(c, 0)
-        t_7 = -sqrt_D + t_0
-        t_8 = b/t_3
-        t_9 = c + l*rho
-        t_10 = -c + l*rho
-        t_11 = c*sqrt_D
-        t_12 = l*t_2 + t_11
-        t_13 = l*t_2 - t_11
-        t_14 = numpy.greater(t_3, 0)
-        S_0 = numpy.where(t_6, t_1*t_5, t_5*t_7)
-        S_1 = numpy.where(t_6, t_1*t_8, t_7*t_8)
-        S_2 = numpy.where(t_6, t_9*(t_10/t_12), t_10*(t_9/t_13))
-        t_15 = numpy.logical_and(t_14, numpy.greater(t_12, 0))
-        cond_valid = numpy.where(t_6, t_15, numpy.logical_and(t_14, numpy.greater(t_13, 0)))
+        t_1 = a/sqrt_D
+        t_2 = numpy.equal(l, 0)
+        t_3 = numpy.greater(k, 0)
+        t_4 = numpy.logical_and(t_2, t_3)
+        t_5 = c*l
+        t_6 = sqrt_D + t_5
+        t_7 = numpy.square(rho)
+        t_8 = numpy.square(c) + t_7
+        t_10 = a/t_8
+        t_11 = -sqrt_D + t_5
+        t_12 = b/sqrt_D
+        t_13 = b/t_8
+        t_14 = c/sqrt_D
+        t_15 = c + l*rho
+        t_16 = -c + l*rho
+        t_17 = c*sqrt_D
+        t_18 = l*t_7 + t_17
+        t_19 = l*t_7 - t_17
+        t_20 = numpy.greater(sqrt_D, 0)
+        t_21 = numpy.greater(t_8, 0)
+        S_0 = numpy.where(t_4, t_1, numpy.where(t_2, -t_1, numpy.where(t_3, t_10*t_6, t_10*t_11)))
+        S_1 = numpy.where(t_4, t_12, numpy.where(t_2, -t_12, numpy.where(t_3, t_13*t_6, t_11*t_13)))
+        t_22 = t_15*(t_16/t_18)
+        S_2 = numpy.where(t_4, -t_14, numpy.where(t_2, t_14, numpy.where(t_3, t_22, t_16*(t_15/t_19))))
+        t_23 = numpy.logical_and(t_21, numpy.greater(t_18, 0))
+        t_24 = numpy.where(t_3, t_23, numpy.logical_and(t_21, numpy.greater(t_19, 0)))
+        t_25 = numpy.where(t_2, t_20, t_24)
+        cond_valid = numpy.where(t_4, t_20, t_25)
     finite = numpy.isfinite(q).all(axis=-1)
     valid = _mask(finite & cond_valid, q.shape[:-1], S_0, S_1, S_2)
     S = _pack(valid, S_0, S_1, S_2)
