@@ -77,7 +77,7 @@ def test_builds_with_the_documented_flags(installed):
     (entry,) = json.loads((build / "compile_commands.json").read_text())
     flags = entry["command"].split()
     assert Path(entry["file"]) == ROOT / "codegen" / "gen" / "catadioptric.c"
-    for flag in ("-std=c99", "-O3", "-fno-math-errno", "-Werror"):
+    for flag in ("-std=c99", "-O3", "-fno-math-errno", "-ffp-contract=off", "-Werror"):
         assert flag in flags, (flag, entry["command"])
     assert not any(f in ("-ffast-math", "-Ofast") for f in flags)
 
@@ -150,13 +150,10 @@ def test_find_package_consumer(installed, tmp_path):
     _check_output(_run([str(tmp_path / "build" / "example")]).stdout)
 
 
-def test_fast_math_is_refused(tmp_path):
+@pytest.mark.parametrize("flags", ["-O2 -ffast-math", "-Ofast", "-O3 -ffp-contract=fast"])
+def test_fast_math_and_contraction_are_refused(tmp_path, flags):
     cmake = _cmake()
-    done = subprocess.run(
-        [cmake, "-S", str(ROOT), "-B", str(tmp_path), "-DCMAKE_C_FLAGS=-O2 -ffast-math"],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    done = subprocess.run([cmake, "-S", str(ROOT), "-B", str(tmp_path), f"-DCMAKE_C_FLAGS={flags}"],
+                          capture_output=True, text=True, check=False)  # fmt: skip
     assert done.returncode != 0
     assert "must not be built with CMAKE_C_FLAGS" in done.stderr and "IEEE" in done.stderr, done.stderr
