@@ -59,8 +59,11 @@ class _PowerOfTwoLiterals:
         return power_of_two(expr, self.literal_style) or super()._print_Integer(expr)  # type: ignore[misc]
 
 
-class CPrinter(C99CodePrinter):
-    """C99 printer: one-line ternaries, integer booleans; declarations ``double *x`` and ``double q[2]``."""
+class CPrinter(_PowerOfTwoLiterals, C99CodePrinter):
+    """C99 printer: one-line ternaries, integer booleans; declarations ``double *x`` and ``double q[2]``;
+    large powers of two as hexadecimal literals (``0x1p-1022``)."""
+
+    literal_style = "c"
 
     def _print_Declaration(self, decl: Declaration) -> str:
         var = decl.variable
@@ -114,11 +117,9 @@ def _scaled_product_args(printer: C99CodePrinter | NumPyPrinter, e: ScaledProduc
     return args + ["1.0"] * (4 - len(args))
 
 
-class FastCPrinter(_PowerOfTwoLiterals, CPrinter):
+class FastCPrinter(CPrinter):
     """C99 printer for a vectorised loop body: ``&``, ``|`` on 0/1 truth values (no short circuit, so no
-    control flow for the vectoriser to give up on), powers of two as hexadecimal literals."""
-
-    literal_style = "c"
+    control flow for the vectoriser to give up on)."""
 
     def _print_And(self, expr: sp.Basic) -> str:
         return " & ".join(f"({self._print(a)})" for a in expr.args)

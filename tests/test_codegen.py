@@ -722,6 +722,68 @@ def test_line_image_conic_contains_the_line_image():
                                                                          [0, 0, -2.25]]
 
 
+def _great_circle_images(l: float, m: float, n: np.ndarray, count: int = 6) -> list[list[mpmath.mpf]]:
+    """Images (q_x, q_y, 1) under s_{l,m}, at 60 digits, of points of the great circle orthogonal to n (the
+    line image by definition), away from the projection centre's direction (|P_z - l| >= 1/4)."""
+    with mpmath.workdps(60):
+        v = [mpmath.mpf(float(c)) for c in n]
+        e1 = [v[1], -v[0], 0] if v[0] != 0 or v[1] != 0 else [1, 0, 0]  # in the plane, horizontal
+        e2 = [v[1] * e1[2] - v[2] * e1[1], v[2] * e1[0] - v[0] * e1[2], v[0] * e1[1] - v[1] * e1[0]]
+        e1 = [c / mpmath.norm(e1) for c in e1]
+        e2 = [c / mpmath.norm(e2) for c in e2]
+        out = []
+        for j in range(4 * count):
+            t = 2 * mpmath.pi * j / (4 * count)
+            P = [mpmath.cos(t) * a + mpmath.sin(t) * b for a, b in zip(e1, e2, strict=True)]
+            if abs(P[2] - l) >= 0.25 and len(out) < count:
+                d = l - P[2]  # s_{l,m}(P) = (l + m)(P_x, P_y)/(l - P_z), |P| = 1
+                out.append([(l + m) * P[0] / d, (l + m) * P[1] / d, mpmath.mpf(1)])
+        return out
+
+
+def test_no_zero_conic_flagged_valid(clib):
+    """line_image_conic(1, 0.5, (1, 0, 0)) was the zero matrix, flagged valid: at l = 1 the plane through
+    the axis images to the line n_x u + n_y v = 0 through the centre, and C_n = n_z K_n vanishes there. Now
+    K_n = C_n/n_z is returned where |(l + m) n_z| is below 2^-1022 of max |n_i| (at n_z = 0 the image line
+    with the line at infinity). Checked against the definition: the images of the great circle (at 60
+    digits) lie on the returned conic, which is never the zero matrix, C and numpy, at l = 1 and elsewhere;
+    the axes and foci of the line (it has neither) are reported invalid."""
+    ffi, lib = clib
+    spec = SPECS["line_image_conic"]
+    C, valid = cnp.line_image_conic(1.0, 0.5, [1.0, 0.0, 0.0], return_masks=True)
+    assert bool(valid) and C.tolist() == [[0, 0, 1.5], [0, 0, 0], [1.5, 0, 0]]
+    status, out = cbuild.call_scalar(ffi, lib, spec, (1.0, 0.5), [1.0, 0.0, 0.0])
+    assert status == lib.CAT_OK and out["C"] == C.ravel().tolist()
+    rng = np.random.default_rng(4)
+    tiny = [0.0, -0.0, 5e-324, -1e-320, 1e-310, -2.0**-1022, 1e-300, -1e-200, 1e-20, 0.3]
+    N = [[*c, z] for z in tiny for c in cube(rng, (6, 2)) * decades(rng, -200, 200, (6, 1))]
+    N += [[1.0, 0.0, 0.0], [0.0, -3.0, 0.0], [2.0**600, 1.0, 0.0], [1e-300, 1e-300, 0.0]]
+    N = np.array(N)
+    checked = 0
+    for l, m in ((1.0, 0.5), (1.0, -3.0), (1.0, 2.0**-52 - 1), (1 - 2.0**-53, 0.5), (0.6, 1.0), (0.0, 2.0)):
+        C, valid = cnp.line_image_conic(l, m, N, return_masks=True)
+        _, batch = cbuild.call_batch(ffi, lib, spec, (l, m), N)
+        assert valid.all() and batch["valid"].all()
+        assert np.array_equal(batch["C"], C.reshape(-1, 9))
+        for n, Cn in zip(N, C, strict=True):
+            assert np.abs(Cn).max() > 0, (l, m, n)
+            with mpmath.workdps(60):
+                M = mpmath.matrix([[mpmath.mpf(float(c)) for c in row] for row in Cn])
+                scale = max(abs(c) for c in M)
+                for q in _great_circle_images(l, m, n):
+                    Q = mpmath.matrix(q)
+                    residual = (Q.T * M * Q)[0]
+                    assert abs(residual) <= 1e-13 * scale * mpmath.norm(Q) ** 2, (l, m, n, q)
+                    checked += 1
+    assert checked > 1000
+    # the image line has no centre, no semi-axes and no foci: invalid, not a number flagged valid
+    for name in ("line_image_axes", "line_image_foci"):
+        *vals, valid = getattr(cnp, name)(1.0, 0.5, [[1.0, 0.0, 0.0], [0.3, -2.0, 0.0]], return_masks=True)
+        assert not valid.any() and all(np.isnan(v).all() for v in vals)
+        st, _ = cbuild.call_scalar(ffi, lib, SPECS[name], (1.0, 0.5), [1.0, 0.0, 0.0])
+        assert st == lib.CAT_NO_FINITE_IMAGE
+
+
 def test_line_image_foci_are_the_dual_projection():
     rng = np.random.default_rng(12)
     for l, m in ((0.5, 1.0), (0.9, -2.0), (0.2, 0.3)):

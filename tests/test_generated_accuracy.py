@@ -32,6 +32,7 @@ from proofs.kernel import symbols as S
 from proofs.paper.sec3_lemma2_sphere_equivalence import spherical_projection_pair
 from proofs.paper.sec3_theorem1_projective_equivalence import sphere_parameters
 from proofs.paper.sec3p1_point_images import horizon_radius
+from proofs.paper.sec3p2_degenerate_line_images import parabolic_line_image_over_nz
 from proofs.paper.sec3p2_line_images import axis_across_squared, axis_along_squared, center, conic, foci
 from proofs.paper.sec4_lemma3_foci_duality import dual
 
@@ -613,13 +614,19 @@ def _at_unit_normal(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
 
 
 def _line_function_accuracy(clib, name: str, exprs: Sequence[sp.Expr], which: int = 0,
-                            label: str | None = None, bound_well: float = BOUND_WELL) -> None:
-    """Accuracy of output ``which`` of the line function ``name`` against ``exprs`` (at n/|n|)."""
+                            label: str | None = None, bound_well: float = BOUND_WELL,
+                            other: tuple[Callable[..., np.ndarray], Sequence[sp.Expr]] | None = None) -> None:
+    """Accuracy of output ``which`` of the line function ``name`` against ``exprs`` (at n/|n|).
+
+    ``other``: (``where(l, m, normals)`` -> a mask of the points, the expressions they are compared with
+    instead), for a function that returns a different form of the same object there.
+    """
     ffi, lib = clib
     spec = SPECS[name]
     label = label or name
     args, point = (S.l, S.m, S.nx, S.ny, S.nz), (S.nx, S.ny, S.nz)
     src = Source(_at_unit_normal(exprs), args, point)
+    alt = None if other is None else (other[0], Source(_at_unit_normal(other[1]), args, point))
     rng = np.random.default_rng(RNG_SEED)
     res: dict[str, list[tuple[float, float]]] = {"C": [], "numpy": []}
     out = spec.outputs[which]
@@ -629,15 +636,31 @@ def _line_function_accuracy(clib, name: str, exprs: Sequence[sp.Expr], which: in
         assert status == 0
         *vals, valid = getattr(cnp, name)(l, m, Nrm, return_masks=True)
         assert np.array_equal(c_out["valid"], valid)
+        there = np.zeros(len(Nrm), dtype=bool) if alt is None else alt[0](l, m, Nrm)
         for impl, (vv, ok) in (("C", (c_out[out.name], c_out["valid"])),
                                ("numpy", (vals[which].reshape(-1, out.width), valid))):
-            _compare(label, impl, src, (l, m), Nrm, vv, ok, res[impl])
+            for sel, source in ((~there, src), (there, None if alt is None else alt[1])):
+                if sel.any():
+                    _compare(label, impl, source, (l, m), Nrm[sel], vv[sel], ok[sel], res[impl])
     for impl in res:
         check(label, impl, res[impl], bound_well=bound_well)
 
 
+def _parabolic_axial(l: float, m: float, n: np.ndarray) -> np.ndarray:
+    """Where line_image_conic returns K_n = C_n/n_z: l = 1 and |(l + m) n_z| < 2^-1022 s, s the power of
+    two at or below max |n_i| (decided exactly here; the C compares the rounded product (l + m)(n_z/s),
+    which differs only within an ulp of the threshold, none of these points)."""
+    if l != 1:
+        return np.zeros(len(n), dtype=bool)
+    scale = [math.frexp(float(np.max(np.abs(c))))[1] - 1 for c in n]
+    with mp.workdps(50):
+        return np.array([abs(_mp(l + m) * _mp(c[2])) < mp.ldexp(1, e - 1022)
+                         for c, e in zip(n, scale, strict=True)])
+
+
 def test_line_image_conic_accuracy(clib):
-    _line_function_accuracy(clib, "line_image_conic", list(conic()))
+    _line_function_accuracy(clib, "line_image_conic", list(conic()),
+                            other=(_parabolic_axial, list(parabolic_line_image_over_nz())))
 
 
 # Centre and semi-axes: ~11 rounded operations on the longest path (hypot twice, the squares in D, D,

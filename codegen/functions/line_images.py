@@ -26,7 +26,8 @@ import sympy as sp
 from sympy.codegen.cfunctions import hypot
 
 from proofs.kernel import symbols as S
-from proofs.kernel.domains import SPHERE_LM, UNIT_N, domain
+from proofs.kernel.domains import SPHERE_L1, SPHERE_LM, UNIT_N, domain
+from proofs.paper.sec3p2_degenerate_line_images import parabolic_line_image_over_nz
 from proofs.paper.sec3p2_line_images import (
     D_N,
     ELLIPSE_N,
@@ -94,7 +95,23 @@ def line_image_conic() -> FunctionSpec:
         k * u * w, k * v * w, -(k * w) ** 2,
     ))
     dom = domain("n / n_scale, unit normal, sphere model", UNIT_N, SPHERE_LM, scale_factor(n_scale))
-    out = Output("C", "the line-image conic C_n (row-major 3x3: C[3*i + j] in C)", (
+    # l = 1: C_n = n_z K_n vanishes at n_z = 0 (and underflows entirely for tiny k n_z): K_n there
+    axial = parabolic_line_image_over_nz()
+    r_n = sp.sqrt(s2)
+    k_exprs = tuple(e / r_n for e in (w, 0, k * u, 0, w, k * v, k * u, k * v, -(k * k) * w))
+    d_l1 = domain("n / n_scale, unit normal, parabolic sphere model", UNIT_N, SPHERE_L1,
+                  scale_factor(n_scale))
+    out = Output("C", "the line-image conic C_n (row-major 3x3: C[3*i + j] in C; at l = 1 and "
+                 "|(l + m) n_z| < 2^-1022 s the same conic divided by n_z/|n|, which does not vanish at "
+                 "n_z = 0)", (
+        Branch(sp.Eq(l, 1) & (sp.Abs(k * w) < sp.Integer(2) ** -1022), k_exprs,
+               (Proof(f"{cited(parabolic_line_image_over_nz)}() at n/|n|", tuple(axial), d_l1,
+                      at=((S.l, 1),)),),
+               note="l = 1, |(l + m) n_z| < 2^-1022 s (s = n_scale, the power of two at or below "
+                    "max |n_i|): the entries of C_n = n_z K_n (at most |(l + m) n_z|/|n| or of order "
+                    "n_z^2) would underflow to 0 or vanish (n_z = 0: the plane contains the axis, its image "
+                    "is the line n_x u + n_y v = 0 through the centre); K_n = C_n/n_z at n/|n| instead, at "
+                    "n_z = 0 the image line with the line at infinity (claims line_image.parabolic.axial.*)"),
         Branch(sp.true, exprs, (Proof(f"{cited(conic)}() at n/|n|", tuple(src), dom),),
                note="C_n at the unit normal n/|n|: n scaled by a power of two (exact), each entry a "
                     "quadratic form in n divided by |n|^2 (no square root); 1 - l^2 as (1 - l)(1 + l), "
@@ -107,11 +124,17 @@ def line_image_conic() -> FunctionSpec:
         doc=(
             "Image points (u, v) of the sphere points orthogonal to n satisfy (u, v, 1) C_n (u, v, 1)^T = 0. "
             f"C_n is returned exactly as derived ({cited(conic)}(), not rescaled) for the unit "
-            "normal n/|n|: a normal of any nonzero finite length is normalised (not rejected). A zero or "
-            "non-finite normal raises ValueError in numpy; in C its status is CAT_NO_FINITE_IMAGE (zero) or "
-            "CAT_NONFINITE_INPUT (NaN, inf), its batch flag 0."
+            "normal n/|n|: a normal of any nonzero finite length is normalised (not rejected); except at "
+            "l = 1 (a parabolic camera) where |(l + m) n_z| < 2^-1022 s, s the power of two at or below "
+            "max |n_i|: there C_n = n_z K_n vanishes (n_z = 0) or would underflow to the zero matrix, and "
+            "K_n is returned, the same conic divided by "
+            f"n_z/|n| ({cited(parabolic_line_image_over_nz)}()); at n_z = 0 it is (l + m)(L M^T + M L^T), "
+            "the image line L: n_x u + n_y v = 0 through the image centre with the line at infinity M. No "
+            "valid output is the zero matrix. A zero or non-finite normal raises ValueError in numpy; in C "
+            "its status is CAT_NO_FINITE_IMAGE (zero) or CAT_NONFINITE_INPUT (NaN, inf), its batch flag 0."
         ),
-        claims=("line_image.two_routes", "line_image.points_project"),
+        claims=("line_image.two_routes", "line_image.points_project", "line_image.parabolic.axial.factor",
+                "line_image.parabolic.axial.line", "line_image.parabolic.axial.points"),
         locals=locals_,
         outputs=(out,),
     )

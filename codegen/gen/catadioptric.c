@@ -758,22 +758,26 @@ static int cat_line_image_conic_point(double l, double m, const double *n, doubl
         const double l2 = (l*l);
         const double lp2 = (1 - l)*(l + 1);
         const double s_n = (u*u) + (v*v) + (w*w);
-        const double t_1 = (w*w);
-        const double t_2 = l2*t_1;
-        const double t_3 = u/s_n;
-        const double t_4 = -lp2*t_3*v;
-        const double t_5 = k*w;
-        const double t_6 = t_3*t_5;
-        const double t_7 = t_5*v/s_n;
-        const double C_0 = (-lp2*(u*u) + t_2)/s_n;
-        const double C_1 = t_4;
-        const double C_2 = t_6;
-        const double C_3 = t_4;
-        const double C_4 = (-lp2*(v*v) + t_2)/s_n;
-        const double C_5 = t_7;
-        const double C_6 = t_6;
-        const double C_7 = t_7;
-        const double C_8 = -(k*k)*t_1/s_n;
+        const double t_1 = w/sqrt(s_n);
+        const double t_2 = k*w;
+        const int t_3 = l == 1 && fabs(t_2) < 0x1p-1022;
+        const double t_5 = (w*w);
+        const double t_6 = l2*t_5;
+        const double t_7 = u/s_n;
+        const double t_8 = ((t_3) ? (0) : (-lp2*t_7*v));
+        const double t_9 = k/sqrt(s_n);
+        const double t_10 = ((t_3) ? (t_9*u) : (t_2*t_7));
+        const double t_11 = ((t_3) ? (t_9*v) : (t_2*v/s_n));
+        const double t_12 = (k*k);
+        const double C_0 = ((t_3) ? (t_1) : ((-lp2*(u*u) + t_6)/s_n));
+        const double C_1 = t_8;
+        const double C_2 = t_10;
+        const double C_3 = t_8;
+        const double C_4 = ((t_3) ? (t_1) : ((-lp2*(v*v) + t_6)/s_n));
+        const double C_5 = t_11;
+        const double C_6 = t_10;
+        const double C_7 = t_11;
+        const double C_8 = ((t_3) ? (-t_1*t_12) : (-t_12*t_5/s_n));
         const int cond_valid = n_max != 0;
         const int ok_valid = cond_valid && isfinite(C_0) && isfinite(C_1) && isfinite(C_2) && isfinite(C_3) && isfinite(C_4) && isfinite(C_5) && isfinite(C_6) && isfinite(C_7) && isfinite(C_8);
         C[0] = ok_valid ? C_0 : NAN;
@@ -791,7 +795,8 @@ static int cat_line_image_conic_point(double l, double m, const double *n, doubl
 
 /*
  * cat_line_image_conic -- the conic C_n, the image of the great circle with normal n (the line image, Section
- * 3.2). Documented in catadioptric.h. Claims: line_image.two_routes, line_image.points_project.
+ * 3.2). Documented in catadioptric.h. Claims: line_image.two_routes, line_image.points_project,
+ * line_image.parabolic.axial.factor, line_image.parabolic.axial.line, line_image.parabolic.axial.points.
  */
 int cat_line_image_conic(double l, double m, const double n[3], double C[9])
 {
@@ -813,7 +818,8 @@ int cat_line_image_conic(double l, double m, const double n[3], double C[9])
 
 /*
  * cat_line_image_conic_batch -- the conic C_n, the image of the great circle with normal n (the line image,
- * Section 3.2). Documented in catadioptric.h. Claims: line_image.two_routes, line_image.points_project.
+ * Section 3.2). Documented in catadioptric.h. Claims: line_image.two_routes, line_image.points_project,
+ * line_image.parabolic.axial.factor, line_image.parabolic.axial.line, line_image.parabolic.axial.points.
  */
 int cat_line_image_conic_batch(double l, double m, size_t count, const double *n, double *C, unsigned char *valid)
 {
@@ -876,25 +882,24 @@ static int cat_line_image_axes_point(double l, double m, const double *n, double
         const int t_3 = l == 0;
         const double t_4 = -t_1/D;
         const double t_5 = fabs(w);
-        const int t_13 = t_5 >= 1.0/3273390607896141870013189696827599152216642046043064789483291368096133796404674554883270092325904157150886684127560071009217256545885393053328527589376.0;
-        const int t_6 = t_13 || w == 0;
+        const int t_6 = w == 0 || t_5 >= 0x1p-500;
         const double t_7 = -k/E;
         const double t_8 = fabs(D);
         const double t_9 = fabs(k);
         const double t_10 = r_n*t_9;
         const double t_11 = l*t_10;
         const double t_12 = fabs(E);
-        const double t_14 = cat_scaled_product(n_x, t_2, n_scale, rho);
-        const double t_15 = cat_scaled_product(n_x, t_4, n_scale, 1.0);
-        const double t_16 = cat_scaled_product(n_x, t_7, n_scale, 1.0);
-        const double centre_0 = ((t_3) ? (t_14) : (((t_6) ? (t_15) : (t_16))));
-        const double t_17 = cat_scaled_product(n_y, t_2, n_scale, rho);
-        const double t_18 = cat_scaled_product(n_y, t_4, n_scale, 1.0);
-        const double t_19 = cat_scaled_product(n_y, t_7, n_scale, 1.0);
-        const double centre_1 = ((t_3) ? (t_17) : (((t_6) ? (t_18) : (t_19))));
+        const double t_13 = cat_scaled_product(n_x, t_2, n_scale, rho);
+        const double t_14 = cat_scaled_product(n_x, t_4, n_scale, 1.0);
+        const double t_15 = cat_scaled_product(n_x, t_7, n_scale, 1.0);
+        const double centre_0 = ((t_3) ? (t_13) : (((t_6) ? (t_14) : (t_15))));
+        const double t_16 = cat_scaled_product(n_y, t_2, n_scale, rho);
+        const double t_17 = cat_scaled_product(n_y, t_4, n_scale, 1.0);
+        const double t_18 = cat_scaled_product(n_y, t_7, n_scale, 1.0);
+        const double centre_1 = ((t_3) ? (t_16) : (((t_6) ? (t_17) : (t_18))));
         const double semi_axes_0 = ((t_3) ? (0) : (((t_6) ? (t_11*t_5/t_8) : (t_11/t_12))));
-        const double t_20 = t_10/(sqrt(t_12)*sqrt(t_5));
-        const double semi_axes_1 = ((t_3) ? (t_9*(r_n/rho)) : (((t_6) ? (t_10/sqrt(t_8)) : (t_20))));
+        const double t_19 = t_10/(sqrt(t_12)*sqrt(t_5));
+        const double semi_axes_1 = ((t_3) ? (t_9*(r_n/rho)) : (((t_6) ? (t_10/sqrt(t_8)) : (t_19))));
         const int cond_valid = ((t_3) ? (rho != 0) : (((t_6) ? (D != 0) : (E != 0)))) && n_max != 0;
         const int ok_valid = cond_valid && isfinite(centre_0) && isfinite(centre_1) && isfinite(semi_axes_0) && isfinite(semi_axes_1);
         centre[0] = ok_valid ? centre_0 : NAN;

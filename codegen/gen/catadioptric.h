@@ -376,14 +376,19 @@ int cat_lift_batch(double l, double m, size_t n, const double *q, double *S, uns
  *
  * Image points (u, v) of the sphere points orthogonal to n satisfy (u, v, 1) C_n (u, v, 1)^T = 0. C_n is
  * returned exactly as derived (proofs.paper.sec3p2_line_images.conic(), not rescaled) for the unit normal
- * n/|n|: a normal of any nonzero finite length is normalised (not rejected). A zero or non-finite normal
- * raises ValueError in numpy; in C its status is CAT_NO_FINITE_IMAGE (zero) or CAT_NONFINITE_INPUT (NaN,
- * inf), its batch flag 0.
+ * n/|n|: a normal of any nonzero finite length is normalised (not rejected); except at l = 1 (a parabolic
+ * camera) where |(l + m) n_z| < 2^-1022 s, s the power of two at or below max |n_i|: there C_n = n_z K_n
+ * vanishes (n_z = 0) or would underflow to the zero matrix, and K_n is returned, the same conic divided by
+ * n_z/|n| (proofs.paper.sec3p2_degenerate_line_images.parabolic_line_image_over_nz()); at n_z = 0 it is (l +
+ * m)(L M^T + M L^T), the image line L: n_x u + n_y v = 0 through the image centre with the line at infinity
+ * M. No valid output is the zero matrix. A zero or non-finite normal raises ValueError in numpy; in C its
+ * status is CAT_NO_FINITE_IMAGE (zero) or CAT_NONFINITE_INPUT (NaN, inf), its batch flag 0.
  *
  *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
  *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0
  *   n: normals (n_x, n_y, n_z) of planes through the viewpoint; any nonzero length (normalised), 3 doubles
- *   C: out, the line-image conic C_n (row-major 3x3: C[3*i + j] in C) (9 doubles)
+ *   C: out, the line-image conic C_n (row-major 3x3: C[3*i + j] in C; at l = 1 and |(l + m) n_z| < 2^-1022 s
+ *       the same conic divided by n_z/|n|, which does not vanish at n_z = 0) (9 doubles)
  *
  * Returns CAT_INVALID_PARAMETERS unless l, m are finite and: l must lie in [0, 1]; l + m must be nonzero
  * (every point would image to the origin); CAT_NONFINITE_INPUT if n has a NaN or inf; CAT_NO_FINITE_IMAGE if
@@ -393,11 +398,22 @@ int cat_lift_batch(double l, double m, size_t n, const double *q, double *S, uns
  * Claims it rests on (each runs to "holds" before emission):
  *   line_image.two_routes (Sec. 3.2)
  *   line_image.points_project (Sec. 3.2)
+ *   line_image.parabolic.axial.factor (Sec. 3.2 (l = 1))
+ *   line_image.parabolic.axial.line (Sec. 3.2 (l = 1, n_z = 0))
+ *   line_image.parabolic.axial.points (Sec. 3.2 (l = 1, n_z = 0))
  * Emitted forms, proved with proofs.kernel.engine.decide before emission:
- *   C, branch 1 (otherwise) = proofs.paper.sec3p2_line_images.conic() at n/|n| on [n_x^2 + n_y^2 + n_z^2 = 1;
+ *   C, branch 1 (where Eq(l, 1) & (Abs(k*w) < 2.0**-1022)) =
+ *       proofs.paper.sec3p2_degenerate_line_images.parabolic_line_image_over_nz() at n/|n|, at l = 1 on
+ *       [n_x^2 + n_y^2 + n_z^2 = 1; m real; n_scale > 0 arbitrary]: holds
+ *   C, branch 2 (otherwise) = proofs.paper.sec3p2_line_images.conic() at n/|n| on [n_x^2 + n_y^2 + n_z^2 = 1;
  *       0 < l < 1, m real; n_scale > 0 arbitrary]: holds
  * Numerics:
- *   C branch 1: C_n at the unit normal n/|n|: n scaled by a power of two (exact), each entry a quadratic form
+ *   C branch 1: l = 1, |(l + m) n_z| < 2^-1022 s (s = n_scale, the power of two at or below max |n_i|): the
+ *       entries of C_n = n_z K_n (at most |(l + m) n_z|/|n| or of order n_z^2) would underflow to 0 or vanish
+ *       (n_z = 0: the plane contains the axis, its image is the line n_x u + n_y v = 0 through the centre);
+ *       K_n = C_n/n_z at n/|n| instead, at n_z = 0 the image line with the line at infinity (claims
+ *       line_image.parabolic.axial.*)
+ *   C branch 2: C_n at the unit normal n/|n|: n scaled by a power of two (exact), each entry a quadratic form
  *       in n divided by |n|^2 (no square root); 1 - l^2 as (1 - l)(1 + l), l^2 n_x^2 + l^2 n_z^2 - n_x^2 as
  *       l^2 n_z^2 - (1 - l^2) n_x^2
  */
@@ -409,15 +425,20 @@ int cat_line_image_conic(double l, double m, const double n[3], double C[9]);
  *
  * Image points (u, v) of the sphere points orthogonal to n satisfy (u, v, 1) C_n (u, v, 1)^T = 0. C_n is
  * returned exactly as derived (proofs.paper.sec3p2_line_images.conic(), not rescaled) for the unit normal
- * n/|n|: a normal of any nonzero finite length is normalised (not rejected). A zero or non-finite normal
- * raises ValueError in numpy; in C its status is CAT_NO_FINITE_IMAGE (zero) or CAT_NONFINITE_INPUT (NaN,
- * inf), its batch flag 0.
+ * n/|n|: a normal of any nonzero finite length is normalised (not rejected); except at l = 1 (a parabolic
+ * camera) where |(l + m) n_z| < 2^-1022 s, s the power of two at or below max |n_i|: there C_n = n_z K_n
+ * vanishes (n_z = 0) or would underflow to the zero matrix, and K_n is returned, the same conic divided by
+ * n_z/|n| (proofs.paper.sec3p2_degenerate_line_images.parabolic_line_image_over_nz()); at n_z = 0 it is (l +
+ * m)(L M^T + M L^T), the image line L: n_x u + n_y v = 0 through the image centre with the line at infinity
+ * M. No valid output is the zero matrix. A zero or non-finite normal raises ValueError in numpy; in C its
+ * status is CAT_NO_FINITE_IMAGE (zero) or CAT_NONFINITE_INPUT (NaN, inf), its batch flag 0.
  *
  *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
  *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0
  *   count: number of points; n: count*3 doubles, point i = (n_x, n_y, n_z) at n[3*i + 0..2]
- *   C: out, the line-image conic C_n (row-major 3x3: C[3*i + j] in C) (count*9 doubles); its validity is
- *       valid
+ *   C: out, the line-image conic C_n (row-major 3x3: C[3*i + j] in C; at l = 1 and |(l + m) n_z| < 2^-1022 s
+ *       the same conic divided by n_z/|n|, which does not vanish at n_z = 0) (count*9 doubles); its validity
+ *       is valid
  *   valid: count flags, one per point: 1 where C is finite and valid, else 0 (and C NaN)
  *
  * Returns CAT_INVALID_PARAMETERS (all outputs NaN, all flags 0) unless l, m are finite and: l must lie in [0,
@@ -427,6 +448,9 @@ int cat_line_image_conic(double l, double m, const double n[3], double C[9]);
  * Claims it rests on (each runs to "holds" before emission):
  *   line_image.two_routes (Sec. 3.2)
  *   line_image.points_project (Sec. 3.2)
+ *   line_image.parabolic.axial.factor (Sec. 3.2 (l = 1))
+ *   line_image.parabolic.axial.line (Sec. 3.2 (l = 1, n_z = 0))
+ *   line_image.parabolic.axial.points (Sec. 3.2 (l = 1, n_z = 0))
  * The batch form of cat_line_image_conic; the proofs of the emitted forms are listed there.
  */
 int cat_line_image_conic_batch(double l, double m, size_t count, const double *n, double *C, unsigned char *valid);

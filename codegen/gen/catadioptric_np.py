@@ -798,9 +798,13 @@ def line_image_conic(
 
     Image points (u, v) of the sphere points orthogonal to n satisfy (u, v, 1) C_n (u, v, 1)^T = 0. C_n is
     returned exactly as derived (proofs.paper.sec3p2_line_images.conic(), not rescaled) for the unit normal
-    n/|n|: a normal of any nonzero finite length is normalised (not rejected). A zero or non-finite normal
-    raises ValueError in numpy; in C its status is CAT_NO_FINITE_IMAGE (zero) or CAT_NONFINITE_INPUT (NaN,
-    inf), its batch flag 0.
+    n/|n|: a normal of any nonzero finite length is normalised (not rejected); except at l = 1 (a parabolic
+    camera) where |(l + m) n_z| < 2^-1022 s, s the power of two at or below max |n_i|: there C_n = n_z K_n
+    vanishes (n_z = 0) or would underflow to the zero matrix, and K_n is returned, the same conic divided by
+    n_z/|n| (proofs.paper.sec3p2_degenerate_line_images.parabolic_line_image_over_nz()); at n_z = 0 it is (l +
+    m)(L M^T + M L^T), the image line L: n_x u + n_y v = 0 through the image centre with the line at infinity
+    M. No valid output is the zero matrix. A zero or non-finite normal raises ValueError in numpy; in C its
+    status is CAT_NO_FINITE_IMAGE (zero) or CAT_NONFINITE_INPUT (NaN, inf), its batch flag 0.
 
     Args:
         l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1.
@@ -810,8 +814,9 @@ def line_image_conic(
         return_masks: also return the masks not returned by default (all outputs, then every mask: valid).
 
     Returns:
-        C: the line-image conic C_n (row-major 3x3: C[3*i + j] in C), shape (..., 3, 3); NaN exactly where
-            valid is False.
+        C: the line-image conic C_n (row-major 3x3: C[3*i + j] in C; at l = 1 and |(l + m) n_z| < 2^-1022
+            s the same conic divided by n_z/|n|, which does not vanish at n_z = 0), shape (..., 3, 3); NaN
+            exactly where valid is False.
         valid: boolean, shape (...): C is finite and valid (input finite, n != 0, no vanishing
             denominator, no overflow) -- returned only with return_masks=True.
 
@@ -821,15 +826,24 @@ def line_image_conic(
             point of n is finite and n != 0
 
     Claims (each runs to "holds" before emission): line_image.two_routes (Sec. 3.2), line_image.points_project
-    (Sec. 3.2).
+    (Sec. 3.2), line_image.parabolic.axial.factor (Sec. 3.2 (l = 1)), line_image.parabolic.axial.line (Sec.
+    3.2 (l = 1, n_z = 0)), line_image.parabolic.axial.points (Sec. 3.2 (l = 1, n_z = 0)).
 
     Proved with proofs.kernel.engine.decide before emission:
 
-    * C, branch 1 (otherwise) = proofs.paper.sec3p2_line_images.conic() at n/|n| on [n_x^2 + n_y^2 + n_z^2
+    * C, branch 1 (where Eq(l, 1) & (Abs(k*w) < 2.0**-1022)) =
+      proofs.paper.sec3p2_degenerate_line_images.parabolic_line_image_over_nz() at n/|n|, at l = 1 on
+      [n_x^2 + n_y^2 + n_z^2 = 1; m real; n_scale > 0 arbitrary]: holds
+    * C, branch 2 (otherwise) = proofs.paper.sec3p2_line_images.conic() at n/|n| on [n_x^2 + n_y^2 + n_z^2
       = 1; 0 < l < 1, m real; n_scale > 0 arbitrary]: holds
 
     Numerics:
-    * C branch 1: C_n at the unit normal n/|n|: n scaled by a power of two (exact), each entry a quadratic
+    * C branch 1: l = 1, |(l + m) n_z| < 2^-1022 s (s = n_scale, the power of two at or below max |n_i|):
+      the entries of C_n = n_z K_n (at most |(l + m) n_z|/|n| or of order n_z^2) would underflow to 0 or
+      vanish (n_z = 0: the plane contains the axis, its image is the line n_x u + n_y v = 0 through the
+      centre); K_n = C_n/n_z at n/|n| instead, at n_z = 0 the image line with the line at infinity (claims
+      line_image.parabolic.axial.*)
+    * C branch 2: C_n at the unit normal n/|n|: n scaled by a power of two (exact), each entry a quadratic
       form in n divided by |n|^2 (no square root); 1 - l^2 as (1 - l)(1 + l), l^2 n_x^2 + l^2 n_z^2 -
       n_x^2 as l^2 n_z^2 - (1 - l^2) n_x^2
     """
@@ -860,22 +874,26 @@ def line_image_conic(
         l2 = numpy.square(l)
         lp2 = (1 - l)*(l + 1)
         s_n = numpy.square(u) + numpy.square(v) + numpy.square(w)
-        t_1 = numpy.square(w)
-        t_2 = l2*t_1
-        t_3 = u/s_n
-        t_4 = -lp2*t_3*v
-        t_5 = k*w
-        t_6 = t_3*t_5
-        t_7 = t_5*v/s_n
-        C_0 = (-lp2*numpy.square(u) + t_2)/s_n
-        C_1 = t_4
-        C_2 = t_6
-        C_3 = t_4
-        C_4 = (-lp2*numpy.square(v) + t_2)/s_n
-        C_5 = t_7
-        C_6 = t_6
-        C_7 = t_7
-        C_8 = -numpy.square(k)*t_1/s_n
+        t_1 = w/numpy.sqrt(s_n)
+        t_2 = k*w
+        t_3 = numpy.logical_and(numpy.equal(l, 1), numpy.less(abs(t_2), 2.0**-1022))
+        t_5 = numpy.square(w)
+        t_6 = l2*t_5
+        t_7 = u/s_n
+        t_8 = numpy.where(t_3, 0, -lp2*t_7*v)
+        t_9 = k/numpy.sqrt(s_n)
+        t_10 = numpy.where(t_3, t_9*u, t_2*t_7)
+        t_11 = numpy.where(t_3, t_9*v, t_2*v/s_n)
+        t_12 = numpy.square(k)
+        C_0 = numpy.where(t_3, t_1, (-lp2*numpy.square(u) + t_6)/s_n)
+        C_1 = t_8
+        C_2 = t_10
+        C_3 = t_8
+        C_4 = numpy.where(t_3, t_1, (-lp2*numpy.square(v) + t_6)/s_n)
+        C_5 = t_11
+        C_6 = t_10
+        C_7 = t_11
+        C_8 = numpy.where(t_3, -t_1*t_12, -t_12*t_5/s_n)
         cond_valid = numpy.not_equal(n_max, 0)
     finite = numpy.isfinite(n).all(axis=-1)
     bad = ~(finite & (numpy.not_equal(n_max, 0)))

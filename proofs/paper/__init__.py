@@ -19,4 +19,5 @@ from . import (  # noqa: F401
     sec3_theorem1_projective_equivalence,
     sec4_theorem2_duality,
     sec_x_unified_model,
+    sec3p2_degenerate_line_images,
 )
