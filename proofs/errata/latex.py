@@ -7,7 +7,7 @@ rewrites exactly these, and nothing else:
    ``x(...)``): an explicit ``\\cdot`` is inserted (names in subscripts are left alone);
 2. primes (``l'``, ``{\\epsilon'}``): renamed to a subscript ``l_{prime}`` the grammar accepts;
 3. ``\\left`` / ``\\right``, thin spaces, ``\\hat`` and ``\\mathbf`` are dropped;
-4. the pair label ``\\pm`` is read as the paper's ``(-1)^i``;
+4. the pair label ``\\pm`` is read as the paper's ``(-1)^i`` (``a \\pm b`` as ``a + (-1)^i b``);
 5. ``\\sin\\theta_k``, ``\\cos\\theta_k`` (Lemma 4) become two symbols with cos^2 + sin^2 = 1;
 6. a bracketed list ``[a, b, c]`` (plane coordinates) is read as a tuple like ``(a, b, c)``;
 7. a decimal literal is the exact rational it spells: ``0.1`` becomes ``{\\frac{1}{10}}`` (the lark
@@ -38,6 +38,7 @@ proofs.errata.latex.LatexError: division by zero in the formula
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 from typing import Any
 
 import sympy as sp
@@ -49,13 +50,30 @@ INDEX = sp.Symbol("i", integer=True)  # the pair index of (-1)^i
 
 
 class LatexError(ValueError):
-    """A formula that cannot be read, with the reason."""
+    """A formula that cannot be read, with the reason; ``column`` (1-based, in the text as given) where it
+    went wrong, when known."""
+
+    def __init__(self, message: str, column: int | None = None):
+        super().__init__(message)
+        self.column = column
+
+
+class UnknownSymbol(LatexError):
+    """A name the paper does not use; ``name`` is the name as read, ``hint`` what it may have meant."""
+
+    def __init__(self, message: str, name: str, hint: str = ""):
+        super().__init__(message)
+        self.name = name
+        self.hint = hint
 
 
 MAX_LENGTH = 10_000  # characters of TeX
 MAX_DIGITS = 1000  # digits of any number, typed or computed while evaluating the formula
 MAX_EXPONENT = 1000  # absolute value of a rational exponent (after combining powers)
 
+
+#: the grammar reads only letters in a subscript name: d_{x1} is read as d_{xone}
+_ORDINAL = {1: "one", 2: "two", 3: "three"}
 
 _NAME = {
     "epsilon": S.eps,
@@ -93,25 +111,113 @@ _NAME = {
     "alpha": S.alpha,
     "beta": S.beta,
     "s_{theta}": S.sth,
+    "tau": S.tau,
+    **{f"d_{{x{_ORDINAL[k + 1]}}}": d for k, d in enumerate(S.dxs)},
+    **{f"d_{{y{_ORDINAL[k + 1]}}}": d for k, d in enumerate(S.dys)},
+    **{f"r_{{{k + 1}}}": r for k, r in enumerate(S.rs)},
 }
+
+
+@dataclass(frozen=True)
+class Text:
+    """Text being normalised, with the index in the user's input of each of its characters (so that an
+    error is reported at the user's own column, not at that of the rewritten text)."""
+
+    text: str
+    src: tuple[int, ...]
+    #: the user's input
+    original: str
+
+    @staticmethod
+    def of(s: str) -> Text:
+        return Text(s, tuple(range(len(s))), s)
+
+    @property
+    def end(self) -> int:
+        return len(self.original)
+
+    def __getitem__(self, k: slice) -> Text:
+        return Text(self.text[k], self.src[k], self.original)
+
+    def shown(self, pos: int) -> str:
+        """The user's token at ``pos`` of this text (a command, or one character), quoted."""
+        i = self._origin(pos)
+        if i >= self.end:
+            return "the end of the formula"
+        m = re.match(r"\\[A-Za-z]+|\\.|.", self.original[i:], re.S)
+        return repr(m.group(0)) if m else repr(self.original[i])
+
+    def strip(self) -> Text:
+        lead = len(self.text) - len(self.text.lstrip())
+        return self[lead : lead + len(self.text.strip())]
+
+    def column(self, pos: int) -> int:
+        """1-based column in the user's input of the character at ``pos`` (past the end: the end)."""
+        if 0 <= pos < len(self.src):
+            return self.src[pos] + 1
+        return (self.src[-1] + 2) if self.src else self.end + 1
+
+    def _origin(self, pos: int) -> int:
+        return self.src[pos] if pos < len(self.src) else self.end
+
+    def sub(self, pattern: str | re.Pattern[str], repl: Any) -> Text:
+        """``re.sub`` that keeps the origin of every character (a replacement's characters come from the
+        characters it replaces, in order, the last one repeated)."""
+        out: list[str] = []
+        src: list[int] = []
+        last = 0
+        for mm in re.finditer(pattern, self.text):
+            out.append(self.text[last : mm.start()])
+            src.extend(self.src[last : mm.start()])
+            r = repl(mm) if callable(repl) else mm.expand(repl)
+            span = self.src[mm.start() : mm.end()] or (self._origin(mm.start()),)
+            out.append(r)
+            src.extend(span[min(i, len(span) - 1)] for i in range(len(r)))
+            last = mm.end()
+        out.append(self.text[last:])
+        src.extend(self.src[last:])
+        return Text("".join(out), tuple(src), self.original)
 
 
 def normalise(tex: str) -> str:
     """The documented rewrites that let the lark grammar read the paper's spelling."""
-    t = exact_decimals(tex.strip())
-    t = re.sub(r"\\left\s*|\\right\s*", "", t)
-    t = re.sub(r"\\[,;!]|\\quad|~", " ", t)
-    t = re.sub(r"\\hat\{([^{}]*)\}|\\widehat\{([^{}]*)\}", lambda mm: mm.group(1) or mm.group(2), t)
-    t = re.sub(r"\\mathbf\{([^{}]*)\}", r"\1", t)
+    return normalise_text(Text.of(tex)).text
+
+
+def normalise_text(t: Text) -> Text:
+    """:func:`normalise`, keeping track of where each character came from."""
+    t = _exact_decimals_text(t.strip())
+    t = t.sub(r"\\left\s*|\\right\s*", "")
+    t = t.sub(r"\\[,;!]|\\quad|~", " ")
+    t = t.sub(r"\\hat\{([^{}]*)\}|\\widehat\{([^{}]*)\}", lambda mm: mm.group(1) or mm.group(2))
+    t = t.sub(r"\\mathbf\{([^{}]*)\}", r"\1")
     # the pair label: +- is the paper's (-1)^i
-    t = re.sub(r"\\pm\s*", r"(-1)^{i} \\cdot ", t)
-    t = re.sub(r"\\mp\s*", r"-(-1)^{i} \\cdot ", t)
+    t = t.sub(r"\\pm\s*", _plus_minus)
+    t = t.sub(r"\\mp\s*", r"-(-1)^{i} \\cdot ")
     # cos/sin of Lemma 4's angle theta_k become two symbols tied by cos^2 + sin^2 = 1
-    t = re.sub(r"\\(sin|cos)\s*\\theta_\{?k\}?", lambda mm: " " + mm.group(1)[0] + r"_{\theta} ", t)
-    # primes: {\epsilon'} -> \epsilon_{prime}; l' -> l_{prime}
-    t = re.sub(r"\{(\\?[A-Za-z]+)'\}", r"\1_{prime}", t)
-    t = re.sub(r"(\\?[A-Za-z]+)'", r"\1_{prime}", t)
-    return insert_products(t)
+    t = t.sub(r"\\(sin|cos)\s*\\theta_\{?k\}?", lambda mm: " " + mm.group(1)[0] + r"_{\theta} ")
+    # primes: {\epsilon'} -> {\epsilon_{prime}} (the braces stay: they may be an argument of \frac);
+    # l' -> l_{prime}
+    t = t.sub(r"\{(\\?[A-Za-z]+)'\}", r"{\1_{prime}}")
+    t = t.sub(r"(\\?[A-Za-z]+)'", r"\1_{prime}")
+    # the circles of Eq. (4): d_{x1}, d_{x,1} and the paper's d_x^1 (not a power: there is no d_x) are
+    # d_{xone}
+    t = t.sub(r"d_\{([xy]),?\s*([1-3])\}|d_\{?([xy])\}?\^\{?([1-3])\}?(?![0-9])", _circle_name)
+    return _insert_products_text(t)
+
+
+def _plus_minus(mm: re.Match[str]) -> str:
+    """``\\pm`` as ``(-1)^i``: after an operand it is the binary ``+ (-1)^i``, else the sign ``(-1)^i``."""
+    before = mm.string[: mm.start()].rstrip()
+    binary = bool(before) and (
+        before[-1].isalnum() or before[-1] in ")}]" or (before[-1] == "|" and before.count("|") % 2 == 0)
+    )
+    return r"+(-1)^{i} \cdot " if binary else r"(-1)^{i} \cdot "
+
+
+def _circle_name(mm: re.Match[str]) -> str:
+    axis, k = (mm.group(1), mm.group(2)) if mm.group(1) else (mm.group(3), mm.group(4))
+    return "d_{" + axis + _ORDINAL[int(k)] + "}"
 
 
 _DECIMAL = re.compile(r"(?<![0-9.])([0-9]+)\.([0-9]*)(?![0-9.])")
@@ -124,6 +230,10 @@ def exact_decimals(t: str) -> str:
     '{\\\\frac{25}{10}}x + {\\\\frac{1}{1000}} + x^{\\\\frac{15}{10}} + 3'
     """
 
+    return _exact_decimals_text(Text.of(t)).text
+
+
+def _exact_decimals_text(t: Text) -> Text:
     def frac(m: re.Match[str]) -> str:
         whole, decimals = m.group(1), m.group(2)
         if not decimals:  # "3." is the integer 3
@@ -131,7 +241,7 @@ def exact_decimals(t: str) -> str:
         numerator = (whole + decimals).lstrip("0") or "0"
         return "{\\frac{" + numerator + "}{1" + "0" * len(decimals) + "}}"
 
-    return _DECIMAL.sub(frac, t)
+    return t.sub(_DECIMAL, frac)
 
 
 ENV_COMMANDS = ("\\begin", "\\end", "\\operatorname", "\\text")
@@ -186,30 +296,51 @@ def insert_products(t: str) -> str:
 
     Names in subscripts (``n_{xy}``) and environment names (``\\begin{pmatrix}``) are left alone.
     """
-    toks = _tokens(t)
-    out: list[str] = []
+    return "".join(piece for piece, _ in _product_pieces(t))
+
+
+def _insert_products_text(t: Text) -> Text:
+    text: list[str] = []
+    src: list[int] = []
+    for piece, pos in _product_pieces(t.text):
+        text.append(piece)
+        if piece == _CDOT:  # an inserted product: it stands where the next factor starts
+            src.extend([t._origin(pos)] * len(piece))
+        else:
+            src.extend(t.src[pos : pos + len(piece)])
+    return Text("".join(text), tuple(src), t.original)
+
+
+_CDOT = r" \cdot "
+
+
+def _product_pieces(t: str) -> list[tuple[str, int]]:
+    """The tokens of ``t`` with their positions, and the inserted products (at the next token's position)."""
+    out: list[tuple[str, int]] = []
     prev: str | None = None  # last significant token
     depth_name = 0  # inside _{...} or \\begin{...}: a name, not a product
     stack: list[str | bool] = []
     expect_name_group: str | bool = False
     bars = 0
-    for tok in toks:
+    pos = 0
+    for tok in _tokens(t):
+        at, pos = pos, pos + len(tok)
         if tok == "{":
             stack.append(expect_name_group)
             depth_name += bool(expect_name_group)
             expect_name_group = False
-            out.append(tok)
+            out.append((tok, at))
             prev = tok
             continue
         if tok == "}":
             was_name = stack.pop() if stack else False
             depth_name -= bool(was_name)
-            out.append(tok)
+            out.append((tok, at))
             # a subscript completes a symbol (n_{z} may be a factor); an environment name is not a factor
             prev = "{" if was_name == "env" else tok
             continue
         if tok.isspace():
-            out.append(tok)
+            out.append((tok, at))
             continue
         if tok == "|":
             bars += 1
@@ -217,11 +348,11 @@ def insert_products(t: str) -> str:
         else:
             role = tok
         if depth_name == 0 and prev is not None and _ends_atom(prev) and _starts_atom(role):
-            out.append(r" \cdot ")
+            out.append((_CDOT, at))
         expect_name_group = "sub" if tok == "_" else "env" if tok in ENV_COMMANDS else False
-        out.append(tok)
+        out.append((tok, at))
         prev = role
-    return "".join(out)
+    return out
 
 
 def _ends_atom(tok: str) -> bool:
@@ -391,20 +522,19 @@ def _build_node(e: Any) -> Any:
     return out
 
 
-def _split_top(t: str) -> list[str]:
-    parts, depth, cur = [], 0, ""
-    for ch in t:
+def _split_top(t: str) -> list[tuple[int, int]]:
+    """The spans of ``t`` between its top-level commas."""
+    spans, depth, start = [], 0, 0
+    for k, ch in enumerate(t):
         if ch in "({[":
             depth += 1
         elif ch in ")}]":
             depth -= 1
         if ch == "," and depth == 0:
-            parts.append(cur)
-            cur = ""
-        else:
-            cur += ch
-    parts.append(cur)
-    return parts
+            spans.append((start, k))
+            start = k + 1
+    spans.append((start, len(t)))
+    return spans
 
 
 def _map_symbols(e: sp.Basic) -> sp.Basic:
@@ -419,9 +549,10 @@ def _known(name: str) -> sp.Symbol:
         return _NAME[name]
     if name == "I":
         raise LatexError("the imaginary unit is not supported: the paper's quantities are real")
-    known = ", ".join(sorted(k for k in _NAME if k != "i"))
+    known = ", ".join(sorted({S.LATEX[v] for v in _NAME.values() if v in S.LATEX}))
     hint = " (derivatives are not supported: the paper's formulas are algebraic)" if name == "d" else ""
-    raise LatexError(f"unknown symbol {name!r}{hint} (known: {known})")
+    shown = name.replace("_{prime}", "'")
+    raise UnknownSymbol(f"unknown symbol {shown!r}{hint} (known: {known})", shown, hint)
 
 
 _LONG_NUMBER = re.compile(r"[0-9]{" + str(MAX_DIGITS + 1) + ",}")
@@ -440,25 +571,45 @@ def _vet_text(t: str) -> None:
 def parse(tex: str) -> Any:
     """Parse printed LaTeX into a sympy expression, a Matrix, or a tuple of expressions ``(a, b, c)``.
 
-    Raises :class:`LatexError` for anything that is not one of the paper's algebraic formulas.
-    """
-    from sympy.parsing.latex import parse_latex
+    Raises :class:`LatexError` for anything that is not one of the paper's algebraic formulas; a formula
+    that does not parse is reported at the column of the input where it goes wrong, with what was expected
+    there.
 
+    >>> parse(r"\\frac{1}{\\epsilon'}")
+    1/epsilon'
+    >>> parse(r"1 + \\frac{2}{")
+    Traceback (most recent call last):
+    ...
+    proofs.errata.latex.LatexError: LaTeX does not parse: '{' at column 13 is never closed
+    """
     if not isinstance(tex, str):
         raise LatexError(f"expected LaTeX text, got {type(tex).__name__}")
     if len(tex) > MAX_LENGTH:
         raise LatexError(f"the formula is longer than {MAX_LENGTH} characters (the limit)")
-    t = normalise(tex)
-    _vet_text(t)
-    bracketed = (t.startswith("(") and t.endswith(")")) or (t.startswith("[") and t.endswith("]"))
-    inner = t[1:-1] if bracketed else None
-    if inner is not None and len(_split_top(inner)) > 1:
-        return tuple(parse(part) for part in _split_top(inner))
+    check_brackets(tex)
+    t = normalise_text(Text.of(tex))
+    _vet_text(t.text)
+    return _parse_text(t)
+
+
+def _parse_text(t: Text) -> Any:
+    from sympy.parsing.latex import parse_latex
+
+    t = t.strip()
+    if not t.text:
+        raise LatexError("LaTeX does not parse: an empty formula", t.column(0))
+    bracketed = (t.text.startswith("(") and t.text.endswith(")")) or (
+        t.text.startswith("[") and t.text.endswith("]")
+    )
+    if bracketed:
+        spans = _split_top(t.text[1:-1])
+        if len(spans) > 1:
+            return tuple(_parse_text(t[1 + a : 1 + b]) for a, b in spans)
     try:
         with sp.evaluate(False):  # nothing is computed before the tree is vetted
-            e = parse_latex(t, backend="lark")
+            e = parse_latex(t.text, backend="lark")
     except Exception as exc:  # the lark parser raises several unrelated types
-        raise LatexError(f"LaTeX does not parse: {_first_line(exc)}") from None
+        raise syntax_error(exc, t) from None
     e = _resolve(e)
     if _atoms(e, AppliedUndef):
         raise LatexError(f"formula applies undefined functions: {_atoms(e, AppliedUndef)}")
@@ -468,6 +619,96 @@ def parse(tex: str) -> Any:
     if _atoms(e, sp.Float):  # a decimal is exact (rule 7); a binary float would decide nothing
         raise LatexError(_FLOAT)
     return e
+
+
+_CLOSE = {"(": ")", "[": "]", "{": "}"}
+
+
+def check_brackets(tex: str) -> None:
+    """Refuse unbalanced ``( ) [ ] { }`` (escaped ``\\{`` aside), naming the column in ``tex``."""
+    stack: list[tuple[str, int]] = []
+    i = 0
+    while i < len(tex):
+        ch = tex[i]
+        if ch == "\\":
+            i += 1 if i + 1 < len(tex) and tex[i + 1].isalpha() else 2  # \\{, \\}, \\\\ are not brackets
+            continue
+        if ch in _CLOSE:
+            stack.append((ch, i + 1))
+        elif ch in _CLOSE.values():
+            if not stack:
+                raise LatexError(f"LaTeX does not parse: {ch!r} at column {i + 1} closes nothing", i + 1)
+            opened, col = stack.pop()
+            if _CLOSE[opened] != ch:
+                raise LatexError(
+                    f"LaTeX does not parse: {ch!r} at column {i + 1} does not close the {opened!r} of column "
+                    f"{col} (expected {_CLOSE[opened]!r})",
+                    i + 1,
+                )
+        i += 1
+    if stack:
+        opened, col = stack[-1]
+        raise LatexError(f"LaTeX does not parse: {opened!r} at column {col} is never closed", col)
+
+
+_OPERATORS = {"ADD", "SUB", "MUL_SYMBOL", "DIV_SYMBOL", "CARET", "CMD_CDOT", "CMD_TIMES"}
+_OPERANDS = {
+    "SYMBOL",
+    "L_PAREN",
+    "L_BRACE",
+    "CMD_FRAC",
+    "FUNC_SQRT",
+    "__ANON_1",
+    "NUMBER",
+    "LATIN_SYMBOL_WITH_LATIN_SUBSCRIPT",
+    "GREEK_SYMBOL_WITH_LATIN_SUBSCRIPT",
+}
+
+
+def _expected(names: Any) -> str:
+    """What the grammar would have accepted, in words (never an empty list)."""
+    names = set(names or ())
+    words = []
+    if names & _OPERANDS:
+        words.append(r"an operand: a number, a symbol, '(' or a command such as \frac")
+    if names & _OPERATORS:
+        words.append("an operator such as + or ^")
+    for name, close in (("R_PAREN", "')'"), ("R_BRACE", "'}'"), ("R_BRACKET", "']'")):
+        if name in names:
+            words.append(close)
+    return " or ".join(words) if words else "a complete formula"
+
+
+def syntax_error(exc: BaseException, t: Text) -> LatexError:
+    """A lark error as a :class:`LatexError` at the user's column, with what was expected there."""
+    from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedToken
+
+    end = len(t.text)
+    if isinstance(exc, UnexpectedToken) and exc.token.type != "$END":
+        pos = getattr(exc.token, "start_pos", None)
+        pos = end if pos is None else pos
+        col = t.column(pos)
+        return LatexError(
+            f"LaTeX does not parse: unexpected {t.shown(pos)} at column {col} (expected "
+            f"{_expected(exc.expected)})",
+            col,
+        )
+    if isinstance(exc, UnexpectedEOF | UnexpectedToken):
+        col = t.column(end)
+        return LatexError(
+            f"LaTeX does not parse: the formula ends too early, at column {col} (expected "
+            f"{_expected(exc.expected)})",
+            col,
+        )
+    if isinstance(exc, UnexpectedCharacters):
+        col = t.column(exc.pos_in_stream)
+        return LatexError(
+            f"LaTeX does not parse: unexpected {t.shown(exc.pos_in_stream)} at column {col} (expected "
+            f"{_expected(exc.allowed)})",
+            col,
+        )
+    why = _first_line(exc).replace("Expected one of:", "").strip(" .:")
+    return LatexError(f"LaTeX does not parse: {why or type(exc).__name__}")
 
 
 def _first_line(exc: BaseException) -> str:

@@ -43,6 +43,13 @@ alpha, beta = sp.symbols("alpha beta", nonzero=True)
 # The unknown entries c, f, h, i of the cone Q' of Sec. 3.2 (renamed: f and i are other symbols here).
 kc, kf, kh, ki = sp.symbols("k_c k_f k_h k_i", real=True)
 
+# Skew of the camera (Section 5: K[0, 1] = tau f); its aspect ratio is alpha (positive there).
+tau = sp.Symbol("tau", real=True)
+# Three image circles of Eq. (4) (Section 5): centres (d_x^i, d_y^i), radii r_i, written d_{x1}, r_1.
+dxs = sp.symbols("d_x1:4", real=True)
+dys = sp.symbols("d_y1:4", real=True)
+rs = sp.symbols("r_1:4", positive=True)
+
 #: LaTeX spelling of each symbol, as the paper prints it.
 LATEX: dict[sp.Symbol, str] = {
     x: "x",
@@ -78,6 +85,10 @@ LATEX: dict[sp.Symbol, str] = {
     alpha: r"\alpha",
     beta: r"\beta",
     sth: r"\sin\theta_k",
+    tau: r"\tau",
+    **{d: f"d_{{x{k + 1}}}" for k, d in enumerate(dxs)},
+    **{d: f"d_{{y{k + 1}}}" for k, d in enumerate(dys)},
+    **{r: f"r_{{{k + 1}}}" for k, r in enumerate(rs)},
 }
 
 ALL: tuple[sp.Symbol, ...] = tuple(LATEX)
