@@ -154,6 +154,26 @@ SPHERE_LM = Factor((S.l, S.m), _lm, "0 < l < 1, m real", positive=(S.l, 1 - S.l,
 SPHERE_L1 = Factor((S.m,), lambda rng: {S.m: rational_between(rng, -3, 4)}, "m real")
 
 
+def _lm_closed(rng: random.Random, ends: tuple[int, ...]) -> Point:
+    """(l, m) with l one of the end points ``ends`` (each with probability 1/4) or inside (0, 1), with
+    sqrt(1 - l^2) rational."""
+    pick = rng.random()
+    for k, end in enumerate(ends):
+        if pick < (k + 1) / 4:
+            return {S.l: sp.Integer(end), S.m: rational_between(rng, -3, 4)}
+    return _lm(rng)
+
+
+#: the sphere model with its limits: l = 0 (perspective) and l = 1 (parabolic) included; samples hit both
+SPHERE_L_CLOSED = Factor(
+    (S.l, S.m), lambda rng: _lm_closed(rng, (0, 1)), "0 <= l <= 1, m real", positive=(1 + S.l,)
+)
+#: the sphere model with the parabolic limit l = 1 included (0 < l <= 1)
+SPHERE_L_UPTO1 = Factor(
+    (S.l, S.m), lambda rng: _lm_closed(rng, (1,)), "0 < l <= 1, m real", positive=(S.l, 1 + S.l)
+)
+
+
 def _orthonormal_pair(rng: random.Random) -> Point:
     # a rational rotation from a rational quaternion (Cayley): n = R e3, m = R e1
     a, b, c, d = (rational_between(rng, -2, 2) for _ in range(4))

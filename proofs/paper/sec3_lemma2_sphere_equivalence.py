@@ -279,6 +279,36 @@ def lemma2_m() -> sp.Expr:
     return _paper_solution()["m"]
 
 
+def _swapped_solution() -> dict[str, object]:
+    """The other solution of Step 3: the one that matches Eq. (1) with Eq. (2)'s labels exchanged."""
+    sols = [s for s in step3_solutions() if s["labelling"] == "labels swapped"]
+    if len(sols) != 1:
+        raise AssertionError(f"expected one solution with the labels swapped, got {sols}")
+    return sols[0]
+
+
+@quantity(
+    "lemma2.step3.l_swapped",
+    "Sec. 3, Step 3",
+    "l of the second solution of Step 3 (the one that swaps the labels of Q'_1, Q'_2; B below the centre)",
+    Relation.EQUAL,
+    D_PARAM,
+)
+def step3_l_swapped() -> sp.Expr:
+    return _swapped_solution()["l"]
+
+
+@quantity(
+    "lemma2.step3.m_swapped",
+    "Sec. 3, Step 3",
+    "m of the second solution of Step 3 (labels of Q'_1, Q'_2 swapped; Lemma 2's sign of m)",
+    Relation.EQUAL,
+    D_PARAM,
+)
+def step3_m_swapped() -> sp.Expr:
+    return _swapped_solution()["m"]
+
+
 # -- 3D extension and the spherical projection -----------------------------------------------------
 
 X3 = vec(x, y, z, 0)  # the direction of the scene point (x, y, z) seen from the viewpoint

@@ -31,14 +31,16 @@ from ..kernel.domains import (
     rational_between,
 )
 from ..kernel.engine import Relation
-from ..kernel.geometry import vec
+from ..kernel.geometry import drop_axis, point_on_hyperplane, vec
 from ..kernel.registry import claim, quantity
 from .sec3_lemma2_sphere_equivalence import (
     SIGN_M,
     catadioptric_images_3d,
+    latus_rectum_2d,
     lemma2_l,
     lemma2_m,
     quadric_3d,
+    second_focus_2d,
     second_focus_3d,
     spherical_projection_pair,
 )
@@ -199,6 +201,121 @@ def perspective_mirror_plane() -> sp.Matrix:
         raise AssertionError("the perspective mirror is not a double plane")
     k = next(j for j in range(4) if Q[j, j] != 0)
     return Q[:, k]
+
+
+# -- each case's lambda and mu, and the catadioptric map itself -----------------------------------------
+
+_lam_s, _mu_s = sp.Symbol("lambda_s", positive=True), sp.Symbol("mu_s", real=True)
+
+
+def mirror_parameters(case: str) -> tuple[sp.Expr, sp.Expr]:
+    """(lambda, mu) of the case, solved from its set-up (not read from the STANDARD/PERSPECTIVE tables):
+
+    * a conic mirror whose latus rectum is 4p (Lemma 2's latus rectum, solved for lambda) and the image
+      plane through F1 perpendicular to the axis (the paper's p = [0, 0, 1, 0], i.e. z = mu = 0);
+    * perspective: the planar mirror a distance 2f from F1, so that F2 is the reflection of F1 in it,
+      z = -4f, for every eps (Lemma 2's F2 solved for lambda); the image plane of the camera at F2 with
+      focal length f, between F2 and the mirror: z = mu = -4f + f.
+    """
+    if case in ("elliptic", "parabolic", "hyperbolic"):
+        rectum = latus_rectum_2d().subs(lam, _lam_s)
+        lam_ = sp.solve(sp.Eq(rectum, 4 * p), _lam_s)
+        plane = mirror(case)[2]
+        mu_ = sp.solve(sp.Eq(plane[3] / plane[2], -_mu_s), _mu_s)
+        if len(lam_) != 1 or len(mu_) != 1:
+            raise AssertionError(f"{case}: expected one lambda and one mu, got {lam_}, {mu_}")
+        return sp.factor(lam_[0]), sp.factor(mu_[0])
+    if case != "perspective":
+        raise ValueError(f"unknown case {case!r}")
+    F2 = second_focus_3d().subs(lam, _lam_s)
+    mirror_z = -2 * f
+    lam_ = sp.solve(sp.Eq(F2[2] / F2[3], 2 * mirror_z), _lam_s)
+    if len(lam_) != 1:
+        raise AssertionError(f"perspective: expected one lambda, got {lam_}")
+    return sp.factor(lam_[0]), sp.factor(2 * mirror_z + f)
+
+
+D_PER_EPS = domain("perspective camera, eccentricity eps > 1 (before the limit)", FOCAL, ECC_HYPERBOLIC)
+PARAMETER_DOMAIN = {**DOMAIN, "perspective": D_PER_EPS}
+
+
+def _register_parameters(case: str) -> None:
+    """The quantities lambda and mu of one case of Theorem 1 (table CASES)."""
+    quantity(
+        f"theorem1.{case}.lambda",
+        WHERE[case],
+        f"lambda (semi-latus rectum) of the {case} mirror |X| = eps z + lambda"
+        + (" as eps -> oo (F2 kept at z = -4f)" if case == "perspective" else ""),
+        Relation.EQUAL,
+        PARAMETER_DOMAIN[case],
+    )(lambda: mirror_parameters(case)[0])
+    quantity(
+        f"theorem1.{case}.mu",
+        WHERE[case],
+        f"mu of the {case} case: the image plane is z = mu (p = [0, 0, 1, -mu])",
+        Relation.EQUAL,
+        DOMAIN[case],
+    )(lambda: mirror_parameters(case)[1])
+
+
+for _case in CASES:
+    _register_parameters(_case)
+
+
+@quantity(
+    "theorem1.perspective.F2_2d",
+    WHERE["perspective"],
+    "second focus F2 of Lemma 2's conic (2D, (0, y, w)) in the perspective limit: lambda = 2f(eps^2 - 1)"
+    "/eps, mu = -3f, eps -> oo",
+    Relation.PROPORTIONAL,
+    D_PER,
+)
+def perspective_second_focus_2d() -> sp.Matrix:
+    lam_, mu_ = mirror_parameters("perspective")
+    F2 = second_focus_2d().subs({lam: lam_, mu: mu_}).applyfunc(sp.cancel)
+    return F2.applyfunc(lambda e: sp.factor(sp.limit(e, eps, sp.oo)))
+
+
+def mirror_image(case: str) -> sp.Matrix:
+    """The image the mirror forms of the scene point X = (x, y, z): the point R = theta X of the ray from
+    F1 towards X on the mirror |R| = eps R_z + lambda (theta = lambda / (|X| - eps z); for the
+    perspective case its limit), projected from F2 to the image plane; image-plane coordinates (x, y, w)."""
+    r = sp.sqrt(S.x**2 + S.y**2 + S.z**2)
+    lam_, _ = mirror_parameters(case)
+    theta = lam_ / (r - eps * S.z)
+    if case == "parabolic":
+        theta = theta.subs(eps, 1)
+    elif case == "perspective":
+        theta = sp.limit(theta, eps, sp.oo)
+    _, F2, plane = mirror(case)
+    R = sp.Matrix([theta * S.x, theta * S.y, theta * S.z, 1])
+    image = point_on_hyperplane(F2, R, plane)
+    return drop_axis(image, 2).applyfunc(lambda e: sp.factor(sp.cancel(e)))
+
+
+def _register_map(case: str) -> None:
+    """The catadioptric map of one case of Theorem 1 (table CASES): the image and the pair q(c, F1, F2, p)."""
+    quantity(
+        f"theorem1.{case}.image",
+        WHERE[case],
+        f"the image (x, y, w) on the image plane that the {case} mirror forms of the scene point (x, y, z)",
+        Relation.PROPORTIONAL,
+        D3[case],
+    )(lambda: mirror_image(case))
+    if case == "perspective":  # antipodal points have one image: the pair is one point twice
+        return
+    quantity(
+        f"theorem1.{case}.images",
+        WHERE[case],
+        f"the image pair q(c, F1, F2, p)(x, y, z) of the {case} case: both points where the line F1 X meets "
+        "the mirror quadric, projected from F2 (an enumeration)",
+        Relation.SAME_PAIR,
+        D3[case],
+    )(lambda: catadioptric_images_3d(*mirror(case)))
+
+
+for _case in CASES:
+    _register_map(_case)
 
 
 claim(

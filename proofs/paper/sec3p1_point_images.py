@@ -12,7 +12,7 @@ from __future__ import annotations
 import sympy as sp
 
 from ..kernel import symbols as S
-from ..kernel.domains import PLANE, SPACE, SPHERE_L1, SPHERE_LM, domain
+from ..kernel.domains import PLANE, SPACE, SPHERE_L1, SPHERE_L_CLOSED, SPHERE_LM, domain
 from ..kernel.engine import Relation
 from ..kernel.registry import claim, quantity
 from .sec3_lemma2_sphere_equivalence import spherical_projection_pair
@@ -149,3 +149,79 @@ claim(
     derived=lambda: [sp.factor((l + m) * Sp[k] / (l - Sp[2])) for Sp in lift() for k in (0, 1)],
     candidate=lambda: [x, y, x, y],
 )
+
+
+# -- the radius of a point image and the pairing of Section 3.1 ------------------------------------------
+
+D_SPACE_CLOSED = domain("space point, sphere model 0 <= l <= 1", SPACE, SPHERE_L_CLOSED)
+D_PLANE_L1 = domain("image point, parabolic sphere model", PLANE, SPHERE_L1)
+
+
+@quantity(
+    "point_images.radius",
+    "Sec. 3.1",
+    "distance from the image centre of the image of (x, y, z) under s_{l,m} (the image in the direction of "
+    "X), 0 <= l <= 1",
+    Relation.EQUAL,
+    D_SPACE_CLOSED,
+)
+def image_radius() -> sp.Expr:
+    q = image_cartesian(l, m)
+    return sp.sqrt(sp.factor(q[0] ** 2 + q[1] ** 2))
+
+
+@quantity(
+    "point_images.parabolic.radius",
+    "Sec. 3.1",
+    "distance from the image centre of the image of (x, y, z) under the stereographic s_{1,m}",
+    Relation.EQUAL,
+    D_L1_SPACE,
+)
+def parabolic_image_radius() -> sp.Expr:
+    return image_radius().subs(l, 1)
+
+
+def image_of_unit(ll: sp.Expr, mm: sp.Expr, S_: sp.Matrix) -> sp.Matrix:
+    """s_{l,m} of a point S of the unit sphere (|S| = 1 used): homogeneous (x, y, w)."""
+    P, _ = spherical_projection_pair(ll, mm)
+    P = P.subs(sp.sqrt(x**2 + y**2 + z**2), 1)
+    return P.subs({x: S_[0], y: S_[1], z: S_[2]}, simultaneous=True).applyfunc(sp.factor)
+
+
+def _mates(ll: sp.Expr, mm: sp.Expr) -> list[sp.Matrix]:
+    """For each sphere point S over the image point (x, y) (claim point_images.lift_on_sphere: |S| = 1),
+    the image of -S (homogeneous (x, y, w)): the other point of the pair the image point belongs to."""
+    return [image_of_unit(ll, mm, -Sp) for Sp in lift_pair(ll, mm)]
+
+
+@quantity(
+    "point_images.parabolic.pair",
+    "Sec. 3.1",
+    "parabolic (l = 1): the point paired with the image point (x, y), i.e. the image of the antipode of its "
+    "lift (Cartesian; inside the horizon paired with outside)",
+    Relation.EQUAL,
+    D_PLANE_L1,
+)
+def parabolic_mate() -> sp.Matrix:
+    t = sp.Symbol("t")
+    north = sp.Matrix([0, 0, 1])
+    d = sp.Matrix([x, y, -m]) - north  # the line from B = N through the image point (x, y, -m)
+    roots = sp.solve(sp.factor(sp.expand((north + t * d).dot(north + t * d) - 1)), t)
+    if len(roots) != 2 or 0 not in roots:
+        raise AssertionError(f"for l = 1 one lift of every image point is the north pole, got t = {roots}")
+    (t_other,) = [r for r in roots if r != 0]
+    mate = image_of_unit(1, m, -(north + t_other * d))
+    return sp.Matrix([sp.factor(mate[0] / mate[2]), sp.factor(mate[1] / mate[2])])
+
+
+@quantity(
+    "point_images.pair",
+    "Sec. 3.1 (hyperbolic: Fig. 6)",
+    "the points paired with the image point (x, y) under s_{l,m}, 0 < l < 1: the images of the antipodes of "
+    "its two lifts (homogeneous; an enumeration)",
+    Relation.SAME_PAIR,
+    D_LIFT,
+)
+def mates() -> tuple[sp.Matrix, sp.Matrix]:
+    first, second = _mates(l, m)
+    return first, second

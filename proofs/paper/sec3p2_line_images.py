@@ -20,7 +20,17 @@ from __future__ import annotations
 import sympy as sp
 
 from ..kernel import symbols as S
-from ..kernel.domains import PLANE, SPHERE_LM, UNIT_N, Factor, domain, rational_between
+from ..kernel.domains import (
+    PLANE,
+    SPHERE_L1,
+    SPHERE_L_CLOSED,
+    SPHERE_L_UPTO1,
+    SPHERE_LM,
+    UNIT_N,
+    Factor,
+    domain,
+    rational_between,
+)
 from ..kernel.engine import Relation
 from ..kernel.registry import claim, quantity
 
@@ -519,3 +529,205 @@ D_N_CONE = domain(
 def kernel_rows() -> sp.Matrix:
     Q = sp.Matrix([[1, 0, S.kc, 0], [0, 1, S.kf, 0], [S.kc, S.kf, S.kh, S.ki], [0, 0, S.ki, -1]])
     return (Q * cone_vertex()).applyfunc(sp.expand)
+
+
+# -- the cone in world coordinates, the dual conic, the horizon as a conic ------------------------------
+
+#: the sphere model with its limits: 0 <= l <= 1 (l = 0 perspective, l = 1 parabolic), and 0 < l <= 1
+D_N_CLOSED = domain("unit normal, sphere model 0 <= l <= 1", UNIT_N, SPHERE_L_CLOSED)
+D_N_UPTO1 = domain("unit normal, sphere model 0 < l <= 1", UNIT_N, SPHERE_L_UPTO1)
+D_LM_UPTO1 = domain("sphere model 0 < l <= 1", SPHERE_L_UPTO1)
+
+
+@quantity(
+    "line_image.cone",
+    "Sec. 3.2 (Fig. 7)",
+    "the cone Q = R Q' R^T through the great circle of n with vertex B = (0, 0, l), in world coordinates "
+    "(4x4, up to scale; n != (0, 0, 1)), 0 < l <= 1",
+    Relation.PROPORTIONAL,
+    D_N_UPTO1,
+)
+def cone() -> sp.Matrix:
+    R = rotation()
+    return (R * cone_rotated() * R.T).applyfunc(_on_unit_sphere)
+
+
+def _on_unit_sphere(e: sp.Expr) -> sp.Expr:
+    """``e`` with n_x^2 written as 1 - n_y^2 - n_z^2 in its numerator and denominator (|n| = 1), factored."""
+    num, den = sp.fraction(sp.factor(sp.radsimp(sp.expand(e))))
+    unit = sp.Poly(nx**2 + ny**2 + nz**2 - 1, nx)
+    num, den = (sp.rem(sp.Poly(sp.expand(t), nx), unit).as_expr() for t in (num, den))
+    return sp.factor(sp.cancel(sp.expand(num) / sp.expand(den)))
+
+
+@quantity(
+    "line_image.dual_conic",
+    "Sec. 3.2",
+    "the dual conic of the line image: adj(C_n), whose null lines are the tangents of C_n (up to scale), "
+    "0 < l <= 1",
+    Relation.PROPORTIONAL,
+    D_N_UPTO1,
+)
+def dual_conic() -> sp.Matrix:
+    C = conic()
+    return C.adjugate().applyfunc(lambda e: sp.factor(sp.expand(e).subs(nz**2, 1 - nx**2 - ny**2)))
+
+
+@quantity(
+    "horizon.conic",
+    "Sec. 3.2",
+    "the fronto-parallel horizon as a conic: the line image of the equator (n = (0, 0, 1)), 0 < l <= 1",
+    Relation.PROPORTIONAL,
+    D_LM_UPTO1,
+)
+def horizon_conic() -> sp.Matrix:
+    return conic().subs({nx: 0, ny: 0, nz: 1}).applyfunc(sp.factor)
+
+
+def double_line(C: sp.Matrix) -> sp.Matrix:
+    """The line L of a conic that is a double line, C = k L L^T: the factor of its quadratic form."""
+    u, v, w = sp.symbols("u v w")
+    form = sp.factor(sp.expand((sp.Matrix([u, v, w]).T * C * sp.Matrix([u, v, w]))[0]))
+    _, factors = sp.factor_list(form)
+    lines = [fac for fac, k in factors if k == 2 and sp.Poly(fac, u, v, w).total_degree() == 1]
+    rest = [fac for fac, k in factors if fac.has(u, v, w) and fac not in lines]
+    if len(lines) != 1 or rest:
+        raise AssertionError(f"not a double line: {form}")
+    return sp.Matrix([sp.expand(lines[0]).coeff(s_) for s_ in (u, v, w)])
+
+
+D_M_POSITIVE = Factor((m,), lambda rng: {m: rational_between(rng, 0.1, 4)}, "m > 0")
+
+
+@quantity(
+    "horizon.perspective",
+    "Sec. 3.2 ('in the perspective case, the fronto-parallel horizon is the line at infinity')",
+    "l = 0: the fronto-parallel horizon is the double line (line coordinates, up to scale)",
+    Relation.PROPORTIONAL,
+    domain("m > 0", D_M_POSITIVE),
+)
+def horizon_perspective() -> sp.Matrix:
+    return double_line(conic().subs({nx: 0, ny: 0, nz: 1, l: 0}))
+
+
+# -- line images on 0 <= l <= 1, and the degenerate cases -------------------------------------------------
+
+
+quantity(
+    "line_image.conic_any_l",
+    "Sec. 3.2 (and Appendix 1)",
+    "line-image conic C_n (3x3, up to scale) on 0 <= l <= 1: a circle at l = 1, the double line of the "
+    "perspective image at l = 0",
+    Relation.PROPORTIONAL,
+    D_N_CLOSED,
+)(conic)
+quantity(
+    "line_image.foci_any_l",
+    "Sec. 3.2, Eq. (3); Appendix 1",
+    "the two foci of C_n, homogeneous (u, v, 1), on 0 < l <= 1 (they coincide at l = 1: the circle's centre)",
+    Relation.SAME_PAIR,
+    D_N_UPTO1,
+)(foci)
+quantity(
+    "line_image.center_any_l",
+    "Appendix 1",
+    "centre of C_n on 0 < l <= 1",
+    Relation.PROPORTIONAL,
+    D_N_UPTO1,
+)(center)
+
+
+@quantity(
+    "line_image.eccentricity",
+    "Appendix 1",
+    "eccentricity of C_n (its square: line_image.eccentricity_squared), 0 < l < 1 (at l = 1 the line images "
+    "are circles: 0)",
+    Relation.EQUAL,
+    D_N,
+)
+def eccentricity() -> sp.Expr:
+    num, den = sp.fraction(eccentricity_squared())
+    return sp.sqrt(sp.factor(num)) / sp.sqrt(den)
+
+
+D_N_L1 = domain("unit normal, parabolic sphere model (l = 1)", UNIT_N, SPHERE_L1)
+
+
+def parabolic_circle() -> tuple[sp.Matrix, sp.Matrix, sp.Expr]:
+    """l = 1: C_n, its centre -(C_02, C_12)/C_00 and its squared radius |c|^2 - C_22/C_00 (C_n is a circle:
+    C_00 = C_11, C_01 = 0, claim theorem2.corollary1.circle)."""
+    C = conic_direct_lm(1, m)
+    if sp.expand(C[0, 0] - C[1, 1]) != 0 or sp.expand(C[0, 1]) != 0:
+        raise AssertionError("the parabolic line image is not a circle")
+    c = sp.Matrix([sp.factor(-C[0, 2] / C[0, 0]), sp.factor(-C[1, 2] / C[0, 0])])
+    return C, c, _on_unit_sphere(c.dot(c) - C[2, 2] / C[0, 0])
+
+
+@quantity(
+    "line_image.parabolic.circle",
+    "Sec. 3, Theorem 1, Corollary 1; Sec. 4, Theorem 2, Corollary 1",
+    "l = 1: the line image of n, a circle (3x3, up to scale; n_z != 0)",
+    Relation.PROPORTIONAL,
+    D_N_L1,
+)
+def parabolic_line_image() -> sp.Matrix:
+    return parabolic_circle()[0]
+
+
+@quantity(
+    "line_image.parabolic.center",
+    "Sec. 3, Theorem 1, Corollary 1; Sec. 4, Theorem 2, Corollary 1",
+    "l = 1: the centre of the circle that is the line image of n (Cartesian)",
+    Relation.EQUAL,
+    D_N_L1,
+)
+def parabolic_center() -> sp.Matrix:
+    return parabolic_circle()[1]
+
+
+@quantity(
+    "line_image.parabolic.radius",
+    "Sec. 3, Theorem 1, Corollary 1",
+    "l = 1: the radius of the circle that is the line image of n",
+    Relation.EQUAL,
+    D_N_L1,
+)
+def parabolic_radius() -> sp.Expr:
+    return sp.sqrt(parabolic_circle()[2])
+
+
+D_N_PERSPECTIVE = domain("unit normal, perspective (l = 0), m > 0", UNIT_N, D_M_POSITIVE)
+
+
+@quantity(
+    "line_image.perspective.line",
+    "Sec. 3.2 (l = 0: perspective)",
+    "l = 0: the perspective image of the plane with normal n, a line (line coordinates, up to scale)",
+    Relation.PROPORTIONAL,
+    D_N_PERSPECTIVE,
+)
+def perspective_line() -> sp.Matrix:
+    return double_line(conic().subs(l, 0))
+
+
+@quantity(
+    "line_image.perspective.conic",
+    "Sec. 3.2 (l = 0: perspective)",
+    "l = 0: C_n, the double line L L^T of the perspective image (3x3, up to scale)",
+    Relation.PROPORTIONAL,
+    D_N_PERSPECTIVE,
+)
+def perspective_conic() -> sp.Matrix:
+    return conic().subs(l, 0).applyfunc(sp.factor)
+
+
+@quantity(
+    "line_image.radial_line",
+    "Sec. 3.2 (n_z = 0: the plane contains the axis)",
+    "n_z = 0, 0 < l < 1: the line image is the line through the image centre (line coordinates, up to "
+    "scale; C_n is that line doubled)",
+    Relation.PROPORTIONAL,
+    D_N_EQ,
+)
+def radial_line() -> sp.Matrix:
+    return double_line(conic().subs(nz, 0))

@@ -10,10 +10,11 @@ from __future__ import annotations
 import sympy as sp
 
 from ..kernel import symbols as S
-from ..kernel.domains import ECC_CONIC, SPHERE_L1, SPHERE_LM, UNIT_M, UNIT_N, Factor, domain
+from ..kernel.domains import ECC_CONIC, PLANE, SPHERE_L1, SPHERE_LM, UNIT_M, UNIT_N, Factor, domain
 from ..kernel.engine import Relation
 from ..kernel.registry import claim, quantity
 from .sec3_lemma2_sphere_equivalence import lemma2_l, spherical_projection_pair
+from .sec3p1_point_images import lift_pair
 from .sec3p2_line_images import D_N, _on_conic, conic, conic_direct_lm, foci
 from .sec4_lemma3_foci_duality import D_LM, dual, image_of
 
@@ -297,3 +298,58 @@ claim(
     derived=_sphere_meet_of_duals,
     candidate=lambda: N1.cross(N2),
 )
+
+
+# -- Theorem 2's maps, join and meet as quantities -----------------------------------------------------------
+
+quantity(
+    "duality.foci_map",
+    "Sec. 4, Theorem 2",
+    "f_{l,m}: the line image of n in pi_{l,m} -> its foci pair, a point of the dual plane pi_{l',m'} "
+    "(homogeneous (u, v, 1); = s_{l',m'}(n) by Lemma 3)",
+    Relation.SAME_PAIR,
+    D_N,
+)(foci)
+
+D_DUAL_POINT = domain("image point of the dual plane, sphere model", PLANE, SPHERE_LM)
+
+
+@quantity(
+    "duality.foci_map_inverse",
+    "Sec. 4, Theorem 2 ('their inverse mappings exist')",
+    "f_{l,m}^-1 of the image point (x, y) of the dual plane pi_{l',m'}: the line images C_S of pi_{l,m} "
+    "(3x3, up to scale) of the two sphere points S over (x, y) (two sheets; an enumeration)",
+    Relation.SAME_PAIR,
+    D_DUAL_POINT,
+)
+def foci_map_inverse() -> tuple[sp.Matrix, sp.Matrix]:
+    first, second = (
+        line_image_of(Sv, l, m).applyfunc(lambda e: sp.factor(sp.radsimp(sp.expand(e))))
+        for Sv in lift_pair(*dual(l, m))
+    )
+    return first, second
+
+
+@quantity(
+    "duality.join",
+    "Sec. 4 (P1 v P2 on a catadioptric plane)",
+    "the line image through the image points of the sphere points n and m = (m_x, m_y, m_z): "
+    "s(s^-1(P1) v s^-1(P2)) = C_{n x m} (3x3, up to scale)",
+    Relation.PROPORTIONAL,
+    D_TWO,
+)
+def join() -> sp.Matrix:
+    return line_image_of(N1.cross(N2), l, m).applyfunc(sp.factor)
+
+
+@quantity(
+    "duality.meet",
+    "Sec. 4 (l1 ^ l2 on a catadioptric plane)",
+    "the point pair where the line images of the normals n and m = (m_x, m_y, m_z) meet: s(n x m) "
+    "(homogeneous; an enumeration)",
+    Relation.SAME_PAIR,
+    D_TWO,
+)
+def meet() -> tuple[sp.Matrix, sp.Matrix]:
+    first, second = image_of(spherical_projection_pair(l, m), N1.cross(N2))
+    return first.applyfunc(sp.factor), second.applyfunc(sp.factor)

@@ -640,9 +640,7 @@ claim(
 # --------------------------------------------------------------------------------------------------
 
 NC = 3
-DXS = sp.symbols(f"d_x1:{NC + 1}", real=True)
-DYS = sp.symbols(f"d_y1:{NC + 1}", real=True)
-RS = sp.symbols(f"r_1:{NC + 1}", positive=True)
+DXS, DYS, RS = S.dxs, S.dys, S.rs  # d_x^i, d_y^i, r_i (LaTeX d_{x1}, d_{y1}, r_1)
 PXS = sp.symbols(f"p_x1:{NC + 1}", real=True)
 PYS = sp.symbols(f"p_y1:{NC + 1}", real=True)
 u_ = sp.Symbol("u", real=True)
@@ -746,14 +744,19 @@ def exact_circles(ps: Sequence[tuple[sp.Expr, sp.Expr]]) -> tuple[list, list, li
     return ddx, ddy, rr2
 
 
-def eq4_closed_form(ddx: Sequence[sp.Expr], ddy: Sequence[sp.Expr], rr2: Sequence[sp.Expr]) -> sp.Matrix:
-    """``(c_x, c_y, f)`` from the normal equations ``A^T A x = A^T b``, ``f = sqrt(u - |c|^2)/2``."""
+def eq4_normal_solution(ddx: Sequence[sp.Expr], ddy: Sequence[sp.Expr], rr2: Sequence[sp.Expr]) -> sp.Matrix:
+    """``x = (c_x, c_y, u)`` solving the normal equations ``A^T A x = A^T b``."""
     A, b = eq4_system(ddx, ddy, rr2)
     # fraction-free solve of the normal equations over the polynomial ring of the data
     AtA, Atb = DomainMatrix.from_Matrix(A.T * A), DomainMatrix.from_Matrix(A.T * b)
     dom = AtA.domain.unify(Atb.domain)
     num, den = AtA.convert_to(dom).solve_den(Atb.convert_to(dom), method="charpoly")
-    x = num.to_Matrix().applyfunc(lambda e: sp.cancel(e / dom.to_sympy(den)))
+    return num.to_Matrix().applyfunc(lambda e: sp.cancel(e / dom.to_sympy(den)))
+
+
+def eq4_closed_form(ddx: Sequence[sp.Expr], ddy: Sequence[sp.Expr], rr2: Sequence[sp.Expr]) -> sp.Matrix:
+    """``(c_x, c_y, f)`` from the normal equations ``A^T A x = A^T b``, ``f = sqrt(u - |c|^2)/2``."""
+    x = eq4_normal_solution(ddx, ddy, rr2)
     return sp.Matrix([x[0], x[1], sp.sqrt(sp.factor(sp.cancel(x[2] - x[0] ** 2 - x[1] ** 2))) / 2])
 
 
@@ -829,6 +832,33 @@ def moments_of(ddx: Sequence[sp.Expr], ddy: Sequence[sp.Expr], rr2: Sequence[sp.
     for sym, term in EQ4_SUMS:
         out[sym] = sum(term.subs({EX: ddx[i] - mx, EY: ddy[i] - my, RC**2: rr2[i]}) for i in range(n))
     return out
+
+
+D_THREE_CIRCLES = domain("three circles (centres not collinear)", CIRCLES3)
+
+
+@quantity(
+    "calibration.eq4.solution",
+    "Sec. 5, Eq. (4)",
+    "the minimiser (c_x, c_y, f) of Eq. (4) for three circles (d_x^i, d_y^i, r_i), written d_{x1}, d_{y1}, "
+    "r_1, ...: the normal equations solved, f = sqrt(u - |c|^2)/2",
+    Relation.EQUAL,
+    D_THREE_CIRCLES,
+)
+def eq4_solution() -> sp.Matrix:
+    return eq4_closed_form(DXS, DYS, [r**2 for r in RS])
+
+
+@quantity(
+    "calibration.eq4.linear_solution",
+    "Sec. 5, Eq. (4)",
+    "the solution (c_x, c_y, u) of Eq. (4)'s linear least-squares problem for three circles, u = |c|^2 + "
+    "4 f^2 (d_{x1}, d_{y1}, r_1, ...)",
+    Relation.EQUAL,
+    D_THREE_CIRCLES,
+)
+def eq4_linear_solution() -> sp.Matrix:
+    return eq4_normal_solution(DXS, DYS, [r**2 for r in RS]).applyfunc(sp.factor)
 
 
 def _moment_form_on_exact_circles() -> tuple[sp.Matrix, sp.Matrix]:
@@ -1036,6 +1066,31 @@ def _restorers() -> tuple[sp.Matrix, sp.Matrix]:
     if len(sols) != 2:
         raise AssertionError(f"expected two restorers (beta = +-1/alpha), got {sols}")
     return tuple(sp.Matrix([s[sigma], s[beta], 1]) for s in sols)  # type: ignore[return-value]
+
+
+D_ASPECT = domain(
+    "aspect ratio, skew",
+    Factor(
+        (S.alpha, S.tau),
+        lambda rng: {S.alpha: rational_between(rng, 0.2, 3), S.tau: rational_between(rng, -1, 1)},
+        "alpha > 0, tau real",
+        positive=(S.alpha,),
+    ),
+)
+
+
+@quantity(
+    "calibration.affine.restorer",
+    "Sec. 5 (a single linear transformation, modulo scale, restores circles)",
+    "the linear map q -> B q of aspect-skew form B = [[1, sigma], [0, beta]], beta > 0, that makes every "
+    "parabolic line image a circle again, for aspect ratio alpha and skew tau (2x2, up to scale)",
+    Relation.PROPORTIONAL,
+    D_ASPECT,
+)
+def restorer() -> sp.Matrix:
+    (sol,) = [v for v in _restorers() if v[1].subs({alpha: 2, tau: 0}) > 0]
+    B = sp.Matrix([[1, sol[0]], [0, sol[1]]])
+    return B.xreplace({alpha: S.alpha, tau: S.tau})
 
 
 claim(

@@ -21,6 +21,7 @@ from ..kernel.domains import SPACE, SPHERE_LM, domain, r_xyz
 from ..kernel.engine import Relation
 from ..kernel.registry import claim, quantity
 from .sec3_lemma2_sphere_equivalence import spherical_projection_pair
+from .sec3_theorem1_projective_equivalence import CASES, DOMAIN, WHERE, sphere_parameters
 
 x, y, z, l, m = S.x, S.y, S.z, S.l, S.m
 xi, gamma = sp.symbols("xi gamma", real=True)
@@ -88,6 +89,33 @@ claim(
     derived=lambda: omnidir_image(X_CV, unified_xi(), unified_gamma()),
     candidate=lambda: (lambda q: sp.Matrix([q[0], -q[1]]))(_sphere_image()),
 )
+
+
+def _register_mirror_terms(case: str) -> None:
+    """OpenCV's xi and gamma of one mirror of Theorem 1 (table CASES), in the mirror's own parameters."""
+
+    def at_case(e: sp.Expr) -> sp.Expr:
+        ll, mm = sphere_parameters(case)
+        return sp.factor(e.subs({l: ll, m: mm}, simultaneous=True))
+
+    quantity(
+        f"unified.{case}.xi",
+        f"cv2.omnidir (not in the paper); {WHERE[case]}",
+        f"OpenCV's xi for the {case} mirror, in the mirror's terms",
+        Relation.EQUAL,
+        DOMAIN[case],
+    )(lambda: at_case(unified_xi()))
+    quantity(
+        f"unified.{case}.gamma",
+        f"cv2.omnidir (not in the paper); {WHERE[case]}",
+        f"OpenCV's focal scale gamma for the {case} mirror (unit camera scale), in the mirror's terms",
+        Relation.EQUAL,
+        DOMAIN[case],
+    )(lambda: at_case(unified_gamma()))
+
+
+for _case in CASES:
+    _register_mirror_terms(_case)
 
 
 def to_omnidir(l_: float, m_: float) -> tuple[float, float]:
