@@ -401,3 +401,57 @@ display(Math(r"a^2 - b^2 = " + sp.latex(diff)))
 from proofs.kernel.registry import CLAIMS  # noqa: E402
 
 print("line_image.a_is_major:", CLAIMS["line_image.a_is_major"].run().verdict)
+
+# %% [markdown]
+# ---
+# ## Check what you write: `check-tex`
+#
+# The same checks run over your own notes. Mark a formula with a comment on the line before it,
+# `% check: QUANTITY` in LaTeX or `<!-- check: QUANTITY -->` in Markdown (before a display `$$...$$`,
+# `\[...\]`, an `equation` or `align` environment, or a line with one inline `$...$`); a formula
+# `lhs = rhs` is compared by its right side. `python -m proofs check-tex FILE` prints, for every mark,
+# the line, the quantity, the verdict, the certificate or the counterexample, and for a wrong formula the
+# smallest edit that makes it hold, where one exists. It exits 0 when every marked formula holds, 1 when
+# one fails, 2 for bad input (each reported with its line; the rest is still checked).
+#
+# `notebooks/notes_example.tex` is such a file, with right formulas, two wrong ones and one that does not
+# parse:
+
+# %%
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+
+# the lectures run in notebooks/; else the checkout the toolchain is imported from
+places = (Path.cwd(), Path(catalog.__file__).resolve().parents[2] / "notebooks")
+notes = next(folder / "notes_example.tex" for folder in places if (folder / "notes_example.tex").is_file())
+run = subprocess.run(
+    [sys.executable, "-m", "proofs", "check-tex", str(notes)], capture_output=True, text=True, check=False
+)
+print(run.stdout)
+print("exit status:", run.returncode)
+
+# %% [markdown]
+# ### Exercise
+#
+# 4. **Make the notes hold.** Copy `notes_example.tex`, correct the three formulas the run reports (the
+#    printed $F_2$: take the proposed edit; the eccentricity: what does the counterexample's sign say
+#    about $n_z$?; the foci: close the brace where the error points), and run `check-tex` on your copy
+#    until it exits 0.
+
+# %% jupyter={"source_hidden": true} tags=["solution"]
+# Solution 4: the three corrections, then the same command on the corrected copy.
+import tempfile  # noqa: E402
+
+fixed = (
+    notes.read_text()
+    .replace(r"(0, 0, 4p\epsilon, \epsilon^2 - 1)", r"(0, 0, -4p\epsilon, \epsilon^2 - 1)")
+    .replace(r"{l n_z}", r"{l|n_z|}")
+    .replace(r"\pm\sqrt{1-l^2 - n_z)", r"\pm\sqrt{1-l^2} - n_z)")
+)
+with tempfile.TemporaryDirectory() as tmp:
+    copy = Path(tmp) / "my_notes.tex"
+    copy.write_text(fixed)
+    run = subprocess.run(
+        [sys.executable, "-m", "proofs", "check-tex", str(copy)], capture_output=True, text=True, check=False
+    )
+print(run.stdout.splitlines()[-1], "| exit status:", run.returncode)
