@@ -79,6 +79,10 @@ class FitDoc:
 
     min_count: int
     failure: str
+    #: what every point must satisfy (else invalid input)
+    point_checks: tuple[str, ...] = ()
+    #: how the tolerances of the validity conditions were chosen
+    note: str = ""
 
 
 @dataclass(frozen=True)
@@ -150,7 +154,8 @@ def document(spec: FunctionSpec, evidence: Evidence) -> FunctionDoc:
         masks=tuple(MaskDoc(mk, tuple(o.name for o in spec.outputs_of(mk)), mk in returned)
                     for mk in spec.masks),
         masks_on_request=spec.returned_masks is not None,
-        fit=None if red is None else FitDoc(red.min_count, red.failure),
+        fit=None if red is None else FitDoc(red.min_count, red.failure, tuple(m for _, m in red.point_checks),
+                                             red.note),
         claims=tuple(ClaimDoc(cid, where) for cid, where in evidence.claims),
         decided_by=evidence.decided_by,
         proofs=tuple(evidence.proofs),

@@ -146,9 +146,12 @@ def _fit_comment(doc: FunctionDoc) -> list[str]:
     for o in doc.outputs:
         shape = "" if o.size is None else f" ({o.size} doubles)"
         paras.append(f"  {o.name}: out, {o.doc}{shape}")
-    paras += ["", f"Returns CAT_INVALID_PARAMETERS if count < {fit.min_count}; CAT_NONFINITE_INPUT if an "
-                  f"input is NaN or inf; CAT_DEGENERATE if {fit.failure}, or if a result overflows; else "
-                  "CAT_OK. On failure every output is NaN.", ""]
+    invalid = "".join(f" or unless {c}" for c in fit.point_checks)
+    paras += ["", f"Returns CAT_INVALID_PARAMETERS if count < {fit.min_count}{invalid}; CAT_NONFINITE_INPUT "
+                  f"if an input is NaN or inf; CAT_DEGENERATE if {fit.failure}, or if a result overflows; "
+                  "else CAT_OK. On failure every output is NaN.", ""]
+    if fit.note:
+        paras += ["Tolerances: " + fit.note, ""]
     return _comment(paras + _claims(doc) + _proofs(doc))
 
 
@@ -555,6 +558,9 @@ def _reduction_function(lw: Lowered, printer: CPrinter) -> list[str]:
     out += [f"{ind2}const double {n} = {pt.name}[{d} * i + {j}];" for j, n in enumerate(pt.names)]
     out += [f"{ind2}if (!({_finite(pt.names)})) {{", *[f"    {ln}" for ln in nan],
             f"{ind2}    return CAT_NONFINITE_INPUT;", f"{ind2}}}"]
+    for cond, msg in red.point_checks:
+        out += [f"{ind2}if (!({printer.doprint(cond)})) {{ /* {msg} */", *[f"    {ln}" for ln in nan],
+                f"{ind2}    return CAT_INVALID_PARAMETERS;", f"{ind2}}}"]
     idx = {n: j for j, n in enumerate(pt.names)}
     out += [f"{ind2}{m} += {c};" for m, c in zip(means, red.centred, strict=True)]
     out += [f"{ind}}}"] + [f"{ind}{m} /= (double)count;" for m in means]

@@ -70,6 +70,13 @@ def _power_of_two(v: ArrayLike) -> NDArray[numpy.float64]:
     return numpy.ldexp(1.0, numpy.frexp(v)[1] - 1)
 
 
+def _sum(terms: ArrayLike) -> float:
+    """The sum of the terms added in order, ((t_0 + t_1) + t_2) + ... (the C loop's bits; numpy.sum adds
+    pairwise)."""
+    t = numpy.asarray(terms, dtype=numpy.float64)
+    return float(numpy.cumsum(t)[-1]) if t.size else 0.0
+
+
 def _mask(ok: ArrayLike, shape: tuple[int, ...], *components: ArrayLike) -> NDArray[numpy.bool_]:
     """ok and every component finite, as a fresh boolean array of the points' shape."""
     out = numpy.array(numpy.broadcast_to(ok, shape), dtype=bool)
@@ -113,8 +120,11 @@ def _fit_docstring(doc: FunctionDoc, indent: str) -> list[str]:
     body += _items([f"{o.name}: {o.doc}" + (f", shape ({o.size},)" if o.size else "") + "."
                     for o in doc.outputs], indent)
     body += ["", "Raises:"]
-    body += _items([f"ValueError: if {pt.name} is not of {shape}, has a NaN or inf, or if {fit.failure}."],
-                   indent)
+    invalid = "".join(f", fails: {c}" for c in fit.point_checks)
+    body += _items([f"ValueError: if {pt.name} is not of {shape}, has a NaN or inf{invalid}, or if "
+                    f"{fit.failure}."], indent)
+    if fit.note:
+        body += ["", *textwrap.wrap(f"Tolerances: {fit.note}", WIDTH - len(indent))]
     claims = ", ".join(c.id for c in doc.claims)
     body += ["", *textwrap.wrap(f"Claims (each runs to \"holds\" before emission): {claims}.",
                                 WIDTH - len(indent)), "",
@@ -231,8 +241,16 @@ def _reduction_function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     out += [f"{ind}if not numpy.isfinite({pt.name}).all():"]
     out += _raise(ind2, f"{s.name}: ", f"{pt.name} must be finite", "NaN or inf")
     idx = {n: j for j, n in enumerate(pt.names)}
+    cols = {code_symbol(n): sp.Symbol(f"{pt.name}[:, {j}]") for n, j in idx.items()}
+    for cond, msg in red.point_checks:
+        tests = [printer.doprint(c.xreplace(cols)) for c in sp.And.make_args(sp.sympify(cond))]
+        out += [f"{ind}bad = ~{_parenthesized(tests[0])}"]
+        out += [f"{ind}bad |= ~{_parenthesized(t)}" for t in tests[1:]]
+        out += [f"{ind}if bad.any():"]
+        out += _raise(ind2, f"{s.name}: ", f"{pt.name}: {msg}", "{int(bad.sum())} violations")
     pairs = list(zip(red.means, red.centred, strict=True))
-    out += [f"{ind}{m.name} = float(numpy.mean({pt.name}[:, {idx[c]}]))" for m, c in pairs]
+    # sums in the order of the points (numpy.sum and numpy.mean add pairwise): the C loop's bits
+    out += [f"{ind}{m.name} = float(_sum({pt.name}[:, {idx[c]}])) / {pt.name}.shape[0]" for m, c in pairs]
     out += [f"{ind}{dev.name} = {pt.name}[:, {idx[c]}] - {m.name}"
             for dev, c, m in zip(red.deviations, red.centred, red.means, strict=True)]
     used = set().union(*[t.free_symbols for _, t in red.sums])
@@ -242,7 +260,7 @@ def _reduction_function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     terms = [(f"term_{sym.name}", term) for sym, term in red.sums]
     out.append(f'{ind}with numpy.errstate(all="ignore"):  # tested below: no silent NaN or inf')
     out += [f"{ind2}{ln.name} = {ln.code}" for ln in block(printer, (), terms, room)]
-    out += [f"{ind2}{sym.name} = float(numpy.sum(term_{sym.name}))" for sym, _ in red.sums]
+    out += [f"{ind2}{sym.name} = float(_sum(term_{sym.name}))" for sym, _ in red.sums]
     out.append(f"{ind2}{red.count.name} = float({pt.name}.shape[0])")
     out += [f"{ind2}{ln.name} = {ln.code}" for ln in block(printer, lw.locals, lw.targets, room)]
     vals = [c for o in s.outputs for c in lw.components[o.name]]

@@ -214,6 +214,11 @@ class Reduction:
     count: sp.Symbol
     min_count: int
     failure: str
+    #: conditions every point must meet (in the point components' ``code`` symbols), with what they say;
+    #: a point that fails one is invalid input (``CAT_INVALID_PARAMETERS``, ``ValueError``)
+    point_checks: tuple[tuple[sp.Basic, str], ...] = ()
+    #: why the validity conditions are what they are (tolerances), printed in the documentation
+    note: str = ""
 
 
 @dataclass(frozen=True)

@@ -167,6 +167,9 @@ def check_structure(spec: FunctionSpec) -> None:
         for sym, term in red.sums:
             if not term.free_symbols <= per_point:
                 raise RefusedError(f"{where} the term of {sym} uses {term.free_symbols - per_point}")
+        for cond, _ in red.point_checks:
+            if not sp.sympify(cond).free_symbols <= point:
+                raise RefusedError(f"{where} a point check must use the point components only: {cond}")
         known = params | set(red.means) | {sym for sym, _ in red.sums} | {red.count}
         names += [s_.name for s_ in (*red.means, *red.deviations, red.count)]
         names += [s_.name for s_, _ in red.sums]

@@ -1,5 +1,5 @@
 """C and numpy compute the same bits, whatever the C build: every generated function (points, scalar and
-batch; parameters), every output and flag, compared bit for bit with the numpy module
+batch; parameters; the calibration fit), every output and flag, compared bit for bit with the numpy module
 for the C compiled at -O0, -O2, -O3, with -march=native and in gcc's default language mode (gnu17, where
 gcc contracts a*b + c into a fused multiply-add unless told not to: the source's pragma alone must stop
 it, so that build leaves out -ffp-contract=off).
@@ -144,3 +144,24 @@ def test_functions_of_parameters_bit_for_bit(build, name):
         compared += 1
     assert compared > 50
 
+
+def test_calibration_bit_for_bit(build):
+    label, (ffi, lib) = build
+    spec = SPECS["parabolic_calibration"]
+    rng = np.random.default_rng(2003)
+    ok = 0
+    for trial in range(200):
+        n = 3 + trial % 40
+        d = rng.normal(size=(n, 2)) * decades(rng, -3, 6)
+        r = np.hypot(*(d - rng.normal(size=2) * 10).T) * (1 + rng.random(n))  # some fit, some do not
+        C = np.column_stack([d, r])
+        status, got = cbuild.call_reduction(ffi, lib, spec, C)
+        try:
+            centre, f = cnp.parabolic_calibration(C)
+        except ValueError:
+            assert status != lib.CAT_OK, (label, C)
+            continue
+        assert status == lib.CAT_OK, (label, C)
+        assert _same(got["centre"] + got["f"], [*centre, f]), (label, C)
+        ok += 1
+    assert ok > 20

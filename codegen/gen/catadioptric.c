@@ -1205,6 +1205,9 @@ int cat_parabolic_calibration(size_t count, const double *circles, double centre
     double T_x = 0;
     double T_y = 0;
     double B_sum = 0;
+    double A_x = 0;
+    double A_y = 0;
+    double P_sum = 0;
     if (count < 3) {
         centre[0] = NAN;
         centre[1] = NAN;
@@ -1221,6 +1224,18 @@ int cat_parabolic_calibration(size_t count, const double *circles, double centre
             *f = NAN;
             return CAT_NONFINITE_INPUT;
         }
+        if (!(r > 0)) { /* every radius r must be > 0 */
+            centre[0] = NAN;
+            centre[1] = NAN;
+            *f = NAN;
+            return CAT_INVALID_PARAMETERS;
+        }
+        if (!(r >= 0x1p-150 && r <= 0x1p150 && fabs(d_x) <= 0x1p150 && fabs(d_y) <= 0x1p150)) { /* every r must lie in [2^-150, 2^150] and |d_x|, |d_y| <= 2^150 (the products of the normal equations reach the fifth power of the data: rescale, the fit is homogeneous of degree 1) */
+            centre[0] = NAN;
+            centre[1] = NAN;
+            *f = NAN;
+            return CAT_INVALID_PARAMETERS;
+        }
         mean_x += d_x;
         mean_y += d_y;
     }
@@ -1232,19 +1247,28 @@ int cat_parabolic_calibration(size_t count, const double *circles, double centre
         const double r = circles[3 * i + 2];
         const double t_0 = (e_x*e_x);
         const double t_1 = (e_y*e_y);
-        const double t_2 = (r*r) - t_0 - t_1;
+        const double t_2 = (r*r);
+        const double t_3 = t_0 + t_1;
+        const double t_4 = t_2 - t_3;
+        const double t_5 = t_2 + t_3;
         const double term_S_xx = t_0;
         const double term_S_xy = e_x*e_y;
         const double term_S_yy = t_1;
-        const double term_T_x = e_x*t_2;
-        const double term_T_y = e_y*t_2;
-        const double term_B_sum = t_2;
+        const double term_T_x = e_x*t_4;
+        const double term_T_y = e_y*t_4;
+        const double term_B_sum = t_4;
+        const double term_A_x = t_5*fabs(e_x);
+        const double term_A_y = t_5*fabs(e_y);
+        const double term_P_sum = t_5;
         S_xx += term_S_xx;
         S_xy += term_S_xy;
         S_yy += term_S_yy;
         T_x += term_T_x;
         T_y += term_T_y;
         B_sum += term_B_sum;
+        A_x += term_A_x;
+        A_y += term_A_y;
+        P_sum += term_P_sum;
     }
     {
         const double n_circles = (double)count;
@@ -1253,10 +1277,25 @@ int cat_parabolic_calibration(size_t count, const double *circles, double centre
         const double cc_y = (1.0/2.0)*(-S_xx*T_y + S_xy*T_x)/det;
         const double u = B_sum/n_circles;
         const double h2 = -(cc_x*cc_x) - (cc_y*cc_y) + u;
+        const double lam_max = (1.0/2.0)*S_xx + (1.0/2.0)*S_yy + (1.0/2.0)*hypot(S_xx - S_yy, 2*S_xy);
+        const double lam_min = det/lam_max;
+        const double gamma = (1.0/9007199254740992.0)*n_circles + 3.0/4503599627370496.0;
+        const double c_abs = hypot(cc_x, cc_y);
+        const double delta = gamma*(sqrt(S_xx + S_yy) + hypot(mean_x, mean_y));
+        const double t_0 = gamma*(4*c_abs*lam_max + (1.0/2.0)*hypot(A_x, A_y));
+        const double t_1 = delta*(2*lam_max + (1.0/2.0)*fabs(B_sum)) + t_0;
+        const double t_2 = t_1/lam_min;
+        const double dc = delta + t_2;
+        const double t_3 = (1.0/1125899906842624.0)*(c_abs*c_abs);
+        const double t_4 = (1.0/1125899906842624.0)*fabs(u);
+        const double dh2 = P_sum*gamma/n_circles + 2*c_abs*dc + (dc*dc) + t_3 + t_4;
         const double centre_0 = cc_x + mean_x;
         const double centre_1 = cc_y + mean_y;
         const double f_value = (1.0/2.0)*sqrt(h2);
-        const int cond_valid = h2 > 0 && det != 0;
+        const double t_5 = (1.0/1048576.0)*sqrt(P_sum)/sqrt(n_circles) + (1.0/1048576.0)*c_abs - dc;
+        const int t_6 = t_5 > 0;
+        const int t_7 = det - 4194304*gamma*(lam_max*lam_max) > 0;
+        const int cond_valid = t_6 && t_7 && -1048576*dh2 + h2 > 0 && det != 0;
         const int ok_valid = cond_valid && isfinite(centre_0) && isfinite(centre_1) && isfinite(f_value);
         centre[0] = ok_valid ? centre_0 : NAN;
         centre[1] = ok_valid ? centre_1 : NAN;

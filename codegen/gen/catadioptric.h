@@ -721,22 +721,44 @@ int cat_sphere_from_omnidir(double xi, double gamma, double *l, double *m);
  * line images (Section 5, Eq. (4)).
  *
  * The closed form of Eq. (4): minimises sum_i (|d_i - c|^2 + 4 f^2 - r_i^2)^2 over the image centre c and the
- * focal length f (the horizon radius is 2 f), for circles i with centres d_i and radii r_i (pixels; in
+ * focal length f (the horizon radius is 2 f), for circles i with centres d_i and radii r_i > 0 (pixels; in
  * practice fitted to the images of >= 3 lines of two or more directions). With u = |c|^2 + 4 f^2 it is a
  * linear least-squares problem; solved by its normal equations in coordinates centred on the mean circle
- * centre (a 2x2 system and u = mean(r^2 - |d - mean|^2)), then f = sqrt(u - |c'|^2)/2. Degenerate data
- * (collinear centres: det = 0; u <= |c'|^2: no real f) is reported; nearly collinear centres give an
- * ill-conditioned but finite answer.
+ * centre (a 2x2 system and u = mean(r^2 - |d - mean|^2)), then f = sqrt(u - |c'|^2)/2. Degenerate data are
+ * reported, never a number: centres collinear or nearly so (relative to the rounding: see Tolerances), and no
+ * real f (h2 = u - |c'|^2 not positive beyond its rounding error); an accepted fit is within 2^-20 of the
+ * exact least-squares solution of the given circles (the centre relative to |c'| plus the scale of the
+ * circles, f relative to f). The sums are added in the order of the circles, in C and numpy alike (the same
+ * bits).
  *
  *   count: number of circles (at least 3); circles: count*3 doubles, item i = (d_x, d_y, r) at circles[3*i +
  *       0..2]
  *   centre: out, the image centre (c_x, c_y) (2 doubles)
  *   f: out, the focal length f (the paper's; the horizon radius is 2 f)
  *
- * Returns CAT_INVALID_PARAMETERS if count < 3; CAT_NONFINITE_INPUT if an input is NaN or inf; CAT_DEGENERATE
- * if the circle centres are collinear (det = 0: the lines are parallel or concurrent in space) or there is no
- * real focal length (u <= |c'|^2: not the line images of one parabolic camera, or too much noise), or if a
- * result overflows; else CAT_OK. On failure every output is NaN.
+ * Returns CAT_INVALID_PARAMETERS if count < 3 or unless every radius r must be > 0 or unless every r must lie
+ * in [2^-150, 2^150] and |d_x|, |d_y| <= 2^150 (the products of the normal equations reach the fifth power of
+ * the data: rescale, the fit is homogeneous of degree 1); CAT_NONFINITE_INPUT if an input is NaN or inf;
+ * CAT_DEGENERATE if the circle centres are collinear or nearly so (the lines are parallel or concurrent in
+ * space, or nearly: the centred system is singular to within its rounding) or there is no real focal length
+ * (u - |c'|^2 is not positive beyond its rounding error: not the line images of one parabolic camera, or too
+ * much noise), or the fit is not determined to 2^-20 (see Tolerances), or if a result overflows; else CAT_OK.
+ * On failure every output is NaN.
+ *
+ * Tolerances: with gamma = (n + 6) 2^-53 (the first-order rounding of every sum over n circles, of the
+ * centred deviations and of det, relative to the magnitudes summed), the computed det = S_xx S_yy - S_xy^2 is
+ * off by at most 4 gamma lambda_max^2, lambda_max the larger eigenvalue of the centred 2x2 system: data with
+ * det <= 2^22 gamma lambda_max^2 (lambda_min/lambda_max <= 2^22 gamma) are collinear to within 2^-20 of what
+ * the computation can tell apart, and are rejected (degenerate). For the others an a-posteriori first-order
+ * bound is formed from the sums (with A = sum |e_i| (r_i^2 + |e_i|^2), P = sum (r_i^2 + |e_i|^2) and the
+ * rounding delta = gamma (sqrt(S_xx + S_yy) + |mean|) of the mean): dc = (gamma (|A|/2 + 4 lambda_max |c'|) +
+ * delta (|B|/2 + 2 lambda_max))/lambda_min + delta on the centre and dh2 = gamma P/n + 2 |c'| dc + dc^2 +
+ * 2^-50 (|u| + |c'|^2) on h2 = 4 f^2. The fit is reported only where dc < 2^-20 (|c'| + sqrt(P/n)) and h2 >
+ * 2^20 dh2: the centre to 2^-20 of the scale of the circles, f to 2^-21 of itself, and never a real f where
+ * the rounding could have moved h2 across 0 (2^20: the bounds are first order, valid while every relative
+ * perturbation stays far below 1; the fits of real line images meet them with room to spare:
+ * tests/test_generated_calibration.py sees reported fits within 1e-9 of the exact least-squares solution for
+ * the line images of cameras, 7e-8 for nearly degenerate data)
  *
  * Claims it rests on (each runs to "holds" before emission):
  *   calibration.eq4.linear (Sec. 5, Eq. (4))

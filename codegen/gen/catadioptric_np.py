@@ -80,6 +80,13 @@ def _power_of_two(v: ArrayLike) -> NDArray[numpy.float64]:
     return numpy.ldexp(1.0, numpy.frexp(v)[1] - 1)
 
 
+def _sum(terms: ArrayLike) -> float:
+    """The sum of the terms added in order, ((t_0 + t_1) + t_2) + ... (the C loop's bits; numpy.sum adds
+    pairwise)."""
+    t = numpy.asarray(terms, dtype=numpy.float64)
+    return float(numpy.cumsum(t)[-1]) if t.size else 0.0
+
+
 def _mask(ok: ArrayLike, shape: tuple[int, ...], *components: ArrayLike) -> NDArray[numpy.bool_]:
     """ok and every component finite, as a fresh boolean array of the points' shape."""
     out = numpy.array(numpy.broadcast_to(ok, shape), dtype=bool)
@@ -1419,25 +1426,47 @@ def parabolic_calibration(circles: ArrayLike) -> tuple[NDArray[numpy.float64], f
     Eq. (4)).
 
     The closed form of Eq. (4): minimises sum_i (|d_i - c|^2 + 4 f^2 - r_i^2)^2 over the image centre c and
-    the focal length f (the horizon radius is 2 f), for circles i with centres d_i and radii r_i (pixels; in
-    practice fitted to the images of >= 3 lines of two or more directions). With u = |c|^2 + 4 f^2 it is a
+    the focal length f (the horizon radius is 2 f), for circles i with centres d_i and radii r_i > 0 (pixels;
+    in practice fitted to the images of >= 3 lines of two or more directions). With u = |c|^2 + 4 f^2 it is a
     linear least-squares problem; solved by its normal equations in coordinates centred on the mean circle
-    centre (a 2x2 system and u = mean(r^2 - |d - mean|^2)), then f = sqrt(u - |c'|^2)/2. Degenerate data
-    (collinear centres: det = 0; u <= |c'|^2: no real f) is reported; nearly collinear centres give an ill-
-    conditioned but finite answer.
+    centre (a 2x2 system and u = mean(r^2 - |d - mean|^2)), then f = sqrt(u - |c'|^2)/2. Degenerate data are
+    reported, never a number: centres collinear or nearly so (relative to the rounding: see Tolerances), and
+    no real f (h2 = u - |c'|^2 not positive beyond its rounding error); an accepted fit is within 2^-20 of the
+    exact least-squares solution of the given circles (the centre relative to |c'| plus the scale of the
+    circles, f relative to f). The sums are added in the order of the circles, in C and numpy alike (the same
+    bits).
 
     Args:
-        circles: circles (centre d_x, d_y; radius r), shape (n, 3) with n >= 3.
+        circles: circles (centre d_x, d_y; radius r > 0), shape (n, 3) with n >= 3.
 
     Returns:
         centre: the image centre (c_x, c_y), shape (2,).
         f: the focal length f (the paper's; the horizon radius is 2 f).
 
     Raises:
-        ValueError: if circles is not of shape (n, 3) with n >= 3, has a NaN or inf, or if the circle
-            centres are collinear (det = 0: the lines are parallel or concurrent in space) or there is no
-            real focal length (u <= |c'|^2: not the line images of one parabolic camera, or too much
-            noise).
+        ValueError: if circles is not of shape (n, 3) with n >= 3, has a NaN or inf, fails: every radius r
+            must be > 0, fails: every r must lie in [2^-150, 2^150] and |d_x|, |d_y| <= 2^150 (the
+            products of the normal equations reach the fifth power of the data: rescale, the fit is
+            homogeneous of degree 1), or if the circle centres are collinear or nearly so (the lines are
+            parallel or concurrent in space, or nearly: the centred system is singular to within its
+            rounding) or there is no real focal length (u - |c'|^2 is not positive beyond its rounding
+            error: not the line images of one parabolic camera, or too much noise), or the fit is not
+            determined to 2^-20 (see Tolerances).
+
+    Tolerances: with gamma = (n + 6) 2^-53 (the first-order rounding of every sum over n circles, of the
+    centred deviations and of det, relative to the magnitudes summed), the computed det = S_xx S_yy - S_xy^2
+    is off by at most 4 gamma lambda_max^2, lambda_max the larger eigenvalue of the centred 2x2 system: data
+    with det <= 2^22 gamma lambda_max^2 (lambda_min/lambda_max <= 2^22 gamma) are collinear to within 2^-20 of
+    what the computation can tell apart, and are rejected (degenerate). For the others an a-posteriori first-
+    order bound is formed from the sums (with A = sum |e_i| (r_i^2 + |e_i|^2), P = sum (r_i^2 + |e_i|^2) and
+    the rounding delta = gamma (sqrt(S_xx + S_yy) + |mean|) of the mean): dc = (gamma (|A|/2 + 4 lambda_max
+    |c'|) + delta (|B|/2 + 2 lambda_max))/lambda_min + delta on the centre and dh2 = gamma P/n + 2 |c'| dc +
+    dc^2 + 2^-50 (|u| + |c'|^2) on h2 = 4 f^2. The fit is reported only where dc < 2^-20 (|c'| + sqrt(P/n))
+    and h2 > 2^20 dh2: the centre to 2^-20 of the scale of the circles, f to 2^-21 of itself, and never a real
+    f where the rounding could have moved h2 across 0 (2^20: the bounds are first order, valid while every
+    relative perturbation stays far below 1; the fits of real line images meet them with room to spare:
+    tests/test_generated_calibration.py sees reported fits within 1e-9 of the exact least-squares solution for
+    the line images of cameras, 7e-8 for nearly degenerate data)
 
     Claims (each runs to "holds" before emission): calibration.eq4.linear, calibration.eq4.normal_equations,
     calibration.eq4.moments, calibration.eq4.translation, calibration.eq4.recovers.
@@ -1459,42 +1488,85 @@ def parabolic_calibration(circles: ArrayLike) -> tuple[NDArray[numpy.float64], f
             "parabolic_calibration: circles must be finite "
             "(got NaN or inf)"
         )
-    mean_x = float(numpy.mean(circles[:, 0]))
-    mean_y = float(numpy.mean(circles[:, 1]))
+    bad = ~(numpy.greater(circles[:, 2], 0))
+    if bad.any():
+        raise ValueError(
+            "parabolic_calibration: circles: every radius r must be > 0 "
+            f"(got {int(bad.sum())} violations)"
+        )
+    bad = ~(numpy.less_equal(abs(circles[:, 0]), 2.0**150))
+    bad |= ~(numpy.less_equal(abs(circles[:, 1]), 2.0**150))
+    bad |= ~(numpy.greater_equal(circles[:, 2], 2.0**-150))
+    bad |= ~(numpy.less_equal(circles[:, 2], 2.0**150))
+    if bad.any():
+        raise ValueError(
+            "parabolic_calibration: circles: every r must lie in [2^-150, 2^150] and |d_x|, |d_y| <= 2^150 "
+            "(the products of the normal equations reach the fifth power of the data: rescale, the fit is "
+            "homogeneous of degree 1) "
+            f"(got {int(bad.sum())} violations)"
+        )
+    mean_x = float(_sum(circles[:, 0])) / circles.shape[0]
+    mean_y = float(_sum(circles[:, 1])) / circles.shape[0]
     e_x = circles[:, 0] - mean_x
     e_y = circles[:, 1] - mean_y
     r = circles[:, 2]
     with numpy.errstate(all="ignore"):  # tested below: no silent NaN or inf
         t_0 = numpy.square(e_x)
         t_1 = numpy.square(e_y)
-        t_2 = numpy.square(r) - t_0 - t_1
+        t_2 = numpy.square(r)
+        t_3 = t_0 + t_1
+        t_4 = t_2 - t_3
+        t_5 = t_2 + t_3
         term_S_xx = t_0
         term_S_xy = e_x*e_y
         term_S_yy = t_1
-        term_T_x = e_x*t_2
-        term_T_y = e_y*t_2
-        term_B_sum = t_2
-        S_xx = float(numpy.sum(term_S_xx))
-        S_xy = float(numpy.sum(term_S_xy))
-        S_yy = float(numpy.sum(term_S_yy))
-        T_x = float(numpy.sum(term_T_x))
-        T_y = float(numpy.sum(term_T_y))
-        B_sum = float(numpy.sum(term_B_sum))
+        term_T_x = e_x*t_4
+        term_T_y = e_y*t_4
+        term_B_sum = t_4
+        term_A_x = t_5*abs(e_x)
+        term_A_y = t_5*abs(e_y)
+        term_P_sum = t_5
+        S_xx = float(_sum(term_S_xx))
+        S_xy = float(_sum(term_S_xy))
+        S_yy = float(_sum(term_S_yy))
+        T_x = float(_sum(term_T_x))
+        T_y = float(_sum(term_T_y))
+        B_sum = float(_sum(term_B_sum))
+        A_x = float(_sum(term_A_x))
+        A_y = float(_sum(term_A_y))
+        P_sum = float(_sum(term_P_sum))
         n_circles = float(circles.shape[0])
         det = S_xx*S_yy - numpy.square(S_xy)
         cc_x = (1/2)*(S_xy*T_y - S_yy*T_x)/det
         cc_y = (1/2)*(-S_xx*T_y + S_xy*T_x)/det
         u = B_sum/n_circles
         h2 = -numpy.square(cc_x) - numpy.square(cc_y) + u
+        lam_max = (1/2)*S_xx + (1/2)*S_yy + (1/2)*numpy.hypot(S_xx - S_yy, 2*S_xy)
+        lam_min = det/lam_max
+        gamma = (1/9007199254740992)*n_circles + 3/4503599627370496
+        c_abs = numpy.hypot(cc_x, cc_y)
+        delta = gamma*(numpy.sqrt(S_xx + S_yy) + numpy.hypot(mean_x, mean_y))
+        t_0 = delta*(2*lam_max + (1/2)*abs(B_sum)) + gamma*(4*c_abs*lam_max + (1/2)*numpy.hypot(A_x, A_y))
+        t_1 = t_0/lam_min
+        dc = delta + t_1
+        t_2 = (1/1125899906842624)*numpy.square(c_abs)
+        dh2 = P_sum*gamma/n_circles + 2*c_abs*dc + numpy.square(dc) + t_2 + (1/1125899906842624)*abs(u)
         centre_0 = cc_x + mean_x
         centre_1 = cc_y + mean_y
         f_value = (1/2)*numpy.sqrt(h2)
-        cond_valid = numpy.logical_and(numpy.greater(h2, 0), numpy.not_equal(det, 0))
+        t_3 = (1/1048576)*numpy.sqrt(P_sum)/numpy.sqrt(n_circles) + (1/1048576)*c_abs - dc
+        t_4 = numpy.greater(t_3, 0)
+        t_5 = numpy.greater(det - 4194304*gamma*numpy.square(lam_max), 0)
+        t_6 = numpy.greater(-1048576*dh2 + h2, 0)
+        t_7 = numpy.not_equal(det, 0)
+        cond_valid = numpy.logical_and(t_4, numpy.logical_and(t_5, numpy.logical_and(t_6, t_7)))
     if not (cond_valid and all(math.isfinite(v) for v in (centre_0, centre_1, f_value))):
         raise ValueError(
-            "parabolic_calibration: the circle centres are collinear (det = 0: the lines are parallel or "
-            "concurrent in space) or there is no real focal length (u <= |c'|^2: not the line images of "
-            "one parabolic camera, or too much noise) "
+            "parabolic_calibration: the circle centres are collinear or nearly so (the lines are parallel "
+            "or concurrent in space, or nearly: the centred system is singular to within its rounding) or "
+            "there is no real focal length (u - |c'|^2 is not positive beyond its rounding error: not the "
+            "line images of one parabolic camera, or too much noise), or the fit is not determined to "
+            "2^-20 (see Tolerances) "
             "(got no finite real solution)"
         )
     return numpy.array([centre_0, centre_1]), float(f_value)
