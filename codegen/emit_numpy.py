@@ -243,7 +243,8 @@ def _reduction_function(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     idx = {n: j for j, n in enumerate(pt.names)}
     cols = {code_symbol(n): sp.Symbol(f"{pt.name}[:, {j}]") for n, j in idx.items()}
     for cond, msg in red.point_checks:
-        tests = [printer.doprint(c.xreplace(cols)) for c in sp.And.make_args(sp.sympify(cond))]
+        conjuncts = sorted(sp.And.make_args(sp.sympify(cond)), key=sp.default_sort_key)  # not hash order
+        tests = [printer.doprint(c.xreplace(cols)) for c in conjuncts]
         out += [f"{ind}bad = ~{_parenthesized(tests[0])}"]
         out += [f"{ind}bad |= ~{_parenthesized(t)}" for t in tests[1:]]
         out += [f"{ind}if bad.any():"]

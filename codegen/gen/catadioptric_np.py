@@ -1494,10 +1494,10 @@ def parabolic_calibration(circles: ArrayLike) -> tuple[NDArray[numpy.float64], f
             "parabolic_calibration: circles: every radius r must be > 0 "
             f"(got {int(bad.sum())} violations)"
         )
-    bad = ~(numpy.less_equal(abs(circles[:, 0]), 2.0**150))
-    bad |= ~(numpy.less_equal(abs(circles[:, 1]), 2.0**150))
-    bad |= ~(numpy.greater_equal(circles[:, 2], 2.0**-150))
+    bad = ~(numpy.greater_equal(circles[:, 2], 2.0**-150))
     bad |= ~(numpy.less_equal(circles[:, 2], 2.0**150))
+    bad |= ~(numpy.less_equal(abs(circles[:, 0]), 2.0**150))
+    bad |= ~(numpy.less_equal(abs(circles[:, 1]), 2.0**150))
     if bad.any():
         raise ValueError(
             "parabolic_calibration: circles: every r must lie in [2^-150, 2^150] and |d_x|, |d_y| <= 2^150 "
