@@ -11,15 +11,25 @@ Agg), and written to ``notebooks/_build/NN_name.ipynb``; with ``--html`` also to
 ``notebooks/_build/NN_name.html`` (needs nbconvert). ``NAME`` selects notebooks by prefix (``01``,
 ``03_duality``). Exit status 1 if a notebook fails to execute; the partially executed notebook is
 still written, with the error in the failing cell's output.
+
+The HTML renders offline: the mathematics with the MathJax copy of the PyPI package
+``jupyter-server-mathjax`` (the ``notebooks`` extra), copied to ``notebooks/_build/mathjax/`` and loaded
+by a relative URL; figures are embedded PNG; nothing is loaded from a CDN (require.js, which only
+widgets need, and the mermaid loader are left out: ``notebooks/offline.html.j2``). The kernels talk to
+the client over IPC sockets, not TCP (ipykernel warns about unencrypted TCP).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
+import shutil
 import sys
+import tempfile
 import time
 from pathlib import Path
+from typing import IO
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -28,6 +38,11 @@ BUILD = HERE / "_build"
 CELL_TIMEOUT = 300
 KERNEL = "python3"
 INLINE = "module://matplotlib_inline.backend_inline"
+#: the MathJax copy beside the HTML lectures, and how they load it (MathJax 2: nbconvert's template's API)
+MATHJAX_DIR = BUILD / "mathjax"
+MATHJAX_URL = "mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML-full,Safe"
+#: nbconvert's lab template without its CDN loaders
+TEMPLATE = HERE / "offline.html.j2"
 
 
 def sources(selection: list[str] | None = None) -> list[Path]:
@@ -48,13 +63,23 @@ def to_notebook(path: Path):  # -> nbformat.NotebookNode
     return nb
 
 
-def execute(nb, cwd: Path, timeout: int = CELL_TIMEOUT, backend: str = INLINE):  # -> NotebookNode
+def execute(
+    nb, cwd: Path, timeout: int = CELL_TIMEOUT, backend: str = INLINE, kernel_stderr: IO[str] | None = None
+):  # -> NotebookNode
     """Execute ``nb`` in place from a fresh kernel (started for this notebook and shut down after).
 
     ``backend`` is the matplotlib backend of the kernel (``MPLBACKEND``); ``"Agg"`` draws figures without
     showing them (the tests), the inline backend (the default) embeds them as PNG in the outputs.
+    ``kernel_stderr``: a file for what the kernel process writes to stderr (default: this process').
+    The kernel listens on IPC sockets (TCP without encryption would make ipykernel warn).
     """
     from nbclient import NotebookClient
+    from traitlets.config import Config
+
+    sockets = tempfile.TemporaryDirectory(prefix="catadioptric-kernel-")
+    config = Config()
+    config.KernelManager.transport = "ipc"
+    config.KernelManager.ip = os.path.join(sockets.name, "kernel")  # absolute: the kernel runs in ``cwd``
 
     old = os.environ.get("MPLBACKEND")
     os.environ["MPLBACKEND"] = backend  # inherited by the kernel process
@@ -68,8 +93,9 @@ def execute(nb, cwd: Path, timeout: int = CELL_TIMEOUT, backend: str = INLINE): 
             startup_timeout=120,
             kernel_name=KERNEL,
             resources={"metadata": {"path": str(cwd)}},
+            config=config,
         )
-        client.execute()
+        client.execute(**({} if kernel_stderr is None else {"stderr": kernel_stderr}))
     finally:
         if old is None:
             os.environ.pop("MPLBACKEND", None)
@@ -79,6 +105,7 @@ def execute(nb, cwd: Path, timeout: int = CELL_TIMEOUT, backend: str = INLINE): 
             os.environ.pop("PYTHONPATH", None)
         else:
             os.environ["PYTHONPATH"] = old_path
+        sockets.cleanup()
     return nb
 
 
@@ -97,13 +124,48 @@ document.querySelectorAll(".celltag_solution").forEach(function (cell) {
 """
 
 
+def vendor_mathjax(target: Path = MATHJAX_DIR) -> Path:
+    """Copy MathJax from the installed package ``jupyter-server-mathjax`` to ``target`` (once per version)."""
+    try:
+        import jupyter_server_mathjax
+    except ImportError as exc:
+        raise SystemExit(
+            "--html renders the mathematics offline with the MathJax of jupyter-server-mathjax: "
+            "pip install '.[notebooks]' (or pip install jupyter-server-mathjax)"
+        ) from exc
+    source = Path(jupyter_server_mathjax.__file__).resolve().parent / "static"
+    stamp = target / ".source"
+    if not (stamp.exists() and stamp.read_text() == str(source) and (target / "MathJax.js").exists()):
+        shutil.rmtree(target, ignore_errors=True)
+        shutil.copytree(source, target)
+        stamp.write_text(str(source))
+    return target
+
+
+#: a script, stylesheet or module loaded from outside the page's folder (a CDN): the offline HTML has none
+REMOTE = re.compile(
+    r"""<(?:script|link)\b[^>]*\b(?:src|href)=["']?(?:https?:)?//|import\(["']https?:""", re.I
+)
+
+
 def write_html(nb, target: Path) -> None:
     try:
         from nbconvert import HTMLExporter
     except ImportError as exc:
         raise SystemExit("--html needs nbconvert: pip install nbconvert") from exc
-    body, _ = HTMLExporter().from_notebook_node(nb)
+    vendor_mathjax(target.parent / MATHJAX_DIR.name)
+    # the lab template less its CDN loaders (notebooks/offline.html.j2), MathJax from the copy beside the page
+    exporter = HTMLExporter(
+        template_name="lab",
+        template_file=TEMPLATE.name,
+        extra_template_paths=[str(TEMPLATE.parent)],
+        mathjax_url=MATHJAX_URL,
+    )
+    body, _ = exporter.from_notebook_node(nb)
     body = body.replace("</body>", FOLD_SOLUTIONS + "</body>", 1)
+    remote = REMOTE.search(body)
+    if remote:
+        raise RuntimeError(f"{target.name}: the HTML would load {remote.group(0)!r}... from the network")
     target.write_text(body, encoding="utf-8")
 
 
