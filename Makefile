@@ -6,7 +6,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: verify test lint notebooks codegen bench clean
+.PHONY: verify test lint notebooks lab codegen bench clean
 
 $(VENV)/bin/python:
 	$(shell command -v $(PYTHON) || command -v python3) -m venv $(VENV)
@@ -30,6 +30,15 @@ lint: $(STAMP)
 
 notebooks: $(STAMP)
 	$(PY) notebooks/build.py --html
+
+# JupyterLab on the lectures: a double click opens notebooks/NN_name.py as a notebook (jupytext's viewer,
+# set for this venv only), saved with its outputs to the paired, gitignored NN_name.ipynb; the kernels import
+# the repository's proofs/ and codegen/.
+lab: $(STAMP)
+	$(VENV)/bin/jupytext-config --settings-file $(VENV)/etc/jupyter/labconfig/default_setting_overrides.json \
+		set-default-viewer python
+	PYTHONPATH=$(CURDIR)$${PYTHONPATH:+:$$PYTHONPATH} $(VENV)/bin/jupyter lab --notebook-dir=notebooks \
+		$$([ "$$(id -u)" = 0 ] && echo --allow-root)
 
 # Regenerate codegen/gen/ from the certified expressions (the drift test fails until this is run).
 codegen: $(STAMP)

@@ -1,7 +1,7 @@
 # ---
 # jupyter:
 #   jupytext:
-#     formats: py:percent
+#     formats: ipynb,py:percent
 #     text_representation:
 #       extension: .py
 #       format_name: percent
@@ -150,6 +150,8 @@ ax.annotate("F (focus = effective viewpoint)", (0, 0), textcoords="offset points
 ax.set_xlim(-5, 5)
 ax.set_ylim(-4.2, 4.5)
 ax.set_aspect("equal")
+ax.set_xlabel("x")
+ax.set_ylabel("z (the mirror axis)")
 ax.set_title("Fig. 1 (right): rays through the focus leave parallel to the axis", fontsize=10)
 ax.legend(fontsize=8, loc="upper center")
 plt.tight_layout()
@@ -234,6 +236,8 @@ for ax, title in zip(
     ax.set_aspect("equal")
     ax.set_xlim(-3.5, 3.5)
     ax.set_ylim(-2.6, 2.6)
+    ax.set_xlabel("x")
+axes[0].set_ylabel("y")
 ax = axes[0]
 ax.plot(*R_curve, color="C0", label="parabola (locus of R)")
 ax.plot([0, 3.2 * P_dir[0]], [0, 3.2 * P_dir[1]], color="C3", lw=1, label="ray FP")
@@ -351,6 +355,8 @@ for ax, (name, e4, degs, dist) in zip(axes4, conic_cases, strict=True):
     ax.plot(0, F2_opt, "ks")
     ax.annotate(r"$F_2$", (0, F2_opt), textcoords="offset points", xytext=(6, 4))
     ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("z (the mirror axis)")
     ax.set_title(rf"{name}: $\epsilon = {e4}$, $\lambda = 3/2$, $F_2 = (0, 0, {F2_opt:g})$", fontsize=10)
     ax.legend(fontsize=8, loc="lower left" if name == "ellipse" else "upper left")
     worst = max(tr.focal_residual for tr in rays)
@@ -441,8 +447,10 @@ ax0.text(0.3, z_img + 0.05, "image plane", fontsize=8)
 ax0.set_aspect("equal")
 ax0.set_xlim(-1.6, 1.3)
 ax0.set_ylim(-1.3, 1.3)
+ax0.set_xlabel("x")
+ax0.set_ylabel("z")
 ax0.set_title("second projection centre B = (0, 0, l)", fontsize=10)
-ax0.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.06))
+ax0.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13))
 
 ax1.semilogx(eps_grid, l_grid, color="k")
 ax1.axvspan(1e-2, 1, color="C0", alpha=0.08)
@@ -453,7 +461,7 @@ ax1.annotate(
     r"perspective: $\epsilon\to\infty$, $l\to 0$",
     (100, 0.02),
     textcoords="offset points",
-    xytext=(-150, 40),
+    xytext=(-150, 70),
     fontsize=8,
     arrowprops={"arrowstyle": "->", "color": "0.4"},
 )
@@ -570,6 +578,8 @@ for name6, pnt, off in (
 ax0.set_aspect("equal")
 ax0.set_xlim(-3.2, 3.4)
 ax0.set_ylim(-1.7, 3.4)
+ax0.set_xlabel("x")
+ax0.set_ylabel("z")
 ax0.set_title(f"cross-section: l = {l6}, m = {m6}", fontsize=10)
 ax0.legend(fontsize=8, loc="upper left")
 
@@ -691,6 +701,8 @@ ax0.annotate(r"$F_2$ (camera)", (0, F2z), textcoords="offset points", xytext=(6,
 ax0.set_xlim(-6, 6)
 ax0.set_ylim(-2.6, 3.4)
 ax0.set_aspect("equal")
+ax0.set_xlabel("x")
+ax0.set_ylabel("z (the mirror axis)")
 ax0.set_title("optics: law of reflection (proofs.witnesses.optics, 50 digits)", fontsize=10)
 ax0.legend(fontsize=8, loc="upper left")
 # right: the sphere model with the derived l, m
@@ -711,6 +723,8 @@ ax1.plot(0, 0, "ko")
 ax1.set_xlim(-2.2, 2.2)
 ax1.set_ylim(-1.6, 1.7)
 ax1.set_aspect("equal")
+ax1.set_xlabel("x")
+ax1.set_ylabel("z")
 ax1.set_title(f"sphere model $s_{{l,m}}$, l = {l0}, m = {m0} (derived)", fontsize=10)
 ax1.legend(fontsize=8, loc="upper left")
 plt.tight_layout()

@@ -1,7 +1,7 @@
 # ---
 # jupyter:
 #   jupytext:
-#     formats: py:percent
+#     formats: ipynb,py:percent
 #     text_representation:
 #       extension: .py
 #       format_name: percent
@@ -159,16 +159,22 @@ ax.plot(u, v, -m0 * np.ones_like(u), color="C3", lw=2, label=r"line image $C_{\h
 for i in range(0, len(circ), 24):
     ax.plot([0, u[i]], [0, v[i]], [l0, -m0], color="C2", lw=0.7)
 ax.scatter([0], [0], [l0], color="k", s=30)
-ax.text(-0.9, 0, l0 + 0.25, "B = (0, 0, l)")
+ax.text(-1.6, 0, l0 + 0.3, "B = (0, 0, l)")
 ax.quiver(0, 0, 0, *n7, color="k", lw=1.5, arrow_length_ratio=0.15)
-ax.text(*(1.1 * n7), r"$\hat n$")
+ax.text(*(1.15 * n7 + [0.15, 0, 0]), r"$\hat n$")
 gx, gy = np.meshgrid(np.linspace(-3.2, 3.2, 2), np.linspace(-3.2, 3.2, 2))
 ax.plot_surface(gx, gy, -m0 * np.ones_like(gx), color="C1", alpha=0.12)
-ax.set_box_aspect((1, 1, 0.45))
 ax.set_xlim(-3.2, 3.2)
 ax.set_ylim(-3.2, 3.2)
 ax.set_zlim(-m0 - 0.05, 1.3)
-ax.set_axis_off()
+# equal scales on the three axes (the box has the data's proportions): the sphere looks like a sphere
+ax.set_box_aspect([np.ptp(span) for span in (ax.get_xlim(), ax.get_ylim(), ax.get_zlim())])
+for axis in (ax.xaxis, ax.yaxis):
+    axis.set_major_locator(plt.MultipleLocator(1.5))
+ax.zaxis.set_major_locator(plt.MultipleLocator(1.0))
+ax.set_xlabel("x")
+ax.set_ylabel("y")
+ax.set_zlabel("z")
 ax.view_init(elev=18, azim=-60)
 ax.set_title(rf"Fig. 7: the cone from B through the great circle ($l={l0}$, $m={m0}$)")
 ax.legend(loc="upper left", fontsize=8)

@@ -1,7 +1,7 @@
 # ---
 # jupyter:
 #   jupytext:
-#     formats: py:percent
+#     formats: ipynb,py:percent
 #     text_representation:
 #       extension: .py
 #       format_name: percent
@@ -160,6 +160,8 @@ ax.plot([], [], "k-", lw=2, label=r"locus: $C_{\hat n}$ in the dual plane $\pi_{
 ax.set_aspect("equal")
 ax.set_xlim(-3.5, 7.5)
 ax.set_ylim(-5.5, 5.5)
+ax.set_xlabel("u")
+ax.set_ylabel("v")
 ax.legend(loc="lower left", fontsize=8)
 locus_kind = "an ellipse" if LD**2 > n[0] ** 2 + n[1] ** 2 else "a hyperbola"  # claim line_image.type_by_l
 ax.set_title(f"Fig. 8: line images through P (l = {l0}, m = {m0}); their foci lie on {locus_kind}")
@@ -231,6 +233,8 @@ ax.plot([], [], "ko", mfc="none", label=r"perspective image $s_{0,1+m}(\hat n)$"
 ax.set_aspect("equal")
 ax.set_xlim(-3.5, 3.5)
 ax.set_ylim(-3.5, 3.5)
+ax.set_xlabel("u")
+ax.set_ylabel("v")
 ax.legend(fontsize=8, loc="lower left")
 ax.set_title("parabolic line images: centre = perspective image of the normal")
 plt.show()
@@ -273,6 +277,7 @@ ax.annotate(
 )
 ax.axhline(1 / np.sqrt(2), color="0.7", lw=0.8)
 ax.set_xlabel(r"$\epsilon$ (log scale)")
+ax.set_ylabel(r"height of the projection centre: $l$, $l'$")
 ax.set_ylim(0, 1.08)
 ax.legend(loc="upper left", fontsize=8)
 ax.set_title("height of the projection centre and of its dual")

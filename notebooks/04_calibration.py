@@ -1,7 +1,7 @@
 # ---
 # jupyter:
 #   jupytext:
-#     formats: py:percent
+#     formats: ipynb,py:percent
 #     text_representation:
 #       extension: .py
 #       format_name: percent
@@ -151,11 +151,17 @@ for panel, shown in ((1, circles9[:1]), (2, circles9)):
         ax.scatter([c0[0]], [c0[1]], [sgn * 2 * f0], color="k", s=40, depthshade=False)
     ax.text(c0[0], c0[1], 2 * f0 + 0.15, r"$(c_x, c_y, 2f)$")
     ax.plot([c0[0]] * 2, [c0[1]] * 2, [-2 * f0, 2 * f0], "k:", lw=1)
-    ax.set_box_aspect((1, 1, 1))
     lim = 2.2
     ax.set_xlim(c0[0] - lim, c0[0] + lim)
     ax.set_ylim(c0[1] - lim, c0[1] + lim)
     ax.set_zlim(-lim, lim)
+    # equal scales on the three axes (the box has the data's proportions): the spheres look like spheres
+    ax.set_box_aspect([np.ptp(span) for span in (ax.get_xlim(), ax.get_ylim(), ax.get_zlim())])
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(plt.MultipleLocator(1.0))
+    ax.set_xlabel("u")
+    ax.set_ylabel("v")
+    ax.set_zlabel("height above the image plane")
     ax.view_init(elev=22, azim=-55)
     ax.set_title(
         "one line image: its sphere contains (c, 2f)" if panel == 1 else "three spheres meet in (c, +-2f)",
@@ -256,6 +262,8 @@ ax.plot(result.cx, result.cy, "k+", ms=12)
 ax.set_xlim(0, 1024)
 ax.set_ylim(1024, 0)
 ax.set_aspect("equal")
+ax.set_xlabel("u (px)")
+ax.set_ylabel("v (px)")
 ax.legend(fontsize=8, loc="lower left")
 ax.set_title(
     f"points (noise {sigma} px) and fitted circles; parallel lines meet\nat vanishing points", fontsize=10

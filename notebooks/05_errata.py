@@ -1,7 +1,7 @@
 # ---
 # jupyter:
 #   jupytext:
-#     formats: py:percent
+#     formats: ipynb,py:percent
 #     text_representation:
 #       extension: .py
 #       format_name: percent
@@ -173,13 +173,28 @@ display(
 import json  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-report_path = Path(catalog.__file__).resolve().parents[2] / "report.json"
+
+def find_report(name="report.json"):
+    """The repository's report.json, beside its pyproject.toml: above the working directory (the lectures
+    run in notebooks/) or above the imported toolchain's folder. (With the toolchain installed as
+    catadioptric.proofs, the file is not next to the package.)"""
+    for start in (Path.cwd(), Path(catalog.__file__).resolve().parent):
+        for folder in (start, *start.parents):
+            if (folder / name).is_file() and (folder / "pyproject.toml").is_file():
+                return folder / name
+    raise FileNotFoundError(f"{name}: not above {Path.cwd()}; open the lecture in the repository (make lab)")
+
+
+report_path = find_report()
 committed = [r for r in json.loads(report_path.read_text()) if r["id"].startswith("paper.")]
 findings = [r for r in committed if r["verdict"] not in ("holds", "definition", "cited")]
 
 
 def _short(r):
-    return str(r.get("correct") or r.get("reason") or "")[:90].replace("|", "/")
+    """The correction (LaTeX source, as code) or the reason, for a table cell."""
+    if r.get("correct"):
+        return "`" + str(r["correct"])[:90].replace("|", "/").replace("`", "'") + "`"
+    return str(r.get("reason") or "")[:90].replace("|", "/")
 
 
 display(
@@ -192,29 +207,30 @@ display(
 )
 
 # %% [markdown]
-# Verdicts by part of the paper (the id prefix of the entry):
+# Verdicts by section of the paper, over every catalogued item of `report.json` (formulas and sentences,
+# the last `make verify`), in the paper's order; the run above judged the formulas of a subset:
 
 # %%
-SECTION_NAMES = {
-    "thm1": "Theorem 1",
-    "sec3_1": "3.1 points",
-    "sec3_2": "3.2 lines",
-    "sec3_3": "3.3 planes",
-    "sec4": "4 duality",
-    "lemma3": "Lemma 3",
-    "lemma4": "Lemma 4",
-    "thm2": "Theorem 2",
-    "duality": "4 corollaries",
-    "sec5": "5 calibration",
-}
-parts = list(dict.fromkeys(r["id"].split(".")[1] for r in results))
-verdicts = sorted(counts, key=lambda k: (k not in ("holds", "holds-with-convention"), k))
-table = np.array(
-    [
-        [sum(1 for r in results if r["id"].split(".")[1] == part and r["verdict"] == v) for part in parts]
-        for v in verdicts
-    ]
-)
+import re  # noqa: E402
+
+
+def section(where):
+    """The paper's section of a catalog entry, from its place ('Sec. 3.2, Eq. (3)', 'Appendix 1'; a
+    footnote counts with the section it annotates), and a sort key in the paper's order."""
+    m = re.search(r"footnote to (Sec\. [\d.]+)", where) or re.match(r"(Sec\. [\d.]+|Appendix \d+)", where)
+    if m is None:
+        return "other", (9, ())
+    name = m.group(1).rstrip(".")
+    number = tuple(int(n) for n in re.findall(r"\d+", name))
+    return name, (0 if name.startswith("Sec.") else 1, number)
+
+
+keys = dict(section(r["where"]) for r in committed)
+SECTIONS = sorted(keys, key=keys.get)
+VERDICTS = ["holds", "holds-with-convention", "typo", "garbled", "wrong-claim", "unproven", "definition"]
+verdicts = [v for v in [*VERDICTS, "cited"] if any(r["verdict"] == v for r in committed)]
+verdicts += sorted({r["verdict"] for r in committed} - set(verdicts))
+count = collections.Counter((section(r["where"])[0], r["verdict"]) for r in committed)
 colours = {
     "holds": "#4c9f70",
     "holds-with-convention": "#9fd5a8",
@@ -222,21 +238,25 @@ colours = {
     "garbled": "#edae49",
     "wrong-claim": "#8e2c48",
     "unproven": "#9a9a9a",
-    "error": "#000000",
-    "over the time cap": "#5b8fd1",
-    "not reached": "#dddddd",
+    "definition": "#d9d9d9",
+    "cited": "#b7c7d9",
 }
-fig, ax = plt.subplots(figsize=(10, 4))
-bottom = np.zeros(len(parts))
-for v, row in zip(verdicts, table, strict=True):
-    ax.bar([SECTION_NAMES.get(p, p) for p in parts], row, bottom=bottom, label=v, color=colours.get(v, "C0"))
+others = iter(f"C{k}" for k in range(10))  # a verdict new to this lecture gets a colour of its own
+fig, ax = plt.subplots(figsize=(11, 4.6))
+bottom = np.zeros(len(SECTIONS))
+for v in verdicts:
+    row = np.array([count[s, v] for s in SECTIONS])
+    ax.bar(SECTIONS, row, bottom=bottom, label=v, color=colours.get(v) or next(others))
     bottom += row
-ax.set_ylabel("printed formulas")
-ax.set_title("the printed formulas judged against the derivations")
-ax.legend(fontsize=8, ncol=2)
-plt.xticks(rotation=20)
-plt.tight_layout()
+ax.margins(y=0.06)
+ax.set_xlabel("section of the paper")
+ax.set_ylabel("catalogued items")
+ax.yaxis.set_major_locator(plt.MaxNLocator(integer=True))
+ax.set_title(f"every catalogued item of the paper by verdict ({len(committed)} items, report.json)")
+ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), title="verdict", title_fontsize=8)
+fig.tight_layout()
 plt.show()
+display(Markdown(", ".join(f"{s}: {sum(count[s, v] for v in verdicts)}" for s in SECTIONS)))
 
 # %% [markdown]
 # ### Everything that does not simply hold
