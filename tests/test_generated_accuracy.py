@@ -41,6 +41,9 @@ SPECS = {s.name: s for s in specs()}
 WORST_ULP: dict[str, dict[str, float]] = {}
 #: worst error in ULP among the well-conditioned inputs (kappa <= KAPPA_WELL)
 WORST_ULP_WELL: dict[str, dict[str, float]] = {}
+#: the worst point of every function and implementation over the session, for the summary (tests/conftest.py):
+#: its error (ulp), its condition number, the bound's constant and slope, the worst well-conditioned error
+WORST_POINT: dict[str, dict[str, dict[str, float]]] = {}
 KAPPA_WELL = 4.0
 # Well conditioned: ~8 rounded ops (1/2 ulp each, hypot < 1) per path, no cancellation: 4 ulp (seen <= 3.3).
 BOUND_WELL = 4.0
@@ -144,6 +147,14 @@ def check(
     well = kap <= KAPPA_WELL
     WORST_ULP.setdefault(name, {})[impl] = float(errs.max())
     WORST_ULP_WELL.setdefault(name, {})[impl] = float(errs[well].max()) if well.any() else 0.0
+    j = int(np.argmax(errs))
+    seen = WORST_POINT.setdefault(name, {}).get(impl)
+    well_worst = max(WORST_ULP_WELL[name][impl], seen["well"] if seen else 0.0)
+    if seen is None or errs[j] > seen["ulp"]:
+        WORST_POINT[name][impl] = {"ulp": float(errs[j]), "kappa": float(kap[j]), "bound_well": bound_well,
+                                   "slope": slope, "well": well_worst}  # fmt: skip
+    else:
+        seen["well"] = well_worst
     print(f"\n{name} [{impl}]: worst {errs.max():.2f} ulp over {len(errs)} components; well conditioned "
           f"(kappa <= {KAPPA_WELL:g}, {well.sum()} of them): worst {WORST_ULP_WELL[name][impl]:.2f} ulp; "
           f"max kappa {kap.max():.3g}")
