@@ -308,6 +308,10 @@ def test_straight_line_image_is_a_constraint_not_an_error():
     assert r.straight == (2,) and abs(r.cy - 2 * r.cx) < 1e-9 and r.rms < 1e-9
     for c in r.circles[:2]:  # the circles are images under the returned camera: |d - c|^2 + 4 f^2 = r^2
         assert abs((c.cx - r.cx) ** 2 + (c.cy - r.cy) ** 2 + 4 * r.f**2 - c.r**2) < 1e-8
+    rc = cal.calibrate_central(
+        [_arc(0, 0, 5), _arc(1, 2, 6), np.column_stack([np.arange(6.0), np.arange(6.0)])]
+    )
+    assert rc.straight == (2,) and abs(rc.cy - rc.cx) < 1e-9 and rc.rms < 1e-9
 
 
 def test_bad_input_misc():
@@ -321,7 +325,5 @@ def test_bad_input_misc():
         cal.calibrate_central([_arc(0, 0, 5)])
     with pytest.raises(ValueError, match="centre_guess"):
         cal.calibrate_central([_arc(0, 0, 5), _arc(1, 2, 6)], centre_guess=(np.nan, 0))
-    with pytest.raises(ValueError, match="line image 2: .*collinear"):
-        cal.calibrate_central(
-            [_arc(0, 0, 5), _arc(1, 2, 6), np.column_stack([np.arange(6.0), np.arange(6.0)])]
-        )
+    with pytest.raises(ValueError, match="line image 2: .*all points coincide"):
+        cal.calibrate_central([_arc(0, 0, 5), _arc(1, 2, 6), np.zeros((6, 2))])

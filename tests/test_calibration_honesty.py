@@ -19,6 +19,7 @@ from proofs.witnesses.calibration.fits import fit_circle_or_line
 from proofs.witnesses.calibration.inputs import (
     ConcurrentLinesError,
     DegenerateDataError,
+    NotVisibleError,
     TooFewLinesError,
 )
 
@@ -207,14 +208,79 @@ PARABOLIC_DEGENERATE = {
 }
 
 
+def K_central(l, horizon=300.0):
+    """The central camera of the tests: horizon radius ``g / l`` = 300 px."""
+    return cal.camera_matrix(TRUTH["cx"], TRUTH["cy"], l * horizon)
+
+
+def central_grid(l, idx, n=15):
+    return [cal.render_grid(K_central(l), l=l, points_per_line=n).lines[i] for i in idx]
+
+
+CENTRAL_CONFIGS = {
+    # name: (l, scene generator, noise sigma (px), trials)
+    "grid, 6 lines, l = 0.9": (0.9, lambda rng: central_grid(0.9, (0, 4, 8, 9, 13, 17)), 0.3, 14),
+    "grid, 9 lines, l = 0.7": (0.7, lambda rng: central_grid(0.7, (0, 2, 4, 6, 8, 9, 12, 15, 17)), 0.3, 10),
+    "grid, 6 lines, l = 0.97": (0.97, lambda rng: central_grid(0.97, (0, 4, 8, 9, 13, 17)), 0.3, 12),
+    "grid, 5 lines + vertical edge, l = 0.8": (
+        0.8,
+        lambda rng: central_grid(0.8, (0, 8, 9, 13, 17)) + [random_vertical(rng, 15, 0.8, K_central(0.8))],
+        0.3,
+        12,
+    ),
+    "8 random lines, l = 0.8": (
+        0.8,
+        lambda rng: [random_line(rng, 30, 0.8, K_central(0.8)) for _ in range(8)],
+        0.2,
+        12,
+    ),
+    "5 random lines, l = 0.8": (
+        0.8,
+        lambda rng: [random_line(rng, 25, 0.8, K_central(0.8)) for _ in range(5)],
+        0.3,
+        12,
+    ),
+}
+CENTRAL_DEGENERATE = {
+    "one line twice": (
+        0.8,
+        lambda rng: (lambda P: [P, P])(random_line(rng, 30, 0.8, K_central(0.8))),
+        0.3,
+        8,
+    ),
+    "3 vertical edges": (
+        0.8,
+        lambda rng: [random_vertical(rng, 20, 0.8, K_central(0.8)) for _ in range(3)],
+        0.3,
+        4,
+    ),
+}
+
+
+def z_central(l):
+    g = l * 300.0
+
+    def z(r):
+        return [
+            (r.cx - TRUTH["cx"]) / r.std["cx"],
+            (r.cy - TRUTH["cy"]) / r.std["cy"],
+            (r.g - g) / r.std["g"],
+            (r.l - l) / r.std["l"],
+        ]
+
+    return z
+
+
 def monte_carlo(calibrate, configs, degenerate, z_of):
     z, refused, rows, accepted = [], 0, [], {}
-    for name, (make, sigma, trials) in configs.items():
+    for name, entry in configs.items():
+        *l, make, sigma, trials = entry
+        zf = z_of(*l) if l else z_of
         rng = np.random.default_rng(zlib.crc32(name.encode()))
         zs, ref = [], 0
         for _ in range(trials):
             try:
-                zs.append(z_of(calibrate(noisy(rng, make(rng), sigma))))
+                zs.append(zf(calibrate(noisy(rng, make(rng), sigma))))
             except ValueError:
                 ref += 1
         z += zs
@@ -225,40 +291,88 @@ def monte_carlo(calibrate, configs, degenerate, z_of):
             f"  {name:40s} accepted {len(zs):3d}/{trials:3d}, RMS err/std {np.sqrt((zz**2).mean()):.2f}, "
             f"worst {zz.max():.2f}"
         )
-    deg_ok, deg_total = 0, 0
-    for name, (make, sigma, trials) in degenerate.items():
+    deg_ok, deg_total, deg_named = 0, 0, 0
+    for name, entry in degenerate.items():
+        *_, make, sigma, trials = entry
         rng = np.random.default_rng(zlib.crc32(name.encode()))
+        ok = named = 0
         for _ in range(trials):
-            deg_total += 1
             try:
                 calibrate(noisy(rng, make(rng), sigma))
             except DegenerateDataError:
-                deg_ok += 1
+                ok, named = ok + 1, named + 1
             except ValueError:
-                pass
-        rows.append(f"  {name:40s} degenerate: refused {deg_ok}/{deg_total} so far")
+                ok += 1
+        deg_ok, deg_total, deg_named = deg_ok + ok, deg_total + trials, deg_named + named
+        rows.append(f"  {name:40s} degenerate: refused {ok}/{trials} ({named} by name)")
     Z = np.abs(np.array(z))
-    return Z, refused, deg_ok, deg_total, rows, accepted
+    return Z, refused, (deg_ok, deg_named), deg_total, rows, accepted
 
 
-def report(kind, Z, refused, trials, deg_ok, deg_total, rows):
+def report(kind, Z, refused, trials, deg, deg_total, rows):
     rms, worst = float(np.sqrt((Z**2).mean())), float(Z.max())
+    deg_ok, deg_named = deg
     print(
         f"\n{kind} Monte Carlo: RMS of err/std {rms:.2f}, worst |err|/std {worst:.2f}; {Z.size} estimates "
         f"from {len(Z)} accepted trials ({refused} of {trials} refused as undetermined); degenerate data "
-        f"refused in {deg_ok}/{deg_total} trials"
+        f"refused in {deg_ok}/{deg_total} trials ({deg_named} naming the degeneracy)"
     )
     print("\n".join(rows))
     return rms, worst
 
 
 def test_monte_carlo_parabolic_standard_deviations_are_honest():
-    Z, refused, deg_ok, deg_total, rows, accepted = monte_carlo(
+    Z, refused, deg, deg_total, rows, accepted = monte_carlo(
         cal.calibrate_parabolic, PARABOLIC_CONFIGS, PARABOLIC_DEGENERATE, z_parabolic
     )
     trials = sum(t for _, _, t in PARABOLIC_CONFIGS.values())
-    rms, worst = report("parabolic", Z, refused, trials, deg_ok, deg_total, rows)
+    rms, worst = report("parabolic", Z, refused, trials, deg, deg_total, rows)
     assert 0.7 <= rms <= 1.5 and worst < 6
-    assert deg_ok == deg_total
+    assert deg == (deg_total, deg_total)
     assert accepted["Fig. 10 grid, 6 lines"] == 1 and accepted["4 random lines + vertical edge"] >= 0.9
     assert refused <= 0.35 * trials  # honest by refusing everything would not do
+
+
+# --------------------------------------------------------------------------------------------------
+# Central (hyperbolic / elliptic) calibration
+# --------------------------------------------------------------------------------------------------
+
+
+def test_central_straight_line_image_is_used_and_degenerate_data_refused():
+    rng = np.random.default_rng(7)
+    lines = central_grid(0.8, (0, 8, 9, 13, 17), n=20) + [vertical_edge(0.4, 0.3, l=0.8, K=K_central(0.8))]
+    r = cal.calibrate_central(noisy(rng, lines, 0.3))
+    assert r.straight == (5,) and max(abs(z) for z in z_central(0.8)(r)) < 5
+    assert abs(r.normals[5, 2]) < 0.03  # the vertical edge's plane contains the axis
+    P = random_line(rng, 30, 0.8, K_central(0.8))
+    with pytest.raises(DegenerateDataError):
+        cal.calibrate_central(noisy(rng, [P, P, P], 0.3))
+    with pytest.raises(TooFewLinesError, match="straight"):
+        cal.calibrate_central(noisy(rng, [vertical_edge(0.4, 0.3, l=0.8, K=K_central(0.8))] * 3, 0.3))
+
+
+def test_scene_points_the_mirror_cannot_see():
+    K = K_central(0.8)
+    with pytest.raises(NotVisibleError, match="cannot see"):  # behind the projection centre (s_z >= l)
+        cal.project([[0.1, 0.0, 1.0]], 0.8, K)
+    # a hyperbolic mirror with l = 0.8 (eps = 2) sees s_z < 1/2 only; the elliptic one (eps = 1/2) sees more
+    high = segment((-0.3, 0.5, 0.45), (0.3, 0.5, 0.45), 30, 0.8, K)  # s_z from 0.61 to 0.67
+    lines = central_grid(0.8, (0, 8, 9, 17), n=20) + [high]
+    r = cal.calibrate_central(lines)
+    assert abs(r.l - 0.8) < 1e-8 and not r.hyperbolic_sees_all and r.max_sz > 0.5
+    assert abs(r.eps_elliptic - 0.5) < 1e-8
+    with pytest.raises(NotVisibleError, match="cannot see"):
+        r.eps_hyperbolic  # noqa: B018
+    low = cal.calibrate_central(central_grid(0.8, (0, 8, 9, 17), n=20))
+    assert low.hyperbolic_sees_all and abs(low.eps_hyperbolic - 2) < 1e-8
+
+
+def test_monte_carlo_central_standard_deviations_are_honest():
+    Z, refused, deg, deg_total, rows, accepted = monte_carlo(
+        cal.calibrate_central, CENTRAL_CONFIGS, CENTRAL_DEGENERATE, z_central
+    )
+    trials = sum(e[-1] for e in CENTRAL_CONFIGS.values())
+    rms, worst = report("central", Z, refused, trials, deg, deg_total, rows)
+    assert 0.7 <= rms <= 1.5 and worst < 6
+    assert deg[0] == deg_total
+    assert accepted["grid, 6 lines, l = 0.9"] == 1 and accepted["8 random lines, l = 0.8"] >= 0.5

@@ -20,10 +20,13 @@ centre). In pixels the conic is ``K^-T C_n K^-1``.
 
 Algorithms.
 
-* :func:`calibrate_parabolic` (the paper's, Sec. 5): circle fits (Kasa or Pratt, then geometric), the
-  closed form of Eq. (4) -- *exactly* a linear least-squares problem in ``(c_x, c_y, u)``,
-  ``u = |c|^2 + 4 f^2`` (claims ``calibration.eq4.*``) -- then Levenberg-Marquardt on all parameters
-  (intrinsics and normals) minimising the Sampson distances of the image points to their line images.
+* :func:`calibrate_parabolic` (the paper's, Sec. 5): circle fits (geometric, and the F-test against a
+  straight line: :func:`fit_circle_or_line`), the closed form of Eq. (4) -- *exactly* a linear
+  least-squares problem in ``(c_x, c_y, u)``, ``u = |c|^2 + 4 f^2`` (claims ``calibration.eq4.*``; used
+  with every row weighted by its standard deviation and the straight line images as lines through the
+  centre, :func:`weighted_closed_form`) -- then Levenberg-Marquardt on all parameters (intrinsics and
+  normals) minimising the distances of the image points to the visible parts of their line images
+  (:func:`lift_distances`; for ``l = 1`` the Sampson distances to the circles to second order).
   Optional aspect ratio and skew: all line images share the quadratic part ``Q ~ L^-T L^-1``
   (claim ``calibration.affine.same_quadratic_part``); a joint linear conic fit with one shared ``Q``
   gives ``L`` by a Cholesky factorisation (unique with a positive diagonal, claim
@@ -33,7 +36,8 @@ Algorithms.
   line image pass through the centre: claims ``line_image.foci_collinear_with_centre``,
   ``line_image.a_is_major``); then from each conic the horizon radius ``R^2 = B2 (1 - delta^2/A2)`` and
   ``l^2 = (B2^2 - R^2 A2) / (B2 (B2 - R^2))`` (claims ``calibration.hyperbolic.*``), combined by medians;
-  ``g = l R``; normals from the lifted points; joint refinement. Only ``l`` is identifiable, so the
+  ``g = l R``; normals from the lifted points; joint refinement (the same distances, with the horizon
+  radius ``g / l`` in place of ``g``). Only ``l`` is identifiable, so the
   eccentricity is returned as the pair ``eps`` and ``1/eps`` (Theorem 1, Corollary 3).
 
   It works when ``0 < l < 1`` is not close to 0 (near-perspective line images are near-straight and the
@@ -44,9 +48,16 @@ Algorithms.
   parabolic one (``l = 1``) and the refinement frees ``l``. With aspect ratio and skew the refinement
   starts from ``alpha = 1, tau = 0``: small distortions only.
 
-Bad input raises ``ValueError`` with a message that says what is wrong (too few lines or points,
-non-finite coordinates, collinear points, degenerate or wrong-type conic fits, collinear circle centres,
-no real focal length).
+No confident wrong answer. Bad input raises ``ValueError`` with a message that says what is wrong (too
+few lines or points, non-finite coordinates, coinciding points, line images of more than one camera).
+Data that do not determine the camera raise :class:`DegenerateDataError` (a ``ValueError``) naming the
+degeneracy -- :class:`ConcurrentLinesError` (normals on one great circle within their noise: a
+chi^2 test), :class:`CollinearCentresError`, :class:`TooFewLinesError` -- decided at the solution by
+the noise-aware tests of :mod:`.lm` (the worst-determined combination of the intrinsics must have a
+first-order standard deviation of at most :data:`MAX_REL_STD` of the focal scale). The reported
+standard deviations are the first-order ones with the noise estimated from the residuals; a Monte
+Carlo (``tests/test_calibration_honesty.py``) checks that they are honest. Scene points the mirror
+cannot see raise :class:`NotVisibleError`.
 
 Modules, one per concern: :mod:`.inputs` (input checks), :mod:`.fits` (circle and conic fits),
 :mod:`.camera` (the camera model), :mod:`.lm` (Levenberg-Marquardt, the joint model, the covariance),
@@ -55,10 +66,27 @@ scene and its demonstration, ``python -m proofs.witnesses.calibration``). This p
 public names of all of them.
 """
 
-from .camera import camera_matrix, lift, line_image_conics, project, sampson_distances
+from .camera import camera_matrix, lift, lift_distances, line_image_conics, project, sampson_distances
 from .central import CentralCalibration, calibrate_central
-from .fits import Circle, fit_circle, fit_circle_kasa, fit_circle_pratt, fit_conic, refine_circle
-from .parabolic import ParabolicCalibration, calibrate_parabolic, eq4_closed_form
+from .fits import (
+    Circle,
+    CircleOrLine,
+    fit_circle,
+    fit_circle_kasa,
+    fit_circle_or_line,
+    fit_circle_pratt,
+    fit_conic,
+    refine_circle,
+)
+from .inputs import (
+    CollinearCentresError,
+    ConcurrentLinesError,
+    DegenerateDataError,
+    NotVisibleError,
+    TooFewLinesError,
+)
+from .lm import MAX_REL_STD, identifiability
+from .parabolic import ParabolicCalibration, calibrate_parabolic, eq4_closed_form, weighted_closed_form
 from .synthetic import (
     DEMO_TRUTH,
     GridScene,
@@ -76,8 +104,19 @@ from .synthetic import (
 
 __all__ = [
     "DEMO_TRUTH",
+    "MAX_REL_STD",
     "CentralCalibration",
     "Circle",
+    "CircleOrLine",
+    "CollinearCentresError",
+    "ConcurrentLinesError",
+    "DegenerateDataError",
+    "NotVisibleError",
+    "TooFewLinesError",
+    "fit_circle_or_line",
+    "identifiability",
+    "lift_distances",
+    "weighted_closed_form",
     "GridScene",
     "ParabolicCalibration",
     "calibrate_central",

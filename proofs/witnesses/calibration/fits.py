@@ -5,12 +5,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import mpmath
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .inputs import Array, _as_points, _check_not_collinear, _spread
-from .lm import _levenberg_marquardt
+from .lm import _levenberg_marquardt, f_upper_tail
 
 #: Significance level of the straight-line test of :func:`fit_circle_or_line`: a line image whose
 #: circle fit is not better than the straight-line fit at this level is straight.
@@ -173,16 +172,6 @@ def fit_conic(points: ArrayLike) -> Array:
 # --------------------------------------------------------------------------------------------------
 
 
-def f_upper_tail(x: float, d1: int, d2: int) -> float:
-    """``P(F > x)`` for Fisher's ``F(d1, d2)``: ``I_{d2 / (d2 + d1 x)}(d2/2, d1/2)`` (mpmath)."""
-    if not x > 0:
-        return 1.0
-    if math.isinf(x):
-        return 0.0
-    z = mpmath.mpf(d2) / (d2 + d1 * mpmath.mpf(x))
-    return float(mpmath.betainc(mpmath.mpf(d2) / 2, mpmath.mpf(d1) / 2, 0, z, regularized=True))
-
-
 def _arc_residuals(Z: Array, v: Array) -> Array:
     """Signed geometric distances of ``Z`` to the curve ``(kappa, phi, d) = v`` (Karimaki's circle).
 
@@ -269,9 +258,9 @@ class CircleOrLine:
 def fit_circle_or_line(points: ArrayLike, alpha: float = STRAIGHT_ALPHA) -> CircleOrLine:
     """Geometric circle fit and straight-line fit of one line image, and the F-test between them.
 
-    The circle fit is Levenberg-Marquardt on ``(kappa, phi, d)`` from the straight line and from the
-    Pratt circle (the better optimum is kept), so a straight or nearly straight line image is fitted
-    without the centre running off to infinity.
+    The circle fit is Levenberg-Marquardt on ``(kappa, phi, d)`` from the Pratt circle (and from the
+    straight line if that does not fit better than the line), so a straight or nearly straight line image
+    is fitted without the centre running off to infinity.
     """
     P = _as_points(points, "circle or line fit", 3)
     mean, rms, _ = _spread(P)
@@ -283,7 +272,8 @@ def fit_circle_or_line(points: ArrayLike, alpha: float = STRAIGHT_ALPHA) -> Circ
     nl = Vt[-1]
     line_phi = math.atan2(nl[1], nl[0])
     rss_line = float(sv[-1] ** 2)
-    starts = [np.array([0.0, line_phi, 0.0])]
+    line_start = np.array([0.0, line_phi, 0.0])
+    starts = []
     try:
         c = fit_circle_pratt(Z)
         m = np.array([c.cx, c.cy])
@@ -300,7 +290,9 @@ def fit_circle_or_line(points: ArrayLike, alpha: float = STRAIGHT_ALPHA) -> Circ
         return _arc_jacobian(Z, v)
 
     best = None
-    for x0 in starts:
+    for x0 in [*starts, line_start]:  # the straight line as a start only when the Pratt circle fails
+        if best is not None and best[1] <= rss_line:
+            break
         x, _ = _levenberg_marquardt(res, x0, jac, iterations=100)
         r = res(x)
         cost = float(r @ r)

@@ -56,6 +56,10 @@ class CollinearCentresError(ConcurrentLinesError):
     kind = "collinear centres"
 
 
+class NotVisibleError(ValueError):
+    """Scene points (or image points read as scene points) that the mirror cannot see."""
+
+
 def _as_points(points: ArrayLike, what: str, min_points: int) -> Array:
     try:
         P = np.asarray(points, dtype=float)

@@ -3,15 +3,13 @@ model of all line images of one camera, and the Gauss-Newton covariance."""
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-import mpmath
 import numpy as np
 
-from .camera import camera_matrix, line_image_conics, sampson_distances
+from .camera import camera_matrix, lift_distances, line_image_conics, sampson_distances
 from .inputs import Array
 
 
@@ -58,21 +56,43 @@ def _levenberg_marquardt(
     return x, J
 
 
+#: Relative decrease of the cost below which the joint refinement stops (a change of the parameters far
+#: below their standard deviations: ``Delta chi^2 = FTOL * #points``).
+FTOL = 1e-10
+
+
 class _Model:
     """Residuals of all image points against the line images of one camera.
 
     Parameters: the free intrinsics (a subset of ``c_x, c_y, g, l, alpha, tau``), then 2 per line: the
     unit normal ``n_i = normalise(n0_i + u e1_i + v e2_i)`` in a tangent frame of its starting value.
+    ``residual``: ``"sampson"`` (the Sampson distance to the conic, :func:`.camera.sampson_distances`) or
+    ``"lift"`` (the distance to the visible part of the line image, :func:`.camera.lift_distances`).
+    ``horizon`` (with ``g`` and ``l`` free): the parameter in the place of ``g`` is the horizon radius
+    ``R = g / l``, well determined where ``g`` and ``l`` are not (the refinement follows the valley);
+    :meth:`jacobian_in_g` converts a Jacobian back to ``(g, l)``.
     """
 
     NAMES = ("cx", "cy", "g", "l", "aspect", "skew")
 
-    def __init__(self, lines: list[Array], fixed: dict[str, float], start: dict[str, float], normals: Array):
+    def __init__(
+        self,
+        lines: list[Array],
+        fixed: dict[str, float],
+        start: dict[str, float],
+        normals: Array,
+        residual: str = "lift",
+        horizon: bool = False,
+    ):
+        if residual not in ("sampson", "lift"):
+            raise ValueError(f"unknown residual {residual!r}")
+        self.residual = residual
         self.P = np.vstack(lines)
         self.idx = np.concatenate([np.full(len(L), i) for i, L in enumerate(lines)])
         self.N = len(lines)
         self.fixed = dict(fixed)
         self.free = [k for k in self.NAMES if k not in fixed]
+        self.horizon = horizon and "g" in self.free and "l" in self.free
         self.start = start
         n0 = normals / np.linalg.norm(normals, axis=1)[:, None]
         self.n0 = n0
@@ -82,22 +102,35 @@ class _Model:
         self.e2 = np.cross(n0, self.e1)
 
     def x0(self) -> Array:
-        return np.concatenate([[self.start[k] for k in self.free], np.zeros(2 * self.N)])
+        start = dict(self.start)
+        if self.horizon:
+            start["g"] = start["g"] / start["l"]
+        return np.concatenate([[start[k] for k in self.free], np.zeros(2 * self.N)])
 
     def unpack(self, x: Array) -> tuple[dict[str, float], Array]:
         vals = dict(self.fixed)
         vals.update(zip(self.free, x[: len(self.free)], strict=True))
+        if self.horizon:
+            vals["g"] = vals["g"] * vals["l"]
         uv = x[len(self.free) :].reshape(self.N, 2)
         n = self.n0 + uv[:, :1] * self.e1 + uv[:, 1:] * self.e2
         return vals, n / np.linalg.norm(n, axis=1)[:, None]
 
     def residuals(self, x: Array) -> Array:
+        with np.errstate(all="ignore"):  # a trial step may leave the model's domain: non-finite, refused
+            return self._residuals(x)
+
+    def _residuals(self, x: Array) -> Array:
         vals, n = self.unpack(x)
         K = camera_matrix(vals["cx"], vals["cy"], vals["g"], vals["aspect"], vals["skew"])
+        if self.residual == "lift":
+            return lift_distances(self.P, n[self.idx], vals["l"], K)
         C = line_image_conics(n, vals["l"], K)
         return sampson_distances(C[self.idx], self.P)
 
     def jacobian(self, x: Array) -> Array:
+        if self.residual == "lift":
+            return self._jacobian_lift(x)
         nf = len(self.free)
         J = np.zeros((len(self.P), len(x)))
         for j in range(nf):
@@ -114,8 +147,45 @@ class _Model:
             J[rows, nf + 2 * self.idx + j] = col
         return J
 
-    def solve(self, iterations: int = 100) -> tuple[dict[str, float], Array, Array, Array]:
-        x, J = _levenberg_marquardt(self.residuals, self.x0(), self.jacobian, iterations=iterations)
+    def _jacobian_lift(self, x: Array) -> Array:
+        """Forward differences for the intrinsics, the exact derivatives for the normals."""
+        nf = len(self.free)
+        vals, n = self.unpack(x)
+        K = camera_matrix(vals["cx"], vals["cy"], vals["g"], vals["aspect"], vals["skew"])
+        with np.errstate(all="ignore"):
+            r, dn = lift_distances(self.P, n[self.idx], vals["l"], K, normal_gradient=True)
+        J = np.zeros((len(self.P), len(x)))
+        for j in range(nf):
+            h = 1e-7 * max(1.0, abs(x[j]))
+            e = np.zeros_like(x)
+            e[j] = h
+            J[:, j] = (self.residuals(x + e) - r) / h
+        uv = x[nf:].reshape(self.N, 2)
+        m = self.n0 + uv[:, :1] * self.e1 + uv[:, 1:] * self.e2
+        nm = np.linalg.norm(m, axis=1)[:, None]
+        rows = np.arange(len(self.P))
+        for j, e in enumerate((self.e1, self.e2)):
+            dnde = (e - n * (n * e).sum(axis=1)[:, None]) / nm  # d n / d (u or v), per line
+            J[rows, nf + 2 * self.idx + j] = (dn * dnde[self.idx]).sum(axis=1)
+        return J
+
+    def jacobian_in_g(self, x: Array, J: Array) -> Array:
+        """``J`` with the columns of ``(R, l)`` turned into those of ``(g, l)`` (``g = R l``)."""
+        if not self.horizon:
+            return J
+        ig, il = self.free.index("g"), self.free.index("l")
+        R, l = x[ig], x[il]
+        out = J.copy()
+        out[:, ig] = J[:, ig] / l
+        out[:, il] = J[:, il] - J[:, ig] * R / l
+        return out
+
+    def solve(
+        self, iterations: int = 100, x0: Array | None = None
+    ) -> tuple[dict[str, float], Array, Array, Array]:
+        """Levenberg-Marquardt from ``x0`` (default :meth:`x0`); the solution is kept in ``x_opt``."""
+        start = self.x0() if x0 is None else x0
+        x, J = _levenberg_marquardt(self.residuals, start, self.jacobian, iterations=iterations, ftol=FTOL)
         self.x_opt = x
         vals, n = self.unpack(x)
         return vals, n, self.residuals(x), J
@@ -238,12 +308,96 @@ def normal_covariances(model: _Model, x: Array, J: Array, s: float) -> Array:
     return out
 
 
-@functools.lru_cache(maxsize=256)
-def chi2_upper_tail(x: float, dof: int) -> float:
-    """``P(chi^2_dof > x)`` (mpmath's regularised incomplete gamma function)."""
+# --------------------------------------------------------------------------------------------------
+# Tail probabilities of the tests (continued fractions, as in Numerical Recipes; checked against mpmath
+# in tests/test_calibration_honesty.py)
+# --------------------------------------------------------------------------------------------------
+
+
+def _continued_fraction(a: float, b: float, x: float) -> float:
+    """Lentz's evaluation of the continued fraction of the incomplete beta function."""
+    tiny, qab, qap, qam = 1e-300, a + b, a + 1, a - 1
+    c, d = 1.0, 1 - qab * x / qap
+    d = 1 / (d if abs(d) > tiny else tiny)
+    h = d
+    for m in range(1, 500):
+        m2 = 2 * m
+        for num in (
+            m * (b - m) * x / ((qam + m2) * (a + m2)),
+            -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2)),
+        ):
+            d = 1 + num * d
+            d = 1 / (d if abs(d) > tiny else tiny)
+            c = 1 + num / c
+            c = c if abs(c) > tiny else tiny
+            h *= d * c
+        if abs(d * c - 1) < 1e-15:
+            break
+    return h
+
+
+def beta_regularized(a: float, b: float, x: float) -> float:
+    """The regularised incomplete beta function ``I_x(a, b)``."""
+    if x <= 0:
+        return 0.0
+    if x >= 1:
+        return 1.0
+    front = math.exp(
+        math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x) + b * math.log1p(-x)
+    )
+    if x < (a + 1) / (a + b + 2):
+        return front * _continued_fraction(a, b, x) / a
+    return 1 - front * _continued_fraction(b, a, 1 - x) / b
+
+
+def gamma_upper_regularized(a: float, x: float) -> float:
+    """The regularised upper incomplete gamma function ``Q(a, x)``."""
+    if x <= 0:
+        return 1.0
+    log_front = -x + a * math.log(x) - math.lgamma(a)
+    if x < a + 1:  # series for P
+        term = total = 1 / a
+        ap = a
+        for _ in range(1000):
+            ap += 1
+            term *= x / ap
+            total += term
+            if abs(term) < abs(total) * 1e-16:
+                break
+        return max(0.0, 1 - total * math.exp(log_front))
+    tiny = 1e-300  # continued fraction for Q
+    b = x + 1 - a
+    c, d = 1 / tiny, 1 / b
+    h = d
+    for i in range(1, 1000):
+        an = -i * (i - a)
+        b += 2
+        d = an * d + b
+        d = 1 / (d if abs(d) > tiny else tiny)
+        c = b + an / c
+        c = c if abs(c) > tiny else tiny
+        h *= d * c
+        if abs(d * c - 1) < 1e-16:
+            break
+    return math.exp(log_front) * h
+
+
+def f_upper_tail(x: float, d1: int, d2: int) -> float:
+    """``P(F > x)`` for Fisher's ``F(d1, d2)``: ``I_{d2 / (d2 + d1 x)}(d2/2, d1/2)``."""
     if not x > 0:
         return 1.0
-    return float(mpmath.gammainc(mpmath.mpf(dof) / 2, mpmath.mpf(x) / 2, mpmath.inf, regularized=True))
+    if math.isinf(x):
+        return 0.0
+    return beta_regularized(d2 / 2, d1 / 2, d2 / (d2 + d1 * x))
+
+
+def chi2_upper_tail(x: float, dof: int) -> float:
+    """``P(chi^2_dof > x)``: ``Q(dof/2, x/2)``."""
+    if not x > 0:
+        return 1.0
+    if math.isinf(x):
+        return 0.0
+    return gamma_upper_regularized(dof / 2, x / 2)
 
 
 @dataclass(frozen=True)

@@ -97,7 +97,8 @@ class ParabolicCalibration:
     """Result of :func:`calibrate_parabolic`.
 
     ``f`` is the paper's focal length (horizon radius ``2 f``, ``g = 2 f`` in ``K``); ``normals`` the unit
-    normals of the planes of the lines (``n_z >= 0``); ``rms`` the RMS Sampson distance (pixels);
+    normals of the planes of the lines (``n_z >= 0``); ``rms`` the RMS distance of the points to their
+    line images (pixels);
     ``closed_form`` the initial ``(c_x, c_y, f)`` (Eq. (4) with every row weighted by its standard
     deviation and the straight line images as constraints, :func:`weighted_closed_form`; on exact data
     the paper's Eq. (4)); ``circles`` the circle fitted to each line image (NaN centre and infinite radius
@@ -187,8 +188,8 @@ def weighted_closed_form(
     then re-solved ``iterations`` times with every row divided by its standard deviation at the current
     estimate (a straight or nearly straight line image -- a huge circle whose centre the data do not fix
     -- can then no longer dominate the solution). On exact data every row vanishes at the camera: the
-    solution is that of the paper's Eq. (4). Coordinates
-    are centred and scaled by the points' spread for conditioning. ``ValueError`` when ``u - |c|^2 <= 0``.
+    solution is that of the paper's Eq. (4). Coordinates are centred and scaled by the points' spread
+    for conditioning. ``ValueError`` when ``u - |c|^2 <= 0``.
     """
     if not arcs:
         raise TooFewLinesError("weighted_closed_form: no line image")
@@ -295,7 +296,7 @@ def degeneracy_error(
             **kw,
         )
     v, spread = _great_circle(normals)
-    if spread < GREAT_CIRCLE_TOL:
+    if len(normals) >= 3 and spread < GREAT_CIRCLE_TOL:  # (any two normals lie on a great circle)
         meridian = abs(v[2]) < GREAT_CIRCLE_TOL
         cls = CollinearCentresError if meridian and central else ConcurrentLinesError
         where = (
@@ -460,7 +461,7 @@ def calibrate_parabolic(
        images as lines through the centre (:func:`weighted_closed_form`);
     3. initial normals ``n_i ~ ((c - d_i) / 2f, 1)`` (``(n_line, 0)`` for a straight line image);
     4. if ``refine``: Levenberg-Marquardt on ``(c_x, c_y, f[, alpha, tau])`` and all normals, minimising
-       the Sampson distances of the points to their line images;
+       the distances of the points to their line images (:func:`.camera.lift_distances`);
     5. the identifiability test at the solution (:func:`.lm.identifiability`).
 
     ``ValueError`` for bad input (fewer than 3 line images or 3 points on one, non-finite points, a
@@ -511,7 +512,7 @@ def calibrate_parabolic(
     fixed: dict[str, float] = {"l": 1.0}
     if not aspect_skew:
         fixed.update(aspect=1.0, skew=0.0)
-    model = _Model(L, fixed, start, normals)
+    model = _Model(L, fixed, start, normals, residual="lift")
     x = model.x0()
     if refine:
         vals, n, r, J = model.solve(iterations)
