@@ -327,3 +327,11 @@ def test_bad_input_misc():
         cal.calibrate_central([_arc(0, 0, 5), _arc(1, 2, 6)], centre_guess=(np.nan, 0))
     with pytest.raises(ValueError, match="line image 2: .*all points coincide"):
         cal.calibrate_central([_arc(0, 0, 5), _arc(1, 2, 6), np.zeros((6, 2))])
+
+
+def test_parabolic_without_refinement_is_the_closed_form():
+    rng = np.random.default_rng(8)
+    noisy = [P + 0.5 * rng.standard_normal(P.shape) for P in _scene().lines]
+    r = cal.calibrate_parabolic(noisy, refine=False)
+    assert np.allclose((r.cx, r.cy, r.f), r.closed_form, rtol=1e-12) and r.goodness is None
+    assert abs(r.cx - TRUTH["cx"]) < 5 * r.std["cx"] and abs(r.f - TRUTH["f"]) < 5 * r.std["f"]

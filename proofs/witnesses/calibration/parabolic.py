@@ -537,7 +537,7 @@ def calibrate_parabolic(
     scales = [g if k in ("cx", "cy", "g") else 1.0 for k in model.free]
     ident = identifiability(J, r, model.free, scales, noise_floor=1e-9 * g)
     goodness = None
-    if not aspect_skew:
+    if refine and not aspect_skew:  # (goodness of fit only at the optimum)
         rss_lines = sum(a.rss_circle for a in arcs)
         goodness = fit_test(float(r @ r), rss_lines, len(L), len(r), 1e-9 * g)
         if goodness is not None and goodness.rejected:
