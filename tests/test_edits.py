@@ -32,6 +32,11 @@ from proofs.errata.edits import balanced, candidates, pieces, transfer
         ),
         (r"- 2(-1)^{i}\epsilon", r"- 2(-1)^{i+1}\epsilon", [("(-1)^{i}", "(-1)^{i+1}")]),
         (r"\frac{l^2 n_x^2}{2}", r"\frac{l^2 n_z^2}{2}", [("n_x^2", "n_z^2")]),
+        (
+            r"= F_{1} + \frac{1}{(-1)^{i}s - \epsilon y - w}F",
+            r"= F_{1} + \frac{\lambda}{(-1)^{i}s - \epsilon y - \lambda w}P",
+            [("1", r"\lambda"), ("w", r"\lambda w"), ("F", "P")],
+        ),
     ],
 )
 def test_pieces_are_balanced_and_small(old, new, expected):

@@ -360,8 +360,10 @@ class _Region:
                 only = A or B
                 if all(x in _SIGNS for x in only):
                     step = self.right()
-                else:
-                    step = self.left() or self.right()
+                elif only[0] in ("^", "_", *CLOSE) or self.after() in CLOSE or self.after() in _SEPARATORS:
+                    step = self.left() or self.right()  # an exponent: show it on its base (n_y -> n_y^2)
+                else:  # an inserted factor: show the atom it multiplies (w -> \lambda w)
+                    step = self.right() or self.left()
             elif all(x in _SIGNS for x in A) and all(x in _SIGNS for x in B):
                 step = self.right()  # a sign alone: show the term it applies to
             elif self._sign_only(A, B) and not self._term_ends():
@@ -454,10 +456,9 @@ def pieces(old: str, new: str) -> list[tuple[str, str]]:
         regions.append(_Region(a, b, i1, i2, j1, j2, lo, hi))
     if all(r.grow() for r in regions):
         out = [r.texts() for r in regions]
-        rebuilt = old
-        for o, n in out:  # the pieces must rebuild the new version from the old one
-            rebuilt = rebuilt.replace(o, n, 1) if o else rebuilt
-        if _squash(rebuilt) == _squash(new) and all(o for o, _ in out):
+        # the grown regions must not overlap (then they rebuild the new version from the old one)
+        apart = all(x.i2 <= y.i1 and x.j2 <= y.j1 for x, y in zip(regions, regions[1:], strict=False))
+        if apart and all(o for o, _ in out):
             return out
     # one region from the common prefix to the common suffix
     p = 0
