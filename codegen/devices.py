@@ -6,6 +6,7 @@ replaced by its :meth:`algebraic` value, so a device can change the rounding, ne
 from __future__ import annotations
 
 import sympy as sp
+from sympy.logic.boolalg import BooleanFunction
 
 
 class ScaledProduct(sp.Function):
@@ -65,3 +66,27 @@ class PowerOfTwo(sp.Function):
 def strip_devices(e: sp.Basic) -> sp.Basic:
     """Every device replaced by its algebraic value."""
     return e.replace(lambda x: isinstance(x, ScaledProduct), lambda x: x.algebraic())
+
+
+class NonZero(BooleanFunction):
+    """``e != 0`` for a validity condition of a function evaluated in extended-exponent arithmetic
+    (:attr:`codegen.spec.FunctionSpec.wide`): tested on the wide value of ``e``, which neither overflows nor
+    underflows, so that a denominator is reported zero only where it is."""
+
+    @classmethod
+    def eval(cls, e: sp.Basic) -> None:
+        return None
+
+    def algebraic(self) -> sp.Basic:
+        return sp.Ne(self.args[0], 0)
+
+
+class Positive(BooleanFunction):
+    """``e > 0`` on the wide value of ``e`` (see :class:`NonZero`)."""
+
+    @classmethod
+    def eval(cls, e: sp.Basic) -> None:
+        return None
+
+    def algebraic(self) -> sp.Basic:
+        return sp.Gt(self.args[0], 0)

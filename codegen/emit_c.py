@@ -18,7 +18,7 @@ from sympy.codegen.ast import FunctionPrototype, Pointer, Type, Variable, float6
 
 from .docs import FunctionDoc
 from .lowering import Lowered
-from .printing import WIDTH, Array, CPrinter, FastCPrinter, Line, block
+from .printing import WIDTH, Array, CPrinter, FastCPrinter, Line, block, wide_block
 from .spec import code_symbol
 
 STATUS = (
@@ -259,8 +259,12 @@ def _check_function(lw: Lowered, printer: CPrinter) -> list[str]:
 
 
 def _compute(lw: Lowered, printer: CPrinter, indent: str) -> list[str]:
-    lines = block(printer, lw.locals, lw.targets, _room(len(indent)))
-    return [f"{indent}const {'int' if ln.boolean else 'double'} {ln.name} = {ln.code};" for ln in lines]
+    if lw.spec.wide:
+        lines = wide_block(printer, "c", lw.locals, lw.targets, _room(len(indent) + 2))
+    else:
+        lines = block(printer, lw.locals, lw.targets, _room(len(indent)))
+    kind = lambda ln: "cat_wide" if ln.wide else "int" if ln.boolean else "double"  # noqa: E731
+    return [f"{indent}const {kind(ln)} {ln.name} = {ln.code};" for ln in lines]
 
 
 def _finite(names: tuple[str, ...]) -> str:
@@ -363,8 +367,68 @@ POWER_OF_TWO_HELPER = [
     "}",
     "",
 ]
+#: extended-exponent arithmetic (codegen.spec.FunctionSpec.wide; numpy's _w helpers do the same operations)
+WIDE_HELPER = [
+    "/* Extended-exponent values (codegen.printing.WidePrinter): v = m 2^e with m = 0 or 1/2 <= |m| < 1",
+    " * (or m non-finite) and e an int. A product, quotient, sum, square root or hypot of two of them rounds",
+    " * once, as the double operation would with an unbounded exponent (their mantissas are scaled by powers",
+    " * of two only); nothing overflows or underflows until cat_w_value rounds the result to a double.",
+    " * Inline: a function need not use every one. */",
+    "typedef struct {",
+    "    double m;",
+    "    int e;",
+    "} cat_wide;",
+    "",
+    "static inline cat_wide cat_w(double v)",
+    "{",
+    "    cat_wide r;",
+    "    r.m = frexp(v, &r.e);",
+    "    return r;",
+    "}",
+    "",
+    "static inline cat_wide cat_w_norm(double m, int e)",
+    "{",
+    "    int k;",
+    "    cat_wide r;",
+    "    r.m = frexp(m, &k);",
+    "    r.e = e + k;",
+    "    return r;",
+    "}",
+    "",
+    "static inline double cat_w_value(cat_wide a) { return ldexp(a.m, a.e); }",
+    "static inline cat_wide cat_w_mul(cat_wide a, cat_wide b) { return cat_w_norm(a.m*b.m, a.e + b.e); }",
+    "static inline cat_wide cat_w_div(cat_wide a, cat_wide b) { return cat_w_norm(a.m/b.m, a.e - b.e); }",
+    "static inline cat_wide cat_w_neg(cat_wide a) { a.m = -a.m; return a; }",
+    "static inline cat_wide cat_w_abs(cat_wide a) { a.m = fabs(a.m); return a; }",
+    "",
+    "static inline cat_wide cat_w_add(cat_wide a, cat_wide b)",
+    "{",
+    "    int e;",
+    "    if (a.m == 0) return b;",
+    "    if (b.m == 0) return a;",
+    "    e = a.e > b.e ? a.e : b.e;",
+    "    return cat_w_norm(ldexp(a.m, a.e - e) + ldexp(b.m, b.e - e), e);",
+    "}",
+    "",
+    "static inline cat_wide cat_w_sqrt(cat_wide a)",
+    "{",
+    "    const int odd = a.e % 2 != 0;",
+    "    return cat_w_norm(sqrt(odd ? 2*a.m : a.m), (a.e - odd)/2);",
+    "}",
+    "",
+    "static inline cat_wide cat_w_hypot(cat_wide a, cat_wide b)",
+    "{",
+    "    int e;",
+    "    if (a.m == 0) return cat_w_abs(b);",
+    "    if (b.m == 0) return cat_w_abs(a);",
+    "    e = a.e > b.e ? a.e : b.e;",
+    "    return cat_w_norm(hypot(ldexp(a.m, a.e - e), ldexp(b.m, b.e - e)), e);",
+    "}",
+    "",
+]
 #: (what a body calls, the helper that defines it), in the order they are printed
-HELPERS = (("cat_scaled_product(", SCALED_PRODUCT_HELPER), ("cat_power_of_two(", POWER_OF_TWO_HELPER))
+HELPERS = (("cat_scaled_product(", SCALED_PRODUCT_HELPER), ("cat_power_of_two(", POWER_OF_TWO_HELPER),
+           ("cat_w(", WIDE_HELPER))
 
 
 #: indentation level of a statement in the pipelined loop bodies (each part in its own block)

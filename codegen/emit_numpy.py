@@ -17,7 +17,7 @@ import sympy as sp
 
 from .docs import FunctionDoc
 from .lowering import Lowered
-from .printing import WIDTH, NumpyPrinter, block, python_condition
+from .printing import WIDTH, NumpyPrinter, block, python_condition, wide_block
 from .spec import code_symbol
 
 HELPERS = '''
@@ -68,6 +68,66 @@ def _power_of_two(v: ArrayLike) -> NDArray[numpy.float64]:
     """2^(e - 1) for v = f 2^e, 1/2 <= |f| < 1 (codegen.devices.PowerOfTwo): the power of two at or below
     |v|, exactly (frexp and ldexp, as the C helper; log2 is not exact)."""
     return numpy.ldexp(1.0, numpy.frexp(v)[1] - 1)
+
+
+#: an extended-exponent value (codegen.printing.WidePrinter): mantissas m (0 or 1/2 <= |m| < 1) and int
+#: exponents e, v = m 2^e; the C helpers cat_w_* do the same operations
+_Wide = tuple[Any, Any]
+
+
+def _w(v: ArrayLike) -> _Wide:
+    return numpy.frexp(v)
+
+
+def _w_norm(m: ArrayLike, e: ArrayLike) -> _Wide:
+    f, k = numpy.frexp(m)
+    return f, e + k
+
+
+def _w_value(a: _Wide) -> NDArray[numpy.float64]:
+    return numpy.ldexp(a[0], a[1])
+
+
+def _w_mul(a: _Wide, b: _Wide) -> _Wide:
+    return _w_norm(a[0] * b[0], a[1] + b[1])
+
+
+def _w_div(a: _Wide, b: _Wide) -> _Wide:
+    return _w_norm(a[0] / b[0], a[1] - b[1])
+
+
+def _w_neg(a: _Wide) -> _Wide:
+    return -a[0], a[1]
+
+
+def _w_abs(a: _Wide) -> _Wide:
+    return abs(a[0]), a[1]
+
+
+def _w_either(a: _Wide, b: _Wide, both: _Wide) -> _Wide:
+    """b where a is 0, else a where b is 0, else both (cat_w_add's and cat_w_hypot's first two cases)."""
+    m = numpy.where(a[0] == 0, b[0], numpy.where(b[0] == 0, a[0], both[0]))
+    return m, numpy.where(a[0] == 0, b[1], numpy.where(b[0] == 0, a[1], both[1]))
+
+
+def _w_add(a: _Wide, b: _Wide) -> _Wide:
+    e = numpy.maximum(a[1], b[1])
+    return _w_either(a, b, _w_norm(numpy.ldexp(a[0], a[1] - e) + numpy.ldexp(b[0], b[1] - e), e))
+
+
+def _w_sqrt(a: _Wide) -> _Wide:
+    odd = a[1] % 2 != 0
+    return _w_norm(numpy.sqrt(numpy.where(odd, 2 * a[0], a[0])), (a[1] - odd) // 2)
+
+
+def _w_hypot(a: _Wide, b: _Wide) -> _Wide:
+    e = numpy.maximum(a[1], b[1])
+    both = _w_norm(numpy.hypot(numpy.ldexp(a[0], a[1] - e), numpy.ldexp(b[0], b[1] - e)), e)
+    return _w_either(_w_abs(a), _w_abs(b), both)
+
+
+def _w_where(c: ArrayLike, a: _Wide, b: _Wide) -> _Wide:
+    return numpy.where(c, a[0], b[0]), numpy.where(c, a[1], b[1])
 
 
 def _sum(terms: ArrayLike) -> float:
@@ -341,7 +401,11 @@ def _careful_body(lw: Lowered, printer: NumpyPrinter, ind: str) -> list[str]:
     out = [f"{ind}{n} = {pt.name}[..., {i}]" for i, n in enumerate(pt.names)]
     out.append(f'{ind}with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf')
     room = _room(ind2)
-    out += [f"{ind2}{ln.name} = {ln.code}" for ln in block(printer, lw.locals, lw.targets, room)]
+    if s.wide:
+        lines = wide_block(printer, "py", lw.locals, lw.targets, lambda name: room(name) - 2)
+    else:
+        lines = block(printer, lw.locals, lw.targets, room)
+    out += [f"{ind2}{ln.name} = {ln.code}" for ln in lines]
     shape = f"{pt.name}.shape[:-1]"
     out.append(f"{ind}finite = numpy.isfinite({pt.name}).all(axis=-1)")
     if s.strict_point:
@@ -465,6 +529,7 @@ def module(functions: list[Lowered], first_line: str) -> str:
         "from __future__ import annotations",
         "",
         *[f"import {m}" for m in sorted({*imports, "math"})],
+        "from typing import Any",
         "",
         "import numpy",
         "from numpy.typing import ArrayLike, NDArray",

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy.logic.boolalg import ITE
 
+from .devices import NonZero, Positive
 from .docs import FunctionDoc, document
 from .spec import Branch, FunctionSpec, Local, Output
 from .verify import Evidence
@@ -58,7 +59,11 @@ def component_names(out: Output) -> tuple[str, ...]:
     return tuple(f"{out.name}_{i}" for i in range(out.size))
 
 
-def _validity(br: Branch) -> sp.Basic:
+def _validity(br: Branch, wide: bool = False) -> sp.Basic:
+    """The validity of a branch; ``wide``: tested on the extended-exponent values (devices NonZero,
+    Positive), as the function computes them."""
+    if wide:
+        return sp.And(*[NonZero(e) for e in br.nonzero], *[Positive(e) for e in br.positive])
     return sp.And(*[sp.Ne(e, 0) for e in br.nonzero], *[e > 0 for e in br.positive])
 
 
@@ -152,7 +157,7 @@ def lower(spec: FunctionSpec, evidence: Evidence) -> Lowered:
     for mask in spec.masks:
         parts = [sp.Ne(e, 0) for e, _ in spec.point_nonzero]
         for out in spec.outputs_of(mask):
-            parts.append(_piecewise([(_validity(b), b.when) for b in out.branches], truth=True))
+            parts.append(_piecewise([(_validity(b, spec.wide), b.when) for b in out.branches], truth=True))
         conditions[mask] = f"cond_{mask}"
         targets.append((conditions[mask], sp.sympify(sp.And(*parts))))
 

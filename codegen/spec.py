@@ -249,6 +249,11 @@ class FunctionSpec:
     returned_masks: tuple[str, ...] | None = None
     #: a function of the whole point set through sums (see :class:`Reduction`)
     reduction: Reduction | None = None
+    #: evaluate the outputs (and test the validity conditions) in extended-exponent arithmetic, a double
+    #: mantissa and an int exponent per value: no intermediate overflows or underflows, each operation
+    #: rounds as a double operation with an unbounded exponent would, and each output is rounded once to a
+    #: double at the end; the branch conditions stay in doubles (every branch is proved on the whole domain)
+    wide: bool = False
 
     def to_proofs(self) -> dict[sp.Symbol, sp.Symbol]:
         """code symbol -> :mod:`proofs` symbol, for every parameter and point component."""

@@ -729,6 +729,76 @@ def test_line_functions_components_far_below_the_largest(clib):
     assert all(e <= BOUND_WELL + BOUND_SLOPE * k for e, k in res)
 
 
+def jacobian_defining(l: mp.mpf, m: mp.mpf, x: mp.mpf, y: mp.mpf, z: mp.mpf) -> list[mp.mpf]:
+    """dq/dX (row-major) and dq/d(l, m) of q = (l + m)(x, y)/(l r - z), r = |X|, differentiated by hand
+    here (not the generated code, not sympy's derivative of the source): with d = l r - z,
+    dd/dX_j = l X_j/r - [j = z], dq_i/dX_j = k [i = j]/d - k X_i (dd/dX_j)/d^2, dq_i/dl = X_i/d -
+    k X_i r/d^2, dq_i/dm = X_i/d."""
+    k = l + m
+    X = (x, y, z)
+    r = mp.sqrt(x * x + y * y + z * z)
+    d = l * r - z
+    dd = [l * X[j] / r - (1 if j == 2 else 0) for j in range(3)]
+    jx = [k * (1 if i == j else 0) / d - k * X[i] * dd[j] / d**2 for i in range(2) for j in range(3)]
+    jlm = [e for i in range(2) for e in (X[i] / d - k * X[i] * r / d**2, X[i] / d)]
+    return jx + jlm
+
+
+def test_projection_jacobian_no_entry_flushes_or_overflows(clib):
+    """projection_jacobian(0.6, 0.4, (7.98e307, -1.76e308, 1.13e308)) flushed J_X to 0, flagged valid (the
+    scale X_scale r_X overflowed); near the axis at l = 1 with 1e-102 < rho/|X| < 1e-77 it was flagged
+    invalid although finite (E^2 overflowed in the scaled form). Now the entries are computed in
+    extended-exponent arithmetic and rounded once: over points across the whole double range (near the
+    axis at l = 1 down to rho/|X| = 1e-170, huge and tiny |X|, near the horizon at l = 0, components far
+    below the largest), the flag is 1 exactly where every exact entry is finite (its reference below
+    DBL_MAX), and every entry is within 12 + 4 kappa ulp of the definition (jacobian_defining, at adaptive
+    precision; subnormal entries within as many subnormal ulp), C scalar, C batch and numpy alike."""
+    ffi, lib = clib
+    spec = SPECS["projection_jacobian"]
+    _, jac = _jacobian_source()
+    kappas = Source(jac, (S.l, S.m, S.x, S.y, S.z), (S.x, S.y, S.z))
+    JX, _, valid = cnp.projection_jacobian(0.6, 0.4, [7.98e307, -1.76e308, 1.13e308])
+    assert bool(valid) and np.all(JX != 0)
+    rng = np.random.default_rng(RNG_SEED)
+    cases: list[tuple[float, float, np.ndarray]] = [(0.6, 0.4, np.array([[7.98e307, -1.76e308, 1.13e308]]))]
+    for l, m in ((1.0, 0.5), (1.0, -2.5), (1 - 2.0**-30, 0.5)):  # near the axis, both sides
+        e = np.arange(40.0, 171.0, 13.0)
+        (c, s_), scale = circle(rng, len(e)), decades(rng, -300, 300, (len(e), 1))
+        side = np.where(np.arange(len(e)) % 3 == 0, -1.0, 1.0)
+        cases.append((l, m, np.stack([10.0**-e * c, 10.0**-e * s_, side], 1) * scale))
+    for l, m in ((0.0, 1.0), (0.6, 0.4), (1.0, 0.5)):  # |X| near the largest and the smallest double
+        d = directions(rng, 8)
+        cases.append((l, m, np.concatenate([d * 1.5e308, d * 2.0**-1070])))
+    e = np.arange(100.0, 321.0, 22.0)  # l = 0 near the horizon: z/|X| down to 1e-320
+    c, s_ = circle(rng, len(e))
+    horizon = np.stack([c, s_, signs(rng, len(e)) * 10.0**-e], 1)
+    cases.append((0.0, 1.0, horizon * decades(rng, -30, 30, (len(e), 1))))
+    cases.append((0.5, 1.0, FAR_COMPONENTS))
+    biggest = mp.mpf(np.finfo(float).max)
+    res: list[tuple[float, float]] = []
+    flagged = 0
+    for l, m, pts in cases:
+        _, batch = cbuild.call_batch(ffi, lib, spec, (l, m), pts)
+        JX, Jlm, valid = cnp.projection_jacobian(l, m, pts)
+        for i, pt in enumerate(pts):
+            ref = reference(jacobian_defining, [l, m, *pt])
+            _, kap = kappas.at([l, m, *pt])
+            finite = ref is not None and all(abs(v) <= biggest for v in ref)
+            status, one = cbuild.call_scalar(ffi, lib, spec, (l, m), pt)
+            got = {"numpy": [*JX[i].ravel(), *Jlm[i].ravel()], "C scalar": one["J_X"] + one["J_lm"],
+                   "C batch": [*batch["J_X"][i], *batch["J_lm"][i]]}
+            for impl, ok in (("numpy", valid[i]), ("C batch", batch["valid"][i]), ("C scalar", status == 0)):
+                assert bool(ok) == finite, (impl, l, m, pt.tolist(), ref)
+                if finite:
+                    res += [(ulp_error(g, r), k) for g, r, k in zip(got[impl], ref, kap, strict=True)]
+            flagged += not finite
+    worst = max(e for e, k in res if k <= KAPPA_WELL)
+    print(f"\nprojection_jacobian over the double range: {len(res)} entries, worst {worst:.2f} ulp where "
+          f"kappa <= 4, {flagged} points invalid (an exact entry above DBL_MAX)")
+    bad = [(e, k) for e, k in res if e > BOUND_WELL_JACOBIAN + BOUND_SLOPE_JACOBIAN * k]
+    assert not bad, bad[:5]
+
+
 def test_projection_jacobian_components_far_below_the_largest(clib):
     """The Jacobian at the same points (its entries take x/X_scale, y/X_scale through ScaledProduct too);
     (2^600, 1e-300, -1) is left out: at l = 0 its dq/dl = -2^1200 overflows (invalid, rightly)."""

@@ -17,6 +17,10 @@ and the antipodal image. The emitted forms, each proved equal to its source:
   ``z + m r`` as ``(m + 1) r - rho^2/(r + z)`` for ``z > r/2``, ``(m - 1) r + rho^2/(r - z)`` for
   ``z < -r/2``.
 
+``projection_jacobian`` evaluates its entries in extended-exponent arithmetic
+(:attr:`codegen.spec.FunctionSpec.wide`): ``E^2`` alone overflows near the axis at ``l = 1`` and
+``k/(X_scale r)`` underflows for ``|X|`` near the largest double, where the entries are ordinary numbers.
+
 ``spherical_projection`` also has a batch fast form (:func:`spherical_projection_fast`): one square root
 and one division per point, no branch.
 """
@@ -282,8 +286,12 @@ def projection_jacobian() -> FunctionSpec:
         doc=(
             "q = (l + m) (x, y)/(l r - z), r = |X| (spherical_projection); J_X = dq/dX (2x3), "
             f"J_lm = dq/d(l, m) (2x2), derived by differentiating {cited(spherical_projection_pair)}"
-            "(l, m)[0]. A point without a finite image (l r - z = 0, X = 0) or "
-            "whose Jacobian overflows is invalid (NaN, flag 0)."
+            "(l, m)[0]. Every entry is evaluated in extended-exponent arithmetic (a double mantissa and an "
+            "int exponent per value: no intermediate overflows or underflows; each operation rounds as in "
+            "doubles) and rounded to a double once, so no entry is flushed to zero or overflows where its "
+            "exact value is a normal double (a subnormal one is correctly rounded from the extended value). "
+            "The point is valid exactly where every entry is finite: it is invalid (NaN, flag 0) where it "
+            "has no finite image (l r - z = 0, X = 0) or an exact entry exceeds the largest double."
         ),
         claims=PROJECTION_CLAIMS,
         params=(L_PARAM, M_PARAM),
@@ -292,4 +300,5 @@ def projection_jacobian() -> FunctionSpec:
         locals=locals_,
         point_nonzero=((X_max, "X != 0"),),
         outputs=(jx_out, jlm_out),
+        wide=True,
     )

@@ -39,6 +39,62 @@ static double cat_power_of_two(double v)
     return ldexp(1.0, e - 1);
 }
 
+/* Extended-exponent values (codegen.printing.WidePrinter): v = m 2^e with m = 0 or 1/2 <= |m| < 1
+ * (or m non-finite) and e an int. A product, quotient, sum, square root or hypot of two of them rounds
+ * once, as the double operation would with an unbounded exponent (their mantissas are scaled by powers
+ * of two only); nothing overflows or underflows until cat_w_value rounds the result to a double.
+ * Inline: a function need not use every one. */
+typedef struct {
+    double m;
+    int e;
+} cat_wide;
+
+static inline cat_wide cat_w(double v)
+{
+    cat_wide r;
+    r.m = frexp(v, &r.e);
+    return r;
+}
+
+static inline cat_wide cat_w_norm(double m, int e)
+{
+    int k;
+    cat_wide r;
+    r.m = frexp(m, &k);
+    r.e = e + k;
+    return r;
+}
+
+static inline double cat_w_value(cat_wide a) { return ldexp(a.m, a.e); }
+static inline cat_wide cat_w_mul(cat_wide a, cat_wide b) { return cat_w_norm(a.m*b.m, a.e + b.e); }
+static inline cat_wide cat_w_div(cat_wide a, cat_wide b) { return cat_w_norm(a.m/b.m, a.e - b.e); }
+static inline cat_wide cat_w_neg(cat_wide a) { a.m = -a.m; return a; }
+static inline cat_wide cat_w_abs(cat_wide a) { a.m = fabs(a.m); return a; }
+
+static inline cat_wide cat_w_add(cat_wide a, cat_wide b)
+{
+    int e;
+    if (a.m == 0) return b;
+    if (b.m == 0) return a;
+    e = a.e > b.e ? a.e : b.e;
+    return cat_w_norm(ldexp(a.m, a.e - e) + ldexp(b.m, b.e - e), e);
+}
+
+static inline cat_wide cat_w_sqrt(cat_wide a)
+{
+    const int odd = a.e % 2 != 0;
+    return cat_w_norm(sqrt(odd ? 2*a.m : a.m), (a.e - odd)/2);
+}
+
+static inline cat_wide cat_w_hypot(cat_wide a, cat_wide b)
+{
+    int e;
+    if (a.m == 0) return cat_w_abs(b);
+    if (b.m == 0) return cat_w_abs(a);
+    e = a.e > b.e ? a.e : b.e;
+    return cat_w_norm(hypot(ldexp(a.m, a.e - e), ldexp(b.m, b.e - e)), e);
+}
+
 /* points per chunk of a batch with a fast form: the factors and flags of two chunks live
  * on the stack (2 x CAT_BATCH_CHUNK doubles each) */
 #define CAT_BATCH_CHUNK 256
@@ -441,122 +497,148 @@ static int cat_projection_jacobian_point(double l, double m, const double *X, do
         return CAT_NONFINITE_INPUT;
     }
     {
+        const cat_wide l_w = cat_w(l);
+        const cat_wide m_w = cat_w(m);
+        const cat_wide x_w = cat_w(x);
+        const cat_wide y_w = cat_w(y);
+        const cat_wide z_w = cat_w(z);
         const double X_max = fmax(fabs(x), fmax(fabs(y), fabs(z)));
         const double X_scale = cat_power_of_two(X_max);
+        const cat_wide X_scale_w = cat_w(cat_power_of_two(X_max));
         const double u = x/X_scale;
+        const cat_wide u_w = cat_w_div(x_w, X_scale_w);
         const double v = y/X_scale;
+        const cat_wide v_w = cat_w_div(y_w, X_scale_w);
         const double w = z/X_scale;
+        const cat_wide w_w = cat_w_div(z_w, X_scale_w);
         const double rho = hypot(u, v);
+        const cat_wide rho_w = cat_w_hypot(u_w, v_w);
         const double r_X = hypot(rho, w);
-        const double k = l + m;
-        const double lp2 = (1 - l)*(l + 1);
-        const double N = (l*l)*(rho*rho) - lp2*(w*w);
-        const double t_0 = k/(X_scale*r_X);
-        const double t_2 = r_X + w;
-        const double t_3 = (t_2/rho)/rho;
-        const double t_4 = (t_3*t_3);
-        const double t_5 = l*(v*v);
-        const double t_6 = rho/t_2;
-        const double t_7 = -rho*t_6*w;
+        const cat_wide r_X_w = cat_w_hypot(rho_w, w_w);
+        const cat_wide k_w = cat_w_add(l_w, m_w);
+        const cat_wide lp2_w = cat_w_mul(cat_w_add(cat_w(1), l_w), cat_w_add(cat_w(1), cat_w_neg(l_w)));
+        const cat_wide t_56_w = cat_w_mul(cat_w_mul(l_w, l_w), cat_w_mul(rho_w, rho_w));
+        const cat_wide N_w = cat_w_add(t_56_w, cat_w_neg(cat_w_mul(lp2_w, cat_w_mul(w_w, w_w))));
+        const cat_wide t_0_w = cat_w_div(k_w, cat_w_mul(r_X_w, X_scale_w));
+        const cat_wide t_2_w = cat_w_add(r_X_w, w_w);
+        const cat_wide t_3_w = cat_w_div(cat_w_div(t_2_w, rho_w), rho_w);
+        const cat_wide t_4_w = cat_w_mul(t_3_w, t_3_w);
+        const cat_wide t_5_w = cat_w_mul(l_w, cat_w_mul(v_w, v_w));
+        const cat_wide t_6_w = cat_w_div(rho_w, t_2_w);
+        const cat_wide t_7_w = cat_w_neg(cat_w_mul(cat_w_mul(t_6_w, rho_w), w_w));
         const int t_8 = l == 1;
         const int t_9 = w > 0;
         const int t_10 = t_8 && t_9;
-        const double t_11 = l*w;
-        const double t_12 = (lp2*(w*w) + (rho*rho))/(r_X + t_11);
-        const double t_13 = -t_12*w;
+        const cat_wide t_11_w = cat_w_mul(l_w, w_w);
+        const cat_wide t_57_w = cat_w_add(cat_w_mul(rho_w, rho_w), cat_w_mul(lp2_w, cat_w_mul(w_w, w_w)));
+        const cat_wide t_12_w = cat_w_div(t_57_w, cat_w_add(t_11_w, r_X_w));
+        const cat_wide t_13_w = cat_w_neg(cat_w_mul(t_12_w, w_w));
         const double t_14 = l*r_X;
-        const double t_15 = t_14 + w;
-        const double t_16 = (t_15*t_15)/(N*N);
-        const double t_17 = t_0*t_16;
+        const cat_wide t_14_w = cat_w_mul(l_w, r_X_w);
+        const cat_wide t_15_w = cat_w_add(t_14_w, w_w);
+        const cat_wide t_16_w = cat_w_div(cat_w_mul(t_15_w, t_15_w), cat_w_mul(N_w, N_w));
+        const cat_wide t_17_w = cat_w_mul(t_0_w, t_16_w);
         const int t_18 = w > (1.0/4.0)*t_14;
         const int t_19 = w < 4*t_14;
         const int t_20 = t_18 && t_19;
-        const double t_21 = r_X - t_11;
-        const double t_22 = -t_21*w;
-        const double t_23 = -w;
-        const double t_24 = t_14 + t_23;
-        const double t_26 = t_0/(t_24*t_24);
-        const double t_27 = l*t_0;
-        const double t_56 = cat_scaled_product(y, -t_27/(t_24*t_24), X_scale, 1.0);
-        const double t_57 = cat_scaled_product(x, t_56, X_scale, 1.0);
-        const double t_58 = cat_scaled_product(y, -t_16*t_27, X_scale, 1.0);
-        const double t_59 = cat_scaled_product(x, t_58, X_scale, 1.0);
-        const double t_60 = cat_scaled_product(y, -t_27*t_4, X_scale, 1.0);
-        const double t_61 = cat_scaled_product(x, t_60, X_scale, 1.0);
-        const double t_28 = ((t_10) ? (t_61) : (((t_20) ? (t_59) : (t_57))));
-        const double t_29 = rho*t_0*t_4*t_6;
-        const double t_30 = t_12*t_17;
-        const double t_31 = t_21*t_26;
-        const double t_32 = l*(u*u);
-        const double t_33 = r_X*(m + 1) - rho*t_6;
-        const double t_34 = -(t_3*t_3)*t_33;
+        const cat_wide t_21_w = cat_w_add(r_X_w, cat_w_neg(t_11_w));
+        const cat_wide t_22_w = cat_w_neg(cat_w_mul(t_21_w, w_w));
+        const cat_wide t_23_w = cat_w_neg(w_w);
+        const cat_wide t_24_w = cat_w_add(t_14_w, t_23_w);
+        const cat_wide t_26_w = cat_w_div(t_0_w, cat_w_mul(t_24_w, t_24_w));
+        const cat_wide t_27_w = cat_w_mul(t_0_w, l_w);
+        const cat_wide t_58_w = cat_w_mul(cat_w_mul(t_24_w, t_24_w), X_scale_w);
+        const cat_wide t_59_w = cat_w_div(cat_w_mul(t_27_w, y_w), t_58_w);
+        const cat_wide t_60_w = cat_w_neg(t_59_w);
+        const cat_wide t_61_w = cat_w_mul(x_w, t_60_w);
+        const cat_wide t_62_w = cat_w_div(t_61_w, X_scale_w);
+        const cat_wide t_63_w = cat_w_neg(cat_w_div(cat_w_mul(cat_w_mul(t_16_w, t_27_w), y_w), X_scale_w));
+        const cat_wide t_64_w = cat_w_mul(x_w, t_63_w);
+        const cat_wide t_65_w = cat_w_div(t_64_w, X_scale_w);
+        const cat_wide t_66_w = ((t_20) ? (t_65_w) : (t_62_w));
+        const cat_wide t_67_w = cat_w_neg(cat_w_div(cat_w_mul(cat_w_mul(t_27_w, t_4_w), y_w), X_scale_w));
+        const cat_wide t_68_w = cat_w_mul(x_w, t_67_w);
+        const cat_wide t_69_w = cat_w_div(t_68_w, X_scale_w);
+        const cat_wide t_28_w = ((t_10) ? (t_69_w) : (t_66_w));
+        const cat_wide t_29_w = cat_w_mul(cat_w_mul(cat_w_mul(t_0_w, t_4_w), t_6_w), rho_w);
+        const cat_wide t_30_w = cat_w_mul(t_12_w, t_17_w);
+        const cat_wide t_31_w = cat_w_mul(t_21_w, t_26_w);
+        const cat_wide t_32_w = cat_w_mul(l_w, cat_w_mul(u_w, u_w));
+        const cat_wide t_70_w = cat_w_mul(r_X_w, cat_w_add(cat_w(1), m_w));
+        const cat_wide t_33_w = cat_w_add(t_70_w, cat_w_neg(cat_w_mul(t_6_w, rho_w)));
+        const cat_wide t_34_w = cat_w_neg(cat_w_mul(t_33_w, cat_w_mul(t_3_w, t_3_w)));
         const double t_35 = 2*w;
         const int t_36 = r_X < t_35;
         const int t_37 = t_36 && t_8 && t_9;
-        const double t_38 = m*r_X + w;
-        const double t_39 = -t_38*t_4;
-        const double t_40 = -t_16*t_33;
+        const cat_wide t_38_w = cat_w_add(w_w, cat_w_mul(m_w, r_X_w));
+        const cat_wide t_39_w = cat_w_neg(cat_w_mul(t_38_w, t_4_w));
+        const cat_wide t_40_w = cat_w_neg(cat_w_mul(t_16_w, t_33_w));
         const int t_41 = t_18 && t_19 && t_36;
-        const double t_42 = -t_16*t_38;
-        const double t_43 = -t_33/(t_24*t_24);
-        const double t_44 = -(r_X*(m - 1) + rho*(rho/(r_X + t_23)))/(t_24*t_24);
+        const cat_wide t_42_w = cat_w_neg(cat_w_mul(t_16_w, t_38_w));
+        const cat_wide t_43_w = cat_w_neg(cat_w_div(t_33_w, cat_w_mul(t_24_w, t_24_w)));
+        const cat_wide t_71_w = cat_w_mul(rho_w, cat_w_div(rho_w, cat_w_add(t_23_w, r_X_w)));
+        const cat_wide t_72_w = cat_w_add(cat_w_mul(r_X_w, cat_w_add(cat_w_neg(cat_w(1)), m_w)), t_71_w);
+        const cat_wide t_73_w = cat_w_div(t_72_w, cat_w_mul(t_24_w, t_24_w));
+        const cat_wide t_44_w = cat_w_neg(t_73_w);
         const int t_45 = r_X < -t_35;
-        const double t_46 = -t_38/(t_24*t_24);
+        const cat_wide t_46_w = cat_w_neg(cat_w_div(t_38_w, cat_w_mul(t_24_w, t_24_w)));
         const int t_47 = t_8 && t_9 && (t_36 || t_8) && (t_36 || t_9) && (t_8 || t_9);
-        const double t_48 = t_15/N;
+        const cat_wide t_48_w = cat_w_div(t_15_w, N_w);
         const int t_49 = t_18 && t_19 && (t_18 || t_19) && (t_18 || t_36) && (t_19 || t_36);
-        const int t_51 = rho != 0;
+        const int t_51 = (rho_w.m != 0);
         const int t_52 = 4*w > t_14;
-        const int t_53 = N != 0;
-        const int t_54 = ((t_19 && t_52) ? (t_53) : (t_24 != 0));
+        const int t_53 = (N_w.m != 0);
+        const int t_54 = ((t_19 && t_52) ? (t_53) : ((t_24_w.m != 0)));
         const int t_55 = t_35 > r_X;
-        const double t_62 = t_0*t_4*(t_5 + t_7);
-        const double J_X_0 = ((t_10) ? (t_62) : (((t_20) ? (t_17*(t_13 + t_5)) : (t_26*(t_22 + t_5)))));
-        const double J_X_1 = t_28;
-        const double t_63 = cat_scaled_product(x, t_29, X_scale, 1.0);
-        const double t_64 = cat_scaled_product(x, t_30, X_scale, 1.0);
-        const double t_65 = cat_scaled_product(x, t_31, X_scale, 1.0);
-        const double J_X_2 = ((t_10) ? (t_63) : (((t_20) ? (t_64) : (t_65))));
-        const double J_X_3 = t_28;
-        const double t_66 = t_0*t_4*(t_32 + t_7);
-        const double J_X_4 = ((t_10) ? (t_66) : (((t_20) ? (t_17*(t_13 + t_32)) : (t_26*(t_22 + t_32)))));
-        const double t_67 = cat_scaled_product(y, t_29, X_scale, 1.0);
-        const double t_68 = cat_scaled_product(y, t_30, X_scale, 1.0);
-        const double t_69 = cat_scaled_product(y, t_31, X_scale, 1.0);
-        const double J_X_5 = ((t_10) ? (t_67) : (((t_20) ? (t_68) : (t_69))));
-        const double t_70 = cat_scaled_product(x, t_34, X_scale, 1.0);
-        const double t_71 = cat_scaled_product(x, t_39, X_scale, 1.0);
-        const double t_72 = cat_scaled_product(x, t_40, X_scale, 1.0);
-        const double t_73 = cat_scaled_product(x, t_42, X_scale, 1.0);
-        const double t_74 = cat_scaled_product(x, t_43, X_scale, 1.0);
-        const double t_75 = cat_scaled_product(x, t_44, X_scale, 1.0);
-        const double t_76 = cat_scaled_product(x, t_46, X_scale, 1.0);
-        const double t_77 = ((t_20) ? (t_73) : (((t_36) ? (t_74) : (((t_45) ? (t_75) : (t_76))))));
-        const double t_78 = ((t_41) ? (t_72) : (t_77));
-        const double t_79 = ((t_10) ? (t_71) : (t_78));
-        const double J_lm_0 = ((t_37) ? (t_70) : (t_79));
-        const double t_80 = cat_scaled_product(x, 1.0/t_24, X_scale, 1.0);
-        const double t_81 = cat_scaled_product(x, t_48, X_scale, 1.0);
-        const double t_82 = cat_scaled_product(x, t_3, X_scale, 1.0);
-        const double J_lm_1 = ((t_47) ? (t_82) : (((t_49) ? (t_81) : (t_80))));
-        const double t_83 = cat_scaled_product(y, t_34, X_scale, 1.0);
-        const double t_84 = cat_scaled_product(y, t_39, X_scale, 1.0);
-        const double t_85 = cat_scaled_product(y, t_40, X_scale, 1.0);
-        const double t_86 = cat_scaled_product(y, t_42, X_scale, 1.0);
-        const double t_87 = cat_scaled_product(y, t_43, X_scale, 1.0);
-        const double t_88 = cat_scaled_product(y, t_44, X_scale, 1.0);
-        const double t_89 = cat_scaled_product(y, t_46, X_scale, 1.0);
-        const double t_90 = ((t_20) ? (t_86) : (((t_36) ? (t_87) : (((t_45) ? (t_88) : (t_89))))));
-        const double t_91 = ((t_41) ? (t_85) : (t_90));
-        const double t_92 = ((t_10) ? (t_84) : (t_91));
-        const double J_lm_2 = ((t_37) ? (t_83) : (t_92));
-        const double t_93 = cat_scaled_product(y, 1.0/t_24, X_scale, 1.0);
-        const double t_94 = cat_scaled_product(y, t_48, X_scale, 1.0);
-        const double t_95 = cat_scaled_product(y, t_3, X_scale, 1.0);
-        const double J_lm_3 = ((t_47) ? (t_95) : (((t_49) ? (t_94) : (t_93))));
-        const int t_96 = ((t_10) ? (t_51) : (((t_19 && t_52 && t_55) ? (t_53) : (t_54))));
-        const int t_97 = ((t_55 && t_8 && t_9) ? (t_51) : (t_96));
-        const int cond_valid = t_97 && ((t_10) ? (t_51) : (t_54)) && X_max != 0;
+        const cat_wide t_74_w = cat_w_mul(t_17_w, cat_w_add(t_13_w, t_5_w));
+        const cat_wide t_75_w = ((t_20) ? (t_74_w) : (cat_w_mul(t_26_w, cat_w_add(t_22_w, t_5_w))));
+        const cat_wide t_76_w = cat_w_mul(cat_w_mul(t_0_w, t_4_w), cat_w_add(t_5_w, t_7_w));
+        const cat_wide J_X_0_w = ((t_10) ? (t_76_w) : (t_75_w));
+        const double J_X_0 = cat_w_value(J_X_0_w);
+        const cat_wide J_X_1_w = t_28_w;
+        const double J_X_1 = cat_w_value(J_X_1_w);
+        const cat_wide t_77_w = cat_w_div(cat_w_mul(t_30_w, x_w), X_scale_w);
+        const cat_wide t_78_w = ((t_20) ? (t_77_w) : (cat_w_div(cat_w_mul(t_31_w, x_w), X_scale_w)));
+        const cat_wide J_X_2_w = ((t_10) ? (cat_w_div(cat_w_mul(t_29_w, x_w), X_scale_w)) : (t_78_w));
+        const double J_X_2 = cat_w_value(J_X_2_w);
+        const cat_wide J_X_3_w = t_28_w;
+        const double J_X_3 = cat_w_value(J_X_3_w);
+        const cat_wide t_79_w = cat_w_mul(t_17_w, cat_w_add(t_13_w, t_32_w));
+        const cat_wide t_80_w = ((t_20) ? (t_79_w) : (cat_w_mul(t_26_w, cat_w_add(t_22_w, t_32_w))));
+        const cat_wide t_81_w = cat_w_mul(cat_w_mul(t_0_w, t_4_w), cat_w_add(t_32_w, t_7_w));
+        const cat_wide J_X_4_w = ((t_10) ? (t_81_w) : (t_80_w));
+        const double J_X_4 = cat_w_value(J_X_4_w);
+        const cat_wide t_82_w = cat_w_div(cat_w_mul(t_30_w, y_w), X_scale_w);
+        const cat_wide t_83_w = ((t_20) ? (t_82_w) : (cat_w_div(cat_w_mul(t_31_w, y_w), X_scale_w)));
+        const cat_wide J_X_5_w = ((t_10) ? (cat_w_div(cat_w_mul(t_29_w, y_w), X_scale_w)) : (t_83_w));
+        const double J_X_5 = cat_w_value(J_X_5_w);
+        const cat_wide t_84_w = cat_w_div(cat_w_mul(t_44_w, x_w), X_scale_w);
+        const cat_wide t_85_w = ((t_45) ? (t_84_w) : (cat_w_div(cat_w_mul(t_46_w, x_w), X_scale_w)));
+        const cat_wide t_86_w = ((t_36) ? (cat_w_div(cat_w_mul(t_43_w, x_w), X_scale_w)) : (t_85_w));
+        const cat_wide t_87_w = ((t_20) ? (cat_w_div(cat_w_mul(t_42_w, x_w), X_scale_w)) : (t_86_w));
+        const cat_wide t_88_w = ((t_41) ? (cat_w_div(cat_w_mul(t_40_w, x_w), X_scale_w)) : (t_87_w));
+        const cat_wide t_89_w = ((t_10) ? (cat_w_div(cat_w_mul(t_39_w, x_w), X_scale_w)) : (t_88_w));
+        const cat_wide J_lm_0_w = ((t_37) ? (cat_w_div(cat_w_mul(t_34_w, x_w), X_scale_w)) : (t_89_w));
+        const double J_lm_0 = cat_w_value(J_lm_0_w);
+        const cat_wide t_90_w = cat_w_div(cat_w_mul(t_48_w, x_w), X_scale_w);
+        const cat_wide t_91_w = ((t_49) ? (t_90_w) : (cat_w_div(x_w, cat_w_mul(t_24_w, X_scale_w))));
+        const cat_wide J_lm_1_w = ((t_47) ? (cat_w_div(cat_w_mul(t_3_w, x_w), X_scale_w)) : (t_91_w));
+        const double J_lm_1 = cat_w_value(J_lm_1_w);
+        const cat_wide t_92_w = cat_w_div(cat_w_mul(t_44_w, y_w), X_scale_w);
+        const cat_wide t_93_w = ((t_45) ? (t_92_w) : (cat_w_div(cat_w_mul(t_46_w, y_w), X_scale_w)));
+        const cat_wide t_94_w = ((t_36) ? (cat_w_div(cat_w_mul(t_43_w, y_w), X_scale_w)) : (t_93_w));
+        const cat_wide t_95_w = ((t_20) ? (cat_w_div(cat_w_mul(t_42_w, y_w), X_scale_w)) : (t_94_w));
+        const cat_wide t_96_w = ((t_41) ? (cat_w_div(cat_w_mul(t_40_w, y_w), X_scale_w)) : (t_95_w));
+        const cat_wide t_97_w = ((t_10) ? (cat_w_div(cat_w_mul(t_39_w, y_w), X_scale_w)) : (t_96_w));
+        const cat_wide J_lm_2_w = ((t_37) ? (cat_w_div(cat_w_mul(t_34_w, y_w), X_scale_w)) : (t_97_w));
+        const double J_lm_2 = cat_w_value(J_lm_2_w);
+        const cat_wide t_98_w = cat_w_div(cat_w_mul(t_48_w, y_w), X_scale_w);
+        const cat_wide t_99_w = ((t_49) ? (t_98_w) : (cat_w_div(y_w, cat_w_mul(t_24_w, X_scale_w))));
+        const cat_wide J_lm_3_w = ((t_47) ? (cat_w_div(cat_w_mul(t_3_w, y_w), X_scale_w)) : (t_99_w));
+        const double J_lm_3 = cat_w_value(J_lm_3_w);
+        const int t_100 = ((t_10) ? (t_51) : (((t_19 && t_52 && t_55) ? (t_53) : (t_54))));
+        const int t_101 = ((t_55 && t_8 && t_9) ? (t_51) : (t_100));
+        const int cond_valid = t_101 && ((t_10) ? (t_51) : (t_54)) && X_max != 0;
         const int ok_valid = cond_valid && isfinite(J_X_0) && isfinite(J_X_1) && isfinite(J_X_2) && isfinite(J_X_3) && isfinite(J_X_4) && isfinite(J_X_5) && isfinite(J_lm_0) && isfinite(J_lm_1) && isfinite(J_lm_2) && isfinite(J_lm_3);
         J_X[0] = ok_valid ? J_X_0 : NAN;
         J_X[1] = ok_valid ? J_X_1 : NAN;

@@ -221,7 +221,12 @@ int cat_spherical_projection_batch(double l, double m, size_t n, const double *X
  *
  * q = (l + m) (x, y)/(l r - z), r = |X| (spherical_projection); J_X = dq/dX (2x3), J_lm = dq/d(l, m) (2x2),
  * derived by differentiating proofs.paper.sec3_lemma2_sphere_equivalence.spherical_projection_pair(l, m)[0].
- * A point without a finite image (l r - z = 0, X = 0) or whose Jacobian overflows is invalid (NaN, flag 0).
+ * Every entry is evaluated in extended-exponent arithmetic (a double mantissa and an int exponent per value:
+ * no intermediate overflows or underflows; each operation rounds as in doubles) and rounded to a double once,
+ * so no entry is flushed to zero or overflows where its exact value is a normal double (a subnormal one is
+ * correctly rounded from the extended value). The point is valid exactly where every entry is finite: it is
+ * invalid (NaN, flag 0) where it has no finite image (l r - z = 0, X = 0) or an exact entry exceeds the
+ * largest double.
  *
  *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
  *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0
@@ -279,7 +284,12 @@ int cat_projection_jacobian(double l, double m, const double X[3], double J_X[6]
  *
  * q = (l + m) (x, y)/(l r - z), r = |X| (spherical_projection); J_X = dq/dX (2x3), J_lm = dq/d(l, m) (2x2),
  * derived by differentiating proofs.paper.sec3_lemma2_sphere_equivalence.spherical_projection_pair(l, m)[0].
- * A point without a finite image (l r - z = 0, X = 0) or whose Jacobian overflows is invalid (NaN, flag 0).
+ * Every entry is evaluated in extended-exponent arithmetic (a double mantissa and an int exponent per value:
+ * no intermediate overflows or underflows; each operation rounds as in doubles) and rounded to a double once,
+ * so no entry is flushed to zero or overflows where its exact value is a normal double (a subnormal one is
+ * correctly rounded from the extended value). The point is valid exactly where every entry is finite: it is
+ * invalid (NaN, flag 0) where it has no finite image (l r - z = 0, X = 0) or an exact entry exceeds the
+ * largest double.
  *
  *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
  *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import Any
 
 import numpy
 from numpy.typing import ArrayLike, NDArray
@@ -78,6 +79,66 @@ def _power_of_two(v: ArrayLike) -> NDArray[numpy.float64]:
     """2^(e - 1) for v = f 2^e, 1/2 <= |f| < 1 (codegen.devices.PowerOfTwo): the power of two at or below
     |v|, exactly (frexp and ldexp, as the C helper; log2 is not exact)."""
     return numpy.ldexp(1.0, numpy.frexp(v)[1] - 1)
+
+
+#: an extended-exponent value (codegen.printing.WidePrinter): mantissas m (0 or 1/2 <= |m| < 1) and int
+#: exponents e, v = m 2^e; the C helpers cat_w_* do the same operations
+_Wide = tuple[Any, Any]
+
+
+def _w(v: ArrayLike) -> _Wide:
+    return numpy.frexp(v)
+
+
+def _w_norm(m: ArrayLike, e: ArrayLike) -> _Wide:
+    f, k = numpy.frexp(m)
+    return f, e + k
+
+
+def _w_value(a: _Wide) -> NDArray[numpy.float64]:
+    return numpy.ldexp(a[0], a[1])
+
+
+def _w_mul(a: _Wide, b: _Wide) -> _Wide:
+    return _w_norm(a[0] * b[0], a[1] + b[1])
+
+
+def _w_div(a: _Wide, b: _Wide) -> _Wide:
+    return _w_norm(a[0] / b[0], a[1] - b[1])
+
+
+def _w_neg(a: _Wide) -> _Wide:
+    return -a[0], a[1]
+
+
+def _w_abs(a: _Wide) -> _Wide:
+    return abs(a[0]), a[1]
+
+
+def _w_either(a: _Wide, b: _Wide, both: _Wide) -> _Wide:
+    """b where a is 0, else a where b is 0, else both (cat_w_add's and cat_w_hypot's first two cases)."""
+    m = numpy.where(a[0] == 0, b[0], numpy.where(b[0] == 0, a[0], both[0]))
+    return m, numpy.where(a[0] == 0, b[1], numpy.where(b[0] == 0, a[1], both[1]))
+
+
+def _w_add(a: _Wide, b: _Wide) -> _Wide:
+    e = numpy.maximum(a[1], b[1])
+    return _w_either(a, b, _w_norm(numpy.ldexp(a[0], a[1] - e) + numpy.ldexp(b[0], b[1] - e), e))
+
+
+def _w_sqrt(a: _Wide) -> _Wide:
+    odd = a[1] % 2 != 0
+    return _w_norm(numpy.sqrt(numpy.where(odd, 2 * a[0], a[0])), (a[1] - odd) // 2)
+
+
+def _w_hypot(a: _Wide, b: _Wide) -> _Wide:
+    e = numpy.maximum(a[1], b[1])
+    both = _w_norm(numpy.hypot(numpy.ldexp(a[0], a[1] - e), numpy.ldexp(b[0], b[1] - e)), e)
+    return _w_either(_w_abs(a), _w_abs(b), both)
+
+
+def _w_where(c: ArrayLike, a: _Wide, b: _Wide) -> _Wide:
+    return numpy.where(c, a[0], b[0]), numpy.where(c, a[1], b[1])
 
 
 def _sum(terms: ArrayLike) -> float:
@@ -467,7 +528,12 @@ def projection_jacobian(
 
     q = (l + m) (x, y)/(l r - z), r = |X| (spherical_projection); J_X = dq/dX (2x3), J_lm = dq/d(l, m) (2x2),
     derived by differentiating proofs.paper.sec3_lemma2_sphere_equivalence.spherical_projection_pair(l, m)[0].
-    A point without a finite image (l r - z = 0, X = 0) or whose Jacobian overflows is invalid (NaN, flag 0).
+    Every entry is evaluated in extended-exponent arithmetic (a double mantissa and an int exponent per value:
+    no intermediate overflows or underflows; each operation rounds as in doubles) and rounded to a double
+    once, so no entry is flushed to zero or overflows where its exact value is a normal double (a subnormal
+    one is correctly rounded from the extended value). The point is valid exactly where every entry is finite:
+    it is invalid (NaN, flag 0) where it has no finite image (l r - z = 0, X = 0) or an exact entry exceeds
+    the largest double.
 
     Args:
         l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1.
@@ -544,125 +610,150 @@ def projection_jacobian(
     y = X[..., 1]
     z = X[..., 2]
     with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
+        l_w = _w(l)
+        m_w = _w(m)
+        x_w = _w(x)
+        y_w = _w(y)
+        z_w = _w(z)
         X_max = functools.reduce(numpy.maximum, [abs(x), abs(y), abs(z)])
         X_scale = _power_of_two(X_max)
+        X_scale_w = _w(_power_of_two(X_max))
         u = x/X_scale
+        u_w = _w_div(x_w, X_scale_w)
         v = y/X_scale
+        v_w = _w_div(y_w, X_scale_w)
         w = z/X_scale
+        w_w = _w_div(z_w, X_scale_w)
         rho = numpy.hypot(u, v)
+        rho_w = _w_hypot(u_w, v_w)
         r_X = numpy.hypot(rho, w)
-        k = l + m
-        lp2 = (1 - l)*(l + 1)
-        N = numpy.square(l)*numpy.square(rho) - lp2*numpy.square(w)
-        t_0 = k/(X_scale*r_X)
-        t_2 = r_X + w
-        t_3 = (t_2/rho)/rho
-        t_4 = numpy.square(t_3)
-        t_5 = l*numpy.square(v)
-        t_6 = rho/t_2
-        t_7 = -rho*t_6*w
+        r_X_w = _w_hypot(rho_w, w_w)
+        k_w = _w_add(l_w, m_w)
+        lp2_w = _w_mul(_w_add(_w(1), l_w), _w_add(_w(1), _w_neg(l_w)))
+        t_56_w = _w_mul(_w_mul(l_w, l_w), _w_mul(rho_w, rho_w))
+        N_w = _w_add(t_56_w, _w_neg(_w_mul(lp2_w, _w_mul(w_w, w_w))))
+        t_0_w = _w_div(k_w, _w_mul(r_X_w, X_scale_w))
+        t_2_w = _w_add(r_X_w, w_w)
+        t_3_w = _w_div(_w_div(t_2_w, rho_w), rho_w)
+        t_4_w = _w_mul(t_3_w, t_3_w)
+        t_5_w = _w_mul(l_w, _w_mul(v_w, v_w))
+        t_6_w = _w_div(rho_w, t_2_w)
+        t_7_w = _w_neg(_w_mul(_w_mul(t_6_w, rho_w), w_w))
         t_8 = numpy.equal(l, 1)
         t_9 = numpy.greater(w, 0)
         t_10 = numpy.logical_and(t_8, t_9)
-        t_11 = l*w
-        t_12 = (lp2*numpy.square(w) + numpy.square(rho))/(r_X + t_11)
-        t_13 = -t_12*w
+        t_11_w = _w_mul(l_w, w_w)
+        t_57_w = _w_add(_w_mul(rho_w, rho_w), _w_mul(lp2_w, _w_mul(w_w, w_w)))
+        t_12_w = _w_div(t_57_w, _w_add(t_11_w, r_X_w))
+        t_13_w = _w_neg(_w_mul(t_12_w, w_w))
         t_14 = l*r_X
-        t_15 = t_14 + w
-        t_16 = numpy.square(t_15)/numpy.square(N)
-        t_17 = t_0*t_16
+        t_14_w = _w_mul(l_w, r_X_w)
+        t_15_w = _w_add(t_14_w, w_w)
+        t_16_w = _w_div(_w_mul(t_15_w, t_15_w), _w_mul(N_w, N_w))
+        t_17_w = _w_mul(t_0_w, t_16_w)
         t_18 = numpy.greater(w, (1/4)*t_14)
         t_19 = numpy.less(w, 4*t_14)
         t_20 = numpy.logical_and(t_18, t_19)
-        t_21 = r_X - t_11
-        t_22 = -t_21*w
-        t_23 = -w
-        t_24 = t_14 + t_23
-        t_26 = t_0/numpy.square(t_24)
-        t_27 = l*t_0
-        t_56 = _scaled_product(x, _scaled_product(y, -t_27/numpy.square(t_24), X_scale, 1.0), X_scale, 1.0)
-        t_57 = _scaled_product(x, _scaled_product(y, -t_16*t_27, X_scale, 1.0), X_scale, 1.0)
-        t_58 = _scaled_product(x, _scaled_product(y, -t_27*t_4, X_scale, 1.0), X_scale, 1.0)
-        t_28 = numpy.where(t_10, t_58, numpy.where(t_20, t_57, t_56))
-        t_29 = rho*t_0*t_4*t_6
-        t_30 = t_12*t_17
-        t_31 = t_21*t_26
-        t_32 = l*numpy.square(u)
-        t_33 = r_X*(m + 1) - rho*t_6
-        t_34 = -numpy.square(t_3)*t_33
+        t_21_w = _w_add(r_X_w, _w_neg(t_11_w))
+        t_22_w = _w_neg(_w_mul(t_21_w, w_w))
+        t_23_w = _w_neg(w_w)
+        t_24_w = _w_add(t_14_w, t_23_w)
+        t_26_w = _w_div(t_0_w, _w_mul(t_24_w, t_24_w))
+        t_27_w = _w_mul(t_0_w, l_w)
+        t_58_w = _w_mul(x_w, _w_neg(_w_div(_w_mul(t_27_w, y_w), _w_mul(_w_mul(t_24_w, t_24_w), X_scale_w))))
+        t_59_w = _w_div(t_58_w, X_scale_w)
+        t_60_w = _w_mul(x_w, _w_neg(_w_div(_w_mul(_w_mul(t_16_w, t_27_w), y_w), X_scale_w)))
+        t_61_w = _w_div(t_60_w, X_scale_w)
+        t_62_w = _w_where(t_20, t_61_w, t_59_w)
+        t_63_w = _w_mul(x_w, _w_neg(_w_div(_w_mul(_w_mul(t_27_w, t_4_w), y_w), X_scale_w)))
+        t_64_w = _w_div(t_63_w, X_scale_w)
+        t_28_w = _w_where(t_10, t_64_w, t_62_w)
+        t_29_w = _w_mul(_w_mul(_w_mul(t_0_w, t_4_w), t_6_w), rho_w)
+        t_30_w = _w_mul(t_12_w, t_17_w)
+        t_31_w = _w_mul(t_21_w, t_26_w)
+        t_32_w = _w_mul(l_w, _w_mul(u_w, u_w))
+        t_33_w = _w_add(_w_mul(r_X_w, _w_add(_w(1), m_w)), _w_neg(_w_mul(t_6_w, rho_w)))
+        t_34_w = _w_neg(_w_mul(t_33_w, _w_mul(t_3_w, t_3_w)))
         t_35 = 2*w
         t_36 = numpy.less(r_X, t_35)
         t_37 = numpy.logical_and(t_36, numpy.logical_and(t_8, t_9))
-        t_38 = m*r_X + w
-        t_39 = -t_38*t_4
-        t_40 = -t_16*t_33
+        t_38_w = _w_add(w_w, _w_mul(m_w, r_X_w))
+        t_39_w = _w_neg(_w_mul(t_38_w, t_4_w))
+        t_40_w = _w_neg(_w_mul(t_16_w, t_33_w))
         t_41 = numpy.logical_and(t_18, numpy.logical_and(t_19, t_36))
-        t_42 = -t_16*t_38
-        t_43 = -t_33/numpy.square(t_24)
-        t_44 = -(r_X*(m - 1) + rho*(rho/(r_X + t_23)))/numpy.square(t_24)
+        t_42_w = _w_neg(_w_mul(t_16_w, t_38_w))
+        t_43_w = _w_neg(_w_div(t_33_w, _w_mul(t_24_w, t_24_w)))
+        t_65_w = _w_mul(rho_w, _w_div(rho_w, _w_add(t_23_w, r_X_w)))
+        t_66_w = _w_add(_w_mul(r_X_w, _w_add(_w_neg(_w(1)), m_w)), t_65_w)
+        t_67_w = _w_div(t_66_w, _w_mul(t_24_w, t_24_w))
+        t_44_w = _w_neg(t_67_w)
         t_45 = numpy.less(r_X, -t_35)
-        t_46 = -t_38/numpy.square(t_24)
-        t_59 = numpy.logical_or(t_36, t_8)
-        t_60 = numpy.logical_or(t_36, t_9)
-        t_61 = numpy.logical_or(t_8, t_9)
-        t_62 = numpy.logical_and(t_60, numpy.logical_and(t_61, numpy.logical_and(t_8, t_9)))
-        t_47 = numpy.logical_and(t_59, t_62)
-        t_48 = t_15/N
-        t_63 = numpy.logical_or(t_18, t_19)
-        t_64 = numpy.logical_or(t_18, t_36)
-        t_65 = numpy.logical_or(t_19, t_36)
-        t_66 = numpy.logical_and(t_19, numpy.logical_and(t_63, numpy.logical_and(t_64, t_65)))
-        t_49 = numpy.logical_and(t_18, t_66)
-        t_51 = numpy.not_equal(rho, 0)
+        t_46_w = _w_neg(_w_div(t_38_w, _w_mul(t_24_w, t_24_w)))
+        t_68 = numpy.logical_or(t_36, t_8)
+        t_69 = numpy.logical_or(t_36, t_9)
+        t_70 = numpy.logical_or(t_8, t_9)
+        t_71 = numpy.logical_and(t_69, numpy.logical_and(t_70, numpy.logical_and(t_8, t_9)))
+        t_47 = numpy.logical_and(t_68, t_71)
+        t_48_w = _w_div(t_15_w, N_w)
+        t_72 = numpy.logical_or(t_18, t_19)
+        t_73 = numpy.logical_or(t_18, t_36)
+        t_74 = numpy.logical_or(t_19, t_36)
+        t_75 = numpy.logical_and(t_19, numpy.logical_and(t_72, numpy.logical_and(t_73, t_74)))
+        t_49 = numpy.logical_and(t_18, t_75)
+        t_51 = numpy.not_equal(rho_w[0], 0)
         t_52 = numpy.greater(4*w, t_14)
-        t_53 = numpy.not_equal(N, 0)
-        t_54 = numpy.where(numpy.logical_and(t_19, t_52), t_53, numpy.not_equal(t_24, 0))
+        t_53 = numpy.not_equal(N_w[0], 0)
+        t_54 = numpy.where(numpy.logical_and(t_19, t_52), t_53, numpy.not_equal(t_24_w[0], 0))
         t_55 = numpy.greater(t_35, r_X)
-        t_67 = t_0*t_4*(t_5 + t_7)
-        J_X_0 = numpy.where(t_10, t_67, numpy.where(t_20, t_17*(t_13 + t_5), t_26*(t_22 + t_5)))
-        J_X_1 = t_28
-        t_68 = _scaled_product(x, t_29, X_scale, 1.0)
-        t_69 = _scaled_product(x, t_30, X_scale, 1.0)
-        J_X_2 = numpy.where(t_10, t_68, numpy.where(t_20, t_69, _scaled_product(x, t_31, X_scale, 1.0)))
-        J_X_3 = t_28
-        t_70 = t_0*t_4*(t_32 + t_7)
-        J_X_4 = numpy.where(t_10, t_70, numpy.where(t_20, t_17*(t_13 + t_32), t_26*(t_22 + t_32)))
-        t_71 = _scaled_product(y, t_29, X_scale, 1.0)
-        t_72 = _scaled_product(y, t_30, X_scale, 1.0)
-        J_X_5 = numpy.where(t_10, t_71, numpy.where(t_20, t_72, _scaled_product(y, t_31, X_scale, 1.0)))
-        t_73 = _scaled_product(x, t_34, X_scale, 1.0)
-        t_74 = _scaled_product(x, t_39, X_scale, 1.0)
-        t_75 = _scaled_product(x, t_40, X_scale, 1.0)
-        t_76 = _scaled_product(x, t_42, X_scale, 1.0)
-        t_77 = _scaled_product(x, t_43, X_scale, 1.0)
-        t_78 = _scaled_product(x, t_44, X_scale, 1.0)
-        t_79 = _scaled_product(x, t_46, X_scale, 1.0)
-        t_80 = numpy.where(t_20, t_76, numpy.where(t_36, t_77, numpy.where(t_45, t_78, t_79)))
-        t_81 = numpy.where(t_41, t_75, t_80)
-        t_82 = numpy.where(t_10, t_74, t_81)
-        J_lm_0 = numpy.where(t_37, t_73, t_82)
-        t_83 = _scaled_product(x, 1.0/t_24, X_scale, 1.0)
-        t_84 = _scaled_product(x, t_48, X_scale, 1.0)
-        J_lm_1 = numpy.where(t_47, _scaled_product(x, t_3, X_scale, 1.0), numpy.where(t_49, t_84, t_83))
-        t_85 = _scaled_product(y, t_34, X_scale, 1.0)
-        t_86 = _scaled_product(y, t_39, X_scale, 1.0)
-        t_87 = _scaled_product(y, t_40, X_scale, 1.0)
-        t_88 = _scaled_product(y, t_42, X_scale, 1.0)
-        t_89 = _scaled_product(y, t_43, X_scale, 1.0)
-        t_90 = _scaled_product(y, t_44, X_scale, 1.0)
-        t_91 = _scaled_product(y, t_46, X_scale, 1.0)
-        t_92 = numpy.where(t_20, t_88, numpy.where(t_36, t_89, numpy.where(t_45, t_90, t_91)))
-        t_93 = numpy.where(t_41, t_87, t_92)
-        t_94 = numpy.where(t_10, t_86, t_93)
-        J_lm_2 = numpy.where(t_37, t_85, t_94)
-        t_95 = _scaled_product(y, 1.0/t_24, X_scale, 1.0)
-        t_96 = _scaled_product(y, t_48, X_scale, 1.0)
-        J_lm_3 = numpy.where(t_47, _scaled_product(y, t_3, X_scale, 1.0), numpy.where(t_49, t_96, t_95))
-        t_97 = numpy.where(numpy.logical_and(t_19, numpy.logical_and(t_52, t_55)), t_53, t_54)
-        t_98 = numpy.where(t_10, t_51, t_97)
-        t_99 = numpy.where(numpy.logical_and(t_55, numpy.logical_and(t_8, t_9)), t_51, t_98)
-        t_100 = numpy.where(t_10, t_51, t_54)
-        cond_valid = numpy.logical_and(t_100, numpy.logical_and(t_99, numpy.not_equal(X_max, 0)))
+        t_76_w = _w_mul(t_17_w, _w_add(t_13_w, t_5_w))
+        t_77_w = _w_where(t_20, t_76_w, _w_mul(t_26_w, _w_add(t_22_w, t_5_w)))
+        J_X_0_w = _w_where(t_10, _w_mul(_w_mul(t_0_w, t_4_w), _w_add(t_5_w, t_7_w)), t_77_w)
+        J_X_0 = _w_value(J_X_0_w)
+        J_X_1_w = t_28_w
+        J_X_1 = _w_value(J_X_1_w)
+        t_78_w = _w_div(_w_mul(t_30_w, x_w), X_scale_w)
+        t_79_w = _w_where(t_20, t_78_w, _w_div(_w_mul(t_31_w, x_w), X_scale_w))
+        J_X_2_w = _w_where(t_10, _w_div(_w_mul(t_29_w, x_w), X_scale_w), t_79_w)
+        J_X_2 = _w_value(J_X_2_w)
+        J_X_3_w = t_28_w
+        J_X_3 = _w_value(J_X_3_w)
+        t_80_w = _w_mul(t_17_w, _w_add(t_13_w, t_32_w))
+        t_81_w = _w_where(t_20, t_80_w, _w_mul(t_26_w, _w_add(t_22_w, t_32_w)))
+        J_X_4_w = _w_where(t_10, _w_mul(_w_mul(t_0_w, t_4_w), _w_add(t_32_w, t_7_w)), t_81_w)
+        J_X_4 = _w_value(J_X_4_w)
+        t_82_w = _w_div(_w_mul(t_30_w, y_w), X_scale_w)
+        t_83_w = _w_where(t_20, t_82_w, _w_div(_w_mul(t_31_w, y_w), X_scale_w))
+        J_X_5_w = _w_where(t_10, _w_div(_w_mul(t_29_w, y_w), X_scale_w), t_83_w)
+        J_X_5 = _w_value(J_X_5_w)
+        t_84_w = _w_div(_w_mul(t_44_w, x_w), X_scale_w)
+        t_85_w = _w_where(t_45, t_84_w, _w_div(_w_mul(t_46_w, x_w), X_scale_w))
+        t_86_w = _w_where(t_36, _w_div(_w_mul(t_43_w, x_w), X_scale_w), t_85_w)
+        t_87_w = _w_where(t_20, _w_div(_w_mul(t_42_w, x_w), X_scale_w), t_86_w)
+        t_88_w = _w_where(t_41, _w_div(_w_mul(t_40_w, x_w), X_scale_w), t_87_w)
+        t_89_w = _w_where(t_10, _w_div(_w_mul(t_39_w, x_w), X_scale_w), t_88_w)
+        J_lm_0_w = _w_where(t_37, _w_div(_w_mul(t_34_w, x_w), X_scale_w), t_89_w)
+        J_lm_0 = _w_value(J_lm_0_w)
+        t_90_w = _w_div(_w_mul(t_48_w, x_w), X_scale_w)
+        t_91_w = _w_where(t_49, t_90_w, _w_div(x_w, _w_mul(t_24_w, X_scale_w)))
+        J_lm_1_w = _w_where(t_47, _w_div(_w_mul(t_3_w, x_w), X_scale_w), t_91_w)
+        J_lm_1 = _w_value(J_lm_1_w)
+        t_92_w = _w_div(_w_mul(t_44_w, y_w), X_scale_w)
+        t_93_w = _w_where(t_45, t_92_w, _w_div(_w_mul(t_46_w, y_w), X_scale_w))
+        t_94_w = _w_where(t_36, _w_div(_w_mul(t_43_w, y_w), X_scale_w), t_93_w)
+        t_95_w = _w_where(t_20, _w_div(_w_mul(t_42_w, y_w), X_scale_w), t_94_w)
+        t_96_w = _w_where(t_41, _w_div(_w_mul(t_40_w, y_w), X_scale_w), t_95_w)
+        t_97_w = _w_where(t_10, _w_div(_w_mul(t_39_w, y_w), X_scale_w), t_96_w)
+        J_lm_2_w = _w_where(t_37, _w_div(_w_mul(t_34_w, y_w), X_scale_w), t_97_w)
+        J_lm_2 = _w_value(J_lm_2_w)
+        t_98_w = _w_div(_w_mul(t_48_w, y_w), X_scale_w)
+        t_99_w = _w_where(t_49, t_98_w, _w_div(y_w, _w_mul(t_24_w, X_scale_w)))
+        J_lm_3_w = _w_where(t_47, _w_div(_w_mul(t_3_w, y_w), X_scale_w), t_99_w)
+        J_lm_3 = _w_value(J_lm_3_w)
+        t_100 = numpy.where(numpy.logical_and(t_19, numpy.logical_and(t_52, t_55)), t_53, t_54)
+        t_101 = numpy.where(t_10, t_51, t_100)
+        t_102 = numpy.where(numpy.logical_and(t_55, numpy.logical_and(t_8, t_9)), t_51, t_101)
+        t_103 = numpy.where(t_10, t_51, t_54)
+        cond_valid = numpy.logical_and(t_102, numpy.logical_and(t_103, numpy.not_equal(X_max, 0)))
     finite = numpy.isfinite(X).all(axis=-1)
     valid = _mask(
         finite & cond_valid,
