@@ -784,6 +784,37 @@ def test_no_zero_conic_flagged_valid(clib):
         assert st == lib.CAT_NO_FINITE_IMAGE
 
 
+def test_dual_parameters_and_horizon_have_no_degenerate_output(clib):
+    """The audit of item 4 for the functions of the parameters: where they return a value it is a usable
+    one. The dual model (l', m') of every valid (l, m), l = 1 and l + m at its smallest included, is itself
+    a valid sphere model (l' in [0, 1], l' + m' != 0: dual_parameters accepts it) unless |l + m| is below
+    the rounding of m' = (l + m) - l' (then m' is -l' in doubles, as documented); the horizon
+    radius is positive and finite, or a ValueError / CAT_NO_FINITE_IMAGE (an overflow), never 0."""
+    ffi, lib = clib
+    rng = np.random.default_rng(9)
+    ls = [0.0, 1.0, 1 - 2.0**-53, 2.0**-1074, 0.5, *rng.uniform(0, 1, 20)]
+    for l in ls:
+        for k in (2.0**-52, -(2.0**-52), 1e-300, 1.0, -3.0, 1e300):
+            m = k - l
+            if l + m == 0:
+                continue
+            ld, md = cnp.dual_parameters(l, m)
+            assert 0 <= ld <= 1, (l, m)
+            if ld + md == 0:
+                assert abs(l + m) <= math.ulp(ld) / 2, (l, m)
+            else:
+                cnp.dual_parameters(ld, md)  # a valid model again
+            if l == 0:
+                continue
+            status, out = cbuild.call_scalar(ffi, lib, SPECS["horizon_radius"], (l, m))
+            if status == lib.CAT_OK:
+                assert 0 < out["radius"][0] < math.inf and out["radius"][0] == cnp.horizon_radius(l, m)
+            else:
+                assert status == lib.CAT_NO_FINITE_IMAGE
+                with pytest.raises(ValueError, match="not finite"):
+                    cnp.horizon_radius(l, m)
+
+
 def test_line_image_foci_are_the_dual_projection():
     rng = np.random.default_rng(12)
     for l, m in ((0.5, 1.0), (0.9, -2.0), (0.2, 0.3)):

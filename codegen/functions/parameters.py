@@ -114,7 +114,9 @@ def dual_parameters() -> FunctionSpec:
     return FunctionSpec(
         name="dual_parameters",
         summary="(l', m') of the dual sphere model: l + m = l' + m', l^2 + l'^2 = 1, l' >= 0 (Lemma 3)",
-        doc="The foci of line images under s_{l,m} are images under s_{l',m'}; the duality is an involution.",
+        doc=("The foci of line images under s_{l,m} are images under s_{l',m'}; the duality is an "
+             "involution. m' = (l + m) - l' is rounded: where |l + m| is below half an ulp of l' it is -l', "
+             "and the pair (l', m') is then not a valid model in doubles (l' + m' = 0)."),
         claims=("lemma3.foci_are_dual_projection", "theorem2.involution"),
         params=(L_PARAM, M_PARAM),
         checks=LM_CHECKS,

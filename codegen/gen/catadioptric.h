@@ -634,7 +634,9 @@ int cat_line_image_foci_batch(double l, double m, size_t count, const double *n,
  * cat_dual_parameters -- (l', m') of the dual sphere model: l + m = l' + m', l^2 + l'^2 = 1, l' >= 0 (Lemma
  * 3).
  *
- * The foci of line images under s_{l,m} are images under s_{l',m'}; the duality is an involution.
+ * The foci of line images under s_{l,m} are images under s_{l',m'}; the duality is an involution. m' = (l +
+ * m) - l' is rounded: where |l + m| is below half an ulp of l' it is -l', and the pair (l', m') is then not a
+ * valid model in doubles (l' + m' = 0).
  *
  *   l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1
  *   m: the image plane is z = -m (s_{l,m} sign convention); l + m != 0

@@ -1291,7 +1291,9 @@ def dual_parameters(
 ) -> tuple[float, float]:
     """(l', m') of the dual sphere model: l + m = l' + m', l^2 + l'^2 = 1, l' >= 0 (Lemma 3).
 
-    The foci of line images under s_{l,m} are images under s_{l',m'}; the duality is an involution.
+    The foci of line images under s_{l,m} are images under s_{l',m'}; the duality is an involution. m' = (l +
+    m) - l' is rounded: where |l + m| is below half an ulp of l' it is -l', and the pair (l', m') is then not
+    a valid model in doubles (l' + m' = 0).
 
     Args:
         l: height of the projection centre (0, 0, l) of the sphere model, 0 <= l <= 1.
