@@ -2,7 +2,8 @@
 
 Checked against exact synthetic circles (the line images of a known camera), against a 50-digit solution
 of the same least-squares problem, and against the independent numeric implementation in
-proofs/calibrate.py (QR least squares on scaled data); degenerate and invalid data are rejected.
+proofs/witnesses/calibration (QR least squares on scaled data); degenerate and invalid data are rejected, and
+every reported fit is checked against the exact least-squares solution.
 """
 
 from __future__ import annotations
