@@ -146,7 +146,8 @@ def _fit_comment(doc: FunctionDoc) -> list[str]:
     for o in doc.outputs:
         shape = "" if o.size is None else f" ({o.size} doubles)"
         paras.append(f"  {o.name}: out, {o.doc}{shape}")
-    invalid = "".join(f" or unless {c}" for c in fit.point_checks)
+    invalid = "".join(f", or a {pt.name[:-1] if pt.name.endswith('s') else pt.name} fails \"{c}\""
+                      for c in fit.point_checks)
     paras += ["", f"Returns CAT_INVALID_PARAMETERS if count < {fit.min_count}{invalid}; CAT_NONFINITE_INPUT "
                   f"if an input is NaN or inf; CAT_DEGENERATE if {fit.failure}, or if a result overflows; "
                   "else CAT_OK. On failure every output is NaN.", ""]

@@ -748,14 +748,14 @@ int cat_sphere_from_omnidir(double xi, double gamma, double *l, double *m);
  *   centre: out, the image centre (c_x, c_y) (2 doubles)
  *   f: out, the focal length f (the paper's; the horizon radius is 2 f)
  *
- * Returns CAT_INVALID_PARAMETERS if count < 3 or unless every radius r must be > 0 or unless every r must lie
- * in [2^-150, 2^150] and |d_x|, |d_y| <= 2^150 (the products of the normal equations reach the fifth power of
- * the data: rescale, the fit is homogeneous of degree 1); CAT_NONFINITE_INPUT if an input is NaN or inf;
- * CAT_DEGENERATE if the circle centres are collinear or nearly so (the lines are parallel or concurrent in
- * space, or nearly: the centred system is singular to within its rounding) or there is no real focal length
- * (u - |c'|^2 is not positive beyond its rounding error: not the line images of one parabolic camera, or too
- * much noise), or the fit is not determined to 2^-20 (see Tolerances), or if a result overflows; else CAT_OK.
- * On failure every output is NaN.
+ * Returns CAT_INVALID_PARAMETERS if count < 3, or a circle fails "every radius r must be > 0", or a circle
+ * fails "every r must lie in [2^-150, 2^150] and |d_x|, |d_y| <= 2^150 (the products of the normal equations
+ * reach the fifth power of the data: rescale, the fit is homogeneous of degree 1)"; CAT_NONFINITE_INPUT if an
+ * input is NaN or inf; CAT_DEGENERATE if the circle centres are collinear or nearly so (the lines are
+ * parallel or concurrent in space, or nearly: the centred system is singular to within its rounding) or there
+ * is no real focal length (u - |c'|^2 is not positive beyond its rounding error: not the line images of one
+ * parabolic camera, or too much noise), or the fit is not determined to 2^-20 (see Tolerances), or if a
+ * result overflows; else CAT_OK. On failure every output is NaN.
  *
  * Tolerances: with gamma = (n + 6) 2^-53 (the first-order rounding of every sum over n circles, of the
  * centred deviations and of det, relative to the magnitudes summed), the computed det = S_xx S_yy - S_xy^2 is
