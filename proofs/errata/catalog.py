@@ -38,7 +38,7 @@ from ..kernel.engine import (
 )
 from ..kernel.registry import QUANTITIES, Quantity
 from ..kernel.symbols import LATEX
-from .checker import CheckError, as_candidate, parsed_candidate
+from .checker import CheckError, as_candidate, check_quantity
 from .edits import Candidate, candidates, pieces, transfer
 from .latex import INDEX, LatexError, parse
 from .mutations import mutants
@@ -252,20 +252,7 @@ def _judge(entry: Entry) -> dict[str, Any]:
 
 def _runner(q: Any) -> Any:
     def run(tex_: str) -> Verdict:
-        cand, dens = parsed_candidate(q, tex_)
-        try:
-            return decide(
-                q.relation,
-                q.value,
-                cand,
-                q.domain,
-                convention=q.convention,
-                budget=BUDGET,
-                labelled=q.labelled,
-                denominators=dens,
-            )
-        except Undefined as exc:
-            raise CheckError(f"the formula is undefined on the domain: {exc}") from None
+        return check_quantity(q, tex_, budget=BUDGET)
 
     return run
 

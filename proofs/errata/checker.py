@@ -131,7 +131,12 @@ def check(name: str, tex: str, *, budget: float = 30.0) -> Verdict:
     """Verdict of the formula ``tex`` against the derived quantity ``name``."""
     if name not in QUANTITIES:
         raise unknown_quantity(name)
-    q = QUANTITIES[name]
+    return check_quantity(QUANTITIES[name], tex, budget=budget)
+
+
+def check_quantity(q: Quantity, tex: str, *, budget: float = 30.0) -> Verdict:
+    """:func:`check` against a :class:`Quantity` object (also one entry of a matrix quantity, as the
+    catalog builds them): the one place that turns printed LaTeX into a decision."""
     cand, dens = parsed_candidate(q, tex)
     try:
         return decide(
