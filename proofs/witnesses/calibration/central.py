@@ -24,8 +24,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .camera import camera_matrix, lift
-from .fits import CircleOrLine, fit_circle_or_line, fit_conic
-from .inputs import Array, NotVisibleError, TooFewLinesError, _as_lines
+from .fits import CircleOrLine, classify_line_images, fit_conic
+from .inputs import Array, NotVisibleError, _as_lines
 from .lm import Identifiability, _Model, identifiability
 from .parabolic import _initial_camera, _orient, degeneracy_error
 
@@ -240,19 +240,7 @@ def calibrate_central(
     """
     what = "calibrate_central"
     L = _as_lines(lines, 2, 5, what)
-    arcs = []
-    for i, P in enumerate(L):
-        try:
-            arcs.append(fit_circle_or_line(P))
-        except ValueError as exc:
-            raise ValueError(f"line image {i}: {exc}") from None
-    straight = tuple(i for i, a in enumerate(arcs) if a.straight)
-    curved = [i for i, a in enumerate(arcs) if not a.straight]
-    if not curved:
-        raise TooFewLinesError(
-            f"{what}: too few independent lines: all {len(L)} line images are straight (lines whose planes "
-            "contain the axis): they fix the image centre, never g or l"
-        )
+    arcs, straight, curved = classify_line_images(L, what, "g or l")
     cg = None if centre_guess is None else np.asarray(centre_guess, dtype=float)
     if cg is not None and (cg.shape != (2,) or not np.all(np.isfinite(cg))):
         raise ValueError(f"centre_guess must be 2 finite numbers, got {centre_guess!r}")

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .inputs import Array, _as_points, _check_not_collinear, _spread
+from .inputs import Array, TooFewLinesError, _as_points, _check_not_collinear, _spread
 from .lm import _levenberg_marquardt, f_upper_tail
 
 #: Significance level of the straight-line test of :func:`fit_circle_or_line`: a line image whose
@@ -347,3 +347,27 @@ def _scaled_inverse(A: Array) -> Array:
         inv_w = np.where(w > 0, 1 / np.where(w > 0, w, 1.0), np.inf)
     out = (V * inv_w) @ V.T if np.all(np.isfinite(inv_w)) else np.full(A.shape, np.inf)
     return out / np.outer(d, d)
+
+
+def classify_line_images(
+    lines: list[Array], what: str, lost: str
+) -> tuple[list[CircleOrLine], tuple[int, ...], list[int]]:
+    """Each line image fitted as a circle or a straight line: ``(arcs, straight indices, curved indices)``.
+
+    Raises ``ValueError`` naming the line image whose fit fails, and :class:`.inputs.TooFewLinesError` when
+    every image is straight (their planes contain the axis: they fix the image centre, never ``lost``).
+    """
+    arcs = []
+    for i, P in enumerate(lines):
+        try:
+            arcs.append(fit_circle_or_line(P))
+        except ValueError as exc:
+            raise ValueError(f"line image {i}: {exc}") from None
+    straight = tuple(i for i, a in enumerate(arcs) if a.straight)
+    curved = [i for i, a in enumerate(arcs) if not a.straight]
+    if not curved:
+        raise TooFewLinesError(
+            f"{what}: too few independent lines: all {len(lines)} line images are straight (lines whose "
+            f"planes contain the axis): they fix the image centre, never {lost}"
+        )
+    return arcs, straight, curved

@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .camera import camera_matrix
-from .fits import Circle, CircleOrLine, f_upper_tail, fit_circle_or_line
+from .fits import Circle, CircleOrLine, classify_line_images, f_upper_tail, fit_circle_or_line
 from .inputs import (
     DEGENERATE_TOL,
     Array,
@@ -475,19 +475,7 @@ def calibrate_parabolic(
         raise ValueError(f"unknown circle fit method {circle_method!r} (use 'kasa' or 'pratt')")
     what = "calibrate_parabolic"
     L = _as_lines(lines, 3, 3, what)
-    arcs = []
-    for i, P in enumerate(L):
-        try:
-            arcs.append(fit_circle_or_line(P))
-        except ValueError as exc:
-            raise ValueError(f"line image {i}: {exc}") from None
-    straight = tuple(i for i, a in enumerate(arcs) if a.straight)
-    curved = [i for i, a in enumerate(arcs) if not a.straight]
-    if not curved:
-        raise TooFewLinesError(
-            f"{what}: too few independent lines: all {len(L)} line images are straight (lines whose planes "
-            "contain the axis): they fix the image centre, never the focal length"
-        )
+    arcs, straight, curved = classify_line_images(L, what, "the focal length")
     aspect, skew = 1.0, 0.0
     if aspect_skew:
         if any(len(L[i]) < 5 for i in curved):
