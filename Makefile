@@ -45,7 +45,7 @@ codegen: $(STAMP)
 	$(PY) -m codegen --update
 
 bench: $(STAMP)
-	$(PY) bench/bench_projection.py
+	$(PY) bench/run.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info notebooks/_build

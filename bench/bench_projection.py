@@ -139,10 +139,10 @@ def round_times(entries: dict[str, Callable[[], object]], rounds: int, mode: str
     return times
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller sizes and fewer repeats")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     rng = np.random.default_rng(1)
     tmp = Path(tempfile.mkdtemp())
     ffi, lib = cbuild.load(cbuild.compile_library(tmp))
