@@ -20,13 +20,15 @@ each proved equal to its source:
 
 from __future__ import annotations
 
+import random
 from typing import Any
 
 import sympy as sp
 from sympy.codegen.cfunctions import hypot
 
 from proofs.kernel import symbols as S
-from proofs.kernel.domains import SPHERE_L1, SPHERE_LM, UNIT_N, domain
+from proofs.kernel.domains import SPHERE_L1, SPHERE_LM, UNIT_N, Factor, domain, rational_between
+from proofs.kernel.engine import Point
 from proofs.paper.sec3p2_degenerate_line_images import parabolic_line_image_over_nz
 from proofs.paper.sec3p2_line_images import (
     D_N,
@@ -41,13 +43,52 @@ from proofs.paper.sec3p2_line_images import (
 
 from ..devices import PowerOfTwo
 from ..devices import ScaledProduct as SP
-from ..spec import Branch, Fact, FunctionSpec, Local, Output, PointInput, Proof, cited
+from ..spec import Branch, Fact, FastPath, FunctionSpec, Local, Output, PointInput, Proof, cited
 from .common import L_PARAM, LM_CHECKS, M_PARAM, UE, l, m, scale_factor
 
 N_INPUT = PointInput(
     "n", (S.nx, S.ny, S.nz), ("n_x", "n_y", "n_z"),
     "normals (n_x, n_y, n_z) of planes through the viewpoint; any nonzero length (normalised)",
 )
+
+
+#: |n| = sqrt(n_x^2 + n_y^2 + n_z^2) in the proofs of the fast forms (a name no paper symbol uses)
+R_N = sp.Symbol("r_nxyz", nonnegative=True)
+_N_SQUARED = S.nx**2 + S.ny**2 + S.nz**2
+
+
+def _any_length(unit: Factor, description: str, positive: tuple[sp.Expr, ...] = ()) -> Factor:
+    """``unit`` (a factor sampling a unit normal n, perhaps with l and m) with n scaled by a random positive
+    rational: the normals of any length, for the fast forms, which do not scale n by a power of two (the
+    careful forms prove their branches for a unit n and an arbitrary scale). |n| stays rational (a declared
+    radical); ``positive``: the factor's sign hypotheses, written for n of any length."""
+
+    def sample(rng: random.Random) -> Point:
+        pt, t = unit.sample(rng), rational_between(rng, 0.05, 5)
+        return {k: (t * v if k in (S.nx, S.ny, S.nz) else v) for k, v in pt.items()}
+
+    return Factor(unit.symbols, sample, description, radicals=((R_N, _N_SQUARED),), positive=positive)
+
+
+#: n != 0 of any length
+ANY_N = _any_length(UNIT_N, "n != 0, any length")
+#: l, m and n of any length whose line image is an ellipse (l^2 |n|^2 > n_x^2 + n_y^2) or a hyperbola
+ELLIPSE_ANY = _any_length(ELLIPSE_N, "0 < l < 1, n_x^2 + n_y^2 < l^2 |n|^2",
+                          (S.l, 1 - S.l, 1 + S.l, S.l**2 * _N_SQUARED - S.nx**2 - S.ny**2))
+HYPERBOLA_ANY = _any_length(HYPERBOLA_N, "0 < l < 1, l^2 |n|^2 < n_x^2 + n_y^2 < |n|^2",
+                            (S.l, 1 - S.l, 1 + S.l, S.nx**2 + S.ny**2 - S.l**2 * _N_SQUARED))
+
+
+def _at_unit(exprs: Any) -> tuple[sp.Expr, ...]:
+    """A source derived for a unit normal, at n/|n|: what the functions compute for n of any length."""
+    r = sp.sqrt(_N_SQUARED)
+    unit = {S.nx: S.nx / r, S.ny: S.ny / r, S.nz: S.nz / r}
+    return tuple(sp.sympify(e).subs(unit, simultaneous=True) for e in exprs)
+
+
+#: the parameters the fast forms take: |l + m| in [2^-100, 2^100], l = 0 or l >= 2^-100
+FAST_PARAMS = ((sp.Abs(l + m) >= sp.Integer(2) ** -100) & (sp.Abs(l + m) <= sp.Integer(2) ** 100)
+               & (sp.Eq(l, 0) | (l >= sp.Integer(2) ** -100)))
 
 
 def _normal_locals() -> tuple[tuple[Local, ...], sp.Symbol, tuple[sp.Symbol, ...]]:
@@ -119,6 +160,7 @@ def line_image_conic() -> FunctionSpec:
     ), size=9, shape=(3, 3))
     return _line_function(
         n_max,
+        fast=line_image_conic_fast(src),
         name="line_image_conic",
         summary="the conic C_n, the image of the great circle with normal n (the line image, Section 3.2)",
         doc=(
@@ -138,6 +180,57 @@ def line_image_conic() -> FunctionSpec:
         locals=locals_,
         outputs=(out,),
     )
+
+
+def line_image_conic_fast(src: Any) -> FastPath:
+    """The batch form of C_n: one division, no square root, no branch, no scaling.
+
+    With ``g = 1/|n|^2`` every entry is its quadratic form in the unscaled n times g; the products are named
+    so that each is formed from two factors in this order (every partial product normal: see the note).
+    """
+    nx_, ny_, nz_ = N_INPUT.code
+    xx, yy, zz, rho2, s2, g, k, l2, lp2 = sp.symbols("xx yy zz rho2 s2 g k l2 lp2", real=True)
+    pxy, pxz, pyz, d0, d1, w01, w02, w12, kz, w22 = sp.symbols(
+        "p_xy p_xz p_yz d_0 d_1 w_01 w_02 w_12 k_z w_22", real=True)
+    locals_ = (
+        Local(xx, nx_ * nx_), Local(yy, ny_ * ny_), Local(zz, nz_ * nz_),
+        Local(rho2, xx + yy), Local(s2, rho2 + zz, "|n|^2"),
+        Local(g, 1 / s2, "the one division: C_n at n/|n| is homogeneous of degree 2 in n, divided by |n|^2"),
+        Local(k, l + m), Local(l2, l * l), Local(lp2, (1 - l) * (1 + l), "1 - l^2 without cancellation"),
+        Local(pxy, nx_ * ny_), Local(pxz, nx_ * nz_), Local(pyz, ny_ * nz_),
+        Local(d0, l2 * zz - lp2 * xx, "l^2 n_z^2 - (1 - l^2) n_x^2"),
+        Local(d1, l2 * zz - lp2 * yy),
+        Local(w01, lp2 * pxy), Local(w02, k * pxz), Local(w12, k * pyz),
+        Local(kz, k * nz_), Local(w22, kz * kz, "(l + m)^2 n_z^2"),
+    )
+    # the six distinct entries as named values: the batch loop's last pass only stores them (nine each)
+    e00, e01, e02, e11, e12, e22 = entries = sp.symbols("c_00 c_01 c_02 c_11 c_12 c_22", real=True)
+    values = (d0 * g, -w01 * g, w02 * g, d1 * g, w12 * g, -w22 * g)
+    locals_ += tuple(Local(e, v) for e, v in zip(entries, values, strict=True))
+    exprs = (e00, e01, e02, e01, e11, e12, e02, e12, e22)
+    dom = domain("n of any length, sphere model", ANY_N, SPHERE_LM)
+    out = Output("C", "the line-image conic C_n", (
+        Branch(sp.true, exprs, (Proof(f"{cited(conic)}() at n/|n|", _at_unit(src), dom),),
+               note="C_n at n/|n|: each entry a quadratic form in n times 1/|n|^2"),
+    ), size=9, shape=(3, 3))
+    lo, hi = sp.Integer(2) ** -400, sp.Integer(2) ** 800
+    guard = (((sp.Abs(nx_) >= lo) | sp.Eq(nx_, 0)) & ((sp.Abs(ny_) >= lo) | sp.Eq(ny_, 0))
+             & (sp.Abs(nz_) >= lo) & (s2 <= hi))
+    note = (
+        "Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, |n_z| >= 2^-400, n_x and n_y each 0 "
+        "or at least 2^-400 in magnitude, and |n|^2 <= 2^800. Then every nonzero component lies in "
+        "[2^-400, 2^400], every square and product n_i n_j in [2^-800, 2^800], |n|^2 in [2^-800, 3 2^800] "
+        "and g = 1/|n|^2 in [2^-802, 2^800]; l^2 is 0 or in [2^-200, 1] and 1 - l^2 is 0 or in [2^-53, 1], "
+        "so l^2 n_z^2, (1 - l^2) n_i n_j, (l + m) n_i n_z and ((l + m) n_z)^2 are 0 or in [2^-1000, 2^1000]: "
+        "every intermediate is normal, and only an entry whose exact value is below 2^-1022 (the last "
+        "product, by g) underflows; no entry overflows (|C_ij| <= (1 + |l + m|)^2). No valid conic is the "
+        "zero matrix: if |n_z| is the largest component, |C_22| = (l + m)^2 n_z^2/|n|^2 >= (l + m)^2/3; else "
+        "for the largest n_i (i = x or y), |C_i2| = |l + m| |n_i n_z|/|n|^2 >= |l + m| |n_z|/(3 |n_i|) >= "
+        "2^-902. At l = 1 the careful form returns K_n only where |(l + m) n_z| < 2^-1022 s (s <= 2^400): "
+        "never under this guard, so both forms return C_n. Elsewhere (n_z = 0, tiny or huge components) "
+        "the careful form (scaled) is used."
+    )
+    return FastPath(locals=locals_, outputs=(out,), guard=guard, param_guard=FAST_PARAMS, note=note)
 
 
 def line_image_axes() -> FunctionSpec:

@@ -95,7 +95,7 @@ static inline cat_wide cat_w_hypot(cat_wide a, cat_wide b)
     return cat_w_norm(hypot(ldexp(a.m, a.e - e), ldexp(b.m, b.e - e)), e);
 }
 
-/* points per chunk of a batch with a fast form: the factors and flags of two chunks live
+/* points per chunk of a batch with a fast form: the factors of two chunks live
  * on the stack (2 x CAT_BATCH_CHUNK doubles each) */
 #define CAT_BATCH_CHUNK 256
 
@@ -345,15 +345,15 @@ CAT_TARGET_CLONES int cat_spherical_projection_batch(double l, double m, size_t 
     {
         double t_1_s[2][CAT_BATCH_CHUNK];
         double t_2_s[2][CAT_BATCH_CHUNK];
-        double ok_s[2][CAT_BATCH_CHUNK]; /* 1: the fast values stand (a double: vectorises with them) */
         size_t last = 0; /* points in the last chunk (0: none) */
+        int bad_last = 0; /* a point of the last chunk fails the guard */
         for (i0 = 0;; i0 += CAT_BATCH_CHUNK) {
             const size_t len = i0 < n ? (n - i0 < CAT_BATCH_CHUNK ? n - i0 : CAT_BATCH_CHUNK) : 0;
             const int b = (int)(i0 / CAT_BATCH_CHUNK % 2); /* buffers: b of this chunk, 1 - b of the last */
             const size_t p0 = i0 - (last ? CAT_BATCH_CHUNK : 0);
+            long long bad = 0; /* nonzero: a point of this chunk fails the guard (as wide as a double) */
             double *restrict t_1_b = t_1_s[b];
             double *restrict t_2_b = t_2_s[b];
-            double *restrict ok_b = ok_s[b];
             const double *restrict t_1_p = t_1_s[1 - b];
             const double *restrict t_2_p = t_2_s[1 - b];
             const double *restrict X_c = X + 3 * (len ? i0 : 0);
@@ -384,7 +384,7 @@ CAT_TARGET_CLONES int cat_spherical_projection_batch(double l, double m, size_t 
                         const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
                         t_1_b[i] = t_1;
                         t_2_b[i] = t_2;
-                        ok_b[i] = fast_ok ? 1.0 : 0.0; /* the guard implies finite outputs (see the header) */
+                        bad |= !(fast_ok);
                     }
                     { /* outputs of the last chunk */
                         const double x = X_p[3 * i + 0];
@@ -441,30 +441,40 @@ CAT_TARGET_CLONES int cat_spherical_projection_batch(double l, double m, size_t 
                         const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
                         t_1_b[i] = t_1;
                         t_2_b[i] = t_2;
-                        ok_b[i] = fast_ok ? 1.0 : 0.0; /* the guard implies finite outputs (see the header) */
+                        bad |= !(fast_ok);
                     }
                 }
             }
             if (last) { /* the last chunk is written: its flags, and the careful kernel where needed */
-                const double *okp = ok_s[1 - b];
-                /* every flag 1: all equal to the first (one memcmp), and the first is 1 */
-                if (okp[0] != 0 && memcmp(okp, okp + 1, (last - 1) * sizeof okp[0]) == 0) {
+                if (!bad_last) {
                     memset(valid + p0, 1, last);
                     memset(valid_antipodal + p0, 1, last);
                 } else {
                     for (i = 0; i < last; ++i) {
                         const size_t j = p0 + i;
-                        if (okp[i] != 0) {
-                            valid[j] = 1;
-                            valid_antipodal[j] = 1;
-                        } else {
-                            valid[j] = (unsigned char)(cat_spherical_projection_point(l, m, &X[3 * j], &q[2 * j], &q_antipodal[2 * j], &valid_antipodal[j]) == CAT_OK);
+                        {
+                            const double x = X[3 * j + 0];
+                            const double y = X[3 * j + 1];
+                            const double z = X[3 * j + 2];
+                            const double rho2 = (x*x) + (y*y);
+                            const double zz = (z*z);
+                            const double r2 = rho2 + zz;
+                            const double c_l = (l - 1)*(l + 1);
+                            const double N = c_l*zz + (l*l)*rho2;
+                            const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
+                            if (fast_ok) {
+                                valid[j] = 1;
+                                valid_antipodal[j] = 1;
+                            } else {
+                                valid[j] = (unsigned char)(cat_spherical_projection_point(l, m, &X[3 * j], &q[2 * j], &q_antipodal[2 * j], &valid_antipodal[j]) == CAT_OK);
+                            }
                         }
                     }
                 }
             }
             if (!len) break;
             last = len;
+            bad_last = bad != 0;
         }
     }
     return status;
@@ -781,6 +791,38 @@ int cat_lift(double l, double m, const double q[2], double S[3])
         S[2] = NAN;
         return status;
     }
+    if ((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100) & ((l == 0) | (l >= 0x1p-100))) { /* the batch fast form where its guard holds */
+        const double q_x = q[0];
+        const double q_y = q[1];
+        const double k = l + m;
+        const double K = fabs(k);
+        const double KK = (K*K);
+        const double c_l = (1 - l)*(l + 1);
+        const double rho2 = (q_x*q_x) + (q_y*q_y);
+        const double den = KK + rho2;
+        const double D = KK + c_l*rho2;
+        const double sqrt_D = sqrt(D);
+        const double A = K*l + sqrt_D;
+        const double M = K*sqrt_D + l*rho2;
+        const double N_z = -KK + (l*l)*rho2;
+        const double R = 1/(M*den);
+        const double AM = A*M;
+        const double T = AM*R;
+        const double T_neg = -T;
+        const double g_z = R*den;
+        const double S_z = N_z*g_z;
+        const double t_0 = ((k > 0) ? (T) : (T_neg));
+        const double S_0 = q_x*t_0;
+        const double S_1 = q_y*t_0;
+        const double S_2 = S_z;
+        const int fast_ok = rho2 <= 0x1p400;
+        if (fast_ok) {
+            S[0] = S_0;
+            S[1] = S_1;
+            S[2] = S_2;
+            return CAT_OK;
+        }
+    }
     return cat_lift_point(l, m, q, S);
 }
 
@@ -788,18 +830,151 @@ int cat_lift(double l, double m, const double q[2], double S[3])
  * cat_lift_batch -- the sphere point S that s_{l,m} maps to the image point q (Section 3.1). Documented in
  * catadioptric.h. Claims: point_images.lift_on_sphere, lemma2.3d.equivalence.
  */
-int cat_lift_batch(double l, double m, size_t n, const double *q, double *S, unsigned char *valid)
+CAT_TARGET_CLONES int cat_lift_batch(double l, double m, size_t n, const double *q, double *S, unsigned char *valid)
 {
     const int status = cat_lift_check(l, m);
-    size_t i;
-    for (i = 0; i < n; ++i) {
-        if (status != CAT_OK) {
-            S[3 * i + 0] = NAN;
-            S[3 * i + 1] = NAN;
-            S[3 * i + 2] = NAN;
-            valid[i] = 0;
-        } else {
-            valid[i] = (unsigned char)(cat_lift_point(l, m, &q[2 * i], &S[3 * i]) == CAT_OK);
+    size_t i0, i;
+    if (status != CAT_OK) {
+        for (i0 = 0; i0 < n; ++i0) {
+            S[3 * i0 + 0] = NAN;
+            S[3 * i0 + 1] = NAN;
+            S[3 * i0 + 2] = NAN;
+            valid[i0] = 0;
+        }
+        return status;
+    }
+    if (!((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100) & ((l == 0) | (l >= 0x1p-100)))) { /* the fast form needs these parameters */
+        for (i0 = 0; i0 < n; ++i0) {
+            const size_t j = i0;
+            valid[j] = (unsigned char)(cat_lift_point(l, m, &q[2 * j], &S[3 * j]) == CAT_OK);
+        }
+        return status;
+    }
+    {
+        double S_z_s[2][CAT_BATCH_CHUNK];
+        double t_0_s[2][CAT_BATCH_CHUNK];
+        size_t last = 0; /* points in the last chunk (0: none) */
+        int bad_last = 0; /* a point of the last chunk fails the guard */
+        for (i0 = 0;; i0 += CAT_BATCH_CHUNK) {
+            const size_t len = i0 < n ? (n - i0 < CAT_BATCH_CHUNK ? n - i0 : CAT_BATCH_CHUNK) : 0;
+            const int b = (int)(i0 / CAT_BATCH_CHUNK % 2); /* buffers: b of this chunk, 1 - b of the last */
+            const size_t p0 = i0 - (last ? CAT_BATCH_CHUNK : 0);
+            long long bad = 0; /* nonzero: a point of this chunk fails the guard (as wide as a double) */
+            double *restrict S_z_b = S_z_s[b];
+            double *restrict t_0_b = t_0_s[b];
+            const double *restrict S_z_p = S_z_s[1 - b];
+            const double *restrict t_0_p = t_0_s[1 - b];
+            const double *restrict q_c = q + 2 * (len ? i0 : 0);
+            const double *restrict q_p = q + 2 * p0;
+            double *restrict S_p = S + 3 * p0;
+            if (len == CAT_BATCH_CHUNK && last == CAT_BATCH_CHUNK) {
+                for (i = 0; i < CAT_BATCH_CHUNK; ++i) {
+                    { /* factors of this chunk */
+                        const double q_x = q_c[2 * i + 0];
+                        const double q_y = q_c[2 * i + 1];
+                        const double k = l + m;
+                        const double K = fabs(k);
+                        const double KK = (K*K);
+                        const double c_l = (1 - l)*(l + 1);
+                        const double rho2 = (q_x*q_x) + (q_y*q_y);
+                        const double den = KK + rho2;
+                        const double D = KK + c_l*rho2;
+                        const double sqrt_D = sqrt(D);
+                        const double A = K*l + sqrt_D;
+                        const double M = K*sqrt_D + l*rho2;
+                        const double N_z = -KK + (l*l)*rho2;
+                        const double R = 1/(M*den);
+                        const double AM = A*M;
+                        const double T = AM*R;
+                        const double T_neg = -T;
+                        const double g_z = R*den;
+                        const double S_z = N_z*g_z;
+                        const double t_0 = ((k > 0) ? (T) : (T_neg));
+                        const int fast_ok = rho2 <= 0x1p400;
+                        S_z_b[i] = S_z;
+                        t_0_b[i] = t_0;
+                        bad |= !(fast_ok);
+                    }
+                    { /* outputs of the last chunk */
+                        const double q_x = q_p[2 * i + 0];
+                        const double q_y = q_p[2 * i + 1];
+                        const double S_z = S_z_p[i];
+                        const double t_0 = t_0_p[i];
+                        const double S_0 = q_x*t_0;
+                        const double S_1 = q_y*t_0;
+                        const double S_2 = S_z;
+                        S_p[3 * i + 0] = S_0;
+                        S_p[3 * i + 1] = S_1;
+                        S_p[3 * i + 2] = S_2;
+                    }
+                }
+            } else {
+                for (i = 0; i < last; ++i) {
+                    { /* outputs of the last chunk */
+                        const double q_x = q_p[2 * i + 0];
+                        const double q_y = q_p[2 * i + 1];
+                        const double S_z = S_z_p[i];
+                        const double t_0 = t_0_p[i];
+                        const double S_0 = q_x*t_0;
+                        const double S_1 = q_y*t_0;
+                        const double S_2 = S_z;
+                        S_p[3 * i + 0] = S_0;
+                        S_p[3 * i + 1] = S_1;
+                        S_p[3 * i + 2] = S_2;
+                    }
+                }
+                for (i = 0; i < len; ++i) {
+                    { /* factors of this chunk */
+                        const double q_x = q_c[2 * i + 0];
+                        const double q_y = q_c[2 * i + 1];
+                        const double k = l + m;
+                        const double K = fabs(k);
+                        const double KK = (K*K);
+                        const double c_l = (1 - l)*(l + 1);
+                        const double rho2 = (q_x*q_x) + (q_y*q_y);
+                        const double den = KK + rho2;
+                        const double D = KK + c_l*rho2;
+                        const double sqrt_D = sqrt(D);
+                        const double A = K*l + sqrt_D;
+                        const double M = K*sqrt_D + l*rho2;
+                        const double N_z = -KK + (l*l)*rho2;
+                        const double R = 1/(M*den);
+                        const double AM = A*M;
+                        const double T = AM*R;
+                        const double T_neg = -T;
+                        const double g_z = R*den;
+                        const double S_z = N_z*g_z;
+                        const double t_0 = ((k > 0) ? (T) : (T_neg));
+                        const int fast_ok = rho2 <= 0x1p400;
+                        S_z_b[i] = S_z;
+                        t_0_b[i] = t_0;
+                        bad |= !(fast_ok);
+                    }
+                }
+            }
+            if (last) { /* the last chunk is written: its flags, and the careful kernel where needed */
+                if (!bad_last) {
+                    memset(valid + p0, 1, last);
+                } else {
+                    for (i = 0; i < last; ++i) {
+                        const size_t j = p0 + i;
+                        {
+                            const double q_x = q[2 * j + 0];
+                            const double q_y = q[2 * j + 1];
+                            const double rho2 = (q_x*q_x) + (q_y*q_y);
+                            const int fast_ok = rho2 <= 0x1p400;
+                            if (fast_ok) {
+                                valid[j] = 1;
+                            } else {
+                                valid[j] = (unsigned char)(cat_lift_point(l, m, &q[2 * j], &S[3 * j]) == CAT_OK);
+                            }
+                        }
+                    }
+                }
+            }
+            if (!len) break;
+            last = len;
+            bad_last = bad != 0;
         }
     }
     return status;
@@ -895,6 +1070,60 @@ int cat_line_image_conic(double l, double m, const double n[3], double C[9])
         C[8] = NAN;
         return status;
     }
+    if ((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100) & ((l == 0) | (l >= 0x1p-100))) { /* the batch fast form where its guard holds */
+        const double n_x = n[0];
+        const double n_y = n[1];
+        const double n_z = n[2];
+        const double xx = (n_x*n_x);
+        const double yy = (n_y*n_y);
+        const double zz = (n_z*n_z);
+        const double rho2 = xx + yy;
+        const double s2 = rho2 + zz;
+        const double g = 1.0/s2;
+        const double k = l + m;
+        const double l2 = (l*l);
+        const double lp2 = (1 - l)*(l + 1);
+        const double p_xy = n_x*n_y;
+        const double p_xz = n_x*n_z;
+        const double p_yz = n_y*n_z;
+        const double d_0 = l2*zz - lp2*xx;
+        const double d_1 = l2*zz - lp2*yy;
+        const double w_01 = lp2*p_xy;
+        const double w_02 = k*p_xz;
+        const double w_12 = k*p_yz;
+        const double k_z = k*n_z;
+        const double w_22 = (k_z*k_z);
+        const double c_00 = d_0*g;
+        const double c_01 = -g*w_01;
+        const double c_02 = g*w_02;
+        const double c_11 = d_1*g;
+        const double c_12 = g*w_12;
+        const double c_22 = -g*w_22;
+        const double C_0 = c_00;
+        const double C_1 = c_01;
+        const double C_2 = c_02;
+        const double C_3 = c_01;
+        const double C_4 = c_11;
+        const double C_5 = c_12;
+        const double C_6 = c_02;
+        const double C_7 = c_12;
+        const double C_8 = c_22;
+        const int t_0 = (n_x == 0) | (fabs(n_x) >= 0x1p-400);
+        const int t_1 = (n_y == 0) | (fabs(n_y) >= 0x1p-400);
+        const int fast_ok = (t_0) & (t_1) & (s2 <= 0x1p800) & (fabs(n_z) >= 0x1p-400);
+        if (fast_ok) {
+            C[0] = C_0;
+            C[1] = C_1;
+            C[2] = C_2;
+            C[3] = C_3;
+            C[4] = C_4;
+            C[5] = C_5;
+            C[6] = C_6;
+            C[7] = C_7;
+            C[8] = C_8;
+            return CAT_OK;
+        }
+    }
     return cat_line_image_conic_point(l, m, n, C);
 }
 
@@ -903,24 +1132,106 @@ int cat_line_image_conic(double l, double m, const double n[3], double C[9])
  * Section 3.2). Documented in catadioptric.h. Claims: line_image.two_routes, line_image.points_project,
  * line_image.parabolic.axial.factor, line_image.parabolic.axial.line, line_image.parabolic.axial.points.
  */
-int cat_line_image_conic_batch(double l, double m, size_t count, const double *n, double *C, unsigned char *valid)
+CAT_TARGET_CLONES int cat_line_image_conic_batch(double l, double m, size_t count, const double *n, double *C, unsigned char *valid)
 {
     const int status = cat_line_image_conic_check(l, m);
-    size_t i;
-    for (i = 0; i < count; ++i) {
-        if (status != CAT_OK) {
-            C[9 * i + 0] = NAN;
-            C[9 * i + 1] = NAN;
-            C[9 * i + 2] = NAN;
-            C[9 * i + 3] = NAN;
-            C[9 * i + 4] = NAN;
-            C[9 * i + 5] = NAN;
-            C[9 * i + 6] = NAN;
-            C[9 * i + 7] = NAN;
-            C[9 * i + 8] = NAN;
-            valid[i] = 0;
-        } else {
-            valid[i] = (unsigned char)(cat_line_image_conic_point(l, m, &n[3 * i], &C[9 * i]) == CAT_OK);
+    size_t i0, i;
+    if (status != CAT_OK) {
+        for (i0 = 0; i0 < count; ++i0) {
+            C[9 * i0 + 0] = NAN;
+            C[9 * i0 + 1] = NAN;
+            C[9 * i0 + 2] = NAN;
+            C[9 * i0 + 3] = NAN;
+            C[9 * i0 + 4] = NAN;
+            C[9 * i0 + 5] = NAN;
+            C[9 * i0 + 6] = NAN;
+            C[9 * i0 + 7] = NAN;
+            C[9 * i0 + 8] = NAN;
+            valid[i0] = 0;
+        }
+        return status;
+    }
+    if (!((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100) & ((l == 0) | (l >= 0x1p-100)))) { /* the fast form needs these parameters */
+        for (i0 = 0; i0 < count; ++i0) {
+            const size_t j = i0;
+            valid[j] = (unsigned char)(cat_line_image_conic_point(l, m, &n[3 * j], &C[9 * j]) == CAT_OK);
+        }
+        return status;
+    }
+    {
+        double okp[CAT_BATCH_CHUNK]; /* 1: the fast values stand */
+        for (i0 = 0; i0 < count; i0 += CAT_BATCH_CHUNK) {
+            const size_t len = count - i0 < CAT_BATCH_CHUNK ? count - i0 : CAT_BATCH_CHUNK;
+            const size_t p0 = i0;
+            const double *restrict n_c = n + 3 * i0;
+            double *restrict C_c = C + 9 * i0;
+            for (i = 0; i < len; ++i) {
+                {
+                    const double n_x = n_c[3 * i + 0];
+                    const double n_y = n_c[3 * i + 1];
+                    const double n_z = n_c[3 * i + 2];
+                    const double xx = (n_x*n_x);
+                    const double yy = (n_y*n_y);
+                    const double zz = (n_z*n_z);
+                    const double rho2 = xx + yy;
+                    const double s2 = rho2 + zz;
+                    const double g = 1.0/s2;
+                    const double k = l + m;
+                    const double l2 = (l*l);
+                    const double lp2 = (1 - l)*(l + 1);
+                    const double p_xy = n_x*n_y;
+                    const double p_xz = n_x*n_z;
+                    const double p_yz = n_y*n_z;
+                    const double d_0 = l2*zz - lp2*xx;
+                    const double d_1 = l2*zz - lp2*yy;
+                    const double w_01 = lp2*p_xy;
+                    const double w_02 = k*p_xz;
+                    const double w_12 = k*p_yz;
+                    const double k_z = k*n_z;
+                    const double w_22 = (k_z*k_z);
+                    const double c_00 = d_0*g;
+                    const double c_01 = -g*w_01;
+                    const double c_02 = g*w_02;
+                    const double c_11 = d_1*g;
+                    const double c_12 = g*w_12;
+                    const double c_22 = -g*w_22;
+                    const double C_0 = c_00;
+                    const double C_1 = c_01;
+                    const double C_2 = c_02;
+                    const double C_3 = c_01;
+                    const double C_4 = c_11;
+                    const double C_5 = c_12;
+                    const double C_6 = c_02;
+                    const double C_7 = c_12;
+                    const double C_8 = c_22;
+                    const int t_0 = (n_x == 0) | (fabs(n_x) >= 0x1p-400);
+                    const int t_1 = (n_y == 0) | (fabs(n_y) >= 0x1p-400);
+                    const int fast_ok = (t_0) & (t_1) & (s2 <= 0x1p800) & (fabs(n_z) >= 0x1p-400);
+                    C_c[9 * i + 0] = C_0;
+                    C_c[9 * i + 1] = C_1;
+                    C_c[9 * i + 2] = C_2;
+                    C_c[9 * i + 3] = C_3;
+                    C_c[9 * i + 4] = C_4;
+                    C_c[9 * i + 5] = C_5;
+                    C_c[9 * i + 6] = C_6;
+                    C_c[9 * i + 7] = C_7;
+                    C_c[9 * i + 8] = C_8;
+                    okp[i] = fast_ok ? 1.0 : 0.0; /* the guard implies finite outputs (the header) */
+                }
+            }
+            /* every flag 1: all equal to the first (one memcmp), and the first is 1 */
+            if (okp[0] != 0 && memcmp(okp, okp + 1, (len - 1) * sizeof okp[0]) == 0) {
+                memset(valid + p0, 1, len);
+            } else {
+                for (i = 0; i < len; ++i) {
+                    const size_t j = p0 + i;
+                    if (okp[i] != 0) {
+                        valid[j] = 1;
+                    } else {
+                        valid[j] = (unsigned char)(cat_line_image_conic_point(l, m, &n[3 * j], &C[9 * j]) == CAT_OK);
+                    }
+                }
+            }
         }
     }
     return status;

@@ -210,8 +210,7 @@ int cat_spherical_projection(double l, double m, const double X[3], double q[2],
  *
  * Where the guard of the batch fast form holds (see cat_spherical_projection), points are computed by that
  * vectorised form, as by the scalar function and the numpy module: the three agree bit for bit, values and
- * validity flags. It works in chunks of 256 points and keeps the factors and flags of two chunks on the stack
- * (12 KiB).
+ * validity flags. It works in chunks of 256 points and keeps the factors of two chunks on the stack (8 KiB).
  */
 int cat_spherical_projection_batch(double l, double m, size_t n, const double *X, double *q, double *q_antipodal, unsigned char *valid, unsigned char *valid_antipodal);
 
@@ -342,10 +341,17 @@ int cat_projection_jacobian_batch(double l, double m, size_t n, const double *X,
  *       arbitrary]: holds
  *   S, branch 4 (otherwise) = the '-' root of lift_pair on [(x, y) != 0; 0 < l < 1, m real; q_scale > 0
  *       arbitrary]: holds
+ *   batch fast form: S, branch 1 (where k > 0) = the '+' root of lift_pair, at K = k on [(x, y) != 0; 0 < l <
+ *       1, m real]: holds
+ *   batch fast form: S, branch 2 (otherwise) = the '-' root of lift_pair, at K = -k on [(x, y) != 0; 0 < l <
+ *       1, m real]: holds
  *   s_{l,m}(S) = q for the '+' root (|S| = 1 by point_images.lift_on_sphere) (proportional) on [(x, y) != 0;
  *       0 < l < 1, m real]: holds
  *   s_{l,m}(S) = q for the '-' root (|S| = 1 by point_images.lift_on_sphere) (proportional) on [(x, y) != 0;
  *       0 < l < 1, m real]: holds
+ * Where the guard of the batch fast form holds (see Numerics), this function computes the point by that form
+ * too: cat_lift, cat_lift_batch and the numpy function agree bit for bit, values and validity flags;
+ * elsewhere all three use the careful form.
  * Numerics:
  *   S branch 1: l = 0, l + m > 0: S = (q, -k)/|(q, k)| (rho^2 + k^2 = D): no denominator that vanishes when
  *       k/q_scale underflows
@@ -353,6 +359,17 @@ int cat_projection_jacobian_batch(double l, double m, size_t n, const double *X,
  *   S branch 3: l + m > 0 (its sign, not that of the scaled c = k/q_scale, which can underflow to 0): t = (l
  *       k + sqrt(D))/(rho^2 + k^2) > 0, a sum of nonnegative terms
  *   S branch 4: l + m < 0: t = (l k - sqrt(D))/(rho^2 + k^2) < 0, no cancellation either
+ *   batch fast form, S branch 1: l + m > 0: the '+' root, t = T
+ *   batch fast form, S branch 2: l + m < 0: the '-' root, t = -T
+ *   batch fast form: Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, and |q|^2 <= 2^400 (false
+ *       for a NaN or an infinite q, or where x^2 + y^2 overflows). No lower bound on |q| is needed: every sum
+ *       that rho^2 enters has a term of at least K^2 >= 2^-200 (den, D, M >= K sqrt(D) >= K^2, and N_z's
+ *       K^2), so an underflowing x^2, l rho^2 or l^2 rho^2 perturbs it by at most 2^-874 of its value. These
+ *       bounds keep every intermediate normal: den and M in [2^-200, 2^401], den M in [2^-400, 2^802], R in
+ *       [2^-802, 2^400], A M in [2^-300, 2^602], T = (l K + sqrt(D))/den in [2^-501, 2^101], 1/M = den R in
+ *       [2^-401, 2^200]; N_z is 0 or at least 2^-253 in magnitude (a difference of doubles above 2^-201), so
+ *       S_z is 0 or normal, and only x T below 2^-1022 (a genuinely subnormal coordinate) underflows. q = 0
+ *       needs nothing special: T = (1 + l)/K, S_z = -1.
  */
 int cat_lift(double l, double m, const double q[2], double S[3]);
 
@@ -377,6 +394,10 @@ int cat_lift(double l, double m, const double q[2], double S[3]);
  *   point_images.lift_on_sphere (Sec. 3.1)
  *   lemma2.3d.equivalence (Sec. 3, Extension to three dimensions)
  * The batch form of cat_lift; the proofs of the emitted forms are listed there.
+ *
+ * Where the guard of the batch fast form holds (see cat_lift), points are computed by that vectorised form,
+ * as by the scalar function and the numpy module: the three agree bit for bit, values and validity flags. It
+ * works in chunks of 256 points and keeps the factors of two chunks on the stack (8 KiB).
  */
 int cat_lift_batch(double l, double m, size_t n, const double *q, double *S, unsigned char *valid);
 
@@ -417,6 +438,11 @@ int cat_lift_batch(double l, double m, size_t n, const double *q, double *S, uns
  *       [n_x^2 + n_y^2 + n_z^2 = 1; m real; n_scale > 0 arbitrary]: holds
  *   C, branch 2 (otherwise) = proofs.paper.sec3p2_line_images.conic() at n/|n| on [n_x^2 + n_y^2 + n_z^2 = 1;
  *       0 < l < 1, m real; n_scale > 0 arbitrary]: holds
+ *   batch fast form: C, branch 1 (otherwise) = proofs.paper.sec3p2_line_images.conic() at n/|n| on [n != 0,
+ *       any length; 0 < l < 1, m real]: holds
+ * Where the guard of the batch fast form holds (see Numerics), this function computes the point by that form
+ * too: cat_line_image_conic, cat_line_image_conic_batch and the numpy function agree bit for bit, values and
+ * validity flags; elsewhere all three use the careful form.
  * Numerics:
  *   C branch 1: l = 1, |(l + m) n_z| < 2^-1022 s (s = n_scale, the power of two at or below max |n_i|): the
  *       entries of C_n = n_z K_n (at most |(l + m) n_z|/|n| or of order n_z^2) would underflow to 0 or vanish
@@ -426,6 +452,19 @@ int cat_lift_batch(double l, double m, size_t n, const double *q, double *S, uns
  *   C branch 2: C_n at the unit normal n/|n|: n scaled by a power of two (exact), each entry a quadratic form
  *       in n divided by |n|^2 (no square root); 1 - l^2 as (1 - l)(1 + l), l^2 n_x^2 + l^2 n_z^2 - n_x^2 as
  *       l^2 n_z^2 - (1 - l^2) n_x^2
+ *   batch fast form, C branch 1: C_n at n/|n|: each entry a quadratic form in n times 1/|n|^2
+ *   batch fast form: Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, |n_z| >= 2^-400, n_x and
+ *       n_y each 0 or at least 2^-400 in magnitude, and |n|^2 <= 2^800. Then every nonzero component lies in
+ *       [2^-400, 2^400], every square and product n_i n_j in [2^-800, 2^800], |n|^2 in [2^-800, 3 2^800] and
+ *       g = 1/|n|^2 in [2^-802, 2^800]; l^2 is 0 or in [2^-200, 1] and 1 - l^2 is 0 or in [2^-53, 1], so l^2
+ *       n_z^2, (1 - l^2) n_i n_j, (l + m) n_i n_z and ((l + m) n_z)^2 are 0 or in [2^-1000, 2^1000]: every
+ *       intermediate is normal, and only an entry whose exact value is below 2^-1022 (the last product, by g)
+ *       underflows; no entry overflows (|C_ij| <= (1 + |l + m|)^2). No valid conic is the zero matrix: if
+ *       |n_z| is the largest component, |C_22| = (l + m)^2 n_z^2/|n|^2 >= (l + m)^2/3; else for the largest
+ *       n_i (i = x or y), |C_i2| = |l + m| |n_i n_z|/|n|^2 >= |l + m| |n_z|/(3 |n_i|) >= 2^-902. At l = 1 the
+ *       careful form returns K_n only where |(l + m) n_z| < 2^-1022 s (s <= 2^400): never under this guard,
+ *       so both forms return C_n. Elsewhere (n_z = 0, tiny or huge components) the careful form (scaled) is
+ *       used.
  */
 int cat_line_image_conic(double l, double m, const double n[3], double C[9]);
 
@@ -462,6 +501,10 @@ int cat_line_image_conic(double l, double m, const double n[3], double C[9]);
  *   line_image.parabolic.axial.line (Sec. 3.2 (l = 1, n_z = 0))
  *   line_image.parabolic.axial.points (Sec. 3.2 (l = 1, n_z = 0))
  * The batch form of cat_line_image_conic; the proofs of the emitted forms are listed there.
+ *
+ * Where the guard of the batch fast form holds (see cat_line_image_conic), points are computed by that
+ * vectorised form, as by the scalar function and the numpy module: the three agree bit for bit, values and
+ * validity flags. It works in chunks of 256 points and keeps the flags of one chunk on the stack (2 KiB).
  */
 int cat_line_image_conic_batch(double l, double m, size_t count, const double *n, double *C, unsigned char *valid);
 

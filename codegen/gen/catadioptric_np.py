@@ -408,6 +408,7 @@ def spherical_projection(
     return q, q_antipodal, valid
 
 
+@numpy.errstate(all="ignore")  # the guard below rejects what over- or underflows
 def _spherical_projection_fast(
     l: float,
     m: float,
@@ -420,30 +421,31 @@ def _spherical_projection_fast(
     x = X[:, 0]
     y = X[:, 1]
     z = X[:, 2]
-    with numpy.errstate(all="ignore"):  # the guard below rejects what over- or underflows
-        rho2 = numpy.square(x) + numpy.square(y)
-        zz = numpy.square(z)
-        r2 = rho2 + zz
-        r = numpy.sqrt(r2)
-        a = abs(z)
-        P = a + l*r
-        c_l = (l - 1)*(l + 1)
-        N = c_l*zz + (l*l)*rho2
-        k = l + m
-        G = k/(N*P)
-        g_P = G*N
-        g_N = G*numpy.square(P)
-        t_0 = numpy.greater(z, 0)
-        t_1 = numpy.where(t_0, g_N, g_P)
-        t_2 = -numpy.where(t_0, g_P, g_N)
-        numpy.multiply(t_1, x, out=q[:, 0])
-        numpy.multiply(t_1, y, out=q[:, 1])
-        numpy.multiply(t_2, x, out=q_antipodal[:, 0])
-        numpy.multiply(t_2, y, out=q_antipodal[:, 1])
-        t_3 = numpy.greater_equal(abs(N), 2.0**-400)
-        t_4 = numpy.greater_equal(rho2, 2.0**-400)
-        fast_ok = numpy.logical_and(t_3, numpy.logical_and(t_4, numpy.less_equal(r2, 2.0**400)))
-    return numpy.asarray(fast_ok, dtype=bool)
+    c_l = (l - 1)*(l + 1)
+    k = l + m
+    rho2 = numpy.square(x) + numpy.square(y)
+    zz = numpy.square(z)
+    r2 = rho2 + zz
+    r = numpy.sqrt(r2)
+    a = abs(z)
+    P = a + l*r
+    N = c_l*zz + (l*l)*rho2
+    G = k/(N*P)
+    g_P = G*N
+    g_N = G*numpy.square(P)
+    t_0 = numpy.greater(z, 0)
+    t_1 = numpy.where(t_0, g_N, g_P)
+    t_2 = -numpy.where(t_0, g_P, g_N)
+    numpy.multiply(t_1, x, out=q[:, 0])
+    numpy.multiply(t_1, y, out=q[:, 1])
+    numpy.multiply(t_2, x, out=q_antipodal[:, 0])
+    numpy.multiply(t_2, y, out=q_antipodal[:, 1])
+    t_3 = numpy.greater_equal(abs(N), 2.0**-400)
+    t_4 = numpy.greater_equal(rho2, 2.0**-400)
+    fast_ok = numpy.logical_and(t_3, numpy.logical_and(t_4, numpy.less_equal(r2, 2.0**400)))
+    if not isinstance(fast_ok, numpy.ndarray):
+        return numpy.full(X.shape[0], bool(fast_ok))
+    return fast_ok
 
 
 def _spherical_projection_careful(
@@ -456,61 +458,105 @@ def _spherical_projection_careful(
     y = X[..., 1]
     z = X[..., 2]
     with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
-        X_max = functools.reduce(numpy.maximum, [abs(x), abs(y), abs(z)])
-        X_scale = _power_of_two(X_max)
-        u = x/X_scale
-        v = y/X_scale
-        w = z/X_scale
-        rho = numpy.hypot(u, v)
-        r_X = numpy.hypot(rho, w)
         k = l + m
-        N = numpy.square(l)*numpy.square(rho) + numpy.square(w)*(l - 1)*(l + 1)
-        t_0 = k/rho
-        t_1 = t_0*(r_X + w)
-        t_2 = numpy.equal(l, 1)
-        t_3 = numpy.logical_and(t_2, numpy.greater(w, 0))
-        t_4 = l*r_X
-        t_5 = t_4 + w
-        t_6 = k/N
-        t_7 = t_5*t_6
-        t_8 = (1/4)*t_4
-        t_9 = 4*t_4
-        t_10 = numpy.less(w, t_9)
-        t_11 = numpy.logical_and(t_10, numpy.greater(w, t_8))
-        t_12 = -w
-        t_13 = t_12 + t_4
-        t_14 = k/t_13
-        t_15 = -t_0*(r_X + t_12)
-        t_16 = numpy.logical_and(t_2, numpy.less(w, 0))
-        t_17 = -t_13*t_6
-        t_18 = numpy.logical_and(numpy.greater(w, -t_9), numpy.less(w, -t_8))
-        t_19 = -k/t_5
-        t_20 = numpy.not_equal(X_max, 0)
-        t_21 = numpy.not_equal(rho, 0)
-        t_22 = 4*w
-        t_23 = numpy.not_equal(N, 0)
-        t_24 = _scaled_product(x, t_14, X_scale, 1.0)
-        t_25 = _scaled_product(x, t_1, X_scale, rho)
-        q_0 = numpy.where(t_3, t_25, numpy.where(t_11, _scaled_product(x, t_7, X_scale, 1.0), t_24))
-        t_26 = _scaled_product(y, t_14, X_scale, 1.0)
-        t_27 = _scaled_product(y, t_1, X_scale, rho)
-        q_1 = numpy.where(t_3, t_27, numpy.where(t_11, _scaled_product(y, t_7, X_scale, 1.0), t_26))
-        t_28 = _scaled_product(x, t_15, X_scale, rho)
-        t_29 = _scaled_product(x, t_17, X_scale, 1.0)
-        t_30 = _scaled_product(x, t_19, X_scale, 1.0)
-        q_antipodal_0 = numpy.where(t_16, t_28, numpy.where(t_18, t_29, t_30))
-        t_31 = _scaled_product(y, t_15, X_scale, rho)
-        t_32 = _scaled_product(y, t_17, X_scale, 1.0)
-        t_33 = _scaled_product(y, t_19, X_scale, 1.0)
-        q_antipodal_1 = numpy.where(t_16, t_31, numpy.where(t_18, t_32, t_33))
-        t_34 = numpy.logical_and(t_10, numpy.greater(t_22, t_4))
-        t_35 = numpy.where(t_34, t_23, numpy.not_equal(t_13, 0))
-        t_36 = numpy.where(t_3, t_21, t_35)
-        cond_valid = numpy.logical_and(t_20, t_36)
-        t_37 = numpy.logical_and(numpy.less(t_12, t_9), numpy.greater(-t_22, t_4))
-        t_38 = numpy.where(t_37, t_23, numpy.not_equal(t_5, 0))
-        t_39 = numpy.where(t_16, t_21, t_38)
-        cond_valid_antipodal = numpy.logical_and(t_20, t_39)
+        if l == 1:
+            X_max = functools.reduce(numpy.maximum, [abs(x), abs(y), abs(z)])
+            X_scale = _power_of_two(X_max)
+            u = x/X_scale
+            v = y/X_scale
+            w = z/X_scale
+            rho = numpy.hypot(u, v)
+            r_X = numpy.hypot(rho, w)
+            N = (l*l)*numpy.square(rho) + numpy.square(w)*(l - 1)*(l + 1)
+            t_0 = k/rho
+            t_1 = t_0*(r_X + w)
+            t_3 = numpy.greater(w, 0)
+            t_4 = l*r_X
+            t_5 = t_4 + w
+            t_6 = k/N
+            t_7 = t_5*t_6
+            t_8 = (1/4)*t_4
+            t_9 = 4*t_4
+            t_10 = numpy.less(w, t_9)
+            t_11 = numpy.logical_and(t_10, numpy.greater(w, t_8))
+            t_12 = -w
+            t_13 = t_12 + t_4
+            t_14 = k/t_13
+            t_15 = -t_0*(r_X + t_12)
+            t_16 = numpy.less(w, 0)
+            t_17 = -t_13*t_6
+            t_18 = numpy.logical_and(numpy.greater(w, -t_9), numpy.less(w, -t_8))
+            t_19 = -k/t_5
+            t_20 = numpy.not_equal(X_max, 0)
+            t_21 = numpy.not_equal(rho, 0)
+            t_22 = 4*w
+            t_23 = numpy.not_equal(N, 0)
+            t_24 = _scaled_product(x, t_14, X_scale, 1.0)
+            t_25 = _scaled_product(x, t_1, X_scale, rho)
+            q_0 = numpy.where(t_3, t_25, numpy.where(t_11, _scaled_product(x, t_7, X_scale, 1.0), t_24))
+            t_26 = _scaled_product(y, t_14, X_scale, 1.0)
+            t_27 = _scaled_product(y, t_1, X_scale, rho)
+            q_1 = numpy.where(t_3, t_27, numpy.where(t_11, _scaled_product(y, t_7, X_scale, 1.0), t_26))
+            t_28 = _scaled_product(x, t_15, X_scale, rho)
+            t_29 = _scaled_product(x, t_17, X_scale, 1.0)
+            t_30 = _scaled_product(x, t_19, X_scale, 1.0)
+            q_antipodal_0 = numpy.where(t_16, t_28, numpy.where(t_18, t_29, t_30))
+            t_31 = _scaled_product(y, t_15, X_scale, rho)
+            t_32 = _scaled_product(y, t_17, X_scale, 1.0)
+            t_33 = _scaled_product(y, t_19, X_scale, 1.0)
+            q_antipodal_1 = numpy.where(t_16, t_31, numpy.where(t_18, t_32, t_33))
+            t_34 = numpy.logical_and(t_10, numpy.greater(t_22, t_4))
+            t_35 = numpy.where(t_34, t_23, numpy.not_equal(t_13, 0))
+            t_36 = numpy.where(t_3, t_21, t_35)
+            cond_valid = numpy.logical_and(t_20, t_36)
+            t_37 = numpy.logical_and(numpy.less(t_12, t_9), numpy.greater(-t_22, t_4))
+            t_38 = numpy.where(t_37, t_23, numpy.not_equal(t_5, 0))
+            t_39 = numpy.where(t_16, t_21, t_38)
+            cond_valid_antipodal = numpy.logical_and(t_20, t_39)
+        else:
+            X_max = functools.reduce(numpy.maximum, [abs(x), abs(y), abs(z)])
+            X_scale = _power_of_two(X_max)
+            u = x/X_scale
+            v = y/X_scale
+            w = z/X_scale
+            rho = numpy.hypot(u, v)
+            r_X = numpy.hypot(rho, w)
+            N = (l*l)*numpy.square(rho) + numpy.square(w)*(l - 1)*(l + 1)
+            t_4 = l*r_X
+            t_5 = t_4 + w
+            t_6 = k/N
+            t_7 = t_5*t_6
+            t_8 = (1/4)*t_4
+            t_9 = 4*t_4
+            t_10 = numpy.less(w, t_9)
+            t_11 = numpy.logical_and(t_10, numpy.greater(w, t_8))
+            t_12 = -w
+            t_13 = t_12 + t_4
+            t_14 = k/t_13
+            t_17 = -t_13*t_6
+            t_18 = numpy.logical_and(numpy.greater(w, -t_9), numpy.less(w, -t_8))
+            t_19 = -k/t_5
+            t_20 = numpy.not_equal(X_max, 0)
+            t_22 = 4*w
+            t_23 = numpy.not_equal(N, 0)
+            t_24 = _scaled_product(x, t_14, X_scale, 1.0)
+            q_0 = numpy.where(t_11, _scaled_product(x, t_7, X_scale, 1.0), t_24)
+            t_26 = _scaled_product(y, t_14, X_scale, 1.0)
+            q_1 = numpy.where(t_11, _scaled_product(y, t_7, X_scale, 1.0), t_26)
+            t_29 = _scaled_product(x, t_17, X_scale, 1.0)
+            t_30 = _scaled_product(x, t_19, X_scale, 1.0)
+            q_antipodal_0 = numpy.where(t_18, t_29, t_30)
+            t_32 = _scaled_product(y, t_17, X_scale, 1.0)
+            t_33 = _scaled_product(y, t_19, X_scale, 1.0)
+            q_antipodal_1 = numpy.where(t_18, t_32, t_33)
+            t_34 = numpy.logical_and(t_10, numpy.greater(t_22, t_4))
+            t_35 = numpy.where(t_34, t_23, numpy.not_equal(t_13, 0))
+            t_36 = t_35
+            cond_valid = numpy.logical_and(t_20, t_36)
+            t_37 = numpy.logical_and(numpy.less(t_12, t_9), numpy.greater(-t_22, t_4))
+            t_38 = numpy.where(t_37, t_23, numpy.not_equal(t_5, 0))
+            t_39 = t_38
+            cond_valid_antipodal = numpy.logical_and(t_20, t_39)
     finite = numpy.isfinite(X).all(axis=-1)
     valid = _mask(finite & cond_valid, X.shape[:-1], q_0, q_1)
     valid_antipodal = _mask(finite & cond_valid_antipodal, X.shape[:-1], q_antipodal_0, q_antipodal_1)
@@ -806,6 +852,9 @@ def lift(
 
     Proved with proofs.kernel.engine.decide before emission:
 
+    Points where the batch fast form's guard holds (see Numerics) are computed by that form, as by the C batch
+    and scalar functions (bit for bit, values and masks); the other points by the careful form.
+
     * S, branch 1 (where Eq(l, 0) & (k > 0)) = the '+' root of lift_pair, at l = 0 on [(x, y) != 0; m
       real; q_scale > 0 arbitrary]: holds
     * S, branch 2 (where Eq(l, 0)) = the '-' root of lift_pair, at l = 0 on [(x, y) != 0; m real; q_scale
@@ -814,6 +863,10 @@ def lift(
       0 arbitrary]: holds
     * S, branch 4 (otherwise) = the '-' root of lift_pair on [(x, y) != 0; 0 < l < 1, m real; q_scale > 0
       arbitrary]: holds
+    * batch fast form: S, branch 1 (where k > 0) = the '+' root of lift_pair, at K = k on [(x, y) != 0; 0
+      < l < 1, m real]: holds
+    * batch fast form: S, branch 2 (otherwise) = the '-' root of lift_pair, at K = -k on [(x, y) != 0; 0 <
+      l < 1, m real]: holds
     * s_{l,m}(S) = q for the '+' root (|S| = 1 by point_images.lift_on_sphere) (proportional) on [(x, y)
       != 0; 0 < l < 1, m real]: holds
     * s_{l,m}(S) = q for the '-' root (|S| = 1 by point_images.lift_on_sphere) (proportional) on [(x, y)
@@ -826,6 +879,17 @@ def lift(
     * S branch 3: l + m > 0 (its sign, not that of the scaled c = k/q_scale, which can underflow to 0): t
       = (l k + sqrt(D))/(rho^2 + k^2) > 0, a sum of nonnegative terms
     * S branch 4: l + m < 0: t = (l k - sqrt(D))/(rho^2 + k^2) < 0, no cancellation either
+    * batch fast form, S branch 1: l + m > 0: the '+' root, t = T
+    * batch fast form, S branch 2: l + m < 0: the '-' root, t = -T
+    * batch fast form: Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, and |q|^2 <= 2^400
+      (false for a NaN or an infinite q, or where x^2 + y^2 overflows). No lower bound on |q| is needed:
+      every sum that rho^2 enters has a term of at least K^2 >= 2^-200 (den, D, M >= K sqrt(D) >= K^2, and
+      N_z's K^2), so an underflowing x^2, l rho^2 or l^2 rho^2 perturbs it by at most 2^-874 of its value.
+      These bounds keep every intermediate normal: den and M in [2^-200, 2^401], den M in [2^-400, 2^802],
+      R in [2^-802, 2^400], A M in [2^-300, 2^602], T = (l K + sqrt(D))/den in [2^-501, 2^101], 1/M = den
+      R in [2^-401, 2^200]; N_z is 0 or at least 2^-253 in magnitude (a difference of doubles above
+      2^-201), so S_z is 0 or normal, and only x T below 2^-1022 (a genuinely subnormal coordinate)
+      underflows. q = 0 needs nothing special: T = (1 + l)/K, S_z = -1.
     """
     l = _param("lift", "l", l)
     m = _param("lift", "m", m)
@@ -840,45 +904,185 @@ def lift(
             f"(got l={l!r}, m={m!r})"
         )
     q = _points("lift", "q", q, 2)
+    shape = q.shape[:-1]
+    flat = q.reshape(-1, 2)
+    count = flat.shape[0]
+    S = numpy.empty((count, 3))
+    # the fast form needs these parameters
+    if not ((abs(l + m) >= 2.0**-100) and (abs(l + m) <= 2.0**100) and ((l == 0) or (l >= 2.0**-100))):
+        valid = numpy.zeros(count, dtype=bool)
+    elif count <= _CHUNK:
+        valid = _lift_fast(l, m, flat, S)
+    else:
+        valid = numpy.empty(count, dtype=bool)
+        for start in range(0, count, _CHUNK):
+            part = slice(start, start + _CHUNK)
+            valid[part] = _lift_fast(l, m, flat[part], S[part])
+    if numpy.count_nonzero(valid) != count:
+        rest = numpy.flatnonzero(~valid)
+        (S[rest], valid[rest]) = (
+            _lift_careful(l, m, flat[rest])
+        )
+    if q.ndim != 2:
+        S = S.reshape((*shape, 3))
+        valid = valid.reshape(shape)
+    return S, valid
+
+
+@numpy.errstate(all="ignore")  # the guard below rejects what over- or underflows
+def _lift_fast(
+    l: float,
+    m: float,
+    q: NDArray[numpy.float64],
+    S: NDArray[numpy.float64],
+) -> NDArray[numpy.bool_]:
+    """The batch fast form of lift on a chunk of points: writes every output and
+    returns where the values stand (elsewhere the careful form decides). See lift."""
+    q_x = q[:, 0]
+    q_y = q[:, 1]
+    k = l + m
+    K = abs(k)
+    KK = numpy.square(K)
+    c_l = (1 - l)*(l + 1)
+    if k > 0:
+        rho2 = numpy.square(q_x) + numpy.square(q_y)
+        den = KK + rho2
+        D = KK + c_l*rho2
+        sqrt_D = numpy.sqrt(D)
+        A = K*l + sqrt_D
+        M = K*sqrt_D + l*rho2
+        N_z = -KK + (l*l)*rho2
+        R = 1/(M*den)
+        AM = A*M
+        T = AM*R
+        g_z = R*den
+        S_z = N_z*g_z
+        t_0 = T
+        numpy.multiply(q_x, t_0, out=S[:, 0])
+        numpy.multiply(q_y, t_0, out=S[:, 1])
+        S[:, 2] = S_z
+        fast_ok = numpy.less_equal(rho2, 2.0**400)
+    else:
+        rho2 = numpy.square(q_x) + numpy.square(q_y)
+        den = KK + rho2
+        D = KK + c_l*rho2
+        sqrt_D = numpy.sqrt(D)
+        A = K*l + sqrt_D
+        M = K*sqrt_D + l*rho2
+        N_z = -KK + (l*l)*rho2
+        R = 1/(M*den)
+        AM = A*M
+        T = AM*R
+        T_neg = -T
+        g_z = R*den
+        S_z = N_z*g_z
+        t_0 = T_neg
+        numpy.multiply(q_x, t_0, out=S[:, 0])
+        numpy.multiply(q_y, t_0, out=S[:, 1])
+        S[:, 2] = S_z
+        fast_ok = numpy.less_equal(rho2, 2.0**400)
+    if not isinstance(fast_ok, numpy.ndarray):
+        return numpy.full(q.shape[0], bool(fast_ok))
+    return fast_ok
+
+
+def _lift_careful(
+    l: float,
+    m: float,
+    q: NDArray[numpy.float64],
+) -> tuple[NDArray[numpy.float64], NDArray[numpy.bool_]]:
+    """lift by the careful form on points of shape (n, 2)."""
     q_x = q[..., 0]
     q_y = q[..., 1]
     with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
         k = l + m
-        q_max = functools.reduce(numpy.maximum, [abs(k), abs(q_x), abs(q_y)])
-        q_scale = _power_of_two(q_max)
-        a = q_x/q_scale
-        b = q_y/q_scale
-        c = k/q_scale
-        rho = numpy.hypot(a, b)
-        sqrt_D = numpy.hypot(c, rho*numpy.sqrt((1 - l)*(l + 1)))
-        t_1 = a/sqrt_D
-        t_2 = numpy.equal(l, 0)
-        t_3 = numpy.greater(k, 0)
-        t_4 = numpy.logical_and(t_2, t_3)
-        t_5 = c*l
-        t_6 = sqrt_D + t_5
-        t_7 = numpy.square(rho)
-        t_8 = numpy.square(c) + t_7
-        t_10 = a/t_8
-        t_11 = -sqrt_D + t_5
-        t_12 = b/sqrt_D
-        t_13 = b/t_8
-        t_14 = c/sqrt_D
-        t_15 = c + l*rho
-        t_16 = -c + l*rho
-        t_17 = c*sqrt_D
-        t_18 = l*t_7 + t_17
-        t_19 = l*t_7 - t_17
-        t_20 = numpy.greater(sqrt_D, 0)
-        t_21 = numpy.greater(t_8, 0)
-        S_0 = numpy.where(t_4, t_1, numpy.where(t_2, -t_1, numpy.where(t_3, t_10*t_6, t_10*t_11)))
-        S_1 = numpy.where(t_4, t_12, numpy.where(t_2, -t_12, numpy.where(t_3, t_13*t_6, t_11*t_13)))
-        t_22 = t_15*(t_16/t_18)
-        S_2 = numpy.where(t_4, -t_14, numpy.where(t_2, t_14, numpy.where(t_3, t_22, t_16*(t_15/t_19))))
-        t_23 = numpy.logical_and(t_21, numpy.greater(t_18, 0))
-        t_24 = numpy.where(t_3, t_23, numpy.logical_and(t_21, numpy.greater(t_19, 0)))
-        t_25 = numpy.where(t_2, t_20, t_24)
-        cond_valid = numpy.where(t_4, t_20, t_25)
+        if l == 0:
+            if k > 0:
+                q_max = functools.reduce(numpy.maximum, [abs(k), abs(q_x), abs(q_y)])
+                q_scale = _power_of_two(q_max)
+                a = q_x/q_scale
+                b = q_y/q_scale
+                c = k/q_scale
+                rho = numpy.hypot(a, b)
+                sqrt_D = numpy.hypot(c, rho*numpy.sqrt((1 - l)*(l + 1)))
+                t_1 = a/sqrt_D
+                t_12 = b/sqrt_D
+                t_14 = c/sqrt_D
+                t_20 = numpy.greater(sqrt_D, 0)
+                S_0 = t_1
+                S_1 = t_12
+                S_2 = -t_14
+                cond_valid = t_20
+            else:
+                q_max = functools.reduce(numpy.maximum, [abs(k), abs(q_x), abs(q_y)])
+                q_scale = _power_of_two(q_max)
+                a = q_x/q_scale
+                b = q_y/q_scale
+                c = k/q_scale
+                rho = numpy.hypot(a, b)
+                sqrt_D = numpy.hypot(c, rho*numpy.sqrt((1 - l)*(l + 1)))
+                t_1 = a/sqrt_D
+                t_12 = b/sqrt_D
+                t_14 = c/sqrt_D
+                t_20 = numpy.greater(sqrt_D, 0)
+                S_0 = -t_1
+                S_1 = -t_12
+                S_2 = t_14
+                t_25 = t_20
+                cond_valid = t_25
+        else:
+            if k > 0:
+                q_max = functools.reduce(numpy.maximum, [abs(k), abs(q_x), abs(q_y)])
+                q_scale = _power_of_two(q_max)
+                a = q_x/q_scale
+                b = q_y/q_scale
+                c = k/q_scale
+                rho = numpy.hypot(a, b)
+                sqrt_D = numpy.hypot(c, rho*numpy.sqrt((1 - l)*(l + 1)))
+                t_5 = c*l
+                t_6 = sqrt_D + t_5
+                t_7 = numpy.square(rho)
+                t_8 = numpy.square(c) + t_7
+                t_10 = a/t_8
+                t_13 = b/t_8
+                t_15 = c + l*rho
+                t_16 = -c + l*rho
+                t_17 = c*sqrt_D
+                t_18 = l*t_7 + t_17
+                t_21 = numpy.greater(t_8, 0)
+                S_0 = t_10*t_6
+                S_1 = t_13*t_6
+                t_22 = t_15*(t_16/t_18)
+                S_2 = t_22
+                t_23 = numpy.logical_and(t_21, numpy.greater(t_18, 0))
+                t_24 = t_23
+                t_25 = t_24
+                cond_valid = t_25
+            else:
+                q_max = functools.reduce(numpy.maximum, [abs(k), abs(q_x), abs(q_y)])
+                q_scale = _power_of_two(q_max)
+                a = q_x/q_scale
+                b = q_y/q_scale
+                c = k/q_scale
+                rho = numpy.hypot(a, b)
+                sqrt_D = numpy.hypot(c, rho*numpy.sqrt((1 - l)*(l + 1)))
+                t_5 = c*l
+                t_7 = numpy.square(rho)
+                t_8 = numpy.square(c) + t_7
+                t_10 = a/t_8
+                t_11 = -sqrt_D + t_5
+                t_13 = b/t_8
+                t_15 = c + l*rho
+                t_16 = -c + l*rho
+                t_17 = c*sqrt_D
+                t_19 = l*t_7 - t_17
+                t_21 = numpy.greater(t_8, 0)
+                S_0 = t_10*t_11
+                S_1 = t_11*t_13
+                S_2 = t_16*(t_15/t_19)
+                t_24 = numpy.logical_and(t_21, numpy.greater(t_19, 0))
+                t_25 = t_24
+                cond_valid = t_25
     finite = numpy.isfinite(q).all(axis=-1)
     valid = _mask(finite & cond_valid, q.shape[:-1], S_0, S_1, S_2)
     S = _pack(valid, S_0, S_1, S_2)
@@ -929,11 +1133,16 @@ def line_image_conic(
 
     Proved with proofs.kernel.engine.decide before emission:
 
+    Points where the batch fast form's guard holds (see Numerics) are computed by that form, as by the C batch
+    and scalar functions (bit for bit, values and masks); the other points by the careful form.
+
     * C, branch 1 (where Eq(l, 1) & (Abs(k*w) < 2.0**-1022)) =
       proofs.paper.sec3p2_degenerate_line_images.parabolic_line_image_over_nz() at n/|n|, at l = 1 on
       [n_x^2 + n_y^2 + n_z^2 = 1; m real; n_scale > 0 arbitrary]: holds
     * C, branch 2 (otherwise) = proofs.paper.sec3p2_line_images.conic() at n/|n| on [n_x^2 + n_y^2 + n_z^2
       = 1; 0 < l < 1, m real; n_scale > 0 arbitrary]: holds
+    * batch fast form: C, branch 1 (otherwise) = proofs.paper.sec3p2_line_images.conic() at n/|n| on [n !=
+      0, any length; 0 < l < 1, m real]: holds
 
     Numerics:
     * C branch 1: l = 1, |(l + m) n_z| < 2^-1022 s (s = n_scale, the power of two at or below max |n_i|):
@@ -944,6 +1153,19 @@ def line_image_conic(
     * C branch 2: C_n at the unit normal n/|n|: n scaled by a power of two (exact), each entry a quadratic
       form in n divided by |n|^2 (no square root); 1 - l^2 as (1 - l)(1 + l), l^2 n_x^2 + l^2 n_z^2 -
       n_x^2 as l^2 n_z^2 - (1 - l^2) n_x^2
+    * batch fast form, C branch 1: C_n at n/|n|: each entry a quadratic form in n times 1/|n|^2
+    * batch fast form: Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, |n_z| >= 2^-400, n_x
+      and n_y each 0 or at least 2^-400 in magnitude, and |n|^2 <= 2^800. Then every nonzero component
+      lies in [2^-400, 2^400], every square and product n_i n_j in [2^-800, 2^800], |n|^2 in [2^-800, 3
+      2^800] and g = 1/|n|^2 in [2^-802, 2^800]; l^2 is 0 or in [2^-200, 1] and 1 - l^2 is 0 or in [2^-53,
+      1], so l^2 n_z^2, (1 - l^2) n_i n_j, (l + m) n_i n_z and ((l + m) n_z)^2 are 0 or in [2^-1000,
+      2^1000]: every intermediate is normal, and only an entry whose exact value is below 2^-1022 (the
+      last product, by g) underflows; no entry overflows (|C_ij| <= (1 + |l + m|)^2). No valid conic is
+      the zero matrix: if |n_z| is the largest component, |C_22| = (l + m)^2 n_z^2/|n|^2 >= (l + m)^2/3;
+      else for the largest n_i (i = x or y), |C_i2| = |l + m| |n_i n_z|/|n|^2 >= |l + m| |n_z|/(3 |n_i|)
+      >= 2^-902. At l = 1 the careful form returns K_n only where |(l + m) n_z| < 2^-1022 s (s <= 2^400):
+      never under this guard, so both forms return C_n. Elsewhere (n_z = 0, tiny or huge components) the
+      careful form (scaled) is used.
     """
     l = _param("line_image_conic", "l", l)
     m = _param("line_image_conic", "m", m)
@@ -959,40 +1181,153 @@ def line_image_conic(
             f"(got l={l!r}, m={m!r})"
         )
     n = _points("line_image_conic", "n", n, 3)
+    shape = n.shape[:-1]
+    flat = n.reshape(-1, 3)
+    count = flat.shape[0]
+    C = numpy.empty((count, 9))
+    # the fast form needs these parameters
+    if not ((abs(l + m) >= 2.0**-100) and (abs(l + m) <= 2.0**100) and ((l == 0) or (l >= 2.0**-100))):
+        valid = numpy.zeros(count, dtype=bool)
+    elif count <= _CHUNK:
+        valid = _line_image_conic_fast(l, m, flat, C)
+    else:
+        valid = numpy.empty(count, dtype=bool)
+        for start in range(0, count, _CHUNK):
+            part = slice(start, start + _CHUNK)
+            valid[part] = _line_image_conic_fast(l, m, flat[part], C[part])
+    if numpy.count_nonzero(valid) != count:
+        rest = numpy.flatnonzero(~valid)
+        (C[rest], valid[rest]) = (
+            _line_image_conic_careful(l, m, flat[rest])
+        )
+    C = C.reshape((*shape, 3, 3))
+    valid = valid.reshape(shape)
+    if return_masks:
+        return C, valid
+    return C
+
+
+@numpy.errstate(all="ignore")  # the guard below rejects what over- or underflows
+def _line_image_conic_fast(
+    l: float,
+    m: float,
+    n: NDArray[numpy.float64],
+    C: NDArray[numpy.float64],
+) -> NDArray[numpy.bool_]:
+    """The batch fast form of line_image_conic on a chunk of points: writes every output and
+    returns where the values stand (elsewhere the careful form decides). See line_image_conic."""
+    n_x = n[:, 0]
+    n_y = n[:, 1]
+    n_z = n[:, 2]
+    k = l + m
+    l2 = (l*l)
+    lp2 = (1 - l)*(l + 1)
+    xx = numpy.square(n_x)
+    yy = numpy.square(n_y)
+    zz = numpy.square(n_z)
+    rho2 = xx + yy
+    s2 = rho2 + zz
+    g = 1.0/s2
+    p_xy = n_x*n_y
+    p_xz = n_x*n_z
+    p_yz = n_y*n_z
+    d_0 = l2*zz - lp2*xx
+    d_1 = l2*zz - lp2*yy
+    w_01 = lp2*p_xy
+    w_02 = k*p_xz
+    w_12 = k*p_yz
+    k_z = k*n_z
+    w_22 = numpy.square(k_z)
+    c_00 = d_0*g
+    c_01 = -g*w_01
+    c_02 = g*w_02
+    c_11 = d_1*g
+    c_12 = g*w_12
+    c_22 = -g*w_22
+    C[:, 0] = c_00
+    C[:, 1] = c_01
+    C[:, 2] = c_02
+    C[:, 3] = c_01
+    C[:, 4] = c_11
+    C[:, 5] = c_12
+    C[:, 6] = c_02
+    C[:, 7] = c_12
+    C[:, 8] = c_22
+    t_0 = numpy.logical_or(numpy.equal(n_x, 0), numpy.greater_equal(abs(n_x), 2.0**-400))
+    t_1 = numpy.logical_or(numpy.equal(n_y, 0), numpy.greater_equal(abs(n_y), 2.0**-400))
+    t_2 = numpy.greater_equal(abs(n_z), 2.0**-400)
+    t_3 = numpy.less_equal(s2, 2.0**800)
+    fast_ok = numpy.logical_and(t_0, numpy.logical_and(t_1, numpy.logical_and(t_2, t_3)))
+    if not isinstance(fast_ok, numpy.ndarray):
+        return numpy.full(n.shape[0], bool(fast_ok))
+    return fast_ok
+
+
+def _line_image_conic_careful(
+    l: float,
+    m: float,
+    n: NDArray[numpy.float64],
+) -> tuple[NDArray[numpy.float64], NDArray[numpy.bool_]]:
+    """line_image_conic by the careful form on points of shape (n, 3)."""
     n_x = n[..., 0]
     n_y = n[..., 1]
     n_z = n[..., 2]
     with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
-        n_max = functools.reduce(numpy.maximum, [abs(n_x), abs(n_y), abs(n_z)])
-        n_scale = _power_of_two(n_max)
-        u = n_x/n_scale
-        v = n_y/n_scale
-        w = n_z/n_scale
         k = l + m
-        l2 = numpy.square(l)
+        l2 = (l*l)
         lp2 = (1 - l)*(l + 1)
-        s_n = numpy.square(u) + numpy.square(v) + numpy.square(w)
-        t_1 = w/numpy.sqrt(s_n)
-        t_2 = k*w
-        t_3 = numpy.logical_and(numpy.equal(l, 1), numpy.less(abs(t_2), 2.0**-1022))
-        t_5 = numpy.square(w)
-        t_6 = l2*t_5
-        t_7 = u/s_n
-        t_8 = numpy.where(t_3, 0, -lp2*t_7*v)
-        t_9 = k/numpy.sqrt(s_n)
-        t_10 = numpy.where(t_3, t_9*u, t_2*t_7)
-        t_11 = numpy.where(t_3, t_9*v, t_2*v/s_n)
         t_12 = numpy.square(k)
-        C_0 = numpy.where(t_3, t_1, (-lp2*numpy.square(u) + t_6)/s_n)
-        C_1 = t_8
-        C_2 = t_10
-        C_3 = t_8
-        C_4 = numpy.where(t_3, t_1, (-lp2*numpy.square(v) + t_6)/s_n)
-        C_5 = t_11
-        C_6 = t_10
-        C_7 = t_11
-        C_8 = numpy.where(t_3, -t_1*t_12, -t_12*t_5/s_n)
-        cond_valid = numpy.not_equal(n_max, 0)
+        if l == 1:
+            n_max = functools.reduce(numpy.maximum, [abs(n_x), abs(n_y), abs(n_z)])
+            n_scale = _power_of_two(n_max)
+            u = n_x/n_scale
+            v = n_y/n_scale
+            w = n_z/n_scale
+            s_n = numpy.square(u) + numpy.square(v) + numpy.square(w)
+            t_1 = w/numpy.sqrt(s_n)
+            t_2 = k*w
+            t_3 = numpy.less(abs(t_2), 2.0**-1022)
+            t_5 = numpy.square(w)
+            t_6 = l2*t_5
+            t_7 = u/s_n
+            t_8 = numpy.where(t_3, 0, -lp2*t_7*v)
+            t_9 = k/numpy.sqrt(s_n)
+            t_10 = numpy.where(t_3, t_9*u, t_2*t_7)
+            t_11 = numpy.where(t_3, t_9*v, t_2*v/s_n)
+            C_0 = numpy.where(t_3, t_1, (-lp2*numpy.square(u) + t_6)/s_n)
+            C_1 = t_8
+            C_2 = t_10
+            C_3 = t_8
+            C_4 = numpy.where(t_3, t_1, (-lp2*numpy.square(v) + t_6)/s_n)
+            C_5 = t_11
+            C_6 = t_10
+            C_7 = t_11
+            C_8 = numpy.where(t_3, -t_1*t_12, -t_12*t_5/s_n)
+            cond_valid = numpy.not_equal(n_max, 0)
+        else:
+            n_max = functools.reduce(numpy.maximum, [abs(n_x), abs(n_y), abs(n_z)])
+            n_scale = _power_of_two(n_max)
+            u = n_x/n_scale
+            v = n_y/n_scale
+            w = n_z/n_scale
+            s_n = numpy.square(u) + numpy.square(v) + numpy.square(w)
+            t_2 = k*w
+            t_5 = numpy.square(w)
+            t_6 = l2*t_5
+            t_7 = u/s_n
+            t_8 = -lp2*t_7*v
+            t_10 = t_2*t_7
+            t_11 = t_2*v/s_n
+            C_0 = (-lp2*numpy.square(u) + t_6)/s_n
+            C_1 = t_8
+            C_2 = t_10
+            C_3 = t_8
+            C_4 = (-lp2*numpy.square(v) + t_6)/s_n
+            C_5 = t_11
+            C_6 = t_10
+            C_7 = t_11
+            C_8 = -t_12*t_5/s_n
+            cond_valid = numpy.not_equal(n_max, 0)
     finite = numpy.isfinite(n).all(axis=-1)
     bad = ~(finite & (numpy.not_equal(n_max, 0)))
     if bad.any():
@@ -1003,9 +1338,7 @@ def line_image_conic(
     valid = _mask(finite & cond_valid, n.shape[:-1], C_0, C_1, C_2, C_3, C_4, C_5, C_6, C_7, C_8)
     C = _pack(valid, C_0, C_1, C_2, C_3, C_4, C_5, C_6, C_7, C_8)
     C = C.reshape((*n.shape[:-1], 3, 3))
-    if return_masks:
-        return C, valid
-    return C
+    return C.reshape(-1, 9), valid
 
 
 def line_image_axes(
@@ -1101,42 +1434,57 @@ def line_image_axes(
     n_y = n[..., 1]
     n_z = n[..., 2]
     with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
-        n_max = functools.reduce(numpy.maximum, [abs(n_x), abs(n_y), abs(n_z)])
-        n_scale = _power_of_two(n_max)
-        u = n_x/n_scale
-        v = n_y/n_scale
-        w = n_z/n_scale
-        rho = numpy.hypot(u, v)
-        r_n = numpy.hypot(rho, w)
         k = l + m
-        l2 = numpy.square(l)
+        l2 = (l*l)
         lp2 = (1 - l)*(l + 1)
-        D = l2*numpy.square(w) - lp2*numpy.square(rho)
-        E = l2*w - lp2*numpy.square(rho)/w
-        t_1 = k*w
-        t_2 = t_1/rho
-        t_3 = numpy.equal(l, 0)
-        t_4 = -t_1/D
-        t_5 = abs(w)
-        t_6 = numpy.logical_or(numpy.equal(w, 0), numpy.greater_equal(t_5, 2.0**-500))
-        t_7 = -k/E
-        t_8 = abs(D)
         t_9 = abs(k)
-        t_10 = r_n*t_9
-        t_11 = l*t_10
-        t_12 = abs(E)
-        t_13 = _scaled_product(n_x, t_2, n_scale, rho)
-        t_14 = _scaled_product(n_x, t_4, n_scale, 1.0)
-        centre_0 = numpy.where(t_3, t_13, numpy.where(t_6, t_14, _scaled_product(n_x, t_7, n_scale, 1.0)))
-        t_15 = _scaled_product(n_y, t_2, n_scale, rho)
-        t_16 = _scaled_product(n_y, t_4, n_scale, 1.0)
-        centre_1 = numpy.where(t_3, t_15, numpy.where(t_6, t_16, _scaled_product(n_y, t_7, n_scale, 1.0)))
-        semi_axes_0 = numpy.where(t_3, 0, numpy.where(t_6, t_11*t_5/t_8, t_11/t_12))
-        t_17 = t_10/(numpy.sqrt(t_12)*numpy.sqrt(t_5))
-        semi_axes_1 = numpy.where(t_3, t_9*(r_n/rho), numpy.where(t_6, t_10/numpy.sqrt(t_8), t_17))
-        t_18 = numpy.where(t_6, numpy.not_equal(D, 0), numpy.not_equal(E, 0))
-        t_19 = numpy.where(t_3, numpy.not_equal(rho, 0), t_18)
-        cond_valid = numpy.logical_and(t_19, numpy.not_equal(n_max, 0))
+        if l == 0:
+            n_max = functools.reduce(numpy.maximum, [abs(n_x), abs(n_y), abs(n_z)])
+            n_scale = _power_of_two(n_max)
+            u = n_x/n_scale
+            v = n_y/n_scale
+            w = n_z/n_scale
+            rho = numpy.hypot(u, v)
+            r_n = numpy.hypot(rho, w)
+            t_1 = k*w
+            t_2 = t_1/rho
+            t_13 = _scaled_product(n_x, t_2, n_scale, rho)
+            centre_0 = t_13
+            t_15 = _scaled_product(n_y, t_2, n_scale, rho)
+            centre_1 = t_15
+            semi_axes_0 = 0
+            semi_axes_1 = t_9*(r_n/rho)
+            t_19 = numpy.not_equal(rho, 0)
+            cond_valid = numpy.logical_and(t_19, numpy.not_equal(n_max, 0))
+        else:
+            n_max = functools.reduce(numpy.maximum, [abs(n_x), abs(n_y), abs(n_z)])
+            n_scale = _power_of_two(n_max)
+            u = n_x/n_scale
+            v = n_y/n_scale
+            w = n_z/n_scale
+            rho = numpy.hypot(u, v)
+            r_n = numpy.hypot(rho, w)
+            D = l2*numpy.square(w) - lp2*numpy.square(rho)
+            E = l2*w - lp2*numpy.square(rho)/w
+            t_1 = k*w
+            t_4 = -t_1/D
+            t_5 = abs(w)
+            t_6 = numpy.logical_or(numpy.equal(w, 0), numpy.greater_equal(t_5, 2.0**-500))
+            t_7 = -k/E
+            t_8 = abs(D)
+            t_10 = r_n*t_9
+            t_11 = l*t_10
+            t_12 = abs(E)
+            t_14 = _scaled_product(n_x, t_4, n_scale, 1.0)
+            centre_0 = numpy.where(t_6, t_14, _scaled_product(n_x, t_7, n_scale, 1.0))
+            t_16 = _scaled_product(n_y, t_4, n_scale, 1.0)
+            centre_1 = numpy.where(t_6, t_16, _scaled_product(n_y, t_7, n_scale, 1.0))
+            semi_axes_0 = numpy.where(t_6, t_11*t_5/t_8, t_11/t_12)
+            t_17 = t_10/(numpy.sqrt(t_12)*numpy.sqrt(t_5))
+            semi_axes_1 = numpy.where(t_6, t_10/numpy.sqrt(t_8), t_17)
+            t_18 = numpy.where(t_6, numpy.not_equal(D, 0), numpy.not_equal(E, 0))
+            t_19 = t_18
+            cond_valid = numpy.logical_and(t_19, numpy.not_equal(n_max, 0))
     finite = numpy.isfinite(n).all(axis=-1)
     bad = ~(finite & (numpy.not_equal(n_max, 0)))
     if bad.any():
@@ -1226,6 +1574,9 @@ def line_image_foci(
     n_y = n[..., 1]
     n_z = n[..., 2]
     with numpy.errstate(all="ignore"):  # masked below: no silent NaN or inf
+        k = l + m
+        lp2 = (1 - l)*(l + 1)
+        l_dual = numpy.sqrt(lp2)
         n_max = functools.reduce(numpy.maximum, [abs(n_x), abs(n_y), abs(n_z)])
         n_scale = _power_of_two(n_max)
         u = n_x/n_scale
@@ -1233,9 +1584,6 @@ def line_image_foci(
         w = n_z/n_scale
         rho = numpy.hypot(u, v)
         r_n = numpy.hypot(rho, w)
-        k = l + m
-        lp2 = (1 - l)*(l + 1)
-        l_dual = numpy.sqrt(lp2)
         d_minus = -l*w + l_dual*rho
         d_plus = l*w + l_dual*rho
         t_0 = l_dual*r_n
