@@ -156,9 +156,9 @@ def _fit_comment(doc: FunctionDoc) -> list[str]:
     return _comment(paras + _claims(doc) + _proofs(doc))
 
 
-def doc_comment(doc: FunctionDoc, batch: bool = False, stack_kib: int = 0) -> list[str]:
+def doc_comment(doc: FunctionDoc, batch: bool = False, stack_kib: int = 0, direct: bool = False) -> list[str]:
     """The block comment of ``cat_f`` (or ``cat_f_batch``) in the header; ``stack_kib``: what the batch
-    fast form keeps on the stack."""
+    fast form keeps on the stack; ``direct``: it stores its outputs in place (:func:`_direct`)."""
     if doc.fit is not None:
         return _fit_comment(doc)
     name = f"cat_{doc.name}_batch" if batch else f"cat_{doc.name}"
@@ -206,8 +206,9 @@ def doc_comment(doc: FunctionDoc, batch: bool = False, stack_kib: int = 0) -> li
             paras += ["", f"Where the guard of the batch fast form holds (see cat_{doc.name}), points are "
                       "computed by that vectorised form, as by the scalar function and the numpy module: the "
                       "three agree bit for bit, values and validity flags. It works in chunks of "
-                      f"{CHUNK_POINTS} points and keeps the factors and flags of two chunks on the stack "
-                      f"({stack_kib} KiB)."]
+                      f"{CHUNK_POINTS} points and keeps "
+                      + ("the flags of one chunk" if direct else "the factors of two chunks")
+                      + f" on the stack ({stack_kib} KiB)."]
         return _comment(paras)
     paras += _proofs(doc)
     if doc.fast:
@@ -227,8 +228,10 @@ def short_comment(doc: FunctionDoc, batch: bool = False) -> list[str]:
 
 
 def _fast_stack_kib(lw: Lowered) -> int:
-    """The stack the fast batch loop keeps: the carried factors and the flags of two chunks."""
-    return (len(_fast_parts(lw)[2]) + 1) * 2 * CHUNK_POINTS * 8 // 1024
+    """The stack the fast batch loop keeps: the carried factors of two chunks."""
+    if _direct(lw):  # the flags of one chunk
+        return CHUNK_POINTS * 8 // 1024
+    return len(_fast_parts(lw)[2]) * 2 * CHUNK_POINTS * 8 // 1024
 
 
 # -- bodies ------------------------------------------------------------------------------------------
@@ -469,17 +472,124 @@ def _fast_scalar(lw: Lowered) -> list[str]:
     return _nested(code, 1)
 
 
+def _flags_pass(lw: Lowered, count: str) -> Code:
+    """The flags of the ``count`` points from ``p0`` whose fast-form flags are ``okp``: 1 where the fast
+    values stand, else the careful kernel recomputes the point."""
+    masks = lw.spec.masks
+    return ["/* every flag 1: all equal to the first (one memcmp), and the first is 1 */",
+            f"if (okp[0] != 0 && memcmp(okp, okp + 1, ({count} - 1) * sizeof okp[0]) == 0) {{",
+            [f"memset({mk} + p0, 1, {count});" for mk in masks],
+            "} else {",
+            [f"for (i = 0; i < {count}; ++i) {{",
+             ["const size_t j = p0 + i;", "if (okp[i] != 0) {", [f"{mk}[j] = 1;" for mk in masks],
+              "} else {", [_kernel_call(lw, "j")], "}"],
+             "}"],
+            "}"]
+
+
+def _guard_lines(lw: Lowered) -> list[Line]:
+    """The statements of the fast form that its flag ``fast_ok`` reads (the guard alone, no output)."""
+    assert lw.fast is not None
+    body, _, _ = _fast_parts(lw)
+    needed, kept = {lw.fast.ok}, []
+    for ln in reversed(body):
+        if ln.name in needed:
+            kept.append(ln)
+            needed |= ln.uses
+    return kept[::-1]
+
+
+def _guard_pass(lw: Lowered, count: str) -> Code:
+    """The flags of the ``count`` points from ``p0`` of a chunk the fast form has written: all 1 unless
+    ``bad_last`` says a point fails the guard; then the guard is evaluated again point by point (the same
+    operations as in the vectorised loop: the same flag) and the careful kernel recomputes the points that
+    fail it."""
+    s = lw.spec
+    assert s.point is not None and lw.fast is not None
+    pt, masks, d = s.point, s.masks, len(s.point.symbols)
+    guard = [f"const double {nm} = {pt.name}[{d} * j + {k}];" for k, nm in enumerate(pt.names)]
+    guard += [f"const {'int' if ln.boolean else 'double'} {ln.name} = {ln.code};" for ln in _guard_lines(lw)]
+    return ["if (!bad_last) {", [f"memset({mk} + p0, 1, {count});" for mk in masks],
+            "} else {",
+            [f"for (i = 0; i < {count}; ++i) {{",
+             ["const size_t j = p0 + i;", "{",
+              [*guard, f"if ({lw.fast.ok}) {{", [f"{mk}[j] = 1;" for mk in masks],
+               "} else {", [_kernel_call(lw, "j")], "}"],
+              "}"],
+             "}"],
+            "}"]
+
+
+def _direct(lw: Lowered) -> bool:
+    """Whether the batch fast form stores its outputs in place, in one loop per chunk (not pipelined): where
+    an output has more than 4 components (C_n: 9). gcc vectorises a loop over points only for interleaved
+    store groups of a power of two or 3 components; a loop that carries a store group of 9 stays scalar, and
+    the pipelined loop with it (measured: 1.6 times a copy of the bytes of line_image_conic, against 1.2
+    for the direct loop, whose point arithmetic gcc vectorises within the point)."""
+    return any(o.width > 4 for o in lw.spec.outputs)
+
+
+def _fast_batch_direct(lw: Lowered) -> list[str]:
+    """The batch entry point with a fast form whose outputs stay in place (:func:`_direct`): per chunk, one
+    loop computes every point by the fast form, stores its outputs and a flag saying whether they stand;
+    the points without the flag are then recomputed by the careful kernel, ``cat_<name>_point``."""
+    s, fast = lw.spec, lw.fast
+    assert s.point is not None and fast is not None
+    pt, masks = s.point, s.masks
+    params = [p.name for p in s.params]
+    d, n, X = len(pt.symbols), count_name(lw), pt.name
+    fp = FastCPrinter()
+    body, _, _ = _fast_parts(lw)
+    kind = {ln.name: "int" if ln.boolean else "double" for ln in body}
+    careful = _kernel_call(lw, "j")
+    point_part = ["{",
+                  [f"const double {nm} = {X}_c[{d} * i + {j}];" for j, nm in enumerate(pt.names)]
+                  + [f"const {kind[ln.name]} {ln.name} = {ln.code};" for ln in body]
+                  + [f"{o.name}_c[{o.width} * i + {j}] = {c};"
+                     for o in s.outputs for j, c in enumerate(lw.components[o.name])]
+                  + [f"okp[i] = {fast.ok} ? 1.0 : 0.0; /* the guard implies finite outputs (the header) */"],
+                  "}"]
+    chunk = [
+        f"const size_t len = {n} - i0 < {CHUNK} ? {n} - i0 : {CHUNK};",
+        "const size_t p0 = i0;",
+        f"const double *restrict {X}_c = {X} + {d} * i0;",
+        *[f"double *restrict {o.name}_c = {o.name} + {o.width} * i0;" for o in s.outputs],
+        "for (i = 0; i < len; ++i) {", point_part, "}",
+        *_flags_pass(lw, "len"),
+    ]
+    code: Code = [
+        f"const int status = cat_{s.name}_check({', '.join(params)});",
+        "size_t i0, i;",
+        "if (status != CAT_OK) {",
+        [f"for (i0 = 0; i0 < {n}; ++i0) {{", _nan_fill(lw, index="i0", masks=masks), "}", "return status;"],
+        "}",
+        f"if (!({fp.doprint(fast.param_guard)})) {{ /* the fast form needs these parameters */",
+        [f"for (i0 = 0; i0 < {n}; ++i0) {{", ["const size_t j = i0;", careful], "}", "return status;"],
+        "}",
+        "{",
+        [f"double okp[{CHUNK}]; /* 1: the fast values stand */",
+         f"for (i0 = 0; i0 < {n}; i0 += {CHUNK}) {{", chunk, "}"],
+        "}",
+        "return status;",
+    ]
+    head = [f"{CLONES} {signature(lw, batch=True)}", "{"]
+    return short_comment(lw.doc, batch=True) + head + [*_nested(code, 1), "}"]
+
+
 def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
     """The batch entry point with a fast form, over chunks of points. A branch-free loop (which gcc
-    vectorises at -O3) computes the per-point factors of the fast form and a flag saying whether the point
-    may keep it; a second loop multiplies the factors into the outputs; the points without the flag are
-    recomputed by the careful kernel, ``cat_<name>_point``.
+    vectorises at -O3) computes the per-point factors of the fast form and whether a point of the chunk
+    fails the guard (an OR reduction); a second loop multiplies the factors into the outputs; in a chunk
+    with a failing point the guard is evaluated again point by point and the points that fail it are
+    recomputed by the careful kernel, ``cat_<name>_point`` (:func:`_guard_pass`).
 
     The two loops are software-pipelined: one loop computes the factors of chunk c and writes the outputs
     of chunk c - 1, so that the divisions overlap the stores. (Fused in one pass, gcc packs the output
     pairs (x, y) into the vector lanes and computes every factor twice: half the speed at AVX-512; in two
     passes per chunk the stores no longer overlap the arithmetic.)
     """
+    if _direct(lw):
+        return _fast_batch_direct(lw)
     s, fast = lw.spec, lw.fast
     assert s.point is not None and fast is not None
     pt, masks = s.point, s.masks
@@ -491,8 +601,10 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
     kind = {ln.name: "int" if ln.boolean else "double" for ln in body}
     used = set().union(*[ln.uses for ln in final])
 
-    ok_line = f"ok_b[i] = {fast.ok} ? 1.0 : 0.0; /* the guard implies finite outputs (see the header) */"
-    # the points at X_c -> their factors and flags, into buffer b
+    # the guard implies finite outputs (see the header); an OR reduction, no flag per point: the loop stores
+    # only the factors, and a chunk whose points all keep the fast form (the common case) needs no flag pass
+    ok_line = f"bad |= !({fast.ok});"
+    # the points at X_c -> their factors, into buffer b; whether one of them fails the guard, into bad
     factors_part = ["{ /* factors of this chunk */",
                     [f"const double {nm} = {X}_c[{d} * i + {j}];" for j, nm in enumerate(pt.names)]
                     + [f"const {kind[ln.name]} {ln.name} = {ln.code};" for ln in body if ln.name not in comp]
@@ -512,8 +624,8 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
         f"const size_t len = i0 < {n} ? ({n} - i0 < {CHUNK} ? {n} - i0 : {CHUNK}) : 0;",
         f"const int b = (int)(i0 / {CHUNK} % 2); /* buffers: b of this chunk, 1 - b of the last */",
         f"const size_t p0 = i0 - (last ? {CHUNK} : 0);",
+        "long long bad = 0; /* nonzero: a point of this chunk fails the guard (as wide as a double) */",
         *[f"{kind[c]} *restrict {c}_b = {c}_s[b];" for c in carried],
-        "double *restrict ok_b = ok_s[b];",
         *[f"const {kind[c]} *restrict {c}_p = {c}_s[1 - b];" for c in carried],
         f"const double *restrict {X}_c = {X} + {d} * (len ? i0 : 0);",
         f"const double *restrict {X}_p = {X} + {d} * p0;",
@@ -525,19 +637,11 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
          "for (i = 0; i < len; ++i) {", factors_part, "}"],
         "}",
         "if (last) { /* the last chunk is written: its flags, and the careful kernel where needed */",
-        ["const double *okp = ok_s[1 - b];",
-         "/* every flag 1: all equal to the first (one memcmp), and the first is 1 */",
-         "if (okp[0] != 0 && memcmp(okp, okp + 1, (last - 1) * sizeof okp[0]) == 0) {",
-         [f"memset({mk} + p0, 1, last);" for mk in masks],
-         "} else {",
-         ["for (i = 0; i < last; ++i) {",
-          ["const size_t j = p0 + i;", "if (okp[i] != 0) {", [f"{mk}[j] = 1;" for mk in masks],
-           "} else {", [careful], "}"],
-          "}"],
-         "}"],
+        _guard_pass(lw, "last"),
         "}",
         "if (!len) break;",
         "last = len;",
+        "bad_last = bad != 0;",
     ]
     code: Code = [
         f"const int status = cat_{s.name}_check({', '.join(params)});",
@@ -550,8 +654,8 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
         "}",
         "{",
         [*[f"{kind[c]} {c}_s[2][{CHUNK}];" for c in carried],
-         f"double ok_s[2][{CHUNK}]; /* 1: the fast values stand (a double: vectorises with them) */",
          "size_t last = 0; /* points in the last chunk (0: none) */",
+         "int bad_last = 0; /* a point of the last chunk fails the guard */",
          f"for (i0 = 0;; i0 += {CHUNK}) {{", chunk, "}"],
         "}",
         "return status;",
@@ -703,7 +807,9 @@ def header(functions: list[Lowered], first_line: str) -> str:
         lines += doc_comment(lw.doc) + [signature(lw) + ";", ""]
         if lw.spec.point is not None and lw.spec.reduction is None:
             stack = _fast_stack_kib(lw) if lw.fast is not None else 0
-            lines += doc_comment(lw.doc, batch=True, stack_kib=stack) + [signature(lw, batch=True) + ";", ""]
+            direct = lw.fast is not None and _direct(lw)
+            lines += doc_comment(lw.doc, batch=True, stack_kib=stack, direct=direct)
+            lines += [signature(lw, batch=True) + ";", ""]
     lines += [END, "", "#ifdef __cplusplus", "}", "#endif", "", "#endif /* CATADIOPTRIC_H */", ""]
     return "\n".join(lines)
 
@@ -719,7 +825,7 @@ def source(functions: list[Lowered], first_line: str) -> str:
     lines += CONTRACTION_OFF
     helper_at = len(lines)
     if any(lw.fast is not None for lw in functions):
-        lines += ["/* points per chunk of a batch with a fast form: the factors and flags of two chunks live",
+        lines += ["/* points per chunk of a batch with a fast form: the factors of two chunks live",
                   " * on the stack (2 x CAT_BATCH_CHUNK doubles each) */",
                   f"#define {CHUNK} {CHUNK_POINTS}", "", *CLONES_DEFINITION]
     body_start = len(lines)

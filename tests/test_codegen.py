@@ -222,11 +222,11 @@ def test_generator_refuses_a_proof_pinned_outside_its_branch():
     verify(FunctionSpec(spec.name, spec.summary, spec.doc, spec.claims, spec.params, (), (guarded,)))
 
 
-def _with_fast_outputs(transform):
-    """The real spherical_projection spec with its fast form's q output rewritten by ``transform``."""
+def _with_fast_outputs(transform, name: str = "spherical_projection"):
+    """The real spec of ``name`` with its fast form's first output rewritten by ``transform``."""
     import dataclasses
 
-    spec = SPECS["spherical_projection"]
+    spec = SPECS[name]
     fast = spec.fast
     q_out = fast.outputs[0]
     fast2 = dataclasses.replace(fast, outputs=(dataclasses.replace(q_out, branches=transform(q_out.branches)),
@@ -243,6 +243,9 @@ def test_generator_refuses_a_wrong_fast_form():
 
     with pytest.raises(RefusedError, match=r"batch fast form: q, branch 1 \(where z > 0\) is not proved"):
         verify(_with_fast_outputs(swap))
+    # the lift: the '+' root's sign (x T) where k < 0 and the '-' root's (-x T) where k > 0
+    with pytest.raises(RefusedError, match=r"batch fast form: S, branch 1 \(where k > 0\) is not proved"):
+        verify(_with_fast_outputs(swap, "lift"))
 
 
 def test_generator_refuses_an_unjustified_pin_in_the_fast_form():
@@ -446,6 +449,99 @@ def clib_fresh(tmp_path_factory):
     return cbuild.load(cbuild.compile_library(tmp_path_factory.mktemp("fast_c")))
 
 
+# -- the lift's fast form ---------------------------------------------------------------------------------
+
+#: (l, m) on both sides of the lift's parameter guard (2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100)
+LIFT_EDGE_PARAMS = ((0.5, 1.0), (1.0, 0.5), (0.0, 1.0), (0.9, -3.0), (1.0, -1.7), (2.0**-100, 1.0),
+                    (2.0**-101, 1.0), (0.0, 2.0**-100), (0.0, -(2.0**-101)), (0.5, 2.0**100),
+                    (0.5, -(2.0**101)))
+
+
+def _lift_fast_guard(l: float, m: float, Q: np.ndarray) -> np.ndarray:
+    """Where the lift's fast form is taken (its guard, recomputed here as the spec states it)."""
+    k = l + m
+    params = 2.0**-100 <= abs(k) <= 2.0**100 and (l == 0 or l >= 2.0**-100)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return params & (Q[:, 0] * Q[:, 0] + Q[:, 1] * Q[:, 1] <= 2.0**400)
+
+
+def _lift_check(lib, ffi, l: float, m: float, Q: np.ndarray) -> int:
+    """The lift of ``Q`` by the batch, the scalar function and numpy: the same bits and flags; where the
+    fast form's guard fails, the careful form's bits; elsewhere within 8 eps of it (S is a unit vector:
+    both forms are normwise accurate to a few ulp). Returns how many points took the fast form and differ
+    from the careful form in some bit (the fast form is really used)."""
+    spec = SPECS["lift"]
+    status, batch = cbuild.call_batch(ffi, lib, spec, (l, m), Q)
+    assert status == lib.CAT_OK
+    S_np, valid = cnp.lift(l, m, Q)
+    S_careful, v_careful = cnp._lift_careful(l, m, Q)
+    fast = _lift_fast_guard(l, m, Q)
+    assert np.array_equal(batch["valid"], valid) and np.array_equal(valid, v_careful), (l, m)
+    assert np.array_equal(batch["S"], S_np, equal_nan=True), (l, m)
+    for i, q in enumerate(Q):
+        st_, one = cbuild.call_scalar(ffi, lib, spec, (l, m), q)
+        assert (st_ == lib.CAT_OK) == bool(valid[i]), (l, m, q)
+        assert np.array_equal(np.array(one["S"]), S_np[i], equal_nan=True), (l, m, q)
+    off = ~fast
+    assert np.array_equal(S_np[off], S_careful[off], equal_nan=True), (l, m)
+    ok = fast & valid
+    assert np.all(np.abs(S_np[ok] - S_careful[ok]) <= 8 * 2.0**-52), (l, m)
+    return int(np.sum(ok & np.any(S_np != S_careful, axis=1)))
+
+
+def test_lift_fast_form_guard_edges(clib):
+    """The lift's fast form at the edges of its guard, on both sides: |q|^2 around 2^400, parameters
+    around the parameter guard, q = 0 and q below 2^-500 (no lower bound: every sum has a term >= k^2);
+    batch, scalar and numpy agree bit for bit, with the careful form's bits where the guard fails and to
+    8 eps where it holds."""
+    ffi, lib = clib
+    rng = np.random.default_rng(17)
+    exponents = (-600.0, -200.5, 0.0, 20.0, 199.5, 199.99, 200.01, 200.5)
+    pts = [directions(rng, 30)[:, :2] * 2.0**e for e in exponents]
+    pts.append(np.array([[0.0, 0.0], [2.0**-1074, 0.0], [0.0, -1e-300], [2.0**200, 0.0],
+                         [np.nextafter(2.0**200, 0), 0.0], [1e300, 1e300]]))
+    Q = np.concatenate(pts)
+    differ = sum(_lift_check(lib, ffi, l, m, Q) for l, m in LIFT_EDGE_PARAMS)
+    assert differ > 20  # the fast form is taken (it rounds differently from the careful form somewhere)
+
+
+def test_lift_fast_batch_chunks_mix_fast_and_careful_points(clib):
+    """Chunks of the lift where some points fail the guard (|q|^2 > 2^400, non-finite): a single point, a
+    chunk boundary, an all-careful chunk, counts around the chunk size (the pipelined loop); batch, scalar
+    and numpy agree point by point, bit for bit."""
+    ffi, lib = clib
+    rng = np.random.default_rng(19)
+    careful = np.array([[1e250, 1.0], [np.nan, 0.0], [1e201, -1e201], [0.0, np.inf], [-3e200, 0.5]])
+    for n in (1, 255, 256, 257, 511, 512, 513, 1000, 2 * 256 * 3 + 17):
+        for where in sorted({0, n - 1, n // 2, 255 % n, 256 % n}):
+            Q = rng.normal(size=(n, 2)) * 3
+            Q[where] = careful[(n + where) % len(careful)]
+            _lift_check(lib, ffi, 0.8, 0.9, Q)
+    status, batch = cbuild.call_batch(ffi, lib, SPECS["lift"], (0.8, 0.9), careful)  # no point is fast
+    assert batch["valid"].tolist() == [True, False, True, False, True]
+
+
+@settings(max_examples=100, deadline=None, derandomize=True)  # the same examples in every CI run
+@given(l_=st.sampled_from([0.0, 2.0**-101, 2.0**-99, 0.3, 0.8, 1 - 2.0**-40, 1.0]),
+       m_=st.floats(-1e3, 1e3), pts=st.lists(st.tuples(_coord, _coord), min_size=1, max_size=40))
+def test_lift_fast_batch_agrees_with_the_careful_kernel(clib_fresh, l_, m_, pts):
+    """Property: for any finite image points (hypothesis draws across the whole double range), the lift's
+    batch, scalar function and numpy give the same bits and flags, every point is valid (every finite q has
+    a lift), the fast form is within 8 eps of the careful one; tiled over more than two chunks (the
+    pipelined loop) the same bits."""
+    ffi, lib = clib_fresh
+    if l_ + m_ == 0:
+        return
+    Q = np.array(pts, dtype=float)
+    _lift_check(lib, ffi, l_, m_, Q)
+    _, batch = cbuild.call_batch(ffi, lib, SPECS["lift"], (l_, m_), Q)
+    assert batch["valid"].all()
+    reps = -(-600 // len(Q))
+    _, tiled = cbuild.call_batch(ffi, lib, SPECS["lift"], (l_, m_), np.tile(Q, (reps, 1)))
+    for k, val in batch.items():
+        assert np.array_equal(tiled[k], np.tile(val, (reps,) + (1,) * (val.ndim - 1)), equal_nan=True), k
+
+
 
 def test_generator_refuses_unproved_branch():
     spec = _spec_l(2 * eps / (1 + eps**2))
@@ -548,12 +644,17 @@ def test_build_flags_are_strict():
     assert Path(cbuild.__file__).parent / "gen" == GEN_DIR
 
 
-def test_fast_batch_loop_vectorises(tmp_path):
-    """The speed of the batch projection rests on gcc vectorising its fast loop with the documented flags
-    (-O3 -fno-math-errno); without -fno-math-errno the sqrt stays a libm call and the loop is scalar."""
+#: the batch functions whose fast form runs in the software-pipelined chunk loop
+PIPELINED = ("spherical_projection", "lift")
+
+
+@pytest.mark.parametrize("name", PIPELINED)
+def test_fast_batch_loop_vectorises(tmp_path, name):
+    """The speed of the batch functions with a fast form rests on gcc vectorising their fast loops with the
+    documented flags (-O3 -fno-math-errno); without -fno-math-errno the sqrt stays a libm call and the
+    loop is scalar."""
     src = (GEN_DIR / "catadioptric.c").read_text().splitlines()
-    start = next(i for i, ln in enumerate(src)
-                 if ln.startswith("CAT_TARGET_CLONES int cat_spherical_projection_batch("))
+    start = next(i for i, ln in enumerate(src) if ln.startswith(f"CAT_TARGET_CLONES int cat_{name}_batch("))
     # the pipelined loop (factors of a chunk, outputs of the last) and the loop for a first or short chunk
     loops = [next(i for i in range(start, len(src)) if head in src[i]) + 1
              for head in ("for (i = 0; i < CAT_BATCH_CHUNK; ++i) {", "for (i = 0; i < len; ++i) {")]
@@ -647,9 +748,10 @@ def test_host_vector_width_changes_no_result(clib, tmp_path):
                     assert np.array_equal(v, out[k], equal_nan=True), (build, name, l, m, k)
 
 
-def test_fast_batch_has_one_clone_per_vector_width(tmp_path):
-    """The default build of the batch projection carries AVX-512, AVX2 and baseline clones behind one
-    ifunc symbol (GCC on x86-64 glibc); -DCAT_NO_TARGET_CLONES builds a single version."""
+@pytest.mark.parametrize("name", PIPELINED)
+def test_fast_batch_has_one_clone_per_vector_width(tmp_path, name):
+    """The default build of a batch function with a fast form carries AVX-512, AVX2 and baseline clones
+    behind one ifunc symbol (GCC on x86-64 glibc); -DCAT_NO_TARGET_CLONES builds a single version."""
     if platform.machine() != "x86_64" or not shutil.which("nm"):
         pytest.skip("function multiversioning is emitted for x86-64 only")
 
@@ -659,11 +761,11 @@ def test_fast_batch_has_one_clone_per_vector_width(tmp_path):
 
     clones = symbols()
     for suffix in ("avx512f", "avx2", "default"):
-        assert f"cat_spherical_projection_batch.{suffix}" in clones, suffix
-    assert re.search(r" i cat_spherical_projection_batch$", clones, re.M)  # the ifunc the loader resolves
+        assert f"cat_{name}_batch.{suffix}" in clones, suffix
+    assert re.search(rf" i cat_{name}_batch$", clones, re.M)  # the ifunc the loader resolves
     single = symbols("-DCAT_NO_TARGET_CLONES")
-    assert "cat_spherical_projection_batch." not in single
-    assert re.search(r" T cat_spherical_projection_batch$", single, re.M)
+    assert f"cat_{name}_batch." not in single
+    assert re.search(rf" T cat_{name}_batch$", single, re.M)
 
 
 # -- line images, foci, dual parameters, horizon ------------------------------------------------------------

@@ -1318,6 +1318,41 @@ int cat_line_image_axes(double l, double m, const double n[3], double centre[2],
         semi_axes[1] = NAN;
         return status;
     }
+    if ((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100) & ((l == 0) | (l >= 0x1p-100))) { /* the batch fast form where its guard holds */
+        const double n_x = n[0];
+        const double n_y = n[1];
+        const double n_z = n[2];
+        const double rho2 = (n_x*n_x) + (n_y*n_y);
+        const double zz = (n_z*n_z);
+        const double r2 = rho2 + zz;
+        const double r = sqrt(r2);
+        const double k = l + m;
+        const double l2 = (l*l);
+        const double lp2 = (1 - l)*(l + 1);
+        const double D = l2*zz - lp2*rho2;
+        const double G = k/D;
+        const double c = -G*n_z;
+        const double l_c = l*fabs(c);
+        const double a_n = l_c*r;
+        const double abs_D = fabs(D);
+        const double r2_D = abs_D*r2;
+        const double sqrt_r2_D = sqrt(r2_D);
+        const double b_n = sqrt_r2_D*fabs(G);
+        const double centre_0 = c*n_x;
+        const double centre_1 = c*n_y;
+        const double semi_axes_0 = a_n;
+        const double semi_axes_1 = b_n;
+        const int t_0 = (n_z == 0) | (fabs(n_z) >= 0x1p-400);
+        const int t_1 = fabs(D) >= 0x1p-400;
+        const int fast_ok = (t_0) & (t_1) & (r2 >= 0x1p-400) & (r2 <= 0x1p400) & (D != 0);
+        if (fast_ok) {
+            centre[0] = centre_0;
+            centre[1] = centre_1;
+            semi_axes[0] = semi_axes_0;
+            semi_axes[1] = semi_axes_1;
+            return CAT_OK;
+        }
+    }
     return cat_line_image_axes_point(l, m, n, centre, semi_axes);
 }
 
@@ -1326,19 +1361,174 @@ int cat_line_image_axes(double l, double m, const double n[3], double centre[2],
  * Appendix 1). Documented in catadioptric.h. Claims: line_image.two_routes, line_image.a_is_major,
  * line_image.foci_collinear_with_centre.
  */
-int cat_line_image_axes_batch(double l, double m, size_t count, const double *n, double *centre, double *semi_axes, unsigned char *valid)
+CAT_TARGET_CLONES int cat_line_image_axes_batch(double l, double m, size_t count, const double *n, double *centre, double *semi_axes, unsigned char *valid)
 {
     const int status = cat_line_image_axes_check(l, m);
-    size_t i;
-    for (i = 0; i < count; ++i) {
-        if (status != CAT_OK) {
-            centre[2 * i + 0] = NAN;
-            centre[2 * i + 1] = NAN;
-            semi_axes[2 * i + 0] = NAN;
-            semi_axes[2 * i + 1] = NAN;
-            valid[i] = 0;
-        } else {
-            valid[i] = (unsigned char)(cat_line_image_axes_point(l, m, &n[3 * i], &centre[2 * i], &semi_axes[2 * i]) == CAT_OK);
+    size_t i0, i;
+    if (status != CAT_OK) {
+        for (i0 = 0; i0 < count; ++i0) {
+            centre[2 * i0 + 0] = NAN;
+            centre[2 * i0 + 1] = NAN;
+            semi_axes[2 * i0 + 0] = NAN;
+            semi_axes[2 * i0 + 1] = NAN;
+            valid[i0] = 0;
+        }
+        return status;
+    }
+    if (!((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100) & ((l == 0) | (l >= 0x1p-100)))) { /* the fast form needs these parameters */
+        for (i0 = 0; i0 < count; ++i0) {
+            const size_t j = i0;
+            valid[j] = (unsigned char)(cat_line_image_axes_point(l, m, &n[3 * j], &centre[2 * j], &semi_axes[2 * j]) == CAT_OK);
+        }
+        return status;
+    }
+    {
+        double a_n_s[2][CAT_BATCH_CHUNK];
+        double b_n_s[2][CAT_BATCH_CHUNK];
+        double c_s[2][CAT_BATCH_CHUNK];
+        size_t last = 0; /* points in the last chunk (0: none) */
+        int bad_last = 0; /* a point of the last chunk fails the guard */
+        for (i0 = 0;; i0 += CAT_BATCH_CHUNK) {
+            const size_t len = i0 < count ? (count - i0 < CAT_BATCH_CHUNK ? count - i0 : CAT_BATCH_CHUNK) : 0;
+            const int b = (int)(i0 / CAT_BATCH_CHUNK % 2); /* buffers: b of this chunk, 1 - b of the last */
+            const size_t p0 = i0 - (last ? CAT_BATCH_CHUNK : 0);
+            long long bad = 0; /* nonzero: a point of this chunk fails the guard (as wide as a double) */
+            double *restrict a_n_b = a_n_s[b];
+            double *restrict b_n_b = b_n_s[b];
+            double *restrict c_b = c_s[b];
+            const double *restrict a_n_p = a_n_s[1 - b];
+            const double *restrict b_n_p = b_n_s[1 - b];
+            const double *restrict c_p = c_s[1 - b];
+            const double *restrict n_c = n + 3 * (len ? i0 : 0);
+            const double *restrict n_p = n + 3 * p0;
+            double *restrict centre_p = centre + 2 * p0;
+            double *restrict semi_axes_p = semi_axes + 2 * p0;
+            if (len == CAT_BATCH_CHUNK && last == CAT_BATCH_CHUNK) {
+                for (i = 0; i < CAT_BATCH_CHUNK; ++i) {
+                    { /* factors of this chunk */
+                        const double n_x = n_c[3 * i + 0];
+                        const double n_y = n_c[3 * i + 1];
+                        const double n_z = n_c[3 * i + 2];
+                        const double rho2 = (n_x*n_x) + (n_y*n_y);
+                        const double zz = (n_z*n_z);
+                        const double r2 = rho2 + zz;
+                        const double r = sqrt(r2);
+                        const double k = l + m;
+                        const double l2 = (l*l);
+                        const double lp2 = (1 - l)*(l + 1);
+                        const double D = l2*zz - lp2*rho2;
+                        const double G = k/D;
+                        const double c = -G*n_z;
+                        const double l_c = l*fabs(c);
+                        const double a_n = l_c*r;
+                        const double abs_D = fabs(D);
+                        const double r2_D = abs_D*r2;
+                        const double sqrt_r2_D = sqrt(r2_D);
+                        const double b_n = sqrt_r2_D*fabs(G);
+                        const int t_0 = (n_z == 0) | (fabs(n_z) >= 0x1p-400);
+                        const int t_1 = fabs(D) >= 0x1p-400;
+                        const int fast_ok = (t_0) & (t_1) & (r2 >= 0x1p-400) & (r2 <= 0x1p400) & (D != 0);
+                        a_n_b[i] = a_n;
+                        b_n_b[i] = b_n;
+                        c_b[i] = c;
+                        bad |= !(fast_ok);
+                    }
+                    { /* outputs of the last chunk */
+                        const double n_x = n_p[3 * i + 0];
+                        const double n_y = n_p[3 * i + 1];
+                        const double a_n = a_n_p[i];
+                        const double b_n = b_n_p[i];
+                        const double c = c_p[i];
+                        const double centre_0 = c*n_x;
+                        const double centre_1 = c*n_y;
+                        const double semi_axes_0 = a_n;
+                        const double semi_axes_1 = b_n;
+                        centre_p[2 * i + 0] = centre_0;
+                        centre_p[2 * i + 1] = centre_1;
+                        semi_axes_p[2 * i + 0] = semi_axes_0;
+                        semi_axes_p[2 * i + 1] = semi_axes_1;
+                    }
+                }
+            } else {
+                for (i = 0; i < last; ++i) {
+                    { /* outputs of the last chunk */
+                        const double n_x = n_p[3 * i + 0];
+                        const double n_y = n_p[3 * i + 1];
+                        const double a_n = a_n_p[i];
+                        const double b_n = b_n_p[i];
+                        const double c = c_p[i];
+                        const double centre_0 = c*n_x;
+                        const double centre_1 = c*n_y;
+                        const double semi_axes_0 = a_n;
+                        const double semi_axes_1 = b_n;
+                        centre_p[2 * i + 0] = centre_0;
+                        centre_p[2 * i + 1] = centre_1;
+                        semi_axes_p[2 * i + 0] = semi_axes_0;
+                        semi_axes_p[2 * i + 1] = semi_axes_1;
+                    }
+                }
+                for (i = 0; i < len; ++i) {
+                    { /* factors of this chunk */
+                        const double n_x = n_c[3 * i + 0];
+                        const double n_y = n_c[3 * i + 1];
+                        const double n_z = n_c[3 * i + 2];
+                        const double rho2 = (n_x*n_x) + (n_y*n_y);
+                        const double zz = (n_z*n_z);
+                        const double r2 = rho2 + zz;
+                        const double r = sqrt(r2);
+                        const double k = l + m;
+                        const double l2 = (l*l);
+                        const double lp2 = (1 - l)*(l + 1);
+                        const double D = l2*zz - lp2*rho2;
+                        const double G = k/D;
+                        const double c = -G*n_z;
+                        const double l_c = l*fabs(c);
+                        const double a_n = l_c*r;
+                        const double abs_D = fabs(D);
+                        const double r2_D = abs_D*r2;
+                        const double sqrt_r2_D = sqrt(r2_D);
+                        const double b_n = sqrt_r2_D*fabs(G);
+                        const int t_0 = (n_z == 0) | (fabs(n_z) >= 0x1p-400);
+                        const int t_1 = fabs(D) >= 0x1p-400;
+                        const int fast_ok = (t_0) & (t_1) & (r2 >= 0x1p-400) & (r2 <= 0x1p400) & (D != 0);
+                        a_n_b[i] = a_n;
+                        b_n_b[i] = b_n;
+                        c_b[i] = c;
+                        bad |= !(fast_ok);
+                    }
+                }
+            }
+            if (last) { /* the last chunk is written: its flags, and the careful kernel where needed */
+                if (!bad_last) {
+                    memset(valid + p0, 1, last);
+                } else {
+                    for (i = 0; i < last; ++i) {
+                        const size_t j = p0 + i;
+                        {
+                            const double n_x = n[3 * j + 0];
+                            const double n_y = n[3 * j + 1];
+                            const double n_z = n[3 * j + 2];
+                            const double rho2 = (n_x*n_x) + (n_y*n_y);
+                            const double zz = (n_z*n_z);
+                            const double r2 = rho2 + zz;
+                            const double l2 = (l*l);
+                            const double lp2 = (1 - l)*(l + 1);
+                            const double D = l2*zz - lp2*rho2;
+                            const int t_0 = (n_z == 0) | (fabs(n_z) >= 0x1p-400);
+                            const int t_1 = fabs(D) >= 0x1p-400;
+                            const int fast_ok = (t_0) & (t_1) & (r2 >= 0x1p-400) & (r2 <= 0x1p400) & (D != 0);
+                            if (fast_ok) {
+                                valid[j] = 1;
+                            } else {
+                                valid[j] = (unsigned char)(cat_line_image_axes_point(l, m, &n[3 * j], &centre[2 * j], &semi_axes[2 * j]) == CAT_OK);
+                            }
+                        }
+                    }
+                }
+            }
+            if (!len) break;
+            last = len;
+            bad_last = bad != 0;
         }
     }
     return status;
@@ -1432,6 +1622,40 @@ int cat_line_image_foci(double l, double m, const double n[3], double F[4])
         F[3] = NAN;
         return status;
     }
+    if ((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100)) { /* the batch fast form where its guard holds */
+        const double n_x = n[0];
+        const double n_y = n[1];
+        const double n_z = n[2];
+        const double rho2 = (n_x*n_x) + (n_y*n_y);
+        const double zz = (n_z*n_z);
+        const double r2 = rho2 + zz;
+        const double r = sqrt(r2);
+        const double a = fabs(n_z);
+        const double lp2 = (1 - l)*(l + 1);
+        const double l_dual = sqrt(lp2);
+        const double l2 = (l*l);
+        const double P = a + l_dual*r;
+        const double N = -l2*zz + lp2*rho2;
+        const double k = l + m;
+        const double G = k/(N*P);
+        const double g_P = G*N;
+        const double g_N = G*(P*P);
+        const int t_0 = n_z > 0;
+        const double t_1 = ((t_0) ? (g_N) : (g_P));
+        const double t_2 = -((t_0) ? (g_P) : (g_N));
+        const double F_0 = n_x*t_1;
+        const double F_1 = n_y*t_1;
+        const double F_2 = n_x*t_2;
+        const double F_3 = n_y*t_2;
+        const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
+        if (fast_ok) {
+            F[0] = F_0;
+            F[1] = F_1;
+            F[2] = F_2;
+            F[3] = F_3;
+            return CAT_OK;
+        }
+    }
     return cat_line_image_foci_point(l, m, n, F);
 }
 
@@ -1440,19 +1664,162 @@ int cat_line_image_foci(double l, double m, const double n[3], double F[4])
  * dual projection). Documented in catadioptric.h. Claims: line_image.foci_collinear_with_centre,
  * lemma3.foci_are_dual_projection.
  */
-int cat_line_image_foci_batch(double l, double m, size_t count, const double *n, double *F, unsigned char *valid)
+CAT_TARGET_CLONES int cat_line_image_foci_batch(double l, double m, size_t count, const double *n, double *F, unsigned char *valid)
 {
     const int status = cat_line_image_foci_check(l, m);
-    size_t i;
-    for (i = 0; i < count; ++i) {
-        if (status != CAT_OK) {
-            F[4 * i + 0] = NAN;
-            F[4 * i + 1] = NAN;
-            F[4 * i + 2] = NAN;
-            F[4 * i + 3] = NAN;
-            valid[i] = 0;
-        } else {
-            valid[i] = (unsigned char)(cat_line_image_foci_point(l, m, &n[3 * i], &F[4 * i]) == CAT_OK);
+    size_t i0, i;
+    if (status != CAT_OK) {
+        for (i0 = 0; i0 < count; ++i0) {
+            F[4 * i0 + 0] = NAN;
+            F[4 * i0 + 1] = NAN;
+            F[4 * i0 + 2] = NAN;
+            F[4 * i0 + 3] = NAN;
+            valid[i0] = 0;
+        }
+        return status;
+    }
+    if (!((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100))) { /* the fast form needs these parameters */
+        for (i0 = 0; i0 < count; ++i0) {
+            const size_t j = i0;
+            valid[j] = (unsigned char)(cat_line_image_foci_point(l, m, &n[3 * j], &F[4 * j]) == CAT_OK);
+        }
+        return status;
+    }
+    {
+        double t_1_s[2][CAT_BATCH_CHUNK];
+        double t_2_s[2][CAT_BATCH_CHUNK];
+        size_t last = 0; /* points in the last chunk (0: none) */
+        int bad_last = 0; /* a point of the last chunk fails the guard */
+        for (i0 = 0;; i0 += CAT_BATCH_CHUNK) {
+            const size_t len = i0 < count ? (count - i0 < CAT_BATCH_CHUNK ? count - i0 : CAT_BATCH_CHUNK) : 0;
+            const int b = (int)(i0 / CAT_BATCH_CHUNK % 2); /* buffers: b of this chunk, 1 - b of the last */
+            const size_t p0 = i0 - (last ? CAT_BATCH_CHUNK : 0);
+            long long bad = 0; /* nonzero: a point of this chunk fails the guard (as wide as a double) */
+            double *restrict t_1_b = t_1_s[b];
+            double *restrict t_2_b = t_2_s[b];
+            const double *restrict t_1_p = t_1_s[1 - b];
+            const double *restrict t_2_p = t_2_s[1 - b];
+            const double *restrict n_c = n + 3 * (len ? i0 : 0);
+            const double *restrict n_p = n + 3 * p0;
+            double *restrict F_p = F + 4 * p0;
+            if (len == CAT_BATCH_CHUNK && last == CAT_BATCH_CHUNK) {
+                for (i = 0; i < CAT_BATCH_CHUNK; ++i) {
+                    { /* factors of this chunk */
+                        const double n_x = n_c[3 * i + 0];
+                        const double n_y = n_c[3 * i + 1];
+                        const double n_z = n_c[3 * i + 2];
+                        const double rho2 = (n_x*n_x) + (n_y*n_y);
+                        const double zz = (n_z*n_z);
+                        const double r2 = rho2 + zz;
+                        const double r = sqrt(r2);
+                        const double a = fabs(n_z);
+                        const double lp2 = (1 - l)*(l + 1);
+                        const double l_dual = sqrt(lp2);
+                        const double l2 = (l*l);
+                        const double P = a + l_dual*r;
+                        const double N = -l2*zz + lp2*rho2;
+                        const double k = l + m;
+                        const double G = k/(N*P);
+                        const double g_P = G*N;
+                        const double g_N = G*(P*P);
+                        const int t_0 = n_z > 0;
+                        const double t_1 = ((t_0) ? (g_N) : (g_P));
+                        const double t_2 = -((t_0) ? (g_P) : (g_N));
+                        const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
+                        t_1_b[i] = t_1;
+                        t_2_b[i] = t_2;
+                        bad |= !(fast_ok);
+                    }
+                    { /* outputs of the last chunk */
+                        const double n_x = n_p[3 * i + 0];
+                        const double n_y = n_p[3 * i + 1];
+                        const double t_1 = t_1_p[i];
+                        const double t_2 = t_2_p[i];
+                        const double F_0 = n_x*t_1;
+                        const double F_1 = n_y*t_1;
+                        const double F_2 = n_x*t_2;
+                        const double F_3 = n_y*t_2;
+                        F_p[4 * i + 0] = F_0;
+                        F_p[4 * i + 1] = F_1;
+                        F_p[4 * i + 2] = F_2;
+                        F_p[4 * i + 3] = F_3;
+                    }
+                }
+            } else {
+                for (i = 0; i < last; ++i) {
+                    { /* outputs of the last chunk */
+                        const double n_x = n_p[3 * i + 0];
+                        const double n_y = n_p[3 * i + 1];
+                        const double t_1 = t_1_p[i];
+                        const double t_2 = t_2_p[i];
+                        const double F_0 = n_x*t_1;
+                        const double F_1 = n_y*t_1;
+                        const double F_2 = n_x*t_2;
+                        const double F_3 = n_y*t_2;
+                        F_p[4 * i + 0] = F_0;
+                        F_p[4 * i + 1] = F_1;
+                        F_p[4 * i + 2] = F_2;
+                        F_p[4 * i + 3] = F_3;
+                    }
+                }
+                for (i = 0; i < len; ++i) {
+                    { /* factors of this chunk */
+                        const double n_x = n_c[3 * i + 0];
+                        const double n_y = n_c[3 * i + 1];
+                        const double n_z = n_c[3 * i + 2];
+                        const double rho2 = (n_x*n_x) + (n_y*n_y);
+                        const double zz = (n_z*n_z);
+                        const double r2 = rho2 + zz;
+                        const double r = sqrt(r2);
+                        const double a = fabs(n_z);
+                        const double lp2 = (1 - l)*(l + 1);
+                        const double l_dual = sqrt(lp2);
+                        const double l2 = (l*l);
+                        const double P = a + l_dual*r;
+                        const double N = -l2*zz + lp2*rho2;
+                        const double k = l + m;
+                        const double G = k/(N*P);
+                        const double g_P = G*N;
+                        const double g_N = G*(P*P);
+                        const int t_0 = n_z > 0;
+                        const double t_1 = ((t_0) ? (g_N) : (g_P));
+                        const double t_2 = -((t_0) ? (g_P) : (g_N));
+                        const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
+                        t_1_b[i] = t_1;
+                        t_2_b[i] = t_2;
+                        bad |= !(fast_ok);
+                    }
+                }
+            }
+            if (last) { /* the last chunk is written: its flags, and the careful kernel where needed */
+                if (!bad_last) {
+                    memset(valid + p0, 1, last);
+                } else {
+                    for (i = 0; i < last; ++i) {
+                        const size_t j = p0 + i;
+                        {
+                            const double n_x = n[3 * j + 0];
+                            const double n_y = n[3 * j + 1];
+                            const double n_z = n[3 * j + 2];
+                            const double rho2 = (n_x*n_x) + (n_y*n_y);
+                            const double zz = (n_z*n_z);
+                            const double r2 = rho2 + zz;
+                            const double lp2 = (1 - l)*(l + 1);
+                            const double l2 = (l*l);
+                            const double N = -l2*zz + lp2*rho2;
+                            const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
+                            if (fast_ok) {
+                                valid[j] = 1;
+                            } else {
+                                valid[j] = (unsigned char)(cat_line_image_foci_point(l, m, &n[3 * j], &F[4 * j]) == CAT_OK);
+                            }
+                        }
+                    }
+                }
+            }
+            if (!len) break;
+            last = len;
+            bad_last = bad != 0;
         }
     }
     return status;

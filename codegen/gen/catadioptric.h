@@ -557,6 +557,19 @@ int cat_line_image_conic_batch(double l, double m, size_t count, const double *n
  *   semi_axes, branch 3 (otherwise) = sqrt(|proofs.paper.sec3p2_line_images.axis_along_squared()|),
  *       sqrt(|proofs.paper.sec3p2_line_images.axis_across_squared()|) on [|n| = 1, 0 < l < 1, l^2 < n_x^2 +
  *       n_y^2 < 1; n_scale > 0 arbitrary]: holds
+ *   batch fast form: centre, branch 1 (otherwise) = proofs.paper.sec3p2_line_images.center() at n/|n| on [n
+ *       != 0, any length; 0 < l < 1, m real]: holds
+ *   batch fast form: semi_axes, branch 1 (otherwise) =
+ *       sqrt(|proofs.paper.sec3p2_line_images.axis_along_squared()|),
+ *       sqrt(|proofs.paper.sec3p2_line_images.axis_across_squared()|) at n/|n| on [0 < l < 1, n_x^2 + n_y^2 <
+ *       l^2 |n|^2]: holds
+ *   batch fast form: semi_axes, branch 1 (otherwise) =
+ *       sqrt(|proofs.paper.sec3p2_line_images.axis_along_squared()|),
+ *       sqrt(|proofs.paper.sec3p2_line_images.axis_across_squared()|) at n/|n| on [0 < l < 1, l^2 |n|^2 <
+ *       n_x^2 + n_y^2 < |n|^2]: holds
+ * Where the guard of the batch fast form holds (see Numerics), this function computes the point by that form
+ * too: cat_line_image_axes, cat_line_image_axes_batch and the numpy function agree bit for bit, values and
+ * validity flags; elsewhere all three use the careful form.
  * Numerics:
  *   centre branch 1: l = 0: D = -rho^2, never formed (it underflows for a normal near the axis)
  *   centre branch 2: the direct form
@@ -566,6 +579,18 @@ int cat_line_image_conic_batch(double l, double m, size_t count, const double *n
  *   semi_axes branch 2: an ellipse (D > 0) or a hyperbola (D < 0); D = 0, a parabola: invalid
  *   semi_axes branch 3: 0 < |n_z| < 2^-500 |n|: D = n_z E, so n_z/D = 1/E and |D| = |n_z| |E| (D would
  *       underflow)
+ *   batch fast form, centre branch 1: -n_z (l + m) n_xy/D
+ *   batch fast form, semi_axes branch 1: a = l |c| |n|, b = sqrt(|n|^2 |D|) |(l + m)/D|
+ *   batch fast form: Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, 2^-400 <= |n|^2 <= 2^400,
+ *       |D| >= 2^-400 and n_z = 0 or |n_z| >= 2^-400 (then n != 0 and D != 0: not a parabola). These bounds
+ *       keep every intermediate normal: |n| in [2^-200, 2^200], |D| <= |n|^2 <= 2^400 (|D| <= max(l^2, 1 -
+ *       l^2) |n|^2), |G| in [2^-500, 2^500], c = -n_z G 0 or in [2^-900, 2^700], l |c| 0 or in [2^-1000,
+ *       2^700], |n|^2 |D| in [2^-800, 2^800] and its square root in [2^-400, 2^400], b in [2^-900, 2^900];
+ *       only the last products (the centre c n_xy and a = l |c| |n|) can underflow, where their exact values
+ *       are below 2^-1022, and nothing overflows. Squares that underflow (n_i^2 < 2^-1022) perturb |n|^2 or D
+ *       by at most 2^-622 of their value. At l = 0, a = 0 exactly (a line: the careful form's perspective
+ *       branch), at n_z = 0 (l < 1) the centre and a are 0 (a double line). Elsewhere the careful form
+ *       (scaled, hypot) is used.
  */
 int cat_line_image_axes(double l, double m, const double n[3], double centre[2], double semi_axes[2]);
 
@@ -598,6 +623,10 @@ int cat_line_image_axes(double l, double m, const double n[3], double centre[2],
  *   line_image.a_is_major (Sec. 3.2 (after Eq. (3)) against Appendix 1)
  *   line_image.foci_collinear_with_centre (Sec. 3.2 (after Eq. (3)))
  * The batch form of cat_line_image_axes; the proofs of the emitted forms are listed there.
+ *
+ * Where the guard of the batch fast form holds (see cat_line_image_axes), points are computed by that
+ * vectorised form, as by the scalar function and the numpy module: the three agree bit for bit, values and
+ * validity flags. It works in chunks of 256 points and keeps the factors of two chunks on the stack (12 KiB).
  */
 int cat_line_image_axes_batch(double l, double m, size_t count, const double *n, double *centre, double *semi_axes, unsigned char *valid);
 
@@ -634,14 +663,32 @@ int cat_line_image_axes_batch(double l, double m, size_t count, const double *n,
  *       n_scale > 0 arbitrary]: holds
  *   F, branch 3 (otherwise) = the foci of proofs.paper.sec3p2_line_images.foci() at n/|n| on [n_x^2 + n_y^2 +
  *       n_z^2 = 1; 0 < l < 1, m real; n_scale > 0 arbitrary]: holds
+ *   batch fast form: F, branch 1 (where n_z > 0) = the foci of proofs.paper.sec3p2_line_images.foci() at
+ *       n/|n|, at a = n_z on [n != 0, any length; 0 < l < 1, m real]: holds
+ *   batch fast form: F, branch 2 (otherwise) = the foci of proofs.paper.sec3p2_line_images.foci() at n/|n|,
+ *       at a = -n_z on [n != 0, any length; 0 < l < 1, m real]: holds
  *   the foci pair of proofs.paper.sec3p2_line_images.foci() = ((l + m) n_xy, l' -/+ n_z), l' = sqrt(1 - l^2)
  *       (same_pair) on [n_x^2 + n_y^2 + n_z^2 = 1; 0 < l < 1, m real]: holds
+ * Where the guard of the batch fast form holds (see Numerics), this function computes the point by that form
+ * too: cat_line_image_foci, cat_line_image_foci_batch and the numpy function agree bit for bit, values and
+ * validity flags; elsewhere all three use the careful form.
  * Numerics:
  *   F branch 1: l' r/4 < n_z < 4 l' r: l' r - n_z = (l' rho - l n_z)(l' rho + l n_z)/(l' r + n_z), which
  *       cancels only where the focus is ill-conditioned (near infinity); n_xy/(l' rho - l n_z) first, so that
  *       nothing underflows near the axis (at l = 0: (n_xy/rho)(r + n_z)/rho)
  *   F branch 2: l' r/4 < -n_z < 4 l' r: l' r + n_z = (l' rho + l n_z)(l' rho - l n_z)/(l' r - n_z)
  *   F branch 3: elsewhere l' r -/+ n_z loses less than 1 bit
+ *   batch fast form, F branch 1: n_z > 0: l' |n| - n_z = N/P, l' |n| + n_z = P
+ *   batch fast form, F branch 2: n_z <= 0: l' |n| - n_z = P, l' |n| + n_z = N/P
+ *   batch fast form: Taken where 2^-100 <= |l + m| <= 2^100 and 2^-400 <= n_x^2 + n_y^2, |n|^2 <= 2^400, |N|
+ *       >= 2^-400 (then n != 0 and neither denominator P nor N/P vanishes: no focus at infinity). l' = sqrt(1
+ *       - l^2) is 0 (l = 1) or at least 2^-27 (1 - l^2 >= 2^-53 for l < 1 a double), so P >= 2^-227 (and at
+ *       l' = 0, P = |n_z| with n_z^2 = |N| >= 2^-400). These bounds keep every intermediate normal: |n| in
+ *       [2^-200, 2^200], P in [2^-227, 2^201], |N| in [2^-400, 2^400] (|N| <= max(1 - l^2, l^2) |n|^2), P N
+ *       in [2^-627, 2^601], |G| in [2^-701, 2^727]; N G = (l + m)/P and P^2 G = (l + m) P/N lie in [2^-728,
+ *       2^701], so nothing overflows and only a focus coordinate below 2^-1022 (genuinely subnormal)
+ *       underflows; squares that underflow (n_i^2 < 2^-1022) perturb n_x^2 + n_y^2 or N by at most 2^-622 of
+ *       their value. Elsewhere the careful form (scaled, hypot) is used.
  */
 int cat_line_image_foci(double l, double m, const double n[3], double F[4]);
 
@@ -670,6 +717,10 @@ int cat_line_image_foci(double l, double m, const double n[3], double F[4]);
  *   line_image.foci_collinear_with_centre (Sec. 3.2 (after Eq. (3)))
  *   lemma3.foci_are_dual_projection (Sec. 4, Lemma 3)
  * The batch form of cat_line_image_foci; the proofs of the emitted forms are listed there.
+ *
+ * Where the guard of the batch fast form holds (see cat_line_image_foci), points are computed by that
+ * vectorised form, as by the scalar function and the numpy module: the three agree bit for bit, values and
+ * validity flags. It works in chunks of 256 points and keeps the factors of two chunks on the stack (8 KiB).
  */
 int cat_line_image_foci_batch(double l, double m, size_t count, const double *n, double *F, unsigned char *valid);
 

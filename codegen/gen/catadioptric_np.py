@@ -377,8 +377,7 @@ def spherical_projection(
             f"(got l={l!r}, m={m!r})"
         )
     X = _points("spherical_projection", "X", X, 3)
-    shape = X.shape[:-1]
-    flat = X.reshape(-1, 3)
+    flat = X if X.ndim == 2 else X.reshape(-1, 3)
     count = flat.shape[0]
     q = numpy.empty((count, 2))
     q_antipodal = numpy.empty((count, 2))
@@ -392,20 +391,30 @@ def spherical_projection(
         for start in range(0, count, _CHUNK):
             part = slice(start, start + _CHUNK)
             valid[part] = _spherical_projection_fast(l, m, flat[part], q[part], q_antipodal[part])
-    valid_antipodal = valid.copy()  # the fast form: every output where it stands
+    if return_masks:
+        valid_antipodal = valid.copy()  # the fast form: every output where it stands
     if numpy.count_nonzero(valid) != count:
         rest = numpy.flatnonzero(~valid)
-        (q[rest], q_antipodal[rest], valid[rest], valid_antipodal[rest]) = (
+        (q[rest], q_antipodal[rest], valid[rest], valid_antipodal_rest) = (
             _spherical_projection_careful(l, m, flat[rest])
         )
+        if return_masks:
+            valid_antipodal[rest] = valid_antipodal_rest
     if X.ndim != 2:
+        shape = X.shape[:-1]
         q = q.reshape((*shape, 2))
         q_antipodal = q_antipodal.reshape((*shape, 2))
         valid = valid.reshape(shape)
-        valid_antipodal = valid_antipodal.reshape(shape)
+        if return_masks:
+            valid_antipodal = valid_antipodal.reshape(shape)
     if return_masks:
         return q, q_antipodal, valid, valid_antipodal
     return q, q_antipodal, valid
+
+
+_SPHERICAL_PROJECTION_BOUND_0 = numpy.array(0, dtype=numpy.float64)
+_SPHERICAL_PROJECTION_BOUND_1 = numpy.array((2.0**-400), dtype=numpy.float64)
+_SPHERICAL_PROJECTION_BOUND_2 = numpy.array((2.0**400), dtype=numpy.float64)
 
 
 @numpy.errstate(all="ignore")  # the guard below rejects what over- or underflows
@@ -418,31 +427,44 @@ def _spherical_projection_fast(
 ) -> NDArray[numpy.bool_]:
     """The batch fast form of spherical_projection on a chunk of points: writes every output and
     returns where the values stand (elsewhere the careful form decides). See spherical_projection."""
-    x = X[:, 0]
-    y = X[:, 1]
-    z = X[:, 2]
+    X_t = X.T.copy()
+    x = X_t[0]
+    y = X_t[1]
+    z = X_t[2]
+    X_t_squared = numpy.square(X_t)
     c_l = (l - 1)*(l + 1)
     k = l + m
-    rho2 = numpy.square(x) + numpy.square(y)
-    zz = numpy.square(z)
-    r2 = rho2 + zz
+    _v0 = X_t_squared[0]
+    _v1 = X_t_squared[1]
+    rho2 = numpy.add(_v0, _v1)
+    zz = X_t_squared[2]
+    r2 = numpy.add(rho2, zz)
     r = numpy.sqrt(r2)
-    a = abs(z)
-    P = a + l*r
-    N = c_l*zz + (l*l)*rho2
-    G = k/(N*P)
-    g_P = G*N
-    g_N = G*numpy.square(P)
-    t_0 = numpy.greater(z, 0)
+    a = numpy.absolute(z)
+    _v2 = numpy.multiply(l, r, out=r)
+    P = numpy.add(a, _v2, out=a)
+    _v3 = numpy.multiply(c_l, zz, out=_v2)
+    _v4 = numpy.multiply((l*l), rho2)
+    N = numpy.add(_v3, _v4, out=_v3)
+    _v5 = numpy.multiply(N, P, out=_v4)
+    G = numpy.divide(k, _v5, out=_v5)
+    g_P = numpy.multiply(G, N)
+    _v6 = numpy.square(P, out=P)
+    g_N = numpy.multiply(G, _v6, out=G)
+    t_0 = numpy.greater(z, _SPHERICAL_PROJECTION_BOUND_0)
     t_1 = numpy.where(t_0, g_N, g_P)
-    t_2 = -numpy.where(t_0, g_P, g_N)
+    numpy.putmask(g_N, t_0, g_P)
+    _v7 = g_N
+    t_2 = numpy.negative(_v7, out=_v7)
     numpy.multiply(t_1, x, out=q[:, 0])
     numpy.multiply(t_1, y, out=q[:, 1])
     numpy.multiply(t_2, x, out=q_antipodal[:, 0])
     numpy.multiply(t_2, y, out=q_antipodal[:, 1])
-    t_3 = numpy.greater_equal(abs(N), 2.0**-400)
-    t_4 = numpy.greater_equal(rho2, 2.0**-400)
-    fast_ok = numpy.logical_and(t_3, numpy.logical_and(t_4, numpy.less_equal(r2, 2.0**400)))
+    _v8 = numpy.absolute(N, out=N)
+    _v9 = numpy.minimum(_v8, rho2, out=_v8)
+    fast_ok_0 = numpy.greater_equal(_v9, _SPHERICAL_PROJECTION_BOUND_1, out=t_0)
+    _v10 = numpy.less_equal(r2, _SPHERICAL_PROJECTION_BOUND_2)
+    fast_ok = numpy.logical_and(fast_ok_0, _v10, out=fast_ok_0)
     if not isinstance(fast_ok, numpy.ndarray):
         return numpy.full(X.shape[0], bool(fast_ok))
     return fast_ok
@@ -904,8 +926,7 @@ def lift(
             f"(got l={l!r}, m={m!r})"
         )
     q = _points("lift", "q", q, 2)
-    shape = q.shape[:-1]
-    flat = q.reshape(-1, 2)
+    flat = q if q.ndim == 2 else q.reshape(-1, 2)
     count = flat.shape[0]
     S = numpy.empty((count, 3))
     # the fast form needs these parameters
@@ -924,9 +945,14 @@ def lift(
             _lift_careful(l, m, flat[rest])
         )
     if q.ndim != 2:
+        shape = q.shape[:-1]
         S = S.reshape((*shape, 3))
         valid = valid.reshape(shape)
     return S, valid
+
+
+_LIFT_BOUND_0 = numpy.array(1, dtype=numpy.float64)
+_LIFT_BOUND_1 = numpy.array((2.0**400), dtype=numpy.float64)
 
 
 @numpy.errstate(all="ignore")  # the guard below rejects what over- or underflows
@@ -938,49 +964,63 @@ def _lift_fast(
 ) -> NDArray[numpy.bool_]:
     """The batch fast form of lift on a chunk of points: writes every output and
     returns where the values stand (elsewhere the careful form decides). See lift."""
-    q_x = q[:, 0]
-    q_y = q[:, 1]
+    q_t = q.T.copy()
+    q_x = q_t[0]
+    q_y = q_t[1]
+    q_t_squared = numpy.square(q_t)
     k = l + m
     K = abs(k)
     KK = numpy.square(K)
     c_l = (1 - l)*(l + 1)
     if k > 0:
-        rho2 = numpy.square(q_x) + numpy.square(q_y)
-        den = KK + rho2
-        D = KK + c_l*rho2
-        sqrt_D = numpy.sqrt(D)
-        A = K*l + sqrt_D
-        M = K*sqrt_D + l*rho2
-        N_z = -KK + (l*l)*rho2
-        R = 1/(M*den)
-        AM = A*M
-        T = AM*R
-        g_z = R*den
-        S_z = N_z*g_z
+        _v0 = q_t_squared[0]
+        _v1 = q_t_squared[1]
+        rho2 = numpy.add(_v0, _v1)
+        den = numpy.add(KK, rho2)
+        _v2 = numpy.multiply(c_l, rho2)
+        D = numpy.add(KK, _v2, out=_v2)
+        sqrt_D = numpy.sqrt(D, out=D)
+        A = numpy.add((K*l), sqrt_D)
+        _v3 = numpy.multiply(K, sqrt_D, out=sqrt_D)
+        _v4 = numpy.multiply(l, rho2)
+        M = numpy.add(_v3, _v4, out=_v3)
+        _v5 = numpy.multiply((l*l), rho2, out=_v4)
+        N_z = numpy.add((-KK), _v5, out=_v5)
+        _v6 = numpy.multiply(M, den)
+        R = numpy.divide(_LIFT_BOUND_0, _v6, out=_v6)
+        AM = numpy.multiply(A, M, out=A)
+        T = numpy.multiply(AM, R, out=AM)
+        g_z = numpy.multiply(R, den, out=R)
+        numpy.multiply(N_z, g_z, out=S[:, 2])
         t_0 = T
         numpy.multiply(q_x, t_0, out=S[:, 0])
         numpy.multiply(q_y, t_0, out=S[:, 1])
-        S[:, 2] = S_z
-        fast_ok = numpy.less_equal(rho2, 2.0**400)
+        fast_ok = numpy.less_equal(rho2, _LIFT_BOUND_1)
     else:
-        rho2 = numpy.square(q_x) + numpy.square(q_y)
-        den = KK + rho2
-        D = KK + c_l*rho2
-        sqrt_D = numpy.sqrt(D)
-        A = K*l + sqrt_D
-        M = K*sqrt_D + l*rho2
-        N_z = -KK + (l*l)*rho2
-        R = 1/(M*den)
-        AM = A*M
-        T = AM*R
-        T_neg = -T
-        g_z = R*den
-        S_z = N_z*g_z
+        _v0 = q_t_squared[0]
+        _v1 = q_t_squared[1]
+        rho2 = numpy.add(_v0, _v1)
+        den = numpy.add(KK, rho2)
+        _v2 = numpy.multiply(c_l, rho2)
+        D = numpy.add(KK, _v2, out=_v2)
+        sqrt_D = numpy.sqrt(D, out=D)
+        A = numpy.add((K*l), sqrt_D)
+        _v3 = numpy.multiply(K, sqrt_D, out=sqrt_D)
+        _v4 = numpy.multiply(l, rho2)
+        M = numpy.add(_v3, _v4, out=_v3)
+        _v5 = numpy.multiply((l*l), rho2, out=_v4)
+        N_z = numpy.add((-KK), _v5, out=_v5)
+        _v6 = numpy.multiply(M, den)
+        R = numpy.divide(_LIFT_BOUND_0, _v6, out=_v6)
+        AM = numpy.multiply(A, M, out=A)
+        T = numpy.multiply(AM, R, out=AM)
+        T_neg = numpy.negative(T, out=T)
+        g_z = numpy.multiply(R, den, out=R)
+        numpy.multiply(N_z, g_z, out=S[:, 2])
         t_0 = T_neg
         numpy.multiply(q_x, t_0, out=S[:, 0])
         numpy.multiply(q_y, t_0, out=S[:, 1])
-        S[:, 2] = S_z
-        fast_ok = numpy.less_equal(rho2, 2.0**400)
+        fast_ok = numpy.less_equal(rho2, _LIFT_BOUND_1)
     if not isinstance(fast_ok, numpy.ndarray):
         return numpy.full(q.shape[0], bool(fast_ok))
     return fast_ok
@@ -1181,8 +1221,7 @@ def line_image_conic(
             f"(got l={l!r}, m={m!r})"
         )
     n = _points("line_image_conic", "n", n, 3)
-    shape = n.shape[:-1]
-    flat = n.reshape(-1, 3)
+    flat = n if n.ndim == 2 else n.reshape(-1, 3)
     count = flat.shape[0]
     C = numpy.empty((count, 9))
     # the fast form needs these parameters
@@ -1200,11 +1239,18 @@ def line_image_conic(
         (C[rest], valid[rest]) = (
             _line_image_conic_careful(l, m, flat[rest])
         )
+    shape = n.shape[:-1]
     C = C.reshape((*shape, 3, 3))
     valid = valid.reshape(shape)
     if return_masks:
         return C, valid
     return C
+
+
+_LINE_IMAGE_CONIC_BOUND_0 = numpy.array(1.0, dtype=numpy.float64)
+_LINE_IMAGE_CONIC_BOUND_1 = numpy.array(0, dtype=numpy.float64)
+_LINE_IMAGE_CONIC_BOUND_2 = numpy.array((2.0**-400), dtype=numpy.float64)
+_LINE_IMAGE_CONIC_BOUND_3 = numpy.array((2.0**800), dtype=numpy.float64)
 
 
 @numpy.errstate(all="ignore")  # the guard below rejects what over- or underflows
@@ -1216,48 +1262,62 @@ def _line_image_conic_fast(
 ) -> NDArray[numpy.bool_]:
     """The batch fast form of line_image_conic on a chunk of points: writes every output and
     returns where the values stand (elsewhere the careful form decides). See line_image_conic."""
-    n_x = n[:, 0]
-    n_y = n[:, 1]
-    n_z = n[:, 2]
+    n_t = n.T.copy()
+    n_x = n_t[0]
+    n_y = n_t[1]
+    n_z = n_t[2]
+    n_t_squared = numpy.square(n_t)
     k = l + m
     l2 = (l*l)
     lp2 = (1 - l)*(l + 1)
-    xx = numpy.square(n_x)
-    yy = numpy.square(n_y)
-    zz = numpy.square(n_z)
-    rho2 = xx + yy
-    s2 = rho2 + zz
-    g = 1.0/s2
-    p_xy = n_x*n_y
-    p_xz = n_x*n_z
-    p_yz = n_y*n_z
-    d_0 = l2*zz - lp2*xx
-    d_1 = l2*zz - lp2*yy
-    w_01 = lp2*p_xy
-    w_02 = k*p_xz
-    w_12 = k*p_yz
-    k_z = k*n_z
-    w_22 = numpy.square(k_z)
-    c_00 = d_0*g
-    c_01 = -g*w_01
-    c_02 = g*w_02
-    c_11 = d_1*g
-    c_12 = g*w_12
-    c_22 = -g*w_22
-    C[:, 0] = c_00
+    xx = n_t_squared[0]
+    yy = n_t_squared[1]
+    zz = n_t_squared[2]
+    rho2 = numpy.add(xx, yy)
+    s2 = numpy.add(rho2, zz, out=rho2)
+    g = numpy.divide(_LINE_IMAGE_CONIC_BOUND_0, s2)
+    p_xy = numpy.multiply(n_x, n_y)
+    p_xz = numpy.multiply(n_x, n_z)
+    p_yz = numpy.multiply(n_y, n_z)
+    _v0 = numpy.multiply(l2, zz)
+    _v1 = numpy.multiply(lp2, xx)
+    d_0 = numpy.subtract(_v0, _v1, out=_v0)
+    _v2 = numpy.multiply(l2, zz, out=_v1)
+    _v3 = numpy.multiply(lp2, yy)
+    d_1 = numpy.subtract(_v2, _v3, out=_v2)
+    w_01 = numpy.multiply(lp2, p_xy, out=p_xy)
+    w_02 = numpy.multiply(k, p_xz, out=p_xz)
+    w_12 = numpy.multiply(k, p_yz, out=p_yz)
+    k_z = numpy.multiply(k, n_z, out=_v3)
+    w_22 = numpy.square(k_z, out=k_z)
+    numpy.multiply(d_0, g, out=C[:, 0])
+    _v4 = numpy.negative(g, out=d_0)
+    c_01 = numpy.multiply(_v4, w_01, out=_v4)
+    c_02 = numpy.multiply(g, w_02, out=w_02)
+    numpy.multiply(d_1, g, out=C[:, 4])
+    c_12 = numpy.multiply(g, w_12, out=w_12)
+    _v5 = numpy.negative(g, out=g)
+    numpy.multiply(_v5, w_22, out=C[:, 8])
     C[:, 1] = c_01
     C[:, 2] = c_02
     C[:, 3] = c_01
-    C[:, 4] = c_11
     C[:, 5] = c_12
     C[:, 6] = c_02
     C[:, 7] = c_12
-    C[:, 8] = c_22
-    t_0 = numpy.logical_or(numpy.equal(n_x, 0), numpy.greater_equal(abs(n_x), 2.0**-400))
-    t_1 = numpy.logical_or(numpy.equal(n_y, 0), numpy.greater_equal(abs(n_y), 2.0**-400))
-    t_2 = numpy.greater_equal(abs(n_z), 2.0**-400)
-    t_3 = numpy.less_equal(s2, 2.0**800)
-    fast_ok = numpy.logical_and(t_0, numpy.logical_and(t_1, numpy.logical_and(t_2, t_3)))
+    _v6 = numpy.equal(n_x, _LINE_IMAGE_CONIC_BOUND_1)
+    _v7 = numpy.absolute(n_x, out=w_22)
+    _v8 = numpy.greater_equal(_v7, _LINE_IMAGE_CONIC_BOUND_2)
+    t_0 = numpy.logical_or(_v6, _v8, out=_v6)
+    _v9 = numpy.equal(n_y, _LINE_IMAGE_CONIC_BOUND_1, out=_v8)
+    _v10 = numpy.absolute(n_y, out=_v7)
+    _v11 = numpy.greater_equal(_v10, _LINE_IMAGE_CONIC_BOUND_2)
+    t_1 = numpy.logical_or(_v9, _v11, out=_v9)
+    _v12 = numpy.absolute(n_z, out=_v10)
+    t_2 = numpy.greater_equal(_v12, _LINE_IMAGE_CONIC_BOUND_2, out=_v11)
+    t_3 = numpy.less_equal(s2, _LINE_IMAGE_CONIC_BOUND_3)
+    _v13 = numpy.logical_and(t_2, t_3, out=t_2)
+    _v14 = numpy.logical_and(t_1, _v13, out=t_1)
+    fast_ok = numpy.logical_and(t_0, _v14, out=t_0)
     if not isinstance(fast_ok, numpy.ndarray):
         return numpy.full(n.shape[0], bool(fast_ok))
     return fast_ok
@@ -1382,6 +1442,9 @@ def line_image_axes(
 
     Proved with proofs.kernel.engine.decide before emission:
 
+    Points where the batch fast form's guard holds (see Numerics) are computed by that form, as by the C batch
+    and scalar functions (bit for bit, values and masks); the other points by the careful form.
+
     * centre, branch 1 (where Eq(l, 0)) = proofs.paper.sec3p2_line_images.center(), at l = 0 on [n_x^2 +
       n_y^2 + n_z^2 = 1; 0 < l < 1, m real; n_scale > 0 arbitrary]: holds
     * centre, branch 2 (where Eq(w, 0) | (Abs(w) >= 2.0**-500)) = proofs.paper.sec3p2_line_images.center()
@@ -1405,6 +1468,16 @@ def line_image_axes(
     * semi_axes, branch 3 (otherwise) = sqrt(|proofs.paper.sec3p2_line_images.axis_along_squared()|),
       sqrt(|proofs.paper.sec3p2_line_images.axis_across_squared()|) on [|n| = 1, 0 < l < 1, l^2 < n_x^2 +
       n_y^2 < 1; n_scale > 0 arbitrary]: holds
+    * batch fast form: centre, branch 1 (otherwise) = proofs.paper.sec3p2_line_images.center() at n/|n| on
+      [n != 0, any length; 0 < l < 1, m real]: holds
+    * batch fast form: semi_axes, branch 1 (otherwise) =
+      sqrt(|proofs.paper.sec3p2_line_images.axis_along_squared()|),
+      sqrt(|proofs.paper.sec3p2_line_images.axis_across_squared()|) at n/|n| on [0 < l < 1, n_x^2 + n_y^2
+      < l^2 |n|^2]: holds
+    * batch fast form: semi_axes, branch 1 (otherwise) =
+      sqrt(|proofs.paper.sec3p2_line_images.axis_along_squared()|),
+      sqrt(|proofs.paper.sec3p2_line_images.axis_across_squared()|) at n/|n| on [0 < l < 1, l^2 |n|^2 <
+      n_x^2 + n_y^2 < |n|^2]: holds
 
     Numerics:
     * centre branch 1: l = 0: D = -rho^2, never formed (it underflows for a normal near the axis)
@@ -1415,6 +1488,18 @@ def line_image_axes(
     * semi_axes branch 2: an ellipse (D > 0) or a hyperbola (D < 0); D = 0, a parabola: invalid
     * semi_axes branch 3: 0 < |n_z| < 2^-500 |n|: D = n_z E, so n_z/D = 1/E and |D| = |n_z| |E| (D would
       underflow)
+    * batch fast form, centre branch 1: -n_z (l + m) n_xy/D
+    * batch fast form, semi_axes branch 1: a = l |c| |n|, b = sqrt(|n|^2 |D|) |(l + m)/D|
+    * batch fast form: Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, 2^-400 <= |n|^2 <=
+      2^400, |D| >= 2^-400 and n_z = 0 or |n_z| >= 2^-400 (then n != 0 and D != 0: not a parabola). These
+      bounds keep every intermediate normal: |n| in [2^-200, 2^200], |D| <= |n|^2 <= 2^400 (|D| <=
+      max(l^2, 1 - l^2) |n|^2), |G| in [2^-500, 2^500], c = -n_z G 0 or in [2^-900, 2^700], l |c| 0 or in
+      [2^-1000, 2^700], |n|^2 |D| in [2^-800, 2^800] and its square root in [2^-400, 2^400], b in [2^-900,
+      2^900]; only the last products (the centre c n_xy and a = l |c| |n|) can underflow, where their
+      exact values are below 2^-1022, and nothing overflows. Squares that underflow (n_i^2 < 2^-1022)
+      perturb |n|^2 or D by at most 2^-622 of their value. At l = 0, a = 0 exactly (a line: the careful
+      form's perspective branch), at n_z = 0 (l < 1) the centre and a are 0 (a double line). Elsewhere the
+      careful form (scaled, hypot) is used.
     """
     l = _param("line_image_axes", "l", l)
     m = _param("line_image_axes", "m", m)
@@ -1430,6 +1515,103 @@ def line_image_axes(
             f"(got l={l!r}, m={m!r})"
         )
     n = _points("line_image_axes", "n", n, 3)
+    flat = n if n.ndim == 2 else n.reshape(-1, 3)
+    count = flat.shape[0]
+    centre = numpy.empty((count, 2))
+    semi_axes = numpy.empty((count, 2))
+    # the fast form needs these parameters
+    if not ((abs(l + m) >= 2.0**-100) and (abs(l + m) <= 2.0**100) and ((l == 0) or (l >= 2.0**-100))):
+        valid = numpy.zeros(count, dtype=bool)
+    elif count <= _CHUNK:
+        valid = _line_image_axes_fast(l, m, flat, centre, semi_axes)
+    else:
+        valid = numpy.empty(count, dtype=bool)
+        for start in range(0, count, _CHUNK):
+            part = slice(start, start + _CHUNK)
+            valid[part] = _line_image_axes_fast(l, m, flat[part], centre[part], semi_axes[part])
+    if numpy.count_nonzero(valid) != count:
+        rest = numpy.flatnonzero(~valid)
+        (centre[rest], semi_axes[rest], valid[rest]) = (
+            _line_image_axes_careful(l, m, flat[rest])
+        )
+    if n.ndim != 2:
+        shape = n.shape[:-1]
+        centre = centre.reshape((*shape, 2))
+        semi_axes = semi_axes.reshape((*shape, 2))
+        valid = valid.reshape(shape)
+    if return_masks:
+        return centre, semi_axes, valid
+    return centre, semi_axes
+
+
+_LINE_IMAGE_AXES_BOUND_0 = numpy.array((2.0**-400), dtype=numpy.float64)
+_LINE_IMAGE_AXES_BOUND_1 = numpy.array((2.0**400), dtype=numpy.float64)
+_LINE_IMAGE_AXES_BOUND_2 = numpy.array(0, dtype=numpy.float64)
+
+
+@numpy.errstate(all="ignore")  # the guard below rejects what over- or underflows
+def _line_image_axes_fast(
+    l: float,
+    m: float,
+    n: NDArray[numpy.float64],
+    centre: NDArray[numpy.float64],
+    semi_axes: NDArray[numpy.float64],
+) -> NDArray[numpy.bool_]:
+    """The batch fast form of line_image_axes on a chunk of points: writes every output and
+    returns where the values stand (elsewhere the careful form decides). See line_image_axes."""
+    n_t = n.T.copy()
+    n_x = n_t[0]
+    n_y = n_t[1]
+    n_z = n_t[2]
+    n_t_squared = numpy.square(n_t)
+    k = l + m
+    l2 = (l*l)
+    lp2 = (1 - l)*(l + 1)
+    _v0 = n_t_squared[0]
+    _v1 = n_t_squared[1]
+    rho2 = numpy.add(_v0, _v1)
+    zz = n_t_squared[2]
+    r2 = numpy.add(rho2, zz)
+    r = numpy.sqrt(r2)
+    _v2 = numpy.multiply(l2, zz)
+    _v3 = numpy.multiply(lp2, rho2, out=rho2)
+    D = numpy.subtract(_v2, _v3, out=_v2)
+    G = numpy.divide(k, D, out=_v3)
+    _v4 = numpy.negative(G)
+    c = numpy.multiply(_v4, n_z, out=_v4)
+    _v5 = numpy.absolute(c)
+    l_c = numpy.multiply(l, _v5, out=_v5)
+    numpy.multiply(l_c, r, out=semi_axes[:, 0])
+    abs_D = numpy.absolute(D, out=r)
+    r2_D = numpy.multiply(abs_D, r2, out=abs_D)
+    sqrt_r2_D = numpy.sqrt(r2_D, out=r2_D)
+    _v6 = numpy.absolute(G, out=G)
+    numpy.multiply(sqrt_r2_D, _v6, out=semi_axes[:, 1])
+    numpy.multiply(c, n_x, out=centre[:, 0])
+    numpy.multiply(c, n_y, out=centre[:, 1])
+    _v7 = numpy.absolute(D, out=c)
+    _v8 = numpy.minimum(_v7, r2, out=_v7)
+    fast_ok_0 = numpy.greater_equal(_v8, _LINE_IMAGE_AXES_BOUND_0)
+    fast_ok_1 = numpy.less_equal(r2, _LINE_IMAGE_AXES_BOUND_1)
+    _v9 = numpy.equal(n_z, _LINE_IMAGE_AXES_BOUND_2)
+    _v10 = numpy.absolute(n_z, out=r2)
+    _v11 = numpy.greater_equal(_v10, _LINE_IMAGE_AXES_BOUND_0)
+    fast_ok_2 = numpy.logical_or(_v9, _v11, out=_v9)
+    _v12 = numpy.not_equal(D, _LINE_IMAGE_AXES_BOUND_2, out=_v11)
+    _v13 = numpy.logical_and(fast_ok_2, _v12, out=fast_ok_2)
+    _v14 = numpy.logical_and(fast_ok_1, _v13, out=fast_ok_1)
+    fast_ok = numpy.logical_and(fast_ok_0, _v14, out=fast_ok_0)
+    if not isinstance(fast_ok, numpy.ndarray):
+        return numpy.full(n.shape[0], bool(fast_ok))
+    return fast_ok
+
+
+def _line_image_axes_careful(
+    l: float,
+    m: float,
+    n: NDArray[numpy.float64],
+) -> tuple[NDArray[numpy.float64], NDArray[numpy.float64], NDArray[numpy.bool_]]:
+    """line_image_axes by the careful form on points of shape (n, 3)."""
     n_x = n[..., 0]
     n_y = n[..., 1]
     n_z = n[..., 2]
@@ -1495,9 +1677,7 @@ def line_image_axes(
     valid = _mask(finite & cond_valid, n.shape[:-1], centre_0, centre_1, semi_axes_0, semi_axes_1)
     centre = _pack(valid, centre_0, centre_1)
     semi_axes = _pack(valid, semi_axes_0, semi_axes_1)
-    if return_masks:
-        return centre, semi_axes, valid
-    return centre, semi_axes
+    return centre, semi_axes, valid
 
 
 def line_image_foci(
@@ -1538,6 +1718,9 @@ def line_image_foci(
 
     Proved with proofs.kernel.engine.decide before emission:
 
+    Points where the batch fast form's guard holds (see Numerics) are computed by that form, as by the C batch
+    and scalar functions (bit for bit, values and masks); the other points by the careful form.
+
     * F, branch 1 (where (w < 4*l_dual*r_n) & (4*w > l_dual*r_n)) = the foci of
       proofs.paper.sec3p2_line_images.foci() at n/|n| on [n_x^2 + n_y^2 + n_z^2 = 1; 0 < l < 1, m real;
       n_scale > 0 arbitrary]: holds
@@ -1546,6 +1729,10 @@ def line_image_foci(
       n_scale > 0 arbitrary]: holds
     * F, branch 3 (otherwise) = the foci of proofs.paper.sec3p2_line_images.foci() at n/|n| on [n_x^2 +
       n_y^2 + n_z^2 = 1; 0 < l < 1, m real; n_scale > 0 arbitrary]: holds
+    * batch fast form: F, branch 1 (where n_z > 0) = the foci of proofs.paper.sec3p2_line_images.foci() at
+      n/|n|, at a = n_z on [n != 0, any length; 0 < l < 1, m real]: holds
+    * batch fast form: F, branch 2 (otherwise) = the foci of proofs.paper.sec3p2_line_images.foci() at
+      n/|n|, at a = -n_z on [n != 0, any length; 0 < l < 1, m real]: holds
     * the foci pair of proofs.paper.sec3p2_line_images.foci() = ((l + m) n_xy, l' -/+ n_z), l' = sqrt(1 -
       l^2) (same_pair) on [n_x^2 + n_y^2 + n_z^2 = 1; 0 < l < 1, m real]: holds
 
@@ -1555,6 +1742,17 @@ def line_image_foci(
       that nothing underflows near the axis (at l = 0: (n_xy/rho)(r + n_z)/rho)
     * F branch 2: l' r/4 < -n_z < 4 l' r: l' r + n_z = (l' rho + l n_z)(l' rho - l n_z)/(l' r - n_z)
     * F branch 3: elsewhere l' r -/+ n_z loses less than 1 bit
+    * batch fast form, F branch 1: n_z > 0: l' |n| - n_z = N/P, l' |n| + n_z = P
+    * batch fast form, F branch 2: n_z <= 0: l' |n| - n_z = P, l' |n| + n_z = N/P
+    * batch fast form: Taken where 2^-100 <= |l + m| <= 2^100 and 2^-400 <= n_x^2 + n_y^2, |n|^2 <= 2^400,
+      |N| >= 2^-400 (then n != 0 and neither denominator P nor N/P vanishes: no focus at infinity). l' =
+      sqrt(1 - l^2) is 0 (l = 1) or at least 2^-27 (1 - l^2 >= 2^-53 for l < 1 a double), so P >= 2^-227
+      (and at l' = 0, P = |n_z| with n_z^2 = |N| >= 2^-400). These bounds keep every intermediate normal:
+      |n| in [2^-200, 2^200], P in [2^-227, 2^201], |N| in [2^-400, 2^400] (|N| <= max(1 - l^2, l^2)
+      |n|^2), P N in [2^-627, 2^601], |G| in [2^-701, 2^727]; N G = (l + m)/P and P^2 G = (l + m) P/N lie
+      in [2^-728, 2^701], so nothing overflows and only a focus coordinate below 2^-1022 (genuinely
+      subnormal) underflows; squares that underflow (n_i^2 < 2^-1022) perturb n_x^2 + n_y^2 or N by at
+      most 2^-622 of their value. Elsewhere the careful form (scaled, hypot) is used.
     """
     l = _param("line_image_foci", "l", l)
     m = _param("line_image_foci", "m", m)
@@ -1570,6 +1768,97 @@ def line_image_foci(
             f"(got l={l!r}, m={m!r})"
         )
     n = _points("line_image_foci", "n", n, 3)
+    flat = n if n.ndim == 2 else n.reshape(-1, 3)
+    count = flat.shape[0]
+    F = numpy.empty((count, 4))
+    # the fast form needs these parameters
+    if not ((abs(l + m) >= 2.0**-100) and (abs(l + m) <= 2.0**100)):
+        valid = numpy.zeros(count, dtype=bool)
+    elif count <= _CHUNK:
+        valid = _line_image_foci_fast(l, m, flat, F)
+    else:
+        valid = numpy.empty(count, dtype=bool)
+        for start in range(0, count, _CHUNK):
+            part = slice(start, start + _CHUNK)
+            valid[part] = _line_image_foci_fast(l, m, flat[part], F[part])
+    if numpy.count_nonzero(valid) != count:
+        rest = numpy.flatnonzero(~valid)
+        (F[rest], valid[rest]) = (
+            _line_image_foci_careful(l, m, flat[rest])
+        )
+    shape = n.shape[:-1]
+    F = F.reshape((*shape, 2, 2))
+    valid = valid.reshape(shape)
+    if return_masks:
+        return F, valid
+    return F
+
+
+_LINE_IMAGE_FOCI_BOUND_0 = numpy.array(0, dtype=numpy.float64)
+_LINE_IMAGE_FOCI_BOUND_1 = numpy.array((2.0**-400), dtype=numpy.float64)
+_LINE_IMAGE_FOCI_BOUND_2 = numpy.array((2.0**400), dtype=numpy.float64)
+
+
+@numpy.errstate(all="ignore")  # the guard below rejects what over- or underflows
+def _line_image_foci_fast(
+    l: float,
+    m: float,
+    n: NDArray[numpy.float64],
+    F: NDArray[numpy.float64],
+) -> NDArray[numpy.bool_]:
+    """The batch fast form of line_image_foci on a chunk of points: writes every output and
+    returns where the values stand (elsewhere the careful form decides). See line_image_foci."""
+    n_t = n.T.copy()
+    n_x = n_t[0]
+    n_y = n_t[1]
+    n_z = n_t[2]
+    n_t_squared = numpy.square(n_t)
+    lp2 = (1 - l)*(l + 1)
+    l_dual = numpy.sqrt(lp2)
+    l2 = (l*l)
+    k = l + m
+    _v0 = n_t_squared[0]
+    _v1 = n_t_squared[1]
+    rho2 = numpy.add(_v0, _v1)
+    zz = n_t_squared[2]
+    r2 = numpy.add(rho2, zz)
+    r = numpy.sqrt(r2)
+    a = numpy.absolute(n_z)
+    _v2 = numpy.multiply(l_dual, r, out=r)
+    P = numpy.add(a, _v2, out=a)
+    _v3 = numpy.multiply((-l2), zz, out=_v2)
+    _v4 = numpy.multiply(lp2, rho2)
+    N = numpy.add(_v3, _v4, out=_v3)
+    _v5 = numpy.multiply(N, P, out=_v4)
+    G = numpy.divide(k, _v5, out=_v5)
+    g_P = numpy.multiply(G, N)
+    _v6 = numpy.square(P, out=P)
+    g_N = numpy.multiply(G, _v6, out=G)
+    t_0 = numpy.greater(n_z, _LINE_IMAGE_FOCI_BOUND_0)
+    t_1 = numpy.where(t_0, g_N, g_P)
+    numpy.putmask(g_N, t_0, g_P)
+    _v7 = g_N
+    t_2 = numpy.negative(_v7, out=_v7)
+    numpy.multiply(n_x, t_1, out=F[:, 0])
+    numpy.multiply(n_y, t_1, out=F[:, 1])
+    numpy.multiply(n_x, t_2, out=F[:, 2])
+    numpy.multiply(n_y, t_2, out=F[:, 3])
+    _v8 = numpy.absolute(N, out=N)
+    _v9 = numpy.minimum(_v8, rho2, out=_v8)
+    fast_ok_0 = numpy.greater_equal(_v9, _LINE_IMAGE_FOCI_BOUND_1, out=t_0)
+    _v10 = numpy.less_equal(r2, _LINE_IMAGE_FOCI_BOUND_2)
+    fast_ok = numpy.logical_and(fast_ok_0, _v10, out=fast_ok_0)
+    if not isinstance(fast_ok, numpy.ndarray):
+        return numpy.full(n.shape[0], bool(fast_ok))
+    return fast_ok
+
+
+def _line_image_foci_careful(
+    l: float,
+    m: float,
+    n: NDArray[numpy.float64],
+) -> tuple[NDArray[numpy.float64], NDArray[numpy.bool_]]:
+    """line_image_foci by the careful form on points of shape (n, 3)."""
     n_x = n[..., 0]
     n_y = n[..., 1]
     n_z = n[..., 2]
@@ -1628,9 +1917,7 @@ def line_image_foci(
     valid = _mask(finite & cond_valid, n.shape[:-1], F_0, F_1, F_2, F_3)
     F = _pack(valid, F_0, F_1, F_2, F_3)
     F = F.reshape((*n.shape[:-1], 2, 2))
-    if return_masks:
-        return F, valid
-    return F
+    return F.reshape(-1, 4), valid
 
 
 def dual_parameters(
