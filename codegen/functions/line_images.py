@@ -86,9 +86,10 @@ def _at_unit(exprs: Any) -> tuple[sp.Expr, ...]:
     return tuple(sp.sympify(e).subs(unit, simultaneous=True) for e in exprs)
 
 
-#: the parameters the fast forms take: |l + m| in [2^-100, 2^100], l = 0 or l >= 2^-100
-FAST_PARAMS = ((sp.Abs(l + m) >= sp.Integer(2) ** -100) & (sp.Abs(l + m) <= sp.Integer(2) ** 100)
-               & (sp.Eq(l, 0) | (l >= sp.Integer(2) ** -100)))
+#: |l + m| in [2^-100, 2^100]: what every fast form asks of the parameters
+K_PARAMS = (sp.Abs(l + m) >= sp.Integer(2) ** -100) & (sp.Abs(l + m) <= sp.Integer(2) ** 100)
+#: and l = 0 or l >= 2^-100 (l and l^2 multiply components in the conic and the axes)
+FAST_PARAMS = K_PARAMS & (sp.Eq(l, 0) | (l >= sp.Integer(2) ** -100))
 
 
 def _normal_locals() -> tuple[tuple[Local, ...], sp.Symbol, tuple[sp.Symbol, ...]]:
@@ -282,6 +283,7 @@ def line_image_axes() -> FunctionSpec:
     ), size=2)
     return _line_function(
         n_max,
+        fast=line_image_axes_fast((cen[0], cen[1]), (a_src, b_src)),
         name="line_image_axes",
         summary="centre and semi-axes of the line-image conic C_n (Section 3.2, Eq. (3), Appendix 1)",
         doc=(
@@ -296,6 +298,60 @@ def line_image_axes() -> FunctionSpec:
         locals=locals_,
         outputs=(centre_out, axes_out),
     )
+
+
+def line_image_axes_fast(centre_src: tuple[sp.Expr, ...], axes_src: tuple[sp.Expr, ...]) -> FastPath:
+    """The batch form of the centre and semi-axes: two square roots and one division, no branch, no scaling.
+
+    With ``D = l^2 |n|^2 - n_x^2 - n_y^2`` (unscaled n) and ``G = (l + m)/D``: the centre is ``c n_xy`` with
+    ``c = -n_z G``, ``a = l |c| |n|`` and ``b = sqrt(|n|^2 |D|) |G|`` (``= |l + m| |n|/sqrt(|D|)``). At
+    l = 0 the same forms give a = 0 (the careful form's perspective branch) without testing l.
+    """
+    nx_, ny_, nz_ = N_INPUT.code
+    rho2, zz, r2, r, k, l2, lp2, D, G, c = sp.symbols("rho2 zz r2 r k l2 lp2 D G c", real=True)
+    lc, a_, aD, rD, sq, b_ = sp.symbols("l_c a_n abs_D r2_D sqrt_r2_D b_n", real=True)
+    locals_ = (
+        Local(rho2, nx_**2 + ny_**2, "n_x^2 + n_y^2"), Local(zz, nz_**2), Local(r2, rho2 + zz, "|n|^2"),
+        Local(r, sp.sqrt(r2), "|n|"),
+        Local(k, l + m), Local(l2, l * l), Local(lp2, (1 - l) * (1 + l), "1 - l^2 without cancellation"),
+        Local(D, l2 * zz - lp2 * rho2, "l^2 |n|^2 - n_x^2 - n_y^2: > 0 ellipse, < 0 hyperbola"),
+        Local(G, k / D, "the one division"),
+        Local(c, -nz_ * G, "the centre is c n_xy"),
+        # named, so that the products are formed in this order (each factor and result normal)
+        Local(lc, l * sp.Abs(c)), Local(a_, lc * r, "a = l |n_z| |l + m| |n|/|D|"),
+        Local(aD, sp.Abs(D)), Local(rD, r2 * aD), Local(sq, sp.sqrt(rD)),
+        Local(b_, sq * sp.Abs(G), "b = |l + m| |n|/sqrt(|D|)"),
+    )
+    d_all = domain("n of any length, sphere model", ANY_N, SPHERE_LM)
+    d_ell = domain("n of any length, elliptic line image", ELLIPSE_ANY)
+    d_hyp = domain("n of any length, hyperbolic line image", HYPERBOLA_ANY)
+    what = f"sqrt(|{cited(axis_along_squared)}()|), sqrt(|{cited(axis_across_squared)}()|) at n/|n|"
+    centre_out = Output("centre", "the centre of C_n", (
+        Branch(sp.true, (nx_ * c, ny_ * c),
+               (Proof(f"{cited(center)}() at n/|n|", _at_unit(centre_src), d_all),),
+               nonzero=(D,), note="-n_z (l + m) n_xy/D"),
+    ), size=2)
+    axes_out = Output("semi_axes", "(a, b)", (
+        Branch(sp.true, (a_, b_),
+               (Proof(what, _at_unit(axes_src), d_ell), Proof(what, _at_unit(axes_src), d_hyp)),
+               nonzero=(D,), note="a = l |c| |n|, b = sqrt(|n|^2 |D|) |(l + m)/D|"),
+    ), size=2)
+    lo, hi = sp.Integer(2) ** -400, sp.Integer(2) ** 400
+    guard = (r2 >= lo) & (r2 <= hi) & (sp.Abs(D) >= lo) & ((sp.Abs(nz_) >= lo) | sp.Eq(nz_, 0))
+    note = (
+        "Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, 2^-400 <= |n|^2 <= 2^400, |D| >= "
+        "2^-400 and n_z = 0 or |n_z| >= 2^-400 (then n != 0 and D != 0: not a parabola). These bounds keep "
+        "every intermediate normal: |n| in [2^-200, 2^200], |D| <= |n|^2 <= 2^400 (|D| <= max(l^2, 1 - l^2) "
+        "|n|^2), |G| in [2^-500, 2^500], c = -n_z G 0 or in [2^-900, 2^700], l |c| 0 or in [2^-1000, 2^700], "
+        "|n|^2 |D| in [2^-800, 2^800] and its square root in [2^-400, 2^400], b in [2^-900, 2^900]; only "
+        "the last products (the centre c n_xy and a = l |c| |n|) can underflow, where their exact values are "
+        "below 2^-1022, and nothing overflows. Squares that underflow (n_i^2 < 2^-1022) perturb |n|^2 or D "
+        "by at most 2^-622 of their value. At l = 0, a = 0 exactly (a line: the careful form's perspective "
+        "branch), at n_z = 0 (l < 1) the centre and a are 0 (a double line). Elsewhere the careful form "
+        "(scaled, hypot) is used."
+    )
+    return FastPath(locals=locals_, outputs=(centre_out, axes_out), guard=guard, param_guard=FAST_PARAMS,
+                    note=note)
 
 
 def line_image_foci() -> FunctionSpec:
@@ -344,6 +400,7 @@ def line_image_foci() -> FunctionSpec:
     )
     return _line_function(
         n_max,
+        fast=line_image_foci_fast((*src1, *src2)),
         name="line_image_foci",
         summary="the two foci of the line image C_n (Section 3.2; Lemma 3: s_{l',m'}(n), the dual "
                 "projection)",
@@ -360,3 +417,56 @@ def line_image_foci() -> FunctionSpec:
         outputs=(out,),
         facts=facts,
     )
+
+
+def line_image_foci_fast(src: tuple[sp.Expr, ...]) -> FastPath:
+    """The batch form of the foci: s_{l',m'} in the form of the projection's (one square root for |n|,
+    one division, no branch), l' = sqrt(1 - l^2) computed once per call.
+
+    With ``P = l' |n| + |n_z|`` and ``N = (1 - l^2)(n_x^2 + n_y^2) - l^2 n_z^2 = (l' |n| - |n_z|)(l' |n| +
+    |n_z|)``, the denominators ``l' |n| -/+ n_z`` are ``P`` and ``N/P`` (which one depends on the sign of
+    n_z), so with ``G = (l + m)/(P N)``: ``(l + m)/P = N G`` and ``(l + m) P/N = P^2 G``. ``N`` cancels
+    only near the cone ``l' |n| = |n_z|``, where the focus itself is ill-conditioned (a parabola's focus
+    at infinity).
+    """
+    nx_, ny_, nz_ = N_INPUT.code
+    rho2, zz, r2, r, a, lp2, lp, l2, P, N, k, G = sp.symbols("rho2 zz r2 r a lp2 l_dual l2 P N k G",
+                                                           real=True)
+    good, bad = sp.symbols("g_P g_N", real=True)
+    locals_ = (
+        Local(rho2, nx_**2 + ny_**2, "n_x^2 + n_y^2"), Local(zz, nz_**2), Local(r2, rho2 + zz, "|n|^2"),
+        Local(r, sp.sqrt(r2), "|n|"), Local(a, sp.Abs(nz_), "|n_z|"),
+        Local(lp2, (1 - l) * (1 + l), "l'^2 = 1 - l^2 without cancellation (parameters only)"),
+        Local(lp, sp.sqrt(lp2), "l'"), Local(l2, l * l),
+        Local(P, lp * r + a, "l' |n| + |n_z|: no cancellation"),
+        Local(N, lp2 * rho2 - l2 * zz, "(l' |n| - |n_z|)(l' |n| + |n_z|) without |n|"),
+        Local(k, l + m, "l + m = l' + m'"),
+        Local(G, k / (P * N), "the one division"),
+        # named, so that the products are formed in this order: each factor and result is normal
+        Local(good, N * G, "(l + m)/P"),
+        Local(bad, P**2 * G, "(l + m) P/N"),
+    )
+    dom = domain("n of any length, sphere model", ANY_N, SPHERE_LM)
+    what = f"the foci of {cited(foci)}() at n/|n|"
+    out = Output("F", "the two foci", (
+        Branch(nz_ > 0, (nx_ * bad, ny_ * bad, -nx_ * good, -ny_ * good),
+               (Proof(what, _at_unit(src), dom, at=((a, nz_),)),),
+               note="n_z > 0: l' |n| - n_z = N/P, l' |n| + n_z = P"),
+        Branch(sp.true, (nx_ * good, ny_ * good, -nx_ * bad, -ny_ * bad),
+               (Proof(what, _at_unit(src), dom, at=((a, -nz_),)),),
+               note="n_z <= 0: l' |n| - n_z = P, l' |n| + n_z = N/P"),
+    ), size=4, shape=(2, 2))
+    lo, hi = sp.Integer(2) ** -400, sp.Integer(2) ** 400
+    guard = (rho2 >= lo) & (r2 <= hi) & (sp.Abs(N) >= lo)
+    note = (
+        "Taken where 2^-100 <= |l + m| <= 2^100 and 2^-400 <= n_x^2 + n_y^2, |n|^2 <= 2^400, |N| >= 2^-400 "
+        "(then n != 0 and neither denominator P nor N/P vanishes: no focus at infinity). l' = sqrt(1 - l^2) "
+        "is 0 (l = 1) or at least 2^-27 (1 - l^2 >= 2^-53 for l < 1 a double), so P >= 2^-227 (and at "
+        "l' = 0, P = |n_z| with n_z^2 = |N| >= 2^-400). These bounds keep every intermediate normal: |n| in "
+        "[2^-200, 2^200], P in [2^-227, 2^201], |N| in [2^-400, 2^400] (|N| <= max(1 - l^2, l^2) |n|^2), "
+        "P N in [2^-627, 2^601], |G| in [2^-701, 2^727]; N G = (l + m)/P and P^2 G = (l + m) P/N lie in "
+        "[2^-728, 2^701], so nothing overflows and only a focus coordinate below 2^-1022 (genuinely "
+        "subnormal) underflows; squares that underflow (n_i^2 < 2^-1022) perturb n_x^2 + n_y^2 or N by at "
+        "most 2^-622 of their value. Elsewhere the careful form (scaled, hypot) is used."
+    )
+    return FastPath(locals=locals_, outputs=(out,), guard=guard, param_guard=K_PARAMS, note=note)

@@ -57,6 +57,8 @@ def _param(function: str, name: str, value: float) -> float:
 
 def _points(function: str, name: str, value: ArrayLike, n: int) -> NDArray[numpy.float64]:
     """Points as a float64 array of shape (..., n), or ValueError."""
+    if type(value) is numpy.ndarray and value.dtype == numpy.float64 and value.ndim and value.shape[-1] == n:
+        return value  # the common case, without numpy's conversions
     a = numpy.asarray(value)
     if a.dtype.kind not in "biuf":
         raise ValueError(f"{function}: {name} must be real numbers, got dtype {a.dtype}")
