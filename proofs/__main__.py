@@ -6,18 +6,22 @@ bad input or time limit reached (one line on stderr, never a traceback).
 
 from __future__ import annotations
 
-import argparse
-import json
-import multiprocessing
-import os
-import sys
 import time
 
-from .errata.checker import CheckError, check, counterexample_words, exit_code
-from .errata.latex import LatexError
-from .kernel.engine import Verdict, WitnessDisagreement
-from .kernel.registry import QUANTITIES, load_all
-from .kernel.symbols import LATEX
+_START = time.perf_counter()  # the total time printed by the verification starts here, imports included
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import multiprocessing  # noqa: E402
+import os  # noqa: E402
+import resource  # noqa: E402
+import sys  # noqa: E402
+
+from .errata.checker import CheckError, check, counterexample_words, exit_code  # noqa: E402
+from .errata.latex import LatexError  # noqa: E402
+from .kernel.engine import Verdict, WitnessDisagreement  # noqa: E402
+from .kernel.registry import QUANTITIES, load_all  # noqa: E402
+from .kernel.symbols import LATEX  # noqa: E402
 
 
 def _verdict_line(v) -> str:  # type: ignore[no-untyped-def]
@@ -166,7 +170,17 @@ def _positive_seconds(text: str) -> float:
     return value
 
 
-_GLOBAL_WITH_VALUE = ("--json", "--report", "--only")
+def _jobs(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of worker processes: {text!r}") from None
+    if not 1 <= value <= 256:
+        raise argparse.ArgumentTypeError(f"the number of worker processes must be 1 to 256: {text!r}")
+    return value
+
+
+_GLOBAL_WITH_VALUE = ("--json", "--report", "--only", "--jobs")
 _GLOBAL_FLAGS = ("--lenient", "--check", "--help")
 
 
@@ -248,12 +262,27 @@ def cmd_quantities(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cpu_seconds() -> float:
+    """User and system time of this process and of its finished children (the workers)."""
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def cmd_run(args: argparse.Namespace) -> int:
+    """The verification; its last line is the total wall time of the command and the CPU time it used."""
+    from .errata.pool import default_jobs
+
+    code = _run(args, args.jobs or default_jobs())
+    print(f"total: {time.perf_counter() - _START:.1f} s (CPU {_cpu_seconds():.1f} s)")
+    return code
+
+
+def _run(args: argparse.Namespace, jobs: int) -> int:
     from .errata.report import drift, run_all, write_outputs
 
     load_all()
     t0 = time.perf_counter()
-    results = run_all(args.only or "", echo=True)
+    results = run_all(args.only or "", echo=True, jobs=jobs)
     total = time.perf_counter() - t0
     counts: dict[str, int] = {}
     for r in results:
@@ -279,7 +308,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     t1 = time.perf_counter()
     rechecked, certified, failing = independent_recheck(results)
-    print(f"independent re-check: {rechecked} of {certified} certificates ({time.perf_counter() - t1:.1f} s)")
+    took = time.perf_counter() - t1 + sum(r["_recheck"][2] for r in results if "_recheck" in r)
+    where = f", in the {jobs} workers" if jobs > 1 else ""
+    print(f"independent re-check: {rechecked} of {certified} certificates ({took:.1f} s{where})")
     for line in failing:
         print(f"  not re-checked: {line}")
     if rechecked < certified:
@@ -349,6 +380,14 @@ def _main(argv: list[str] | None = None) -> int:
     vp.add_argument("--only", help="run only claims whose id starts with this prefix")
     vp.add_argument("--lenient", action="store_true", help="exit 0 even if a claim raised an error")
     vp.add_argument("--check", action="store_true", help="compare with the --json/--report files")
+    for p in (ap, vp):
+        p.add_argument(
+            "--jobs",
+            type=_jobs,
+            default=0,
+            metavar="N",
+            help="worker processes for the verification (default: one per core; 1: this process alone)",
+        )
     args = ap.parse_args(formula_after_dashes(sys.argv[1:] if argv is None else list(argv)))
     if args.cmd == "check":
         return cmd_check(args)

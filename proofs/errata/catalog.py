@@ -660,11 +660,24 @@ def _latex_raw(v: Any) -> str:
     return tex(v)
 
 
+#: verdicts of claims decided in another process of the same run (proofs.errata.pool), as a catalog entry
+#: reads them (:func:`proofs.errata.pool.settled`)
+SETTLED: dict[str, Verdict] = {}
+
+
 def claim_verdict(cid: str) -> Verdict:
     """The verdict of a registered claim (cached on the claim: the verification decides each claim once)."""
     from ..kernel.registry import CLAIMS
 
+    if cid in SETTLED:
+        return SETTLED[cid]
     return CLAIMS[cid].verdict()
+
+
+def claims_read(entry: Entry) -> list[str]:
+    """The claims whose verdicts judging ``entry`` reads (:func:`claim_verdict`)."""
+    out = [*entry.claims, *entry.raw.get("correction_claims", []), *entry.raw.get("hypothesis_empty", [])]
+    return list(dict.fromkeys(out))
 
 
 def _judge_by_claims(entry: Entry, base: dict[str, Any]) -> dict[str, Any]:

@@ -37,8 +37,12 @@ proofs.errata.latex.LatexError: division by zero in the formula
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import re
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import sympy as sp
@@ -592,9 +596,55 @@ def parse(tex: str) -> Any:
     return _parse_text(t)
 
 
-def _parse_text(t: Text) -> Any:
+def _import_sympy_latex() -> Any:
+    """sympy's ``parse_latex``, with its lark grammar tables from the cache when ``check`` turned it on.
+
+    Importing ``sympy.parsing.latex`` compiles the grammar into Earley tables (about 0.2 s, a fifth of a
+    ``check``). The tables depend only on the grammar files, lark's options and lark's version, which name
+    the pickle; the directory adds sympy's version. Only the ``Lark(...)`` call that sympy's module makes
+    while it is imported is served this way, and a cold or damaged cache builds it as sympy would.
+    """
+    if "sympy.parsing.latex" not in sys.modules:
+        from ..kernel import cache
+
+        if cache.ENABLED:
+            import lark
+
+            build = lark.Lark
+
+            def tables(grammar: str, **options: Any) -> Any:
+                h = hashlib.sha256(f"{lark.__version__}\n{sorted(options.items())!r}\n{grammar}".encode())
+                src = options.get("source_path")
+                for f in sorted(Path(src).glob("*.lark")) if src else ():
+                    h.update(f.name.encode() + f.read_bytes())
+                key = f"lark-latex-{h.hexdigest()[:24]}"
+                return cache.load_object(key, lambda: build(grammar, **options))
+
+            lark.Lark = tables  # type: ignore[misc, assignment]
+            try:
+                import sympy.parsing.latex  # noqa: F401
+            finally:
+                lark.Lark = build  # type: ignore[misc]
     from sympy.parsing.latex import parse_latex
 
+    return parse_latex
+
+
+@functools.lru_cache(maxsize=1024)
+def _read(text: str) -> Any:
+    """sympy's reading of ``text``, unevaluated: a sympy tree, or a lark tree of the ambiguous readings.
+
+    Kept per process: the Earley parse costs about 10 ms per character, and the verification reads the
+    same piece many times (266 parses of 149 texts: the catalog's entries, their reconstructions and
+    pieces). Neither tree is modified after it is read (sympy's are immutable; :func:`_resolve` only
+    reads the lark tree). A text that does not parse raises each time.
+    """
+    parse_latex = _import_sympy_latex()
+    with sp.evaluate(False):  # nothing is computed before the tree is vetted
+        return parse_latex(text, backend="lark")
+
+
+def _parse_text(t: Text) -> Any:
     t = t.strip()
     if not t.text:
         raise LatexError("LaTeX does not parse: an empty formula", t.column(0))
@@ -606,8 +656,7 @@ def _parse_text(t: Text) -> Any:
         if len(spans) > 1:
             return tuple(_parse_text(t[1 + a : 1 + b]) for a, b in spans)
     try:
-        with sp.evaluate(False):  # nothing is computed before the tree is vetted
-            e = parse_latex(t.text, backend="lark")
+        e = _read(t.text)
     except Exception as exc:  # the lark parser raises several unrelated types
         raise syntax_error(exc, t) from None
     e = _resolve(e)

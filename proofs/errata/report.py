@@ -73,57 +73,136 @@ def run_claims(claims: list[Claim], echo: bool = False) -> list[dict[str, Any]]:
     return out
 
 
+def run_entry(entry: Any) -> dict[str, Any]:
+    """One catalog entry's verdict (an entry whose judging crashes is reported, not hidden)."""
+    from .catalog import judge
+
+    t0 = time.perf_counter()
+    try:
+        r = judge(entry)
+    except Exception as exc:  # reported, not hidden
+        r = {
+            "id": f"paper.{entry.id}",
+            "where": entry.where,
+            "printed": entry.printed,
+            "verdict": "error",
+            "certificate": {"kind": "none", "detail": f"{type(exc).__name__}: {exc}"},
+        }
+    r["seconds"] = round(time.perf_counter() - t0, 3)  # for the table on stdout; never written
+    return r
+
+
 def run_catalog(prefix: str = "", echo: bool = False) -> list[dict[str, Any]]:
     """Judge every entry of the paper catalog (the printed formulas) against the derivations."""
-    from .catalog import judge, load
+    from .catalog import load
 
     out = []
     for entry in load():
         if not f"paper.{entry.id}".startswith(prefix):
             continue
-        t0 = time.perf_counter()
-        try:
-            r = judge(entry)
-        except Exception as exc:  # reported, not hidden
-            r = {
-                "id": f"paper.{entry.id}",
-                "where": entry.where,
-                "printed": entry.printed,
-                "verdict": "error",
-                "certificate": {"kind": "none", "detail": f"{type(exc).__name__}: {exc}"},
-            }
-        r["seconds"] = round(time.perf_counter() - t0, 3)  # for the table on stdout; never written
+        r = run_entry(entry)
         out.append(r)
         if echo:
             _echo(r)
     return out
 
 
-def run_all(prefix: str = "", echo: bool = False) -> list[dict[str, Any]]:
+class _Items:
+    """The claims, then the catalog entries, as :func:`proofs.errata.pool.run_parallel` sees them."""
+
+    def __init__(self, claims: list[Claim], entries: list[Any]):
+        self.claims, self.entries = claims, entries
+
+    def __len__(self) -> int:
+        return len(self.claims) + len(self.entries)
+
+    def run(self, i: int) -> dict[str, Any]:
+        k = len(self.claims)
+        return run_claim(self.claims[i]) if i < k else run_entry(self.entries[i - k])
+
+    def needs(self, i: int) -> list[str]:
+        if i < len(self.claims):
+            return []
+        from .catalog import claims_read
+
+        return claims_read(self.entries[i - len(self.claims)])
+
+    def claim_of(self, i: int) -> str | None:
+        return self.claims[i].id if i < len(self.claims) else None
+
+    def install(self, verdicts: dict[str, Any]) -> None:
+        from .catalog import SETTLED
+
+        SETTLED.update(verdicts)
+
+    def failed(self, i: int, why: str) -> dict[str, Any]:
+        if i < len(self.claims):
+            c = self.claims[i]
+            return {
+                "id": c.id,
+                "where": c.where,
+                "statement": c.statement,
+                "verdict": "error",
+                "certificate": {"kind": "none", "detail": f"worker: {why.splitlines()[0]}"},
+                "convention": c.convention,
+                "seconds": 0.0,
+                "traceback": why,
+            }
+        e = self.entries[i - len(self.claims)]
+        return {
+            "id": f"paper.{e.id}",
+            "where": e.where,
+            "printed": e.printed,
+            "verdict": "error",
+            "certificate": {"kind": "none", "detail": f"worker: {why.splitlines()[0]}"},
+            "seconds": 0.0,
+        }
+
+
+def run_all(prefix: str = "", echo: bool = False, jobs: int = 1) -> list[dict[str, Any]]:
+    """Every claim, then every catalog entry, whose id starts with ``prefix``.
+
+    ``jobs > 1``: decided in that many worker processes (:mod:`proofs.errata.pool`), the same results in
+    the same order; each result then carries the outcome of the independent re-check of its certificate
+    (``_recheck``) instead of the verdict object (``_verdict``, which only a single process keeps).
+    """
     claims = [c for c in CLAIMS.values() if c.id.startswith(prefix)]
-    return run_claims(claims, echo=echo) + run_catalog(prefix, echo=echo)
+    if jobs <= 1:
+        return run_claims(claims, echo=echo) + run_catalog(prefix, echo=echo)
+    from .catalog import load
+    from .pool import run_parallel
+
+    entries = [e for e in load() if f"paper.{e.id}".startswith(prefix)]
+    if echo:
+        _echo_header()
+    return run_parallel(_Items(claims, entries), jobs, on_result=_echo if echo else None)
 
 
 def independent_recheck(results: list[dict[str, Any]]) -> tuple[int, int, list[str]]:
     """Re-check every certificate of a run with :mod:`proofs.kernel.independent` (no engine code).
 
     A certificate is a result dict with a ``_verdict`` whose verdict is holds, holds-generically or fails
-    (dicts without ``_verdict`` are skipped). Returns (re-checked, certificates, failures); each failure is
+    (dicts without ``_verdict`` are skipped), or one re-checked in the worker that decided it
+    (``_recheck``: ok, reason, seconds). Returns (re-checked, certificates, failures); each failure is
     ``"id: the check that failed"``. A Verdict shared by several dicts is re-checked once (cached).
     """
     from ..kernel.independent import FAILS, HOLDS_LIKE, recheck_verdict
 
     done, total, failing = 0, 0, []
     for r in results:
-        v = r.get("_verdict")
-        if v is None or getattr(v, "verdict", None) not in (*HOLDS_LIKE, FAILS):
-            continue
+        if "_recheck" in r:  # re-checked in the worker that decided it (run_all with jobs > 1)
+            ok, reason, _ = r["_recheck"]
+        else:
+            v = r.get("_verdict")
+            if v is None or getattr(v, "verdict", None) not in (*HOLDS_LIKE, FAILS):
+                continue
+            out = recheck_verdict(v)
+            ok, reason = out.ok, out.reason
         total += 1
-        out = recheck_verdict(v)
-        if out.ok:
+        if ok:
             done += 1
         else:
-            failing.append(f"{r.get('id')}: {out.reason}")
+            failing.append(f"{r.get('id')}: {reason}")
     return done, total, failing
 
 

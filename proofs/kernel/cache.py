@@ -1,10 +1,13 @@
-"""A persistent cache of derived quantities, for ``check`` only.
+"""A persistent cache of derived quantities (and of the LaTeX parser's tables), for ``check`` only.
 
 Deriving a quantity can take seconds (Lemma 2's Step 3 solves a linear system in l, m from the
 cross-ratio minors); a ``check`` in a new process should not pay for it each time. The cache stores
 each derived value as ``sympy.srepr`` text, keyed by a digest of every source file of ``proofs/`` and
 the sympy version, so a changed derivation or sympy can never be served a stale value. The full
 verification never reads it (``make verify`` derives everything afresh); ``check --no-cache`` neither.
+
+It also keeps objects that are slow to build and not mathematics, such as the tables of sympy's LaTeX
+grammar (:func:`load_object`), pickled under a key that names everything they are built from.
 
 Where: ``$CATADIOPTRIC_CACHE`` if set, else ``$XDG_CACHE_HOME/catadioptric-proofs`` (``~/.cache/...``).
 """
@@ -13,7 +16,12 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import importlib
+import io
 import os
+import pickle
+import types
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -74,3 +82,47 @@ def store(name: str, value: Any) -> None:
         tmp.replace(d / f"{name}.srepr")
     except OSError:
         pass
+
+
+class _Pickler(pickle.Pickler):
+    """Modules (e.g. the ``re`` a lexer keeps) are written by name and imported again on load."""
+
+    def persistent_id(self, obj: Any) -> Any:
+        return ("module", obj.__name__) if isinstance(obj, types.ModuleType) else None
+
+
+class _Unpickler(pickle.Unpickler):
+    def persistent_load(self, pid: Any) -> Any:
+        kind, name = pid
+        if kind != "module":
+            raise pickle.UnpicklingError(f"unknown persistent id {pid!r}")
+        return importlib.import_module(name)
+
+
+def load_object(key: str, build: Callable[[], Any]) -> Any:
+    """The object stored under ``key``, else ``build()`` (stored when the cache is on).
+
+    ``key`` must name everything the object is built from (versions, a digest of its inputs); the
+    directory adds the sources and sympy's version. Off (``ENABLED`` false): ``build()``, nothing read or
+    written. A damaged entry is built again, never trusted.
+    """
+    if not ENABLED:
+        return build()
+    path = directory() / f"{key}.pickle"
+    try:
+        with path.open("rb") as f:
+            return _Unpickler(f).load()
+    except Exception:  # missing, damaged or from an incompatible library: build it
+        pass
+    obj = build()
+    try:
+        buf = io.BytesIO()
+        _Pickler(buf, protocol=pickle.HIGHEST_PROTOCOL).dump(obj)
+        d = directory()
+        d.mkdir(parents=True, exist_ok=True)
+        tmp = d / f".{key}.{os.getpid()}.tmp"
+        tmp.write_bytes(buf.getvalue())
+        tmp.replace(path)
+    except (OSError, pickle.PicklingError, TypeError, AttributeError):
+        pass  # best effort, as store()
+    return obj

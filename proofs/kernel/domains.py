@@ -9,13 +9,13 @@ a statement about rational numbers that anyone can re-check by hand.
 from __future__ import annotations
 
 import random
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import sympy as sp
 
 from . import symbols as S
-from .engine import Domain, Point
+from .engine import Deferred, Domain, Point
 
 R = sp.Rational
 
@@ -47,8 +47,9 @@ class Factor:
     positive: tuple[sp.Expr, ...] = ()
     #: a sample with some symbols pinned (None: cannot); default: free symbols are simply overridden
     pinned: Callable[[random.Random, Point], Point | None] | None = None
-    #: expressions that are non-zero by hypothesis (samples avoid their zero sets)
-    nonzero: tuple[sp.Expr, ...] = ()
+    #: expressions that are non-zero by hypothesis (samples avoid their zero sets); a :class:`Deferred`
+    #: when they need a derivation, so that registering a claim derives nothing
+    nonzero: Sequence[sp.Expr] = ()
 
     def sample_pinned(self, rng: random.Random, pins: Point) -> Point | None:
         mine = {k: v for k, v in pins.items() if k in self.symbols}
@@ -212,15 +213,19 @@ def domain(name: str, *factors: Factor, fixed: Point | None = None) -> Domain:
     rels: list[sp.Expr] = []
     rads: list[tuple[sp.Symbol, sp.Expr]] = []
     pos: list[sp.Expr] = []
-    nz: list[sp.Expr] = []
     desc: list[str] = []
     for fa in factors:
         order += list(fa.symbols)
         rels += list(fa.relations)
         rads += list(fa.radicals)
         pos += list(fa.positive)
-        nz += list(fa.nonzero)
         desc.append(fa.description)
+    parts = [fa.nonzero for fa in factors]
+    nz: Sequence[sp.Expr] = (
+        Deferred(lambda: [e for part in parts for e in part])
+        if any(isinstance(part, Deferred) for part in parts)
+        else tuple(e for part in parts for e in part)
+    )
     fixed = dict(fixed or {})
     for k, v in fixed.items():
         desc.append(f"{k} = {v}")
@@ -236,7 +241,7 @@ def domain(name: str, *factors: Factor, fixed: Point | None = None) -> Domain:
             pt.update(fixed)
             if avoids(pt):
                 return pt
-        raise ValueError(f"domain {name}: no sample avoids the non-zero hypotheses {nz}")
+        raise ValueError(f"domain {name}: no sample avoids the non-zero hypotheses {tuple(nz)}")
 
     def pinned(rng: random.Random, pins: Point) -> Point | None:
         if any(k in fixed and fixed[k] != v for k, v in pins.items()):
@@ -251,7 +256,7 @@ def domain(name: str, *factors: Factor, fixed: Point | None = None) -> Domain:
         return pt
 
     return Domain(
-        name, tuple(order), tuple(rels), sample, "; ".join(desc), tuple(rads), tuple(pos), pinned, tuple(nz)
+        name, tuple(order), tuple(rels), sample, "; ".join(desc), tuple(rads), tuple(pos), pinned, nz
     )
 
 

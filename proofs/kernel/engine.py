@@ -131,6 +131,50 @@ def time_budget(seconds: float | None) -> Iterator[None]:
 # --------------------------------------------------------------------------------------------------
 
 
+class Deferred(Sequence[sp.Expr]):
+    """A tuple of expressions built on first use.
+
+    A hypothesis can need a derivation: Note 1's instance assumes that the image lines miss the mirror's
+    second focus F2, which Lemma 2 derives by solving the focus condition (about a second). Registering
+    the claim must not pay for that: ``make verify`` runs it once, but ``check`` on any other quantity
+    imports the module too. Equality and hashing use the built tuple.
+    """
+
+    def __init__(self, build: Callable[[], Sequence[sp.Expr]]):
+        self._build: Callable[[], Sequence[sp.Expr]] | None = build
+        self._value: tuple[sp.Expr, ...] = ()
+
+    def _items(self) -> tuple[sp.Expr, ...]:
+        if self._build is not None:
+            self._value, self._build = tuple(self._build()), None
+        return self._value
+
+    @property
+    def built(self) -> bool:
+        """True once the expressions exist (nothing is built by asking)."""
+        return self._build is None
+
+    def __getitem__(self, k: Any) -> Any:
+        return self._items()[k]
+
+    def __len__(self) -> int:
+        return len(self._items())
+
+    def __iter__(self) -> Iterator[sp.Expr]:
+        return iter(self._items())
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, Deferred | tuple):
+            return self._items() == tuple(other)
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(self._items())
+
+    def __repr__(self) -> str:
+        return repr(self._items()) if self.built else "Deferred(<not built yet>)"
+
+
 @dataclass(frozen=True)
 class Domain:
     """Where a claim lives: its symbols, their polynomial side relations, and admissible exact points.
@@ -155,8 +199,9 @@ class Domain:
     #: None when the domain cannot make one (used to reach lower-dimensional sets such as n_z = 0).
     pinned: Callable[[random.Random, Point], Point | None] | None = None
     #: expressions non-zero on the whole domain by hypothesis (e.g. "B is not on the image hyperplane":
-    #: ell . B != 0); used to prove a scale factor non-zero, checked by :meth:`contains`
-    nonzero: tuple[sp.Expr, ...] = ()
+    #: ell . B != 0); used to prove a scale factor non-zero, checked by :meth:`contains`; a
+    #: :class:`Deferred` when they need a derivation (built on first use)
+    nonzero: Sequence[sp.Expr] = ()
     #: radicands of the derived quantity: the comparison lives where each is >= 0 (the quantity is real
     #: there); set by :func:`real_domain`, checked by :meth:`contains`
     real_radicands: tuple[sp.Expr, ...] = ()
@@ -219,6 +264,10 @@ def in_real_domain(rads: Sequence[sp.Expr], point: Point) -> bool:
     return True
 
 
+#: restricted domains, by (domain, tries, radicands); see :func:`real_domain`
+_REAL_DOMAINS: dict[tuple[int, int, tuple[sp.Expr, ...]], tuple[Domain, Domain]] = {}
+
+
 def real_domain(domain: Domain, derived: Any, tries: int = 20) -> Domain:
     """``domain`` restricted to where the derived quantity is real (every radicand of it >= 0).
 
@@ -226,10 +275,24 @@ def real_domain(domain: Domain, derived: Any, tries: int = 20) -> Domain:
     and witnesses are taken there, and the quantity's own roots are real (so ``|sqrt(R)|`` of them is
     ``sqrt(R)``). When no sampled point is in that part (a quantity defined through imaginary roots, read
     with a named convention), the domain is left as it is.
+
+    Made once per (domain, radicands): every decision against a quantity gets the same restricted domain
+    object (its samplers draw only from the generator they are given), so that :func:`algebraiser_for`
+    recognises it.
     """
     rads = tuple(radicands(derived))
     if not rads:
         return domain
+    key = (id(domain), tries, rads)
+    hit = _REAL_DOMAINS.get(key)
+    if hit is None or hit[0] is not domain:
+        if len(_REAL_DOMAINS) >= 256:
+            _REAL_DOMAINS.clear()
+        hit = _REAL_DOMAINS[key] = (domain, _restrict_to_real(domain, rads, tries))  # keeps domain alive
+    return hit[1]
+
+
+def _restrict_to_real(domain: Domain, rads: tuple[sp.Expr, ...], tries: int) -> Domain:
     rng = random.Random(4242)
     if not any(in_real_domain(rads, domain.sample(rng)) for _ in range(tries)):
         return domain
@@ -517,6 +580,14 @@ class Algebraiser:
     def relations(self) -> list[sp.Expr]:
         return [a.relation for a in self.aux] + list(self.domain.relations)
 
+    def copy(self) -> Algebraiser:
+        """An algebraiser in the same state, rewriting independently from here (an :class:`Aux` is never
+        changed once made, so the two share them)."""
+        out = Algebraiser.__new__(Algebraiser)
+        out.domain, out.imaginary, out.assume_real = self.domain, self.imaginary, self.assume_real
+        out.aux, out._cache = list(self.aux), dict(self._cache)
+        return out
+
 
 # --------------------------------------------------------------------------------------------------
 # Certificates and verdicts
@@ -593,18 +664,34 @@ def residuals(relation: str, a: Any, b: Any) -> list[sp.Expr]:
 # --------------------------------------------------------------------------------------------------
 
 
+#: algebraisers that have seen a derived side, by (domain, derived entries); see :func:`algebraiser_for`
+_SEEN_DERIVED: dict[tuple[int, tuple[sp.Expr, ...]], tuple[Domain, Algebraiser]] = {}
+
+
 def algebraiser_for(domain: Domain, derived: Any = None) -> Algebraiser:
     """An :class:`Algebraiser` that has seen the derived side first: on a domain restricted by
-    :func:`real_domain` the quantity's own roots are real there."""
-    alg = Algebraiser(domain)
-    if derived is not None and domain.real_radicands:
+    :func:`real_domain` the quantity's own roots are real there.
+
+    Rewriting the derived side is the same work for every decision against it (a pair's four member
+    reductions and two scale factors, each edit the catalog tries on a printed formula): it is done once
+    per (domain, derived) and each caller gets a copy of the result, in the state a fresh rewrite leaves.
+    """
+    if derived is None or not domain.real_radicands:
+        return Algebraiser(domain)
+    key = (id(domain), tuple(_flat(derived)))
+    hit = _SEEN_DERIVED.get(key)
+    if hit is None or hit[0] is not domain:
+        alg = Algebraiser(domain)
         alg.assume_real = True
         try:
-            for e in _flat(derived):
+            for e in key[1]:
                 alg.rewrite(e)
         finally:
             alg.assume_real = False
-    return alg
+        if len(_SEEN_DERIVED) >= 64:
+            _SEEN_DERIVED.clear()
+        hit = _SEEN_DERIVED[key] = (domain, alg)  # the domain is kept alive: its id is not reused
+    return hit[1].copy()
 
 
 def _ideal_reduction(domain: Domain, exprs: Sequence[sp.Expr], derived: Any = None) -> Certificate | None:
@@ -614,9 +701,11 @@ def _ideal_reduction(domain: Domain, exprs: Sequence[sp.Expr], derived: Any = No
     if any(r.has(sp.I) for r in rewritten):
         raise Unsupported("a residual is complex (square root of a negative radicand outside |.|)")
     nums: list[sp.Expr] = []
+    dens: list[sp.Expr] = []
     for r in rewritten:
         num, den = sp.fraction(sp.together(r))
         nums.append(sp.expand(num))
+        dens.append(den)
     rels = alg.relations()
     gens = alg._gens(*nums, *rels)
     polys = [sp.Poly(g, *gens) for g in rels]
@@ -639,8 +728,7 @@ def _ideal_reduction(domain: Domain, exprs: Sequence[sp.Expr], derived: Any = No
             return None
         cofactors.append(list(q))
     # A residual whose denominator vanishes on the whole domain would make the proof empty.
-    for r in rewritten:
-        _, den = sp.fraction(sp.together(r))
+    for den in dens:
         if basis and sp.expand(sp.reduced(sp.expand(den), basis, *gens, order="lex")[1]) == 0:
             return None
     names = ", ".join(f"{a.symbol} = sqrt({a.radicand})" for a in alg.aux)
@@ -737,7 +825,8 @@ def spot_check(domain: Domain, exprs: Sequence[sp.Expr], rng: random.Random, n: 
     worst = mpmath.mpf(0)
     done = 0
     syms = sorted(set().union(*[e.free_symbols for e in exprs]) if exprs else set(), key=lambda s: s.name)
-    fns = [sp.lambdify(syms, e, modules="mpmath") for e in exprs]
+    # docstring_limit=0: no docstring, whose str() of each residual cost a third of the lambdify
+    fns = [sp.lambdify(syms, e, modules="mpmath", docstring_limit=0) for e in exprs]
     for _ in range(4 * n):
         if done == n:
             break

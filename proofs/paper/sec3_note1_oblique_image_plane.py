@@ -31,7 +31,7 @@ import sympy as sp
 
 from ..kernel import symbols as S
 from ..kernel.domains import ECC_CONIC, HOMOG_W, LAMBDA, MU, PLANE, SPACE, Factor, domain, rational_between
-from ..kernel.engine import Point, Relation
+from ..kernel.engine import Deferred, Point, Relation
 from ..kernel.geometry import perspectivity, point_on_hyperplane, quadratic_projection, vec
 from ..kernel.registry import claim
 from .sec3_lemma2_sphere_equivalence import (
@@ -156,6 +156,17 @@ def tilted_images(n: int) -> tuple[tuple[sp.Matrix, sp.Matrix], tuple[sp.Matrix,
     return (T1, T2), (H * Q1, H * Q2)
 
 
+def _misses_f2(n: int) -> tuple[sp.Expr, sp.Expr]:
+    """Neither image hyperplane passes through F2 (the line/plane z = mu through F2 has no image): the
+    numerators of ell . F2 and ell' . F2, non-zero by hypothesis."""
+    f2 = second_focus_2d() if n == 2 else second_focus_3d()
+    ell = vec(*[0] * (n - 1), 1, -S.mu)
+    return (
+        sp.numer(sp.together((ell.T * f2)[0])),
+        sp.numer(sp.together((sp.Matrix(ELLP_SYM[: n + 1]).T * f2)[0])),
+    )
+
+
 for _n, _name, _points, _statement in (
     (
         2,
@@ -171,16 +182,12 @@ for _n, _name, _points, _statement in (
         "the same for the mirror quadric and any plane ell' (a plane homography)",
     ),
 ):
-    # neither image hyperplane passes through F2 (the line/plane z = mu through F2 has no image)
-    _F2 = second_focus_2d() if _n == 2 else second_focus_3d()
+    # F2 is derived (Lemma 2 solves the focus condition): on first use, not when the claim is registered
     _tilted = Factor(
         ELLP_SYM[: _n + 1],
         _rationals(ELLP_SYM[: _n + 1]),
         "ell' generic, F2 on neither ell nor ell'",
-        nonzero=(
-            sp.numer(sp.together((vec(*[0] * (_n - 1), 1, -S.mu).T * _F2)[0])),
-            sp.numer(sp.together((sp.Matrix(ELLP_SYM[: _n + 1]).T * _F2)[0])),
-        ),
+        nonzero=Deferred(lambda n=_n: _misses_f2(n)),
     )
     claim(
         f"note1.catadioptric.{_n}d",
