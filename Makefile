@@ -5,8 +5,12 @@ PYTHON ?= python3.11
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+# the compiled catadioptric._ext (setup.py), rebuilt in place when a source changes; catadioptric.fast never
+# uses a build from other sources (it warns and takes the numpy functions), so a stale build cannot pass
+EXT    := $(VENV)/.ext-built
+EXT_SOURCES := setup.py codegen/gen/catadioptric.h codegen/gen/catadioptric.c codegen/gen/catadioptric_py.c
 
-.PHONY: verify test lint notebooks lab codegen bench clean
+.PHONY: verify test lint notebooks lab codegen bench clean ext
 
 $(VENV)/bin/python:
 	$(shell command -v $(PYTHON) || command -v python3) -m venv $(VENV)
@@ -14,7 +18,13 @@ $(VENV)/bin/python:
 
 $(STAMP): pyproject.toml | $(VENV)/bin/python
 	$(PY) -m pip install -q -e '.[verify,test,notebooks]'
-	touch $(STAMP)
+	touch $(STAMP) $(EXT)
+
+$(EXT): $(EXT_SOURCES) $(STAMP)
+	$(PY) setup.py -q build_ext --inplace --force
+	touch $(EXT)
+
+ext: $(EXT)
 
 # Runs every claim and every catalog entry, prints the table with timings, rewrites report.json and REPORT.md.
 verify: $(STAMP)
@@ -22,7 +32,7 @@ verify: $(STAMP)
 
 # The whole suite: doctests, claims and certificates, catalog and mutation test, report drift, generated code
 # (drift, compile with -Werror, ULP accuracy), calibration, optics, notebooks.
-test: $(STAMP)
+test: $(STAMP) $(EXT)
 	$(PY) -m pytest -q --doctest-modules proofs tests
 
 lint: $(STAMP)
@@ -44,7 +54,7 @@ lab: $(STAMP)
 codegen: $(STAMP)
 	$(PY) -m codegen --update
 
-bench: $(STAMP)
+bench: $(STAMP) $(EXT)
 	$(PY) bench/run.py
 
 clean:

@@ -13,7 +13,7 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-from . import emit_c, emit_numpy
+from . import emit_c, emit_numpy, emit_pyext
 from .lowering import Lowered, lower
 from .spec import FunctionSpec
 from .verify import verify
@@ -24,7 +24,7 @@ GEN_DIR = Path(__file__).resolve().parent / "gen"
 COMMAND = "python -m codegen --update"
 #: Where the specs live (named in the first line of every generated file).
 SOURCE = "codegen/functions/"
-FILES = ("__init__.py", "catadioptric.h", "catadioptric.c", "catadioptric_np.py")
+FILES = ("__init__.py", "catadioptric.h", "catadioptric.c", "catadioptric_np.py", "catadioptric_py.c")
 
 
 def first_line(comment: str) -> str:
@@ -54,7 +54,8 @@ def render(specs: Sequence[FunctionSpec] | None = None) -> dict[str, str]:
     fns = lowered(specs)
     init = "\n".join([
         first_line("#"),
-        '"""Generated code: catadioptric.h/.c (C99) and catadioptric_np (numpy). See codegen/functions/."""',
+        '"""Generated code: catadioptric.h/.c (C99), catadioptric_np (numpy) and catadioptric_py.c (the C',
+        'as a Python extension, catadioptric._ext). See codegen/functions/."""',
         "",
     ])
     return {
@@ -62,6 +63,7 @@ def render(specs: Sequence[FunctionSpec] | None = None) -> dict[str, str]:
         "catadioptric.h": emit_c.header(fns, first_line("/*")),
         "catadioptric.c": emit_c.source(fns, first_line("/*")),
         "catadioptric_np.py": emit_numpy.module(fns, first_line("#")),
+        "catadioptric_py.c": emit_pyext.source(fns, first_line("/*")),
     }
 
 

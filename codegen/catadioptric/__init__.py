@@ -4,7 +4,9 @@ generated from machine-checked derivations.
 The functions are the generated numpy module (``codegen/gen/catadioptric_np.py`` in the repository),
 each proved equal to a certified derivation before it was emitted; its docstring names the claims. This
 package needs numpy only. The C99 library with the same functions ships beside it:
-:func:`c_sources` returns the header and the source.
+:func:`c_sources` returns the header and the source. :mod:`catadioptric.fast` has the same functions with
+the batch ones computed by that C (compiled at install; the numpy functions, with a warning, where no
+compiler was present).
 
 >>> import catadioptric
 >>> l, m = catadioptric.sphere_parameters(1.2, 0.5)   # a hyperbolic mirror
