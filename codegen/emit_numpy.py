@@ -8,16 +8,17 @@ says invalid) and prints each function's :class:`codegen.docs.FunctionDoc` as it
 
 from __future__ import annotations
 
+import ast
 import json
 import re
 import textwrap
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import sympy as sp
 
 from .docs import FunctionDoc
 from .lowering import Lowered
-from .printing import WIDTH, NumpyPrinter, block, python_condition, wide_block
+from .printing import WIDTH, Line, NumpyPrinter, block, python_condition, wide_block
 from .spec import code_symbol
 
 HELPERS = '''
@@ -46,6 +47,8 @@ def _param(function: str, name: str, value: float) -> float:
 
 def _points(function: str, name: str, value: ArrayLike, n: int) -> NDArray[numpy.float64]:
     """Points as a float64 array of shape (..., n), or ValueError."""
+    if type(value) is numpy.ndarray and value.dtype == numpy.float64 and value.ndim and value.shape[-1] == n:
+        return value  # the common case, without numpy's conversions
     a = numpy.asarray(value)
     if a.dtype.kind not in "biuf":
         raise ValueError(f"{function}: {name} must be real numbers, got dtype {a.dtype}")
@@ -392,6 +395,197 @@ def _returns(lw: Lowered, ind: str) -> list[str]:
     return [f"{ind}if return_masks:", f"{ind}    return {', '.join(full)}", f"{ind}return {', '.join(short)}"]
 
 
+#: at most this many parameter-only branch conditions are decided in Python per block (2^k copies)
+_MAX_DECIDED = 2
+#: comparisons of the numpy printer, as Python operators (on Python floats: the same IEEE comparison)
+_COMPARE = {"greater": ">", "greater_equal": ">=", "less": "<", "less_equal": "<=", "equal": "==",
+            "not_equal": "!="}
+
+
+def _call_name(node: ast.AST) -> str | None:
+    """``f`` for a call ``numpy.f(...)``, else None."""
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute):
+        if isinstance(node.func.value, ast.Name) and node.func.value.id == "numpy":
+            return node.func.attr
+    return None
+
+
+def _names(node: ast.AST) -> set[str]:
+    return {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
+
+
+def _reads(code: str) -> frozenset[str]:
+    """The variables an expression reads (not the functions it calls, not ``numpy``)."""
+    tree = ast.parse(code, mode="eval")
+    called = {n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)}
+    return frozenset(_names(tree) - called - {"numpy"})
+
+
+def _decidable(code: str, scalar: set[str], flags: dict[str, list[str]]) -> list[str]:
+    """The parameter-only truth values that ``code`` selects on (``numpy.where`` conditions and the
+    operands of ``numpy.logical_and``/``or``/``not``: comparisons of scalars, or scalar flags, given by
+    the conditions they are made of, ``flags``), as Python conditions, in order of appearance."""
+    found: list[str] = []
+    for node in ast.walk(ast.parse(code, mode="eval")):
+        name = _call_name(node)
+        if name not in ("where", "logical_and", "logical_or", "logical_not"):
+            continue
+        assert isinstance(node, ast.Call)
+        for arg in node.args[:1] if name == "where" else node.args:
+            cond = _python_truth(arg, scalar, set(flags))
+            for base in flags.get(cond, [cond]) if cond is not None else []:
+                if base not in found:
+                    found.append(base)
+    return found
+
+
+def _python_truth(node: ast.AST, scalar: set[str], flags: set[str]) -> str | None:
+    """``node`` as a Python condition if it is a truth value of scalars only (a flag's name, or a numpy
+    comparison of scalars), else None."""
+    if isinstance(node, ast.Name) and node.id in flags:
+        return node.id
+    op = _COMPARE.get(_call_name(node) or "")
+    if op is not None and _names(node) - {"numpy"} <= scalar:
+        assert isinstance(node, ast.Call)
+        return f"{ast.unparse(node.args[0])} {op} {ast.unparse(node.args[1])}"
+    return None
+
+
+def _decide(code: str, truth: dict[str, bool], scalar: set[str], flags: set[str]) -> str | bool:
+    """``code`` with the scalar conditions of ``truth`` decided: ``numpy.where(c, a, b)`` becomes ``a`` or
+    ``b``, ``logical_and``/``or``/``not`` of a decided operand the other operand or a constant. The other
+    text is kept as printed (the same operations in the same order); a truth value is returned as a bool."""
+    tree = ast.parse(code, mode="eval").body
+
+    def text(node: ast.AST) -> str:
+        seg = ast.get_source_segment(code, node)
+        assert seg is not None
+        return seg
+
+    def visit(node: ast.AST) -> str | bool:
+        cond = _python_truth(node, scalar, flags)
+        if cond is not None and cond in truth:
+            return truth[cond]
+        if not isinstance(node, ast.Call) or not any(isinstance(a, ast.Call) or isinstance(a, ast.Name)
+                                                     for a in node.args):
+            return text(node)
+        args = [visit(a) for a in node.args]
+        name = _call_name(node)
+        if name == "where" and isinstance(args[0], bool):
+            return args[1] if args[0] else args[2]
+        if name in ("logical_and", "logical_or") and any(isinstance(a, bool) for a in args):
+            absorbing = name == "logical_or"
+            if absorbing in args:
+                return absorbing
+            rest = [a for a in args if not isinstance(a, bool)]
+            return rest[0] if rest else not absorbing
+        if name == "logical_not" and isinstance(args[0], bool):
+            return not args[0]
+        if all(a == text(n) for a, n in zip(args, node.args, strict=True)):
+            return text(node)
+        # an argument changed: the call again around the arguments (each a whole argument: no parentheses
+        # needed); a decided truth value as a Python bool
+        return f"{text(node.func)}({', '.join(str(a) for a in args)})"
+
+    return visit(tree)
+
+
+def _decided_lines(
+    lines: Sequence[Line], params: Sequence[str], keep: Sequence[str], indent: str,
+    render: Callable[[str, str], str] = lambda name, code: f"{name} = {code}",
+    finish: Callable[[list[tuple[str, str]], set[str]], list[str]] | None = None,
+) -> list[str]:
+    """``lines`` (a block of assignments) with each parameter-only branch condition decided once in Python.
+
+    ``numpy.where(c, a, b)`` on a scalar ``c`` computes both ``a`` and ``b`` for every point; here the lines
+    of scalars come first, then ``if c:`` / ``else:`` blocks, each with the lines its branch needs (``c``
+    replaced by its truth value: every point gets the same operations on the same operands as the select
+    gives it, so the same bits). At most ``_MAX_DECIDED`` conditions; ``keep``: the names that must be
+    assigned in every block (the results); ``render(name, code)``: the printed assignment; ``finish``, if
+    given, prints a block's assignments instead (from the pairs and the names of scalars).
+    """
+    scalar: set[str] = set(params)
+    flags: dict[str, list[str]] = {}  # scalar flag -> the conditions it is made of (itself if none)
+    head, body, flag_lines = [], [], []
+    for ln in lines:
+        if ln.uses <= scalar and ln.name not in keep:
+            scalar.add(ln.name)
+            if ln.boolean:
+                made_of = _decidable(f"numpy.logical_and({ln.code}, True)", scalar, flags)
+                flags[ln.name] = made_of if made_of != [ln.name] and made_of else [ln.name]
+                if flags[ln.name] != [ln.name]:
+                    flag_lines.append(ln)
+            head.append(ln)
+        else:
+            body.append(ln)
+    atoms: list[str] = []
+    for ln in body:
+        atoms += [a for a in _decidable(ln.code, scalar, flags) if a not in atoms]
+    atoms = atoms[:_MAX_DECIDED]
+
+    def leaf(truth: dict[str, bool], ind: str) -> list[str]:
+        known = dict(truth)
+        for ln in flag_lines:  # a flag made of decided conditions is decided too
+            value = _decide(ln.code, known, scalar, set(flags) | set(known))
+            if isinstance(value, bool):
+                known[ln.name] = value
+        kept: list[tuple[str, str | bool]] = []
+        for ln in body:
+            code = _decide(ln.code, known, scalar, set(flags) | set(known)) if known else ln.code
+            if isinstance(code, bool) and ln.name not in keep:
+                known[ln.name] = code  # a flag decided: later lines select on it too
+            else:
+                kept.append((ln.name, code))
+        wanted, pairs = set(keep), []
+        for name, code in reversed(kept):
+            if name in wanted:
+                pairs.append((name, str(code)))
+                wanted |= _names(ast.parse(str(code), mode="eval"))
+        pairs.reverse()
+        if finish is not None:
+            return [f"{ind}{ln}" for ln in finish(pairs, scalar)]
+        return [f"{ind}{render(name, code)}" for name, code in pairs]
+
+    def tree(depth: int, truth: dict[str, bool], ind: str) -> list[str]:
+        if depth == len(atoms):
+            return leaf(truth, ind)
+        return [f"{ind}if {atoms[depth]}:", *tree(depth + 1, {**truth, atoms[depth]: True}, ind + "    "),
+                f"{ind}else:", *tree(depth + 1, {**truth, atoms[depth]: False}, ind + "    ")]
+
+    out = tree(0, {}, indent)
+    wanted = set().union(*[_names(ast.parse(a, mode="eval")) for a in atoms])
+    wanted |= set().union(*[_names(ast.parse(ln.strip(), mode="exec")) for ln in out
+                            if not ln.strip().endswith(":")])
+    used = []
+    for ln in reversed(head):  # the scalars some block reads
+        if ln.name in wanted or ln.name in keep:
+            used.append(f"{indent}{render(ln.name, ln.code)}")
+            wanted |= ln.uses
+    return list(reversed(used)) + out
+
+
+def _decided_block(
+    printer: NumpyPrinter,
+    locals_: Sequence[tuple[sp.Symbol, sp.Basic]],
+    targets: Sequence[tuple[str, sp.Basic]],
+    params: Sequence[str], room: Callable[[str], int], indent: str,
+    render: Callable[[str, str], str] = lambda name, code: f"{name} = {code}",
+    transform: Callable[[list[Line]], list[Line]] = lambda lines: lines,
+    finish: Callable[[list[tuple[str, str]], set[str]], list[str]] | None = None,
+) -> list[str]:
+    """:func:`codegen.printing.block`, ``transform``, then :func:`_decided_lines`; printed again with less
+    room if a line in the ``if`` blocks is too long."""
+    keep = [n for n, _ in targets]
+    lines = transform(block(printer, locals_, targets, room))
+    out = _decided_lines(lines, params, keep, indent, render, finish)
+    for extra in (4, 8, 12):
+        if max(len(ln) for ln in out) <= WIDTH:
+            break
+        lines = block(printer, locals_, targets, lambda name, extra=extra: room(name) - extra)
+        out = _decided_lines(transform(lines), params, keep, indent, render, finish)
+    return out
+
+
 def _careful_body(lw: Lowered, printer: NumpyPrinter, ind: str) -> list[str]:
     """From validated points ``pt`` of shape (..., d): every output (packed, NaN where invalid) and mask."""
     s = lw.spec
@@ -403,9 +597,10 @@ def _careful_body(lw: Lowered, printer: NumpyPrinter, ind: str) -> list[str]:
     room = _room(ind2)
     if s.wide:
         lines = wide_block(printer, "py", lw.locals, lw.targets, lambda name: room(name) - 2)
+        out += [f"{ind2}{ln.name} = {ln.code}" for ln in lines]
     else:
-        lines = block(printer, lw.locals, lw.targets, room)
-    out += [f"{ind2}{ln.name} = {ln.code}" for ln in lines]
+        params = [p.name for p in s.params]
+        out += _decided_block(printer.with_scalars(params), lw.locals, lw.targets, params, room, ind2)
     shape = f"{pt.name}.shape[:-1]"
     out.append(f"{ind}finite = numpy.isfinite({pt.name}).all(axis=-1)")
     if s.strict_point:
@@ -424,6 +619,249 @@ def _careful_body(lw: Lowered, printer: NumpyPrinter, ind: str) -> list[str]:
     return out
 
 
+#: the numpy functions of a fast form that are one ufunc (``out=`` allowed), by result kind
+_UFUNCS = {
+    **{f: "f" for f in ("add", "subtract", "multiply", "divide", "negative", "absolute", "square", "sqrt",
+                        "minimum", "maximum", "hypot")},
+    **{f: "b" for f in ("greater", "greater_equal", "less", "less_equal", "equal", "not_equal",
+                        "logical_and", "logical_or", "logical_not")},
+}
+_BINOPS = {ast.Add: "add", ast.Sub: "subtract", ast.Mult: "multiply", ast.Div: "divide"}
+
+
+def _flat_ops(
+    pairs: list[tuple[str, str]], arrays: set[str], constants: dict[str, str], prefix: str
+) -> list[tuple[str, str, list[str], str]]:
+    """The assignments ``pairs`` as single operations ``(dest, function, operands, kind)``: a ufunc call per
+    operator of the printed expression (the same tree, so the same operations on the same operands),
+    ``kind`` "f" or "b" (float or bool result), "=" for a plain assignment of ``operands[0]`` (a scalar, a
+    name or a call kept whole). Subexpressions of scalars only stay Python expressions; literal operands
+    become the module constants ``constants`` (literal -> name ``prefix_<i>``, filled in here)."""
+    ops: list[tuple[str, str, list[str], str]] = []
+    fresh = (f"_v{i}" for i in range(10**6))
+    arrays = set(arrays)
+
+    def is_array(node: ast.AST) -> bool:
+        return bool(_names(node) & arrays)
+
+    def operand(code: str, node: ast.AST) -> str:
+        if is_array(node):
+            return value(code, node)
+        seg = ast.get_source_segment(code, node)
+        assert seg is not None
+        return seg if isinstance(node, (ast.Name, ast.Constant, ast.Call)) else f"({seg})"
+
+    def value(code: str, node: ast.AST, dest: str | None = None) -> str:
+        name = _call_name(node)
+        if isinstance(node, ast.Name):
+            if dest is None:
+                return node.id
+            ops.append((dest, "", [node.id], "="))
+            return dest
+        if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+            func, args = _BINOPS[type(node.op)], [node.left, node.right]
+        elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+            func, args = "negative", [node.operand]
+        elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "abs":
+            func, args = "absolute", list(node.args)
+        elif name in _UFUNCS or name == "where":
+            assert isinstance(node, ast.Call) and name is not None
+            func, args = name, list(node.args)
+        else:  # kept whole
+            seg = ast.get_source_segment(code, node)
+            assert seg is not None
+            out = dest or next(fresh)
+            ops.append((out, "", [seg], "="))
+            arrays.add(out)
+            return out
+        texts = []
+        for a in args:
+            text = operand(code, a)
+            if func != "where" and not _names(a) and isinstance(a, (ast.Constant, ast.BinOp, ast.UnaryOp)):
+                text = constants.setdefault(text, f"{prefix}_{len(constants)}")
+            texts.append(text)
+        out = dest or next(fresh)
+        kind = _UFUNCS.get(func, "w")
+        ops.append((out, func, texts, kind))
+        arrays.add(out)
+        return out
+
+    for dest, code in pairs:
+        node = ast.parse(code, mode="eval").body
+        if is_array(node):
+            value(code, node, dest)
+            arrays.add(dest)
+        else:
+            ops.append((dest, "", [code], "="))
+    return ops
+
+
+def _flat_block(
+    pairs: list[tuple[str, str]], arrays: set[str], columns: dict[str, str], keep: Sequence[str],
+    constants: dict[str, str], prefix: str,
+) -> list[str]:
+    """The assignments ``pairs`` as one numpy call per operation, each result written into a buffer that
+    is no longer needed (``out=``; a select by ``numpy.putmask`` into its dead "else" operand) and every
+    output component straight into its column ``columns[name]``. Only the storage changes: the same
+    operations on the same operands, in the same order for each value."""
+    ops = _flat_ops(pairs, arrays, constants, prefix)
+    reads = [n for _, _, args, _ in ops for a in args for n in _names(ast.parse(a, mode="eval"))]
+    made = {dest: i for i, (dest, _, _, kind) in enumerate(ops) if kind in "fb"}
+    for j, (dest, _, args, kind) in enumerate(list(ops)):
+        # ``S_2 = S_z`` into a column: the operation that makes S_z writes the column itself
+        src = args[0]
+        if kind == "=" and dest in columns and src in made and reads.count(src) == 1 and src not in keep:
+            i = made[src]
+            ops[i] = (dest, *ops[i][1:])
+            ops[j] = ("", "", [], "skip")
+    ops = [op for op in ops if op[3] != "skip"]
+    last: dict[str, int] = {}
+    for i, (_, _, args, _) in enumerate(ops):
+        for a in args:
+            for n in _names(ast.parse(a, mode="eval")):
+                last[n] = i
+    owned: dict[str, str] = {}  # name -> kind, for arrays this block allocated and nothing aliases
+    free: dict[str, list[str]] = {"f": [], "b": []}
+    kinds = {a: "f" for a in arrays}  # the inputs are points (or their squares)
+    for dest, _, args, kind in ops:
+        kinds[dest] = kinds.get(args[1], kinds.get(args[2], "?")) if kind == "w" else kind
+    lines = []
+    for i, (dest, func, args, kind) in enumerate(ops):
+        dead = [a for a in args if a in owned and last.get(a) == i and a not in keep]
+        column = columns.get(dest)
+        needed = last.get(dest, -1) > i or (dest in keep and not column)
+        if kind == "=":
+            for a in args:
+                owned.pop(a, None)  # aliased (or read whole): never reused
+            lines.append(f"{column} = {args[0]}" if column else f"{dest} = {args[0]}")
+            if column and needed:
+                lines.append(f"{dest} = {column}")
+            continue
+        if kind == "w":
+            c, a, b = args
+            if b in dead and kinds.get(a) == owned[b] == "f" and kinds.get(c) == "b" and not column:
+                lines += [f"numpy.putmask({b}, {c}, {a})", f"{dest} = {b}"]
+                del owned[b]
+                owned[dest] = "f"
+            else:
+                target = column or dest
+                lines.append(f"{target} = numpy.where({', '.join(args)})")
+                if column and needed:
+                    lines.append(f"{dest} = {column}")
+                elif not column and kinds[dest] in free:
+                    owned[dest] = kinds[dest]
+            for a in dead:
+                if a in owned and a != dest:
+                    free[owned.pop(a)].append(a)
+            continue
+        call = f"numpy.{func}({', '.join(args)}"
+        reuse = next((a for a in dead if owned[a] == kind), None)
+        if column:
+            target = column
+        elif reuse is not None:
+            target = reuse
+        elif free[kind]:
+            target = free[kind].pop()
+        else:
+            target = None
+        for a in dead:
+            if a in owned and a != target:
+                free[owned.pop(a)].append(a)
+        if target is None:
+            lines.append(f"{dest} = {call})")
+        elif column:
+            lines.append(f"{call}, out={target})" if not needed else f"{dest} = {call}, out={target})")
+        else:
+            owned.pop(target, None)
+            lines.append(f"{dest} = {call}, out={target})")
+        if not column:
+            owned[dest] = kind
+    return lines
+
+
+#: comparisons whose conjunction over several operands is one comparison of their minimum (maximum)
+_BOUND = {"greater_equal": "minimum", "greater": "minimum", "less_equal": "maximum", "less": "maximum"}
+
+
+def _conjuncts(code: str, node: ast.AST, defs: dict[str, str], used: set[str]) -> list[str]:
+    """The operands (as printed) of a tree of ``numpy.logical_and`` in ``code``, through the flags defined
+    in ``defs`` (name -> code; those read are recorded in ``used``)."""
+    if isinstance(node, ast.Name) and node.id in defs:
+        used.add(node.id)
+        return _conjuncts(defs[node.id], ast.parse(defs[node.id], mode="eval").body, defs, used)
+    if _call_name(node) == "logical_and":
+        assert isinstance(node, ast.Call)
+        return [c for a in node.args for c in _conjuncts(code, a, defs, used)]
+    seg = ast.get_source_segment(code, node)
+    assert seg is not None
+    return [seg]
+
+
+def _grouped_guard(lines: list[Line], ok: str) -> list[Line]:
+    """The flag ``ok`` with its bounds grouped: ``a >= c and b >= c`` as ``minimum(a, b) >= c`` (``<=``:
+    maximum), one comparison and no ``logical_and`` per extra operand. Exact: ``minimum`` propagates a NaN,
+    which fails the comparison as it failed the conjunction."""
+    by_name = {ln.name: ln for ln in lines}
+    if ok not in by_name:
+        return lines
+    uses = [u for ln in lines for u in ln.uses]
+    # the flags only the guard reads: inlined into it
+    defs = {ln.name: ln.code for ln in lines if ln.boolean and ln.name != ok and uses.count(ln.name) == 1}
+    used: set[str] = set()
+    code = by_name[ok].code
+    groups: dict[tuple[str, str], list[str]] = {}
+    others: list[str] = []
+    for c in _conjuncts(code, ast.parse(code, mode="eval").body, defs, used):
+        node = ast.parse(c, mode="eval").body
+        name = _call_name(node)
+        if name in _BOUND and isinstance(node, ast.Call) and len(node.args) == 2 and not _names(node.args[1]):
+            bound = ast.get_source_segment(c, node.args[1])
+            operand = ast.get_source_segment(c, node.args[0])
+            assert bound is not None and operand is not None
+            groups.setdefault((name, bound), []).append(operand)
+        else:
+            others.append(c)
+    if all(len(g) == 1 for g in groups.values()):
+        return lines
+    tests = []
+    for (name, bound), operands in groups.items():
+        value = operands[-1]
+        for o in reversed(operands[:-1]):
+            value = f"numpy.{_BOUND[name]}({o}, {value})"
+        tests.append(f"numpy.{name}({value}, {bound})")
+    tests += others
+    parts = [Line(f"{ok}_{i}", t, True, _reads(t)) for i, t in enumerate(tests[:-1])]
+    last = tests[-1]
+    for part in reversed(parts):
+        last = f"numpy.logical_and({part.name}, {last})"
+    new = Line(ok, last, True, _reads(last))
+    out = []
+    for ln in lines:
+        if ln.name == ok:
+            out += [*parts, new]
+        elif ln.name not in used:
+            out.append(ln)
+    return out
+
+
+def _squares_at_once(
+    lines: list[Line], point: str, components: Sequence[str]
+) -> tuple[list[str], list[Line]]:
+    """``numpy.square(x)`` of two or more point components as columns of one ``numpy.square`` of the
+    points (the same products; one call instead of one per component)."""
+    squared = [c for c in components if any(f"numpy.square({c})" in ln.code for ln in lines)]
+    if len(squared) < 2:
+        return [], lines
+    name = f"{point}_squared"
+    out = []
+    for ln in lines:
+        code = ln.code
+        for i, c in enumerate(components):
+            code = re.sub(rf"numpy\.square\({c}\)", f"{name}[{i}]", code)
+        out.append(Line(ln.name, code, ln.boolean, _reads(code)))
+    return [f"{name} = numpy.square({point})"], out
+
+
 def _fast_driver(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     """The public function of a spec with a fast form: chunks of points through ``_<name>_fast``, the
     points it leaves through ``_<name>_careful``."""
@@ -432,10 +870,12 @@ def _fast_driver(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     ind, pt = "    ", s.point
     d = len(pt.symbols)
     params = [p.name for p in s.params]
-    out = [f"{ind}shape = {pt.name}.shape[:-1]", f"{ind}flat = {pt.name}.reshape(-1, {d})",
+    out = [f"{ind}flat = {pt.name} if {pt.name}.ndim == 2 else {pt.name}.reshape(-1, {d})",
            f"{ind}count = flat.shape[0]"]
     out += [f"{ind}{o.name} = numpy.empty((count, {o.width}))" for o in s.outputs]
     first, others = s.masks[0], s.masks[1:]
+    # masks that are not returned by default are copied and merged only when asked for
+    asked = [mk for mk in others if s.returned_masks is not None and mk not in s.returned_masks]
     args = [*params, "flat", *[o.name for o in s.outputs]]
     chunk_args = [*params, "flat[part]", *[f"{o.name}[part]" for o in s.outputs]]
     out += [f"{ind}# the fast form needs these parameters",
@@ -447,21 +887,32 @@ def _fast_driver(lw: Lowered, printer: NumpyPrinter) -> list[str]:
             f"{ind}    for start in range(0, count, _CHUNK):",
             f"{ind}        part = slice(start, start + _CHUNK)"]
     out += _call(ind + "        ", f"{first}[part] = _{s.name}_fast", chunk_args)
-    out += [f"{ind}{mk} = {first}.copy()  # the fast form: every output where it stands" for mk in others]
+    copies = [f"{mk} = {first}.copy()  # the fast form: every output where it stands" for mk in others]
+    out += [f"{ind}{c}" for c, mk in zip(copies, others, strict=True) if mk not in asked]
+    if asked:
+        out += [f"{ind}if return_masks:", *[f"{ind}    {c}" for c, mk in zip(copies, others, strict=True)
+                                            if mk in asked]]
     # count_nonzero: a third of the cost of .all() on a thousand flags
     out += [f"{ind}if numpy.count_nonzero({s.masks[0]}) != count:",
             f"{ind}    rest = numpy.flatnonzero(~{s.masks[0]})"]
-    targets = ", ".join([f"{o.name}[rest]" for o in s.outputs] + [f"{mk}[rest]" for mk in s.masks])
-    out += [f"{ind}    ({targets}) = (", f"{ind}        _{s.name}_careful({', '.join(params)}, flat[rest])",
-            f"{ind}    )"]
+    got = [f"{o.name}[rest]" for o in s.outputs] + [f"{mk}_rest" if mk in asked else f"{mk}[rest]"
+                                                    for mk in s.masks]
+    out += [f"{ind}    ({', '.join(got)}) = (",
+            f"{ind}        _{s.name}_careful({', '.join(params)}, flat[rest])", f"{ind}    )"]
+    if asked:
+        out += [f"{ind}    if return_masks:", *[f"{ind}        {mk}[rest] = {mk}_rest" for mk in asked]]
     flat_shapes = all(o.shape is None or len(o.shape) == 1 for o in s.outputs)
-    if flat_shapes:  # points of shape (n, d) need no reshape
-        out.append(f"{ind}if {pt.name}.ndim != 2:")
+    # points of shape (n, d) need no reshape unless an output is a matrix
     rs = ind + "    " if flat_shapes else ind
+    if flat_shapes:
+        out.append(f"{ind}if {pt.name}.ndim != 2:")
+    out.append(f"{rs}shape = {pt.name}.shape[:-1]")
     for o in s.outputs:
         dims = ", ".join(map(str, o.shape or (o.width,)))
         out.append(f"{rs}{o.name} = {o.name}.reshape((*shape, {dims}))")
-    out += [f"{rs}{mk} = {mk}.reshape(shape)" for mk in s.masks]
+    out += [f"{rs}{mk} = {mk}.reshape(shape)" for mk in s.masks if mk not in asked]
+    if asked:
+        out += [f"{rs}if return_masks:", *[f"{rs}    {mk} = {mk}.reshape(shape)" for mk in asked]]
     out += _returns(lw, ind)
     return out
 
@@ -470,33 +921,55 @@ def _fast_functions(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     """``_<name>_fast`` (the branch-free form on a chunk) and ``_<name>_careful`` (the careful form)."""
     s, fast = lw.spec, lw.fast
     assert s.point is not None and fast is not None
-    ind, ind2, pt = "    ", "        ", s.point
+    ind, pt = "    ", s.point
     params = [f"{p.name}: float" for p in s.params]
     outs = [f"{o.name}: NDArray[numpy.float64]" for o in s.outputs]
     pts = f"{pt.name}: NDArray[numpy.float64]"
-    out = ["", "", f"def _{s.name}_fast(", *[f"{ind}{a}," for a in [*params, pts, *outs]],
+    # a decorator, not a with-block: half the cost per call (a call per chunk)
+    out = ["", "", '@numpy.errstate(all="ignore")  # the guard below rejects what over- or underflows',
+           f"def _{s.name}_fast(", *[f"{ind}{a}," for a in [*params, pts, *outs]],
            ") -> NDArray[numpy.bool_]:",
            f'{ind}"""The batch fast form of {s.name} on a chunk of points: writes every output and',
            f'{ind}returns where the values stand (elsewhere the careful form decides). See {s.name}."""']
-    out += [f"{ind}{n} = {pt.name}[:, {i}]" for i, n in enumerate(pt.names)]
-    out.append(f'{ind}with numpy.errstate(all="ignore"):  # the guard below rejects what over- or underflows')
-    room = _room(ind2)
+    # the components as contiguous rows of one transposed copy: every later operation reads them at unit
+    # stride (a column of the points is read at a stride of d values, which costs more than the copy)
+    out += [f"{ind}{pt.name}_t = {pt.name}.T.copy()"]
+    out += [f"{ind}{n} = {pt.name}_t[{i}]" for i, n in enumerate(pt.names)]
     column = {c: f"{o.name}[:, {j}]" for o in s.outputs for j, c in enumerate(lw.components[o.name])}
-    for ln in block(printer.with_scalars([p.name for p in s.params]), fast.locals, fast.targets, room):
-        product = re.fullmatch(r"(\w+)\*(\w+)", ln.code)
-        if ln.name in column and product:  # straight into the output column: no temporary, no copy
-            out.append(f"{ind2}numpy.multiply({product[1]}, {product[2]}, out={column[ln.name]})")
-        elif ln.name in column:
-            out.append(f"{ind2}{column[ln.name]} = {ln.code}")
-        else:
-            out.append(f"{ind2}{ln.name} = {ln.code}")
-    out += [f"{ind}return numpy.asarray({fast.ok}, dtype=bool)"]
+    names = [p.name for p in s.params]
+    head: list[str] = []
+    constants: dict[str, str] = {}
+
+    def transform(lines: list[Line]) -> list[Line]:
+        squares, lines = _squares_at_once(_grouped_guard(lines, fast.ok), f"{pt.name}_t", pt.names)
+        head[:] = squares
+        return lines
+
+    def finish(pairs: list[tuple[str, str]], scalar: set[str]) -> list[str]:
+        arrays = {*pt.names, f"{pt.name}_t", f"{pt.name}_t_squared"}
+        return _flat_block(pairs, arrays, column, [n for n, _ in fast.targets], constants,
+                           f"_{s.name.upper()}_BOUND")
+
+    # the room of the former with-block (the same lines, so the same cuts as before)
+    body = _decided_block(printer.with_scalars(names), fast.locals, fast.targets, names, _room(ind + "    "),
+                          ind, transform=transform, finish=finish)
+    out += [f"{ind}{h}" for h in head] + body
+    # numpy scalars, made once: a Python number is converted on every call
+    bounds = [f"{name} = numpy.array({literal}, dtype=numpy.float64)" for literal, name in constants.items()]
+    out = out[:2] + (bounds + ["", ""] if bounds else []) + out[2:]
+    # a parameter decided in Python can leave a flag that no longer depends on the point
+    out += [f"{ind}if not isinstance({fast.ok}, numpy.ndarray):",
+            f"{ind}    return numpy.full({pt.name}.shape[0], bool({fast.ok}))",
+            f"{ind}return {fast.ok}"]
     rtypes = ["NDArray[numpy.float64]"] * len(s.outputs) + ["NDArray[numpy.bool_]"] * len(s.masks)
     out += ["", "", f"def _{s.name}_careful(", *[f"{ind}{a}," for a in [*params, pts]],
             f") -> tuple[{', '.join(rtypes)}]:",
             f'{ind}"""{s.name} by the careful form on points of shape (n, {len(pt.symbols)})."""']
     out += _careful_body(lw, printer, ind)
-    out += [f"{ind}return {', '.join([o.name for o in s.outputs] + list(s.masks))}"]
+    # the driver stores rows of o.width components: an output of shape (3, 3) is returned flat (a view)
+    rows = [f"{o.name}.reshape(-1, {o.width})" if o.shape is not None and len(o.shape) > 1 else o.name
+            for o in s.outputs]
+    out += [f"{ind}return {', '.join(rows + list(s.masks))}"]
     return out
 
 
