@@ -645,7 +645,10 @@ def test_build_flags_are_strict():
 
 
 #: the batch functions whose fast form runs in the software-pipelined chunk loop
-PIPELINED = ("spherical_projection", "lift")
+PIPELINED = ("spherical_projection", "lift", "line_image_axes", "line_image_foci")
+#: the batch functions whose fast form stores its outputs in place, one loop per chunk (emit_c._direct; see
+#: tests/test_line_fast.py for why)
+DIRECT = ("line_image_conic",)
 
 
 @pytest.mark.parametrize("name", PIPELINED)
@@ -748,7 +751,7 @@ def test_host_vector_width_changes_no_result(clib, tmp_path):
                     assert np.array_equal(v, out[k], equal_nan=True), (build, name, l, m, k)
 
 
-@pytest.mark.parametrize("name", PIPELINED)
+@pytest.mark.parametrize("name", PIPELINED + DIRECT)
 def test_fast_batch_has_one_clone_per_vector_width(tmp_path, name):
     """The default build of a batch function with a fast form carries AVX-512, AVX2 and baseline clones
     behind one ifunc symbol (GCC on x86-64 glibc); -DCAT_NO_TARGET_CLONES builds a single version."""
