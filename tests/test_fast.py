@@ -310,3 +310,18 @@ def test_every_batch_function_is_in_the_extension_source():
         assert f"status = cat_{name}_batch(" in text, name
         assert f'{{"{name}", ' in text, name
     assert Path(GEN_DIR / "catadioptric_py.c").read_text().splitlines()[0].startswith("/* GENERATED")
+
+
+@pytest.mark.parametrize("name", BATCH)
+def test_no_reference_is_leaked_on_any_path(name):
+    """The arguments' reference counts after many calls of the C path and of each way to the numpy one."""
+    p = points(name, 20)
+    l, m = 0.8, 0.9
+    calls = [lambda: getattr(fast, name)(l, m, p), lambda: getattr(fast, name)(l, m, p.tolist()),
+             lambda: getattr(fast, name)(2.0, m, p), lambda: getattr(fast, name)(l, m, p, bogus=p),
+             lambda: getattr(fast, name)(l, m, np.zeros_like(p))]
+    before = sys.getrefcount(p), sys.getrefcount(l), sys.getrefcount(m)
+    for call in calls:
+        for _ in range(300):
+            outcome(call)
+    assert (sys.getrefcount(p), sys.getrefcount(l), sys.getrefcount(m)) == before
