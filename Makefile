@@ -58,4 +58,4 @@ bench: $(STAMP) $(EXT)
 	$(PY) bench/run.py
 
 clean:
-	rm -rf $(VENV) build *.egg-info notebooks/_build
+	rm -rf $(VENV) build *.egg-info notebooks/_build codegen/catadioptric/_ext.*.so
