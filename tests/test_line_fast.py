@@ -122,6 +122,11 @@ def _guard_edges(rng: np.random.Generator, name: str, l: float) -> np.ndarray:
         p = d.copy()
         p[:, :2] = np.sign(d[:, :2]) * 2.0**e
         pts.append(p)
+    for scale, e in ((2.0**-100, -600.0), (2.0**100, -450.0), (1.0, -1060.0)):  # far below the guard: the
+        for j in (0, 1, 2):  # careful form; a guard that let them in would flush products to 0
+            p = d * scale
+            p[:, j] = np.sign(d[:, j]) * 2.0**e
+            pts.append(p)
     for j in (0, 1, 2):  # an exact zero component
         p = d.copy()
         p[:, j] = 0.0
