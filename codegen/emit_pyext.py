@@ -17,6 +17,10 @@ when any flag is 0, the extension calls the numpy function with the same argumen
 returns the same arrays. C and numpy compute the same bits (tests/test_generated_bits.py), so either
 path returns the same values.
 
+The outputs of a call from ``PY_POOL_POINTS`` points on are allocated through a numpy memory handler that
+hands out the buffers of results already dropped (the comment above ``POOL_MIN`` in :data:`FRAME` says why
+and how much it keeps); the arrays are ordinary owning numpy arrays.
+
 No mathematics is printed here: the arithmetic is ``catadioptric.c``'s; this module writes the frame
 (argument parsing, conversion, allocation) from each spec's names and shapes, and the docstrings by
 :func:`codegen.emit_numpy.docstring` (one documentation model, :mod:`codegen.docs`).
