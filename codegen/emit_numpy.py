@@ -25,6 +25,15 @@ HELPERS = '''
 
 #: points per chunk of a function with a batch fast form (its temporaries stay in cache)
 _CHUNK = 8192
+#: the numpy functions of the fast forms, called by these names: per call a global name, not an attribute
+#: of numpy (with the output as ``out=``: a positional output is slower in numpy 2)
+_add, _subtract, _multiply, _divide = numpy.add, numpy.subtract, numpy.multiply, numpy.divide
+_negative, _absolute, _square, _sqrt = numpy.negative, numpy.absolute, numpy.square, numpy.sqrt
+_minimum, _maximum, _hypot = numpy.minimum, numpy.maximum, numpy.hypot
+_greater, _greater_equal, _equal = numpy.greater, numpy.greater_equal, numpy.equal
+_less, _less_equal, _not_equal = numpy.less, numpy.less_equal, numpy.not_equal
+_logical_and, _logical_or, _logical_not = numpy.logical_and, numpy.logical_or, numpy.logical_not
+_where, _putmask = numpy.where, numpy.putmask
 #: what a function with ``return_masks`` returns: outputs (float) and masks (bool)
 _Arrays = tuple[NDArray[numpy.float64] | NDArray[numpy.bool_], ...]
 
@@ -740,12 +749,12 @@ def _flat_block(
         if kind == "w":
             c, a, b = args
             if b in dead and kinds.get(a) == owned[b] == "f" and kinds.get(c) == "b" and not column:
-                lines += [f"numpy.putmask({b}, {c}, {a})", f"{dest} = {b}"]
+                lines += [f"_putmask({b}, {c}, {a})", f"{dest} = {b}"]
                 del owned[b]
                 owned[dest] = "f"
             else:
                 target = column or dest
-                lines.append(f"{target} = numpy.where({', '.join(args)})")
+                lines.append(f"{target} = _where({', '.join(args)})")
                 if column and needed:
                     lines.append(f"{dest} = {column}")
                 elif not column and kinds[dest] in free:
@@ -754,7 +763,7 @@ def _flat_block(
                 if a in owned and a != dest:
                     free[owned.pop(a)].append(a)
             continue
-        call = f"numpy.{func}({', '.join(args)}"
+        call = f"_{func}({', '.join(args)}"
         reuse = next((a for a in dead if owned[a] == kind), None)
         if column:
             target = column
@@ -862,6 +871,22 @@ def _squares_at_once(
     return [f"{name} = numpy.square({point})"], out
 
 
+def _condition(indent: str, line: str) -> list[str]:
+    """``if not (a and b ...):`` on one line, or one conjunct per line when it is too long."""
+    if len(indent) + len(line) <= WIDTH:
+        return [f"{indent}{line}"]
+    head, cond = line[: line.index("(") + 1], line[line.index("(") + 1 : -2]
+    parts, depth, start = [], 0, 0
+    for i, ch in enumerate(cond):
+        depth += {"(": 1, ")": -1}.get(ch, 0)
+        if depth == 0 and cond.startswith(" and ", i):
+            parts.append(cond[start:i])
+            start = i + len(" and ")
+    parts.append(cond[start:])
+    body = [f"{indent}    {parts[0]}", *[f"{indent}    and {p}" for p in parts[1:]]]
+    return [f"{indent}{head}", *body, f"{indent}):"]
+
+
 def _fast_driver(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     """The public function of a spec with a fast form: chunks of points through ``_<name>_fast``, the
     points it leaves through ``_<name>_careful``."""
@@ -879,7 +904,7 @@ def _fast_driver(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     args = [*params, "flat", *[o.name for o in s.outputs]]
     chunk_args = [*params, "flat[part]", *[f"{o.name}[part]" for o in s.outputs]]
     out += [f"{ind}# the fast form needs these parameters",
-            f"{ind}if not ({python_condition(fast.param_guard)}):",
+            *_condition(ind, f"if not ({python_condition(fast.param_guard)}):"),
             f"{ind}    {first} = numpy.zeros(count, dtype=bool)",
             f"{ind}elif count <= _CHUNK:"]
     out += _call(ind + "    ", f"{first} = _{s.name}_fast", args)
