@@ -16,6 +16,12 @@ each proved equal to its source:
   ``-(l + m) n_xy/(l' r + n_z)`` (``l' = sqrt(1 - l^2)``, ``r = |n|``), proved equal to
   ``foci()`` (componentwise, and as a pair with ``same_pair``); near the cone ``n_z = l' r``
   the denominator is ``(l' rho - l n_z)(l' rho + l n_z)/(l' r + n_z)`` (symmetrically for the other).
+
+Each also has a batch fast form (:func:`line_image_conic_fast`, :func:`line_image_axes_fast`,
+:func:`line_image_foci_fast`): the unscaled n, no ``hypot``, no branch (selects only), at most two square
+roots and one division per point, proved equal to the source at n/|n| for a normal of any length (the
+domains :data:`ANY_N`, :data:`ELLIPSE_ANY`, :data:`HYPERBOLA_ANY`), taken where its guard keeps every
+intermediate normal (each note gives the ranges); the other points keep the careful forms above.
 """
 
 from __future__ import annotations
