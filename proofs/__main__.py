@@ -412,5 +412,17 @@ def main(argv: list[str] | None = None) -> int:
     return code
 
 
+def _end(code: int) -> None:
+    """Exit without the interpreter's teardown, which frees sympy's objects one by one (0.1-0.3 s, as long
+    as deciding a simple formula): by now every output is written and flushed, every file closed and every
+    worker process joined, so there is nothing left for it to do."""
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _silence_stdout()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    _end(main())

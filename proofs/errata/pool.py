@@ -13,10 +13,12 @@ with :mod:`proofs.kernel.independent`. Each item is decided on its own, so the i
   holds the domain's sampling functions, does not leave the process); the outcome travels with the result
   (``_recheck``) and :func:`proofs.errata.report.independent_recheck` counts it as if done in one process.
 
-A derivation that two workers need is derived by both (each process keeps its own values): the price of
-sharing nothing but verdicts. The decisions themselves draw from their own seeded generators, so a
-verdict does not depend on which process decides it or what it decided before (the test compares a
-parallel run with a single-process run).
+A quantity one worker derives is left for the others in a directory of this run alone
+(:data:`proofs.kernel.cache.SHARED`, removed when the run ends), as ``srepr`` text that reads back as
+exactly the same expression; a worker that needs it before it is there derives it too. Nothing else is
+shared: each process keeps its own helper results. The decisions draw from their own seeded
+generators, so a verdict does not depend on which process decides it or what it decided before (the
+test compares a parallel run with a single-process run).
 """
 
 from __future__ import annotations
@@ -25,9 +27,12 @@ import contextlib
 import multiprocessing
 import multiprocessing.connection
 import os
+import shutil
+import tempfile
 import time
 import traceback
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, Protocol
 
 from ..kernel.engine import Certificate, Verdict
@@ -119,8 +124,12 @@ def run_parallel(
     handed out when its claims are decided; the claims come first in the list, and a claim that is not
     among the items (or that raised) is decided by the entry's worker itself.
     """
+    from ..kernel import cache
+
     n = len(items)
     ctx = multiprocessing.get_context("fork")
+    shared = Path(tempfile.mkdtemp(prefix="catadioptric-verify-"))
+    before, cache.SHARED = cache.SHARED, shared  # the workers, forked below, leave derivations there
     results: list[dict[str, Any] | None] = [None] * n
     verdicts: dict[str, Verdict] = {}  # claim id -> settled verdict, as the claims finish
     pending = {c for i in range(n) if (c := items.claim_of(i)) is not None}  # claims not decided yet
@@ -186,6 +195,8 @@ def run_parallel(
             if p.is_alive():
                 p.kill()
                 p.join()
+        cache.SHARED = before
+        shutil.rmtree(shared, ignore_errors=True)
     return results  # type: ignore[return-value]
 
 

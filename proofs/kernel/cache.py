@@ -6,6 +6,9 @@ each derived value as ``sympy.srepr`` text, keyed by a digest of every source fi
 the sympy version, so a changed derivation or sympy can never be served a stale value. The full
 verification never reads it (``make verify`` derives everything afresh); ``check --no-cache`` neither.
 
+During ``make verify`` (and only then) the worker processes leave each other the quantities they
+derive, in a directory of that run alone (:data:`SHARED`, :func:`share`), removed when the run ends.
+
 It also keeps objects that are slow to build and not mathematics, such as the tables of sympy's LaTeX
 grammar (:func:`load_object`), pickled under a key that names everything they are built from.
 
@@ -58,30 +61,60 @@ def _encode(v: Any) -> str:
     return sp.srepr(v)
 
 
-def load(name: str) -> Any | None:
-    """The cached value of quantity ``name``, or None."""
-    path = directory() / f"{name}.srepr"
+def _decode(text: str) -> Any:
+    namespace: dict[str, Any] = {k: getattr(sp, k) for k in dir(sp) if not k.startswith("_")}
+    return eval(text, {"__builtins__": {}}, namespace)  # noqa: S307 - our own srepr output
+
+
+def load(name: str, where: Path | None = None) -> Any | None:
+    """The cached value of quantity ``name`` (in ``where``, default :func:`directory`), or None."""
+    path = (where or directory()) / f"{name}.srepr"
     try:
         text = path.read_text()
     except OSError:
         return None
-    namespace: dict[str, Any] = {k: getattr(sp, k) for k in dir(sp) if not k.startswith("_")}
     try:
-        return eval(text, {"__builtins__": {}}, namespace)  # noqa: S307 - our own srepr output
+        return _decode(text)
     except Exception:  # a damaged cache entry is derived again, never trusted
         return None
 
 
-def store(name: str, value: Any) -> None:
+def store(name: str, value: Any, where: Path | None = None) -> None:
     """Write the value of ``name`` (best effort: a read-only cache directory is not an error)."""
+    _write(where or directory(), name, _encode(value))
+
+
+def _write(d: Path, name: str, text: str) -> None:
     try:
-        d = directory()
         d.mkdir(parents=True, exist_ok=True)
         tmp = d / f".{name}.{os.getpid()}.tmp"
-        tmp.write_text(_encode(value))
-        tmp.replace(d / f"{name}.srepr")
+        tmp.write_text(text)
+        tmp.replace(d / f"{name}.srepr")  # atomic: a reader sees all of it or nothing
     except OSError:
         pass
+
+
+# -- the values one verification run shares between its worker processes ----------------------------
+
+#: the directory where the worker processes of one verification run (proofs.errata.pool) leave the
+#: quantities they derive for each other; made empty for the run and removed when it ends, so nothing
+#: is kept from one run to the next. None: not in such a run.
+SHARED: Path | None = None
+
+
+def share(name: str, value: Any) -> None:
+    """Leave the value of ``name`` for the other workers of this run, if its text reads back as exactly
+    the same expression (``srepr`` of the read value equal to the text): a worker that reads it then
+    decides on the very expression it would have derived. A value that does not is not shared."""
+    if SHARED is None:
+        return
+    try:
+        text = _encode(value)
+        if _encode(_decode(text)) != text:
+            return
+    except Exception:  # noqa: BLE001 - a value sympy cannot write or read back is derived by each worker
+        return
+    _write(SHARED, name, text)
 
 
 class _Pickler(pickle.Pickler):

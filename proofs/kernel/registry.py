@@ -38,6 +38,12 @@ class Quantity:
     def value(self) -> Any:
         from . import cache
 
+        if cache.SHARED is not None:  # a worker of the verification: derived once per run, not per worker
+            v = cache.load(self.name, cache.SHARED)
+            if v is None:
+                v = self.build()
+                cache.share(self.name, v)
+            return v
         if not cache.ENABLED:
             return self.build()
         v = cache.load(self.name)
