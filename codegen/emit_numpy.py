@@ -740,8 +740,8 @@ def _flat_block(
         column = columns.get(dest)
         needed = last.get(dest, -1) > i or (dest in keep and not column)
         if kind == "=":
-            for a in args:
-                owned.pop(a, None)  # aliased (or read whole): never reused
+            for n in _names(ast.parse(args[0], mode="eval")):
+                owned.pop(n, None)  # aliased (or read by a call kept whole): never reused
             lines.append(f"{column} = {args[0]}" if column else f"{dest} = {args[0]}")
             if column and needed:
                 lines.append(f"{dest} = {column}")
@@ -970,10 +970,14 @@ def _fast_functions(lw: Lowered, printer: NumpyPrinter) -> list[str]:
         head[:] = squares
         return lines
 
+    flag_is_array: list[bool] = []
+
     def finish(pairs: list[tuple[str, str]], scalar: set[str]) -> list[str]:
         arrays = {*pt.names, f"{pt.name}_t", f"{pt.name}_t_squared"}
-        return _flat_block(pairs, arrays, column, [n for n, _ in fast.targets], constants,
-                           f"_{s.name.upper()}_BOUND")
+        lines = _flat_block(pairs, arrays, column, [n for n, _ in fast.targets], constants,
+                            f"_{s.name.upper()}_BOUND")
+        flag_is_array.append(any(ln.startswith(f"{fast.ok} = _") for ln in lines))
+        return lines
 
     # the room of the former with-block (the same lines, so the same cuts as before)
     body = _decided_block(printer.with_scalars(names), fast.locals, fast.targets, names, _room(ind + "    "),
@@ -982,10 +986,10 @@ def _fast_functions(lw: Lowered, printer: NumpyPrinter) -> list[str]:
     # numpy scalars, made once: a Python number is converted on every call
     bounds = [f"{name} = numpy.array({literal}, dtype=numpy.float64)" for literal, name in constants.items()]
     out = out[:2] + (bounds + ["", ""] if bounds else []) + out[2:]
-    # a parameter decided in Python can leave a flag that no longer depends on the point
-    out += [f"{ind}if not isinstance({fast.ok}, numpy.ndarray):",
-            f"{ind}    return numpy.full({pt.name}.shape[0], bool({fast.ok}))",
-            f"{ind}return {fast.ok}"]
+    if not all(flag_is_array):  # a parameter decided in Python left a flag that is not per point
+        out += [f"{ind}if not isinstance({fast.ok}, numpy.ndarray):",
+                f"{ind}    return numpy.full({pt.name}.shape[0], bool({fast.ok}))"]
+    out += [f"{ind}return {fast.ok}"]
     rtypes = ["NDArray[numpy.float64]"] * len(s.outputs) + ["NDArray[numpy.bool_]"] * len(s.masks)
     out += ["", "", f"def _{s.name}_careful(", *[f"{ind}{a}," for a in [*params, pts]],
             f") -> tuple[{', '.join(rtypes)}]:",

@@ -476,8 +476,6 @@ def _spherical_projection_fast(
     fast_ok_0 = _greater_equal(_v9, _SPHERICAL_PROJECTION_BOUND_1, out=t_0)
     _v10 = _less_equal(r2, _SPHERICAL_PROJECTION_BOUND_2)
     fast_ok = _logical_and(fast_ok_0, _v10, out=fast_ok_0)
-    if not isinstance(fast_ok, numpy.ndarray):
-        return numpy.full(X.shape[0], bool(fast_ok))
     return fast_ok
 
 
@@ -1032,8 +1030,6 @@ def _lift_fast(
         _multiply(q_x, t_0, out=S[:, 0])
         _multiply(q_y, t_0, out=S[:, 1])
         fast_ok = _less_equal(rho2, _LIFT_BOUND_1)
-    if not isinstance(fast_ok, numpy.ndarray):
-        return numpy.full(q.shape[0], bool(fast_ok))
     return fast_ok
 
 
@@ -1329,8 +1325,6 @@ def _line_image_conic_fast(
     _v13 = _logical_and(t_2, t_3, out=t_2)
     _v14 = _logical_and(t_1, _v13, out=t_1)
     fast_ok = _logical_and(t_0, _v14, out=t_0)
-    if not isinstance(fast_ok, numpy.ndarray):
-        return numpy.full(n.shape[0], bool(fast_ok))
     return fast_ok
 
 
@@ -1612,8 +1606,6 @@ def _line_image_axes_fast(
     _v13 = _logical_and(fast_ok_2, _v12, out=fast_ok_2)
     _v14 = _logical_and(fast_ok_1, _v13, out=fast_ok_1)
     fast_ok = _logical_and(fast_ok_0, _v14, out=fast_ok_0)
-    if not isinstance(fast_ok, numpy.ndarray):
-        return numpy.full(n.shape[0], bool(fast_ok))
     return fast_ok
 
 
@@ -1859,8 +1851,6 @@ def _line_image_foci_fast(
     fast_ok_0 = _greater_equal(_v9, _LINE_IMAGE_FOCI_BOUND_1, out=t_0)
     _v10 = _less_equal(r2, _LINE_IMAGE_FOCI_BOUND_2)
     fast_ok = _logical_and(fast_ok_0, _v10, out=fast_ok_0)
-    if not isinstance(fast_ok, numpy.ndarray):
-        return numpy.full(n.shape[0], bool(fast_ok))
     return fast_ok
 
 
