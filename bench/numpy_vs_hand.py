@@ -36,12 +36,17 @@ def hand_projection(l: float, m: float, X: np.ndarray) -> np.ndarray:
 
 
 def hand_lift(l: float, m: float, q: np.ndarray) -> np.ndarray:
-    """The sphere point B + t ((q, -m) - B), B = (0, 0, l), |.| = 1, the root t > 0 (l + m > 0):
-    t = (l k + sqrt(k^2 + (1 - l^2) |q|^2))/(|q|^2 + k^2), k = l + m (Section 3.1)."""
+    """The sphere point B + t ((q, -m) - B), B = (0, 0, l), |.| = 1, the root of the sign of k = l + m
+    (the point below B): t = (l k +- sqrt(k^2 + (1 - l^2) |q|^2))/(|q|^2 + k^2) (Section 3.1). Written
+    into one preallocated array (faster than stacking columns: the stricter baseline)."""
     k = l + m
     rho2 = (q * q).sum(axis=1)
-    t = (l * k + np.sqrt(k * k + (1 - l * l) * rho2)) / (rho2 + k * k)
-    return np.column_stack([t * q[:, 0], t * q[:, 1], l - t * k])
+    sD = np.sqrt(k * k + (1 - l * l) * rho2)
+    t = (l * k + sD if k > 0 else l * k - sD) / (rho2 + k * k)
+    S = np.empty((len(q), 3))
+    S[:, :2] = t[:, None] * q
+    S[:, 2] = l - t * k
+    return S
 
 
 def _inputs(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
