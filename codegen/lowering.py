@@ -82,9 +82,62 @@ def _piecewise(pieces: list[tuple[sp.Basic, sp.Basic]], truth: bool = False) -> 
     return sp.Piecewise(*pieces)
 
 
+def _template(exprs: list[sp.Basic]) -> tuple[sp.Basic, dict[tuple[sp.Basic, ...], sp.Dummy]] | None:
+    """The expressions as one tree with holes: where they differ only in symbols at the same places (the same
+    operations on different operands), the tree of the first with a fresh symbol at each such place, and,
+    per hole, the symbols each expression has there; None where they differ otherwise."""
+    holes: dict[tuple[sp.Basic, ...], sp.Dummy] = {}
+
+    def walk(es: list[sp.Basic]) -> sp.Basic | None:
+        first = es[0]
+        if all(e == first for e in es[1:]):
+            return first
+        if all(isinstance(e, sp.Symbol) for e in es):
+            return holes.setdefault(tuple(es), sp.Dummy(f"hole{len(holes)}", real=True))
+        if any(e.func != first.func or len(e.args) != len(first.args) or e.is_Atom for e in es):
+            return None
+        args = []
+        for parts in zip(*[e.args for e in es], strict=True):
+            a = walk(list(parts))
+            if a is None:
+                return None
+            args.append(a)
+        return first.func(*args, evaluate=False)
+
+    tree = walk(exprs)
+    return None if tree is None else (tree, holes)
+
+
+def _selected_leaves(pieces: list[tuple[sp.Basic, sp.Basic]]) -> sp.Basic | None:
+    """``Piecewise((g(a1, b1), c), (g(a2, b2), True))`` as ``g(Piecewise((a1, c), (a2, True)), Piecewise((b1,
+    c), (b2, True)))`` where the pieces are one expression ``g`` of different symbols: the selects come
+    first, on the operands, and the operations are done once (computing every piece and selecting the
+    result does each of them once per piece). The value in each piece is that piece's expression, operation
+    for operation; the branches are proved as written. None where the pieces are not of that form."""
+    found = _template([e for e, _ in pieces])
+    if found is None or not found[1]:
+        return None
+    tree, holes = found
+    return tree.xreplace({h: _piecewise([(v, c) for v, (_, c) in zip(vals, pieces, strict=True)])
+                          for vals, h in holes.items()})
+
+
 def _factored(pieces: list[tuple[sp.Basic, sp.Basic]]) -> sp.Basic:
     """``Piecewise((f a, c), (f b, True))`` as ``f Piecewise((a, c), (b, True))`` for factors ``f`` common to
-    every piece: the same operations on the same operands (a select, then one product), fewer of them."""
+    every piece: the same operations on the same operands (a select, then one product), fewer of them.
+    Where what is left to select is more than one symbol per piece, and the pieces are one expression of
+    different symbols, the symbols are selected instead (:func:`_selected_leaves`)."""
+    plain = _factored_products(pieces)
+    rest = [a for a in sp.preorder_traversal(plain) if isinstance(a, sp.Piecewise)]
+    if rest and any(not isinstance(e, sp.Symbol) for pw in rest for e, _ in pw.args):
+        leaves = _selected_leaves(pieces)
+        if leaves is not None:
+            return leaves
+    return plain
+
+
+def _factored_products(pieces: list[tuple[sp.Basic, sp.Basic]]) -> sp.Basic:
+    """The common factors of every piece taken out of the select (see :func:`_factored`)."""
     factors = [sp.Mul.make_args(e) for e, _ in pieces]
     # numbers (a sign) stay with the select: negating the selected factor once serves every component
     common = [f for f in factors[0] if not f.is_number and all(f in fs for fs in factors[1:])]

@@ -246,6 +246,9 @@ def test_generator_refuses_a_wrong_fast_form():
     # the lift: the '+' root's sign (x T) where k < 0 and the '-' root's (-x T) where k > 0
     with pytest.raises(RefusedError, match=r"batch fast form: S, branch 1 \(where k > 0\) is not proved"):
         verify(_with_fast_outputs(swap, "lift"))
+    # the Jacobian: the forms of E = 1/(l r - z) and r - l z for z > 0 and z <= 0 exchanged
+    with pytest.raises(RefusedError, match=r"batch fast form: J_X, branch 1 \(where z > 0\) is not proved"):
+        verify(_with_fast_outputs(swap, "projection_jacobian"))
 
 
 def test_generator_refuses_an_unjustified_pin_in_the_fast_form():
@@ -519,6 +522,92 @@ def test_lift_fast_batch_chunks_mix_fast_and_careful_points(clib):
             _lift_check(lib, ffi, 0.8, 0.9, Q)
     status, batch = cbuild.call_batch(ffi, lib, SPECS["lift"], (0.8, 0.9), careful)  # no point is fast
     assert batch["valid"].tolist() == [True, False, True, False, True]
+
+
+# -- the Jacobian's fast form -----------------------------------------------------------------------------
+
+#: (l, m) on both sides of the Jacobian's parameter guard (that of the lift, and m = 0 or |m| >= 2^-300)
+JACOBIAN_EDGE_PARAMS = ((0.5, 1.0), (1.0, 0.5), (0.0, 1.0), (0.9, -0.4), (1.0, -2.5), (0.6, 0.4), (1.0, 0.0),
+                        (0.5, 2.0**-300), (0.5, 2.0**-301), (2.0**-100, 1.0), (2.0**-101, 1.0), (0.6, -1.0))
+
+
+def _jacobian_fast_guard(l: float, m: float, X: np.ndarray) -> np.ndarray:
+    """Where the Jacobian's fast form is taken (its guard, recomputed here as the spec states it)."""
+    k = l + m
+    params = (2.0**-100 <= abs(k) <= 2.0**100 and (l == 0 or l >= 2.0**-100)
+              and (m == 0 or abs(m) >= 2.0**-300))
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        x, y, z = X[:, 0], X[:, 1], X[:, 2]
+        rho2, zz = x * x + y * y, z * z
+        r2 = rho2 + zz
+        N = (l * l) * rho2 + (l - 1) * (l + 1) * zz
+        comps = np.all((X == 0) | (np.abs(X) >= 2.0**-400), axis=1)
+        return params & (r2 >= 2.0**-200) & (r2 <= 2.0**200) & (np.abs(N) >= 2.0**-100 * r2) & comps
+
+
+def _jacobian_check(lib, ffi, l: float, m: float, X: np.ndarray) -> int:
+    """The Jacobian at ``X`` by the batch, the scalar function and numpy: the same bits and flags; where the
+    fast form's guard fails, the careful form's bits; where it holds, every point valid (as by the careful
+    form) and the entries within (16 + 8 kappa) eps of the careful ones, relative to the largest (kappa: the
+    image's condition number; each entry against the exact one: tests/test_generated_accuracy.py). Returns
+    how many points took the fast form and differ from the careful form in some bit."""
+    spec = SPECS["projection_jacobian"]
+    status, batch = cbuild.call_batch(ffi, lib, spec, (l, m), X)
+    assert status == lib.CAT_OK
+    JX, Jlm, valid = cnp.projection_jacobian(l, m, X)
+    J_np = np.concatenate([JX.reshape(len(X), 6), Jlm.reshape(len(X), 4)], axis=1)
+    cX, clm, c_valid = cnp._projection_jacobian_careful(l, m, X)
+    J_careful = np.concatenate([cX.reshape(len(X), 6), clm.reshape(len(X), 4)], axis=1)
+    fast = _jacobian_fast_guard(l, m, X)
+    assert np.array_equal(batch["valid"], valid), (l, m)
+    assert np.array_equal(np.concatenate([batch["J_X"], batch["J_lm"]], axis=1), J_np, equal_nan=True)
+    for i, pt in enumerate(X):
+        st_, one = cbuild.call_scalar(ffi, lib, spec, (l, m), pt)
+        assert (st_ == lib.CAT_OK) == bool(valid[i]), (l, m, pt)
+        assert np.array_equal(np.array(one["J_X"] + one["J_lm"]), J_np[i], equal_nan=True), (l, m, pt)
+    off = ~fast
+    assert np.array_equal(J_np[off], J_careful[off], equal_nan=True), (l, m)
+    assert np.array_equal(valid[fast], c_valid[fast]) and valid[fast].all(), (l, m)
+    for i in np.flatnonzero(fast):  # normwise: an entry near its own zero has its own condition number
+        kappa = _projection_kappa(l, X[i])
+        scale = np.max(np.abs(J_careful[i]))
+        assert np.max(np.abs(J_np[i] - J_careful[i])) <= (16 + 8 * kappa) * 2.0**-52 * scale, (l, m, X[i])
+    return int(np.sum(fast & np.any(J_np != J_careful, axis=1)))
+
+
+def test_jacobian_fast_form_guard_edges(clib):
+    """The Jacobian's fast form at the edges of its guard, on both sides: |X|^2 around 2^-200 and 2^200,
+    coordinates around 2^-400 (and 0), near the cone l r = z and the axis, the parameters around the
+    parameter guard; batch, scalar and numpy agree bit for bit, with the careful form's bits where the guard
+    fails and to its accuracy where it holds."""
+    ffi, lib = clib
+    rng = np.random.default_rng(23)
+    pts = [directions(rng, 12) * 2.0**e for e in (-100.5, -99.5, 0.0, 30.0, 99.5, 100.5)]
+    d = directions(rng, 12)
+    for e in (-400.5, -399.5):  # one coordinate around 2^-400
+        pts.append(np.column_stack([d[:, 0] * 2.0**e, d[:, 1], d[:, 2]]))
+    (c, s_), lp = circle(rng, 12), math.sqrt(1 - 0.6**2)
+    pts.append(np.stack([lp * c, lp * s_, np.full(12, 0.6)], 1) * (1 + 2.0**-40))  # near the cone at l = 0.6
+    pts.append(np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [1e-30, 0.0, 1.0], [1e-30, 0.0, -1.0],
+                         [3.0, 0.0, 0.0], [0.0, -2.0, 1e-30], [1.0, 2.0, 2.0]]))
+    X = np.concatenate(pts)
+    differ = sum(_jacobian_check(lib, ffi, l, m, X) for l, m in JACOBIAN_EDGE_PARAMS)
+    assert differ > 20  # the fast form is taken (it rounds differently from the careful form somewhere)
+
+
+def test_jacobian_fast_batch_chunks_mix_fast_and_careful_points(clib):
+    """Chunks of the Jacobian where some points fail the guard (|X| out of range, a tiny coordinate, X = 0,
+    non-finite): at the first, a boundary and the last position, counts around the chunk size; batch,
+    scalar and numpy agree point by point, bit for bit."""
+    ffi, lib = clib
+    rng = np.random.default_rng(29)
+    careful = np.array([[1e250, 1.0, 1.0], [0.0, 0.0, 0.0], [1e-300, 0.0, 1.0], [np.nan, 0.0, 1.0],
+                        [0.0, 0.0, 1.0]])
+    for n in (1, 255, 256, 257, 513, 2 * 256 * 3 + 17):
+        X = rng.normal(size=(n, 3))
+        for where in sorted({0, n - 1, n // 2, 255 % n, 256 % n}):
+            X[where] = careful[(n + where) % len(careful)]
+        _jacobian_check(lib, ffi, 0.8, 0.9, X)
 
 
 @settings(max_examples=100, deadline=None, derandomize=True)  # the same examples in every CI run

@@ -22,7 +22,8 @@ and the antipodal image. The emitted forms, each proved equal to its source:
 ``k/(X_scale r)`` underflows for ``|X|`` near the largest double, where the entries are ordinary numbers.
 
 ``spherical_projection`` also has a batch fast form (:func:`spherical_projection_fast`): one square root
-and one division per point, no branch.
+and one division per point, no branch; ``projection_jacobian`` one in plain doubles
+(:func:`projection_jacobian_fast`): one square root, four divisions, selects on the sign of z.
 """
 
 from __future__ import annotations
@@ -301,4 +302,99 @@ def projection_jacobian() -> FunctionSpec:
         point_nonzero=((X_max, "X != 0"),),
         outputs=(jx_out, jlm_out),
         wide=True,
+        fast=projection_jacobian_fast(src_X, src_lm),
     )
+
+
+def projection_jacobian_fast(src_X: tuple[sp.Expr, ...], src_lm: tuple[sp.Expr, ...]) -> FastPath:
+    """The batch form of the Jacobian in plain doubles: one square root, four divisions, no branch.
+
+    As in :func:`spherical_projection_fast`, with ``P = l r + |z|`` and ``N = (l r - |z|)(l r + |z|)``,
+    ``E = 1/(l r - z)`` is ``P^2 G`` (z > 0) or ``N G`` (z <= 0) with the one quotient ``G = 1/(P N)``;
+    ``r - l z`` is ``(rho^2 + (1 - l^2) z^2)/(r + l |z|)`` (z > 0) or ``r + l |z|`` (z <= 0), and ``z + m r``
+    near the axis ``(m +- 1) r -+ rho^2/(r + |z|)`` (|z| > r/2), as in the careful form, so no sum
+    cancels where the entry does not. Each output's branches differ only in these factors: the emitter
+    selects the factors, then computes the entries once (:func:`codegen.lowering._factored`).
+    """
+    x, y, z = X_INPUT.code
+    names = "rho2 zz r2 r a P c_l N k G E_p E_n EE_p EE_n U V s_p s_n ir c_p c_n w f_u f_d f_0"
+    (rho2, zz, r2, r, a, P, c_l, N, k, G, E_p, E_n, EE_p, EE_n, U, V, s_p, s_n, ir, c_p, c_n, w, f_u, f_d,
+     f_0) = sp.symbols(names, real=True)
+    dom = domain("sphere model", SPACE, SPHERE_LM)
+    locals_ = (
+        Local(rho2, x**2 + y**2, "x^2 + y^2"),
+        Local(zz, z**2),
+        Local(r2, rho2 + zz, "|X|^2"),
+        Local(r, sp.sqrt(r2), "|X|: the one square root"),
+        Local(a, sp.Abs(z), "|z|"),
+        Local(P, l * r + a, "l r + |z|: no cancellation"),
+        Local(c_l, (l - 1) * (l + 1), "l^2 - 1 (parameters only)"),
+        Local(N, l**2 * rho2 + c_l * zz, "(l r - |z|)(l r + |z|) without r"),
+        Local(k, l + m),
+        Local(G, 1 / (P * N), "1/(P N)"),
+        Local(E_p, P**2 * G, "z > 0: 1/(l r - z) = P/N"),
+        Local(E_n, N * G, "z <= 0: 1/(l r - z) = 1/P"),
+        # E^2 named: a select then takes computed values only (gcc if-converts a select whose arms compute
+        # nothing; an arm with a product may trap, and the loop would not vectorise)
+        Local(EE_p, E_p**2),
+        Local(EE_n, E_n**2),
+        Local(U, r + l * a, "r + l |z|: no cancellation"),
+        Local(V, rho2 - c_l * zz, "rho^2 + (1 - l^2) z^2: no cancellation"),
+        Local(s_p, V / U, "z > 0: r - l z = (r^2 - l^2 z^2)/(r + l z)"),
+        Local(s_n, U, "z <= 0: r - l z = r + l |z|"),
+        Local(ir, 1 / r),
+        Local(c_p, k * EE_p * ir, "z > 0: k E^2/r"),
+        Local(c_n, k * EE_n * ir, "z <= 0: k E^2/r"),
+        Local(w, rho2 / (r + a), "r - |z| = rho^2/(r + |z|)"),
+        Local(f_u, (m + 1) * r - w, "z > r/2: z + m r"),
+        Local(f_d, (m - 1) * r + w, "z < -r/2: z + m r"),
+        Local(f_0, z + m * r, "elsewhere: z + m r"),
+    )
+
+    def jx(c: sp.Symbol, s: sp.Symbol) -> tuple[sp.Expr, ...]:
+        """dq/dX from c = k E^2/r and s = r - l z (the careful form's entries)."""
+        return (c * (l * y**2 - z * s), -c * l * x * y, c * x * s,
+                -c * l * x * y, c * (l * x**2 - z * s), c * y * s)
+
+    def jlm(E: sp.Symbol, EE: sp.Symbol, f: sp.Symbol) -> tuple[sp.Expr, ...]:
+        """dq/d(l, m) from E, EE = E^2 and f = z + m r: dq/dl = -X_i f E^2, dq/dm = X_i E."""
+        return (-x * f * EE, x * E, -y * f * EE, y * E)
+
+    what_X = "d/dX of the image (X/W, Y/W) of s_{l,m}"
+    what_lm = "d/d(l, m) of the image (X/W, Y/W) of s_{l,m}"
+    above, below = ((a, z),), ((a, -z),)  # |z| pinned by the sign of z
+    jx_out = Output("J_X", "dq/dX", (
+        Branch(z > 0, jx(c_p, s_p), (Proof(what_X, src_X, dom, at=above),), note="z > 0: l r - z = N/P"),
+        Branch(sp.true, jx(c_n, s_n), (Proof(what_X, src_X, dom, at=below),), note="z <= 0: l r - z = P"),
+    ), size=6, shape=(2, 3))
+    jlm_out = Output("J_lm", "dq/d(l, m)", (
+        Branch((z > 0) & (2 * z > r), jlm(E_p, EE_p, f_u), (Proof(what_lm, src_lm, dom, at=above),),
+               note="z > r/2: z + m r = (m + 1) r - (r - z)"),
+        Branch(z > 0, jlm(E_p, EE_p, f_0), (Proof(what_lm, src_lm, dom, at=above),)),
+        Branch(2 * z < -r, jlm(E_n, EE_n, f_d), (Proof(what_lm, src_lm, dom, at=below),),
+               note="z < -r/2: z + m r = (m - 1) r + (r + z)"),
+        Branch(sp.true, jlm(E_n, EE_n, f_0), (Proof(what_lm, src_lm, dom, at=below),)),
+    ), size=4, shape=(2, 2))
+    lo = sp.Integer(2) ** -400
+
+    def small_or_zero(c: sp.Symbol) -> sp.Basic:
+        return sp.Eq(c, 0) | (sp.Abs(c) >= lo)
+
+    guard = ((r2 >= sp.Integer(2) ** -200) & (r2 <= sp.Integer(2) ** 200)
+             & (sp.Abs(N) >= sp.Integer(2) ** -100 * r2)
+             & small_or_zero(x) & small_or_zero(y) & small_or_zero(z))
+    param_guard = ((sp.Abs(l + m) >= sp.Integer(2) ** -100) & (sp.Abs(l + m) <= sp.Integer(2) ** 100)
+                   & (sp.Eq(l, 0) | (l >= sp.Integer(2) ** -100))
+                   & (sp.Eq(m, 0) | (sp.Abs(m) >= sp.Integer(2) ** -300)))
+    note = (
+        "Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, m = 0 or |m| >= 2^-300, 2^-200 <= "
+        "|X|^2 <= 2^200, |N| >= 2^-100 |X|^2 (the cone l r = |z| kept at a relative distance 2^-100; then P"
+        " >= 2^-101 |X| > 0 as well) and each coordinate 0 or at least 2^-400 in magnitude. These keep "
+        "every intermediate normal (or an exact 0): r in [2^-100, 2^100], squares and l times them at least"
+        " 2^-900, E = 1/(l r - z) in [2^-101, 2^201], k E^2/r in [2^-402, 2^602], r - l z at least 2^-901 "
+        "and z (r - l z) at least 2^-1002 (r - l z is small only where z > r/2), z + m r 0 or at least "
+        "2^-402; every entry is below 2^803, and only an entry whose exact value is below 2^-1022 "
+        "underflows. Elsewhere the careful form (scaled, extended exponent) is used."
+    )
+    return FastPath(locals=locals_, outputs=(jx_out, jlm_out), guard=guard, param_guard=param_guard,
+                    note=note)

@@ -685,6 +685,79 @@ int cat_projection_jacobian(double l, double m, const double X[3], double J_X[6]
         J_lm[3] = NAN;
         return status;
     }
+    if ((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100) & ((l == 0) | (l >= 0x1p-100)) & ((m == 0) | (fabs(m) >= 0x1p-300))) { /* the batch fast form where its guard holds */
+        const double x = X[0];
+        const double y = X[1];
+        const double z = X[2];
+        const double rho2 = (x*x) + (y*y);
+        const double zz = (z*z);
+        const double r2 = rho2 + zz;
+        const double r = sqrt(r2);
+        const double a = fabs(z);
+        const double P = a + l*r;
+        const double c_l = (l - 1)*(l + 1);
+        const double N = c_l*zz + (l*l)*rho2;
+        const double k = l + m;
+        const double G = 1/(N*P);
+        const double E_p = G*(P*P);
+        const double E_n = G*N;
+        const double EE_p = (E_p*E_p);
+        const double EE_n = (E_n*E_n);
+        const double U = a*l + r;
+        const double V = -c_l*zz + rho2;
+        const double s_p = V/U;
+        const double s_n = U;
+        const double ir = 1.0/r;
+        const double c_p = EE_p*ir*k;
+        const double c_n = EE_n*ir*k;
+        const double w = rho2/(a + r);
+        const double f_u = r*(m + 1) - w;
+        const double f_d = r*(m - 1) + w;
+        const double f_0 = m*r + z;
+        const int t_0 = z > 0;
+        const double t_1 = ((t_0) ? (c_p) : (c_n));
+        const double t_2 = ((t_0) ? (s_p) : (s_n));
+        const double t_3 = -t_2*z;
+        const double t_4 = l*x*y*(-t_1);
+        const double t_5 = t_1*t_2;
+        const double t_6 = 2*z;
+        const int t_7 = r < t_6;
+        const int t_8 = (t_0) & ((t_0) | (t_7));
+        const int t_11 = (t_0) & (t_7);
+        const int t_12 = r < -t_6;
+        const double t_13 = ((t_11) ? (f_u) : (((t_0) ? (f_0) : (((t_12) ? (f_d) : (f_0))))));
+        const double t_9 = t_13*((t_8) ? (EE_p) : (EE_n));
+        const double t_10 = ((t_8) ? (E_p) : (E_n));
+        const double J_X_0 = t_1*(l*(y*y) + t_3);
+        const double J_X_1 = t_4;
+        const double J_X_2 = t_5*x;
+        const double J_X_3 = t_4;
+        const double J_X_4 = t_1*(l*(x*x) + t_3);
+        const double J_X_5 = t_5*y;
+        const double J_lm_0 = -t_9*x;
+        const double J_lm_1 = t_10*x;
+        const double J_lm_2 = -t_9*y;
+        const double J_lm_3 = t_10*y;
+        const int t_14 = (x == 0) | (fabs(x) >= 0x1p-400);
+        const int t_15 = (y == 0) | (fabs(y) >= 0x1p-400);
+        const int t_16 = (z == 0) | (fabs(z) >= 0x1p-400);
+        const int t_17 = fabs(N) >= (0x1p-100)*r2;
+        const int t_18 = r2 >= 0x1p-200;
+        const int fast_ok = (t_14) & (t_15) & (t_16) & (t_17) & (t_18) & (r2 <= 0x1p200);
+        if (fast_ok) {
+            J_X[0] = J_X_0;
+            J_X[1] = J_X_1;
+            J_X[2] = J_X_2;
+            J_X[3] = J_X_3;
+            J_X[4] = J_X_4;
+            J_X[5] = J_X_5;
+            J_lm[0] = J_lm_0;
+            J_lm[1] = J_lm_1;
+            J_lm[2] = J_lm_2;
+            J_lm[3] = J_lm_3;
+            return CAT_OK;
+        }
+    }
     return cat_projection_jacobian_point(l, m, X, J_X, J_lm);
 }
 
@@ -693,25 +766,127 @@ int cat_projection_jacobian(double l, double m, const double X[3], double J_X[6]
  * and to (l, m). Documented in catadioptric.h. Claims: lemma2.3d.equivalence, theorem1.elliptic.equivalence,
  * theorem1.parabolic.equivalence, theorem1.hyperbolic.equivalence, theorem1.perspective.equivalence.
  */
-int cat_projection_jacobian_batch(double l, double m, size_t n, const double *X, double *J_X, double *J_lm, unsigned char *valid)
+CAT_TARGET_CLONES int cat_projection_jacobian_batch(double l, double m, size_t n, const double *X, double *J_X, double *J_lm, unsigned char *valid)
 {
     const int status = cat_projection_jacobian_check(l, m);
-    size_t i;
-    for (i = 0; i < n; ++i) {
-        if (status != CAT_OK) {
-            J_X[6 * i + 0] = NAN;
-            J_X[6 * i + 1] = NAN;
-            J_X[6 * i + 2] = NAN;
-            J_X[6 * i + 3] = NAN;
-            J_X[6 * i + 4] = NAN;
-            J_X[6 * i + 5] = NAN;
-            J_lm[4 * i + 0] = NAN;
-            J_lm[4 * i + 1] = NAN;
-            J_lm[4 * i + 2] = NAN;
-            J_lm[4 * i + 3] = NAN;
-            valid[i] = 0;
-        } else {
-            valid[i] = (unsigned char)(cat_projection_jacobian_point(l, m, &X[3 * i], &J_X[6 * i], &J_lm[4 * i]) == CAT_OK);
+    size_t i0, i;
+    if (status != CAT_OK) {
+        for (i0 = 0; i0 < n; ++i0) {
+            J_X[6 * i0 + 0] = NAN;
+            J_X[6 * i0 + 1] = NAN;
+            J_X[6 * i0 + 2] = NAN;
+            J_X[6 * i0 + 3] = NAN;
+            J_X[6 * i0 + 4] = NAN;
+            J_X[6 * i0 + 5] = NAN;
+            J_lm[4 * i0 + 0] = NAN;
+            J_lm[4 * i0 + 1] = NAN;
+            J_lm[4 * i0 + 2] = NAN;
+            J_lm[4 * i0 + 3] = NAN;
+            valid[i0] = 0;
+        }
+        return status;
+    }
+    if (!((fabs(l + m) >= 0x1p-100) & (fabs(l + m) <= 0x1p100) & ((l == 0) | (l >= 0x1p-100)) & ((m == 0) | (fabs(m) >= 0x1p-300)))) { /* the fast form needs these parameters */
+        for (i0 = 0; i0 < n; ++i0) {
+            const size_t j = i0;
+            valid[j] = (unsigned char)(cat_projection_jacobian_point(l, m, &X[3 * j], &J_X[6 * j], &J_lm[4 * j]) == CAT_OK);
+        }
+        return status;
+    }
+    {
+        double okp[CAT_BATCH_CHUNK]; /* 1: the fast values stand */
+        for (i0 = 0; i0 < n; i0 += CAT_BATCH_CHUNK) {
+            const size_t len = n - i0 < CAT_BATCH_CHUNK ? n - i0 : CAT_BATCH_CHUNK;
+            const size_t p0 = i0;
+            const double *restrict X_c = X + 3 * i0;
+            double *restrict J_X_c = J_X + 6 * i0;
+            double *restrict J_lm_c = J_lm + 4 * i0;
+            for (i = 0; i < len; ++i) {
+                {
+                    const double x = X_c[3 * i + 0];
+                    const double y = X_c[3 * i + 1];
+                    const double z = X_c[3 * i + 2];
+                    const double rho2 = (x*x) + (y*y);
+                    const double zz = (z*z);
+                    const double r2 = rho2 + zz;
+                    const double r = sqrt(r2);
+                    const double a = fabs(z);
+                    const double P = a + l*r;
+                    const double c_l = (l - 1)*(l + 1);
+                    const double N = c_l*zz + (l*l)*rho2;
+                    const double k = l + m;
+                    const double G = 1/(N*P);
+                    const double E_p = G*(P*P);
+                    const double E_n = G*N;
+                    const double EE_p = (E_p*E_p);
+                    const double EE_n = (E_n*E_n);
+                    const double U = a*l + r;
+                    const double V = -c_l*zz + rho2;
+                    const double s_p = V/U;
+                    const double s_n = U;
+                    const double ir = 1.0/r;
+                    const double c_p = EE_p*ir*k;
+                    const double c_n = EE_n*ir*k;
+                    const double w = rho2/(a + r);
+                    const double f_u = r*(m + 1) - w;
+                    const double f_d = r*(m - 1) + w;
+                    const double f_0 = m*r + z;
+                    const int t_0 = z > 0;
+                    const double t_1 = ((t_0) ? (c_p) : (c_n));
+                    const double t_2 = ((t_0) ? (s_p) : (s_n));
+                    const double t_3 = -t_2*z;
+                    const double t_4 = l*x*y*(-t_1);
+                    const double t_5 = t_1*t_2;
+                    const double t_6 = 2*z;
+                    const int t_7 = r < t_6;
+                    const int t_8 = (t_0) & ((t_0) | (t_7));
+                    const int t_11 = (t_0) & (t_7);
+                    const int t_12 = r < -t_6;
+                    const double t_13 = ((t_11) ? (f_u) : (((t_0) ? (f_0) : (((t_12) ? (f_d) : (f_0))))));
+                    const double t_9 = t_13*((t_8) ? (EE_p) : (EE_n));
+                    const double t_10 = ((t_8) ? (E_p) : (E_n));
+                    const double J_X_0 = t_1*(l*(y*y) + t_3);
+                    const double J_X_1 = t_4;
+                    const double J_X_2 = t_5*x;
+                    const double J_X_3 = t_4;
+                    const double J_X_4 = t_1*(l*(x*x) + t_3);
+                    const double J_X_5 = t_5*y;
+                    const double J_lm_0 = -t_9*x;
+                    const double J_lm_1 = t_10*x;
+                    const double J_lm_2 = -t_9*y;
+                    const double J_lm_3 = t_10*y;
+                    const int t_14 = (x == 0) | (fabs(x) >= 0x1p-400);
+                    const int t_15 = (y == 0) | (fabs(y) >= 0x1p-400);
+                    const int t_16 = (z == 0) | (fabs(z) >= 0x1p-400);
+                    const int t_17 = fabs(N) >= (0x1p-100)*r2;
+                    const int t_18 = r2 >= 0x1p-200;
+                    const int fast_ok = (t_14) & (t_15) & (t_16) & (t_17) & (t_18) & (r2 <= 0x1p200);
+                    J_X_c[6 * i + 0] = J_X_0;
+                    J_X_c[6 * i + 1] = J_X_1;
+                    J_X_c[6 * i + 2] = J_X_2;
+                    J_X_c[6 * i + 3] = J_X_3;
+                    J_X_c[6 * i + 4] = J_X_4;
+                    J_X_c[6 * i + 5] = J_X_5;
+                    J_lm_c[4 * i + 0] = J_lm_0;
+                    J_lm_c[4 * i + 1] = J_lm_1;
+                    J_lm_c[4 * i + 2] = J_lm_2;
+                    J_lm_c[4 * i + 3] = J_lm_3;
+                    okp[i] = fast_ok ? 1.0 : 0.0; /* the guard implies finite outputs (the header) */
+                }
+            }
+            /* every flag 1: all equal to the first (one memcmp), and the first is 1 */
+            if (okp[0] != 0 && memcmp(okp, okp + 1, (len - 1) * sizeof okp[0]) == 0) {
+                memset(valid + p0, 1, len);
+            } else {
+                for (i = 0; i < len; ++i) {
+                    const size_t j = p0 + i;
+                    if (okp[i] != 0) {
+                        valid[j] = 1;
+                    } else {
+                        valid[j] = (unsigned char)(cat_projection_jacobian_point(l, m, &X[3 * j], &J_X[6 * j], &J_lm[4 * j]) == CAT_OK);
+                    }
+                }
+            }
         }
     }
     return status;

@@ -265,6 +265,21 @@ int cat_spherical_projection_batch(double l, double m, size_t n, const double *X
  *       l < 1, m real; X_scale > 0 arbitrary]: holds
  *   J_lm, branch 7 (otherwise) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m} on [(x, y, z) != 0; 0 < l < 1,
  *       m real; X_scale > 0 arbitrary]: holds
+ *   batch fast form: J_X, branch 1 (where z > 0) = d/dX of the image (X/W, Y/W) of s_{l,m}, at a = z on [(x,
+ *       y, z) != 0; 0 < l < 1, m real]: holds
+ *   batch fast form: J_X, branch 2 (otherwise) = d/dX of the image (X/W, Y/W) of s_{l,m}, at a = -z on [(x,
+ *       y, z) != 0; 0 < l < 1, m real]: holds
+ *   batch fast form: J_lm, branch 1 (where (z > 0) & (2*z > r)) = d/d(l, m) of the image (X/W, Y/W) of
+ *       s_{l,m}, at a = z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
+ *   batch fast form: J_lm, branch 2 (where z > 0) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at a = z on
+ *       [(x, y, z) != 0; 0 < l < 1, m real]: holds
+ *   batch fast form: J_lm, branch 3 (where 2*z < -r) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at a =
+ *       -z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
+ *   batch fast form: J_lm, branch 4 (otherwise) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at a = -z on
+ *       [(x, y, z) != 0; 0 < l < 1, m real]: holds
+ * Where the guard of the batch fast form holds (see Numerics), this function computes the point by that form
+ * too: cat_projection_jacobian, cat_projection_jacobian_batch and the numpy function agree bit for bit,
+ * values and validity flags; elsewhere all three use the careful form.
  * Numerics:
  *   J_X branch 1: l = 1, z > 0: r - z = rho^2/(r + z), rho by hypot; dq_x/dx = k E^2 (l y^2 - z (r - l z))/r
  *       (E = 1/(l r - z)) for all branches: it cancels only near its zero
@@ -274,6 +289,18 @@ int cat_spherical_projection_batch(double l, double m, size_t n, const double *X
  *   J_lm branch 1: z > r/2: z + m r = (m + 1) r - rho^2/(r + z) (no cancellation at m = -1 near the axis)
  *   J_lm branch 6: z < -r/2: z + m r = (m - 1) r + rho^2/(r - z) (no cancellation at m = 1 near the axis)
  *   J_lm branch 7: elsewhere z + m r cancels only near its zero
+ *   batch fast form, J_X branch 1: z > 0: l r - z = N/P
+ *   batch fast form, J_X branch 2: z <= 0: l r - z = P
+ *   batch fast form, J_lm branch 1: z > r/2: z + m r = (m + 1) r - (r - z)
+ *   batch fast form, J_lm branch 3: z < -r/2: z + m r = (m - 1) r + (r + z)
+ *   batch fast form: Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, m = 0 or |m| >= 2^-300,
+ *       2^-200 <= |X|^2 <= 2^200, |N| >= 2^-100 |X|^2 (the cone l r = |z| kept at a relative distance 2^-100;
+ *       then P >= 2^-101 |X| > 0 as well) and each coordinate 0 or at least 2^-400 in magnitude. These keep
+ *       every intermediate normal (or an exact 0): r in [2^-100, 2^100], squares and l times them at least
+ *       2^-900, E = 1/(l r - z) in [2^-101, 2^201], k E^2/r in [2^-402, 2^602], r - l z at least 2^-901 and z
+ *       (r - l z) at least 2^-1002 (r - l z is small only where z > r/2), z + m r 0 or at least 2^-402; every
+ *       entry is below 2^803, and only an entry whose exact value is below 2^-1022 underflows. Elsewhere the
+ *       careful form (scaled, extended exponent) is used.
  */
 int cat_projection_jacobian(double l, double m, const double X[3], double J_X[6], double J_lm[4]);
 
@@ -309,6 +336,10 @@ int cat_projection_jacobian(double l, double m, const double X[3], double J_X[6]
  *   theorem1.hyperbolic.equivalence (Sec. 3, Theorem 1, case 3)
  *   theorem1.perspective.equivalence (Sec. 3, Theorem 1, case 4)
  * The batch form of cat_projection_jacobian; the proofs of the emitted forms are listed there.
+ *
+ * Where the guard of the batch fast form holds (see cat_projection_jacobian), points are computed by that
+ * vectorised form, as by the scalar function and the numpy module: the three agree bit for bit, values and
+ * validity flags. It works in chunks of 256 points and keeps the flags of one chunk on the stack (2 KiB).
  */
 int cat_projection_jacobian_batch(double l, double m, size_t n, const double *X, double *J_X, double *J_lm, unsigned char *valid);
 

@@ -636,6 +636,9 @@ def projection_jacobian(
 
     Proved with proofs.kernel.engine.decide before emission:
 
+    Points where the batch fast form's guard holds (see Numerics) are computed by that form, as by the C batch
+    and scalar functions (bit for bit, values and masks); the other points by the careful form.
+
     * J_X, branch 1 (where Eq(l, 1) & (w > 0)) = d/dX of the image (X/W, Y/W) of s_{l,m}, at l = 1 on [(x,
       y, z) != 0; m real; X_scale > 0 arbitrary]: holds
     * J_X, branch 2 (where (w < 4*l*r_X) & (4*w > l*r_X)) = d/dX of the image (X/W, Y/W) of s_{l,m} on
@@ -656,6 +659,18 @@ def projection_jacobian(
       0 < l < 1, m real; X_scale > 0 arbitrary]: holds
     * J_lm, branch 7 (otherwise) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m} on [(x, y, z) != 0; 0 < l
       < 1, m real; X_scale > 0 arbitrary]: holds
+    * batch fast form: J_X, branch 1 (where z > 0) = d/dX of the image (X/W, Y/W) of s_{l,m}, at a = z on
+      [(x, y, z) != 0; 0 < l < 1, m real]: holds
+    * batch fast form: J_X, branch 2 (otherwise) = d/dX of the image (X/W, Y/W) of s_{l,m}, at a = -z on
+      [(x, y, z) != 0; 0 < l < 1, m real]: holds
+    * batch fast form: J_lm, branch 1 (where (z > 0) & (2*z > r)) = d/d(l, m) of the image (X/W, Y/W) of
+      s_{l,m}, at a = z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
+    * batch fast form: J_lm, branch 2 (where z > 0) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at a =
+      z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
+    * batch fast form: J_lm, branch 3 (where 2*z < -r) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at
+      a = -z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
+    * batch fast form: J_lm, branch 4 (otherwise) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at a =
+      -z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
 
     Numerics:
     * J_X branch 1: l = 1, z > 0: r - z = rho^2/(r + z), rho by hypot; dq_x/dx = k E^2 (l y^2 - z (r - l
@@ -668,6 +683,18 @@ def projection_jacobian(
     * J_lm branch 6: z < -r/2: z + m r = (m - 1) r + rho^2/(r - z) (no cancellation at m = 1 near the
       axis)
     * J_lm branch 7: elsewhere z + m r cancels only near its zero
+    * batch fast form, J_X branch 1: z > 0: l r - z = N/P
+    * batch fast form, J_X branch 2: z <= 0: l r - z = P
+    * batch fast form, J_lm branch 1: z > r/2: z + m r = (m + 1) r - (r - z)
+    * batch fast form, J_lm branch 3: z < -r/2: z + m r = (m - 1) r + (r + z)
+    * batch fast form: Taken where 2^-100 <= |l + m| <= 2^100, l = 0 or l >= 2^-100, m = 0 or |m| >=
+      2^-300, 2^-200 <= |X|^2 <= 2^200, |N| >= 2^-100 |X|^2 (the cone l r = |z| kept at a relative
+      distance 2^-100; then P >= 2^-101 |X| > 0 as well) and each coordinate 0 or at least 2^-400 in
+      magnitude. These keep every intermediate normal (or an exact 0): r in [2^-100, 2^100], squares and l
+      times them at least 2^-900, E = 1/(l r - z) in [2^-101, 2^201], k E^2/r in [2^-402, 2^602], r - l z
+      at least 2^-901 and z (r - l z) at least 2^-1002 (r - l z is small only where z > r/2), z + m r 0 or
+      at least 2^-402; every entry is below 2^803, and only an entry whose exact value is below 2^-1022
+      underflows. Elsewhere the careful form (scaled, extended exponent) is used.
     """
     l = _param("projection_jacobian", "l", l)
     m = _param("projection_jacobian", "m", m)
@@ -683,6 +710,179 @@ def projection_jacobian(
             f"(got l={l!r}, m={m!r})"
         )
     X = _points("projection_jacobian", "X", X, 3)
+    flat = X if X.ndim == 2 else X.reshape(-1, 3)
+    count = flat.shape[0]
+    J_X = numpy.empty((count, 6))
+    J_lm = numpy.empty((count, 4))
+    # the fast form needs these parameters
+    if not (
+        (abs(l + m) >= 2.0**-100)
+        and (abs(l + m) <= 2.0**100)
+        and ((l == 0) or (l >= 2.0**-100))
+        and ((m == 0) or (abs(m) >= 2.0**-300))
+    ):
+        valid = numpy.zeros(count, dtype=bool)
+    elif count <= _CHUNK:
+        valid = _projection_jacobian_fast(l, m, flat, J_X, J_lm)
+    else:
+        valid = numpy.empty(count, dtype=bool)
+        for start in range(0, count, _CHUNK):
+            part = slice(start, start + _CHUNK)
+            valid[part] = _projection_jacobian_fast(l, m, flat[part], J_X[part], J_lm[part])
+    if numpy.count_nonzero(valid) != count:
+        rest = numpy.flatnonzero(~valid)
+        (J_X[rest], J_lm[rest], valid[rest]) = (
+            _projection_jacobian_careful(l, m, flat[rest])
+        )
+    shape = X.shape[:-1]
+    J_X = J_X.reshape((*shape, 2, 3))
+    J_lm = J_lm.reshape((*shape, 2, 2))
+    valid = valid.reshape(shape)
+    return J_X, J_lm, valid
+
+
+_PROJECTION_JACOBIAN_BOUND_0 = numpy.array(1, dtype=numpy.float64)
+_PROJECTION_JACOBIAN_BOUND_1 = numpy.array(1.0, dtype=numpy.float64)
+_PROJECTION_JACOBIAN_BOUND_2 = numpy.array(0, dtype=numpy.float64)
+_PROJECTION_JACOBIAN_BOUND_3 = numpy.array(2, dtype=numpy.float64)
+_PROJECTION_JACOBIAN_BOUND_4 = numpy.array((2.0**-400), dtype=numpy.float64)
+_PROJECTION_JACOBIAN_BOUND_5 = numpy.array((2.0**-100), dtype=numpy.float64)
+_PROJECTION_JACOBIAN_BOUND_6 = numpy.array((2.0**-200), dtype=numpy.float64)
+_PROJECTION_JACOBIAN_BOUND_7 = numpy.array((2.0**200), dtype=numpy.float64)
+
+
+@numpy.errstate(all="ignore")  # the guard below rejects what over- or underflows
+def _projection_jacobian_fast(
+    l: float,
+    m: float,
+    X: NDArray[numpy.float64],
+    J_X: NDArray[numpy.float64],
+    J_lm: NDArray[numpy.float64],
+) -> NDArray[numpy.bool_]:
+    """The batch fast form of projection_jacobian on a chunk of points: writes every output and
+    returns where the values stand (elsewhere the careful form decides). See projection_jacobian."""
+    X_t = X.T.copy()
+    x = X_t[0]
+    y = X_t[1]
+    z = X_t[2]
+    X_t_squared = numpy.square(X_t)
+    c_l = (l - 1)*(l + 1)
+    k = l + m
+    _v0 = X_t_squared[0]
+    _v1 = X_t_squared[1]
+    rho2 = _add(_v0, _v1)
+    zz = X_t_squared[2]
+    r2 = _add(rho2, zz)
+    r = _sqrt(r2)
+    a = _absolute(z)
+    _v2 = _multiply(l, r)
+    P = _add(a, _v2, out=_v2)
+    _v3 = _multiply(c_l, zz)
+    _v4 = _multiply((l*l), rho2)
+    N = _add(_v3, _v4, out=_v3)
+    _v5 = _multiply(N, P, out=_v4)
+    G = _divide(_PROJECTION_JACOBIAN_BOUND_0, _v5, out=_v5)
+    _v6 = _square(P, out=P)
+    E_p = _multiply(G, _v6, out=_v6)
+    E_n = _multiply(G, N, out=G)
+    EE_p = _square(E_p)
+    EE_n = _square(E_n)
+    _v7 = _multiply(a, l)
+    U = _add(_v7, r, out=_v7)
+    _v8 = _multiply((-c_l), zz)
+    V = _add(_v8, rho2, out=_v8)
+    s_p = _divide(V, U, out=V)
+    s_n = U
+    ir = _divide(_PROJECTION_JACOBIAN_BOUND_1, r)
+    _v9 = _multiply(EE_p, ir)
+    c_p = _multiply(_v9, k, out=_v9)
+    _v10 = _multiply(EE_n, ir, out=ir)
+    c_n = _multiply(_v10, k, out=_v10)
+    _v11 = _add(a, r, out=a)
+    w = _divide(rho2, _v11, out=rho2)
+    _v12 = _multiply(r, (m + 1), out=_v11)
+    f_u = _subtract(_v12, w, out=_v12)
+    _v13 = _multiply(r, (m - 1))
+    f_d = _add(_v13, w, out=_v13)
+    _v14 = _multiply(m, r, out=w)
+    f_0 = _add(_v14, z, out=_v14)
+    t_0 = _greater(z, _PROJECTION_JACOBIAN_BOUND_2)
+    _putmask(c_n, t_0, c_p)
+    t_1 = c_n
+    t_2 = _where(t_0, s_p, s_n)
+    _v15 = _negative(t_2, out=s_p)
+    t_3 = _multiply(_v15, z, out=_v15)
+    _v16 = _multiply(l, x, out=c_p)
+    _v17 = _multiply(_v16, y, out=_v16)
+    _v18 = _negative(t_1)
+    t_4 = _multiply(_v17, _v18, out=_v17)
+    t_5 = _multiply(t_1, t_2, out=t_2)
+    t_6 = _multiply(_PROJECTION_JACOBIAN_BOUND_3, z, out=_v18)
+    t_7 = _less(r, t_6)
+    _v19 = _logical_or(t_0, t_7)
+    t_8 = _logical_and(t_0, _v19, out=_v19)
+    t_11 = _logical_and(t_0, t_7, out=t_7)
+    _v20 = _negative(t_6, out=t_6)
+    _v21 = _less(r, _v20)
+    _v22 = _where(_v21, f_d, f_0)
+    _putmask(_v22, t_0, f_0)
+    _v23 = _v22
+    _putmask(_v23, t_11, f_u)
+    t_12 = _v23
+    _putmask(EE_n, t_8, EE_p)
+    _v24 = EE_n
+    t_9 = _multiply(t_12, _v24, out=t_12)
+    _putmask(E_n, t_8, E_p)
+    t_10 = E_n
+    _v25 = X_t_squared[1]
+    _v26 = _multiply(l, _v25, out=E_p)
+    _v27 = _add(_v26, t_3, out=_v26)
+    _multiply(t_1, _v27, out=J_X[:, 0])
+    J_X[:, 1] = t_4
+    _multiply(t_5, x, out=J_X[:, 2])
+    J_X[:, 3] = t_4
+    _v28 = X_t_squared[0]
+    _v29 = _multiply(l, _v28, out=_v27)
+    _v30 = _add(_v29, t_3, out=_v29)
+    _multiply(t_1, _v30, out=J_X[:, 4])
+    _multiply(t_5, y, out=J_X[:, 5])
+    _v31 = _negative(t_9, out=t_5)
+    _multiply(_v31, x, out=J_lm[:, 0])
+    _multiply(t_10, x, out=J_lm[:, 1])
+    _v32 = _negative(t_9, out=t_9)
+    _multiply(_v32, y, out=J_lm[:, 2])
+    _multiply(t_10, y, out=J_lm[:, 3])
+    _v33 = _equal(x, _PROJECTION_JACOBIAN_BOUND_2, out=t_8)
+    _v34 = _absolute(x, out=t_10)
+    _v35 = _greater_equal(_v34, _PROJECTION_JACOBIAN_BOUND_4, out=t_11)
+    t_13 = _logical_or(_v33, _v35, out=_v33)
+    _v36 = _equal(y, _PROJECTION_JACOBIAN_BOUND_2, out=_v35)
+    _v37 = _absolute(y, out=_v34)
+    _v38 = _greater_equal(_v37, _PROJECTION_JACOBIAN_BOUND_4, out=t_0)
+    t_14 = _logical_or(_v36, _v38, out=_v36)
+    _v39 = _equal(z, _PROJECTION_JACOBIAN_BOUND_2, out=_v38)
+    _v40 = _absolute(z, out=_v37)
+    _v41 = _greater_equal(_v40, _PROJECTION_JACOBIAN_BOUND_4, out=_v21)
+    t_15 = _logical_or(_v39, _v41, out=_v39)
+    _v42 = _absolute(N, out=N)
+    _v43 = _multiply(_PROJECTION_JACOBIAN_BOUND_5, r2, out=_v40)
+    t_16 = _greater_equal(_v42, _v43, out=_v41)
+    t_17 = _greater_equal(r2, _PROJECTION_JACOBIAN_BOUND_6)
+    t_18 = _less_equal(r2, _PROJECTION_JACOBIAN_BOUND_7)
+    _v44 = _logical_and(t_17, t_18, out=t_17)
+    _v45 = _logical_and(t_16, _v44, out=t_16)
+    t_19 = _logical_and(t_15, _v45, out=t_15)
+    t_20 = _logical_and(t_14, t_19, out=t_14)
+    fast_ok = _logical_and(t_13, t_20, out=t_13)
+    return fast_ok
+
+
+def _projection_jacobian_careful(
+    l: float,
+    m: float,
+    X: NDArray[numpy.float64],
+) -> tuple[NDArray[numpy.float64], NDArray[numpy.float64], NDArray[numpy.bool_]]:
+    """projection_jacobian by the careful form on points of shape (n, 3)."""
     x = X[..., 0]
     y = X[..., 1]
     z = X[..., 2]
@@ -850,7 +1050,7 @@ def projection_jacobian(
     J_X = J_X.reshape((*X.shape[:-1], 2, 3))
     J_lm = _pack(valid, J_lm_0, J_lm_1, J_lm_2, J_lm_3)
     J_lm = J_lm.reshape((*X.shape[:-1], 2, 2))
-    return J_X, J_lm, valid
+    return J_X.reshape(-1, 6), J_lm.reshape(-1, 4), valid
 
 
 def lift(
