@@ -526,7 +526,17 @@ def _direct(lw: Lowered) -> bool:
     store groups of a power of two or 3 components; a loop that carries a store group of 9 stays scalar, and
     the pipelined loop with it (measured: 1.6 times a copy of the bytes of line_image_conic, against 1.2
     for the direct loop, whose point arithmetic gcc vectorises within the point)."""
-    return any(o.width > 4 for o in lw.spec.outputs)
+    fast = lw.spec.fast
+    return any(o.width > 4 for o in lw.spec.outputs) and not (fast is not None and fast.blend)
+
+
+def _fused(lw: Lowered) -> bool:
+    """Whether the pipelined batch loop fuses the factors of a chunk and the outputs of the last one in one
+    loop (the full chunks), which gcc vectorises only where every output's store group has 1 to 4
+    components; otherwise the two loops stay apart: the factors loop vectorises (it stores one value per
+    point and factor), the outputs loop is one of products and stores (projection_jacobian, 6 and 4
+    components: the fused loop stays scalar)."""
+    return all(o.width <= 4 for o in lw.spec.outputs)
 
 
 def _fast_batch_direct(lw: Lowered) -> list[str]:
@@ -630,12 +640,14 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
         f"const double *restrict {X}_c = {X} + {d} * (len ? i0 : 0);",
         f"const double *restrict {X}_p = {X} + {d} * p0;",
         *[f"double *restrict {o.name}_p = {o.name} + {o.width} * p0;" for o in s.outputs],
-        f"if (len == {CHUNK} && last == {CHUNK}) {{",
-        [f"for (i = 0; i < {CHUNK}; ++i) {{", factors_part + products_part, "}"],
-        "} else {",
-        ["for (i = 0; i < last; ++i) {", products_part, "}",
-         "for (i = 0; i < len; ++i) {", factors_part, "}"],
-        "}",
+        *([f"if (len == {CHUNK} && last == {CHUNK}) {{",
+           [f"for (i = 0; i < {CHUNK}; ++i) {{", factors_part + products_part, "}"],
+           "} else {",
+           ["for (i = 0; i < last; ++i) {", products_part, "}",
+            "for (i = 0; i < len; ++i) {", factors_part, "}"],
+           "}"] if _fused(lw) else
+          ["for (i = 0; i < last; ++i) {", products_part, "}",
+           "for (i = 0; i < len; ++i) {", factors_part, "}"]),
         "if (last) { /* the last chunk is written: its flags, and the careful kernel where needed */",
         _guard_pass(lw, "last"),
         "}",

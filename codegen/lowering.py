@@ -16,6 +16,7 @@ from sympy.logic.boolalg import ITE
 
 from .devices import NonZero, Positive
 from .docs import FunctionDoc, document
+from .printing import Indicator
 from .spec import Branch, FunctionSpec, Local, Output
 from .verify import Evidence
 
@@ -158,8 +159,35 @@ def _factored_products(pieces: list[tuple[sp.Basic, sp.Basic]]) -> sp.Basic:
     return sp.Mul(*common, _piecewise(rest))
 
 
+def _weight(cond: sp.Basic) -> sp.Basic:
+    """1.0 where ``cond`` holds, else 0.0: a product of :class:`codegen.printing.Indicator` s, one per
+    conjunct (the logic simplified first: ``(z > 0) & ((z > 0) | up)`` is ``z > 0``). gcc vectorises a
+    conversion of a comparison, or of a named truth value, not of a conjunction of comparisons."""
+    cond = sp.simplify_logic(cond) if isinstance(cond, (sp.And, sp.Or)) else cond
+    parts = sorted(sp.And.make_args(cond), key=sp.default_sort_key)  # not hash order: reproducible
+    return sp.Mul(*[Indicator(c) for c in parts])
+
+
+def _blended(e: sp.Basic) -> sp.Basic:
+    """Every select of values in ``e`` as arithmetic: ``Piecewise((a, c), (b, True))`` as
+    ``a w + b (1 - w)`` with ``w`` 1.0 where ``c`` holds, else 0.0 (:func:`_weight`). Exact where ``a`` and
+    ``b`` are finite (one product is a zero, the other the selected value; a selected -0 may come out +0),
+    as the guard of a fast form with :attr:`codegen.spec.FastPath.blend` ensures; C and numpy compute the
+    same operations."""
+
+    def blend(pw: sp.Piecewise) -> sp.Basic:
+        *init, (last, _) = pw.args
+        out = last
+        for val, cond in reversed(init):
+            w = _weight(cond)
+            out = val * w + out * (1 - w)
+        return out
+
+    return e.replace(lambda a: isinstance(a, sp.Piecewise), blend)
+
+
 def _outputs(
-    outputs: tuple[Output, ...], factor: bool = False
+    outputs: tuple[Output, ...], factor: bool = False, blend: bool = False
 ) -> tuple[list[tuple[str, sp.Basic]], dict[str, tuple[str, ...]]]:
     targets: list[tuple[str, sp.Basic]] = []
     components: dict[str, tuple[str, ...]] = {}
@@ -168,7 +196,8 @@ def _outputs(
         components[out.name] = names
         for i, name in enumerate(names):
             pieces = [(b.exprs[i], b.when) for b in out.branches]
-            targets.append((name, sp.sympify(_factored(pieces) if factor else _piecewise(pieces))))
+            value = sp.sympify(_factored(pieces) if factor else _piecewise(pieces))
+            targets.append((name, _blended(value) if blend else value))
     return targets, components
 
 
@@ -190,7 +219,11 @@ def _lower_fast(spec: FunctionSpec) -> LoweredFast | None:
     fast = spec.fast
     if fast is None:
         return None
-    targets, _ = _outputs(fast.outputs, factor=True)
+    targets, _ = _outputs(fast.outputs, factor=True, blend=fast.blend)
+    # a condition that is a truth value among the locals reads it (a named comparison: see _weight)
+    relation = sp.core.relational.Relational
+    named = {loc.expr: loc.symbol for loc in fast.locals if isinstance(loc.expr, relation)}
+    targets = [(n, e.xreplace(named)) for n, e in targets]
     parts = [fast.guard]
     parts += [_piecewise([(_validity(b), b.when) for b in o.branches], truth=True) for o in fast.outputs]
     ok = sp.sympify(sp.And(*parts))

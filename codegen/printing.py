@@ -60,6 +60,19 @@ class _PowerOfTwoLiterals:
         return power_of_two(expr, self.literal_style) or super()._print_Integer(expr)  # type: ignore[misc]
 
 
+class Indicator(sp.Function):
+    """1.0 where the condition (the argument: a relation or a named truth value) holds, else 0.0: the weight
+    of a select done as arithmetic (:func:`codegen.lowering._blended`). Printed as a conversion (C
+    ``(double)(c)``, numpy ``numpy.asarray(c, dtype=float)``), not as a select."""
+
+    @classmethod
+    def eval(cls, cond: sp.Basic) -> None:  # never evaluates: a way of computing
+        return None
+
+    def _eval_is_real(self) -> bool:
+        return True
+
+
 class CPrinter(_PowerOfTwoLiterals, C99CodePrinter):
     """C99 printer: one-line ternaries, integer booleans; declarations ``double *x`` and ``double q[2]``;
     large powers of two as hexadecimal literals (``0x1p-1022``)."""
@@ -103,6 +116,9 @@ class CPrinter(_PowerOfTwoLiterals, C99CodePrinter):
     def _print_Positive(self, expr: Positive) -> str:
         assert self.wide is not None, "Positive outside a wide block"
         return f"({self.wide.doprint(expr.args[0])}.m > 0)"
+
+    def _print_Indicator(self, expr: Indicator) -> str:
+        return f"(double)({self._print(expr.args[0])})"
 
     def _print_BooleanTrue(self, expr: sp.Basic) -> str:
         return "1"
@@ -160,6 +176,9 @@ class NumpyPrinter(_PowerOfTwoLiterals, NumPyPrinter):
     def _print_Positive(self, expr: Positive) -> str:
         assert self.wide is not None, "Positive outside a wide block"
         return f"{self._module_format('numpy.greater')}({self.wide.doprint(expr.args[0])}[0], 0)"
+
+    def _print_Indicator(self, expr: Indicator) -> str:
+        return f"{self._module_format('numpy.asarray')}({self._print(expr.args[0])}, dtype=float)"
 
     def _print_Piecewise(self, expr: sp.Piecewise) -> str:
         *init, (last, cond) = expr.args

@@ -193,6 +193,10 @@ class FastPath:
     guard: sp.Basic
     param_guard: sp.Basic = sp.true
     note: str = ""
+    #: selects as arithmetic, ``a w + b (1 - w)`` with ``w`` 1.0 or 0.0 (exact where both arms are finite,
+    #: which ``guard`` must then imply): gcc keeps a select whose arms are computed for it alone as a branch
+    #: (an arm that may trap is not computed speculatively), and the loop would not vectorise
+    blend: bool = False
 
 
 @dataclass(frozen=True)

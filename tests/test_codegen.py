@@ -734,7 +734,7 @@ def test_build_flags_are_strict():
 
 
 #: the batch functions whose fast form runs in the software-pipelined chunk loop
-PIPELINED = ("spherical_projection", "lift", "line_image_axes", "line_image_foci")
+PIPELINED = ("spherical_projection", "lift", "line_image_axes", "line_image_foci", "projection_jacobian")
 #: the batch functions whose fast form stores its outputs in place, one loop per chunk (emit_c._direct; see
 #: tests/test_line_fast.py for why)
 DIRECT = ("line_image_conic",)
@@ -747,9 +747,13 @@ def test_fast_batch_loop_vectorises(tmp_path, name):
     loop is scalar."""
     src = (GEN_DIR / "catadioptric.c").read_text().splitlines()
     start = next(i for i, ln in enumerate(src) if ln.startswith(f"CAT_TARGET_CLONES int cat_{name}_batch("))
-    # the pipelined loop (factors of a chunk, outputs of the last) and the loop for a first or short chunk
-    loops = [next(i for i in range(start, len(src)) if head in src[i]) + 1
-             for head in ("for (i = 0; i < CAT_BATCH_CHUNK; ++i) {", "for (i = 0; i < len; ++i) {")]
+    # the pipelined loop (factors of a chunk, outputs of the last) and the loop for a first or short chunk;
+    # where the two stay apart (the Jacobian: store groups of 6 and 4), the loop of the factors alone
+    end = next(i for i in range(start + 1, len(src)) if src[i] == "}")
+    fused = any("for (i = 0; i < CAT_BATCH_CHUNK; ++i) {" in ln for ln in src[start:end])
+    heads = ("for (i = 0; i < CAT_BATCH_CHUNK; ++i) {", "for (i = 0; i < len; ++i) {") if fused else (
+        "for (i = 0; i < len; ++i) {",)
+    loops = [next(i for i in range(start, end) if head in src[i]) + 1 for head in heads]
 
     def vectorised(loop: int, *flags: str) -> bool:
         cmd = ["gcc", "-std=c99", *flags, "-fopt-info-vec-optimized", f"-I{GEN_DIR}", "-c",

@@ -317,9 +317,9 @@ def projection_jacobian_fast(src_X: tuple[sp.Expr, ...], src_lm: tuple[sp.Expr, 
     selects the factors, then computes the entries once (:func:`codegen.lowering._factored`).
     """
     x, y, z = X_INPUT.code
-    names = "rho2 zz r2 r a P c_l N k G E_p E_n EE_p EE_n U V s_p s_n ir c_p c_n w f_u f_d f_0"
+    names = "rho2 zz r2 r a P c_l N k G E_p E_n EE_p EE_n U V s_p s_n ir c_p c_n w f_u f_d f_0 pos up down"
     (rho2, zz, r2, r, a, P, c_l, N, k, G, E_p, E_n, EE_p, EE_n, U, V, s_p, s_n, ir, c_p, c_n, w, f_u, f_d,
-     f_0) = sp.symbols(names, real=True)
+     f_0, pos, up, down) = sp.symbols(names, real=True)
     dom = domain("sphere model", SPACE, SPHERE_LM)
     locals_ = (
         Local(rho2, x**2 + y**2, "x^2 + y^2"),
@@ -349,6 +349,11 @@ def projection_jacobian_fast(src_X: tuple[sp.Expr, ...], src_lm: tuple[sp.Expr, 
         Local(f_u, (m + 1) * r - w, "z > r/2: z + m r"),
         Local(f_d, (m - 1) * r + w, "z < -r/2: z + m r"),
         Local(f_0, z + m * r, "elsewhere: z + m r"),
+        # named truth values: the selects are done as arithmetic (blend), and gcc vectorises the conversion
+        # of a named comparison to 0.0 or 1.0, not that of a conjunction of comparisons
+        Local(pos, z > 0),
+        Local(up, 2 * z > r, "z > r/2"),
+        Local(down, 2 * z < -r, "z < -r/2"),
     )
 
     def jx(c: sp.Symbol, s: sp.Symbol) -> tuple[sp.Expr, ...]:
@@ -368,10 +373,10 @@ def projection_jacobian_fast(src_X: tuple[sp.Expr, ...], src_lm: tuple[sp.Expr, 
         Branch(sp.true, jx(c_n, s_n), (Proof(what_X, src_X, dom, at=below),), note="z <= 0: l r - z = P"),
     ), size=6, shape=(2, 3))
     jlm_out = Output("J_lm", "dq/d(l, m)", (
-        Branch((z > 0) & (2 * z > r), jlm(E_p, EE_p, f_u), (Proof(what_lm, src_lm, dom, at=above),),
+        Branch((z > 0) & up, jlm(E_p, EE_p, f_u), (Proof(what_lm, src_lm, dom, at=above),),
                note="z > r/2: z + m r = (m + 1) r - (r - z)"),
         Branch(z > 0, jlm(E_p, EE_p, f_0), (Proof(what_lm, src_lm, dom, at=above),)),
-        Branch(2 * z < -r, jlm(E_n, EE_n, f_d), (Proof(what_lm, src_lm, dom, at=below),),
+        Branch(down, jlm(E_n, EE_n, f_d), (Proof(what_lm, src_lm, dom, at=below),),
                note="z < -r/2: z + m r = (m - 1) r + (r + z)"),
         Branch(sp.true, jlm(E_n, EE_n, f_0), (Proof(what_lm, src_lm, dom, at=below),)),
     ), size=4, shape=(2, 2))
@@ -396,5 +401,6 @@ def projection_jacobian_fast(src_X: tuple[sp.Expr, ...], src_lm: tuple[sp.Expr, 
         "2^-402; every entry is below 2^803, and only an entry whose exact value is below 2^-1022 "
         "underflows. Elsewhere the careful form (scaled, extended exponent) is used."
     )
+    # blend: every arm (c, s, E, E^2 and z + m r for both signs of z) is finite where the guard holds
     return FastPath(locals=locals_, outputs=(jx_out, jlm_out), guard=guard, param_guard=param_guard,
-                    note=note)
+                    note=note, blend=True)

@@ -714,36 +714,37 @@ int cat_projection_jacobian(double l, double m, const double X[3], double J_X[6]
         const double f_u = r*(m + 1) - w;
         const double f_d = r*(m - 1) + w;
         const double f_0 = m*r + z;
-        const int t_0 = z > 0;
-        const double t_1 = ((t_0) ? (c_p) : (c_n));
-        const double t_2 = ((t_0) ? (s_p) : (s_n));
-        const double t_3 = -t_2*z;
-        const double t_4 = l*x*y*(-t_1);
-        const double t_5 = t_1*t_2;
-        const double t_6 = 2*z;
-        const int t_7 = r < t_6;
-        const int t_8 = (t_0) & ((t_0) | (t_7));
-        const int t_11 = (t_0) & (t_7);
-        const int t_12 = r < -t_6;
-        const double t_13 = ((t_11) ? (f_u) : (((t_0) ? (f_0) : (((t_12) ? (f_d) : (f_0))))));
-        const double t_9 = t_13*((t_8) ? (EE_p) : (EE_n));
-        const double t_10 = ((t_8) ? (E_p) : (E_n));
-        const double J_X_0 = t_1*(l*(y*y) + t_3);
-        const double J_X_1 = t_4;
-        const double J_X_2 = t_5*x;
-        const double J_X_3 = t_4;
-        const double J_X_4 = t_1*(l*(x*x) + t_3);
-        const double J_X_5 = t_5*y;
+        const int pos = z > 0;
+        const int up = 2*z > r;
+        const int down = 2*z < -r;
+        const double t_0 = (double)(pos);
+        const double t_1 = 1 - t_0;
+        const double t_2 = c_n*t_1 + c_p*t_0;
+        const double t_3 = s_n*t_1 + s_p*t_0;
+        const double t_4 = -t_3*z;
+        const double t_5 = l*x*y*(-t_2);
+        const double t_6 = t_2*t_3;
+        const double t_7 = t_0*(double)(up);
+        const double t_8 = (double)(down);
+        const double t_11 = f_u*t_7 + (1 - t_7)*(f_0*t_0 + t_1*(f_0*(1 - t_8) + f_d*t_8));
+        const double t_9 = t_11*(EE_n*t_1 + EE_p*t_0);
+        const double t_10 = E_n*t_1 + E_p*t_0;
+        const double J_X_0 = t_2*(l*(y*y) + t_4);
+        const double J_X_1 = t_5;
+        const double J_X_2 = t_6*x;
+        const double J_X_3 = t_5;
+        const double J_X_4 = t_2*(l*(x*x) + t_4);
+        const double J_X_5 = t_6*y;
         const double J_lm_0 = -t_9*x;
         const double J_lm_1 = t_10*x;
         const double J_lm_2 = -t_9*y;
         const double J_lm_3 = t_10*y;
-        const int t_14 = (x == 0) | (fabs(x) >= 0x1p-400);
-        const int t_15 = (y == 0) | (fabs(y) >= 0x1p-400);
-        const int t_16 = (z == 0) | (fabs(z) >= 0x1p-400);
-        const int t_17 = fabs(N) >= (0x1p-100)*r2;
-        const int t_18 = r2 >= 0x1p-200;
-        const int fast_ok = (t_14) & (t_15) & (t_16) & (t_17) & (t_18) & (r2 <= 0x1p200);
+        const int t_12 = (x == 0) | (fabs(x) >= 0x1p-400);
+        const int t_13 = (y == 0) | (fabs(y) >= 0x1p-400);
+        const int t_14 = (z == 0) | (fabs(z) >= 0x1p-400);
+        const int t_15 = fabs(N) >= (0x1p-100)*r2;
+        const int t_16 = r2 >= 0x1p-200;
+        const int fast_ok = (t_12) & (t_13) & (t_14) & (t_15) & (t_16) & (r2 <= 0x1p200);
         if (fast_ok) {
             J_X[0] = J_X_0;
             J_X[1] = J_X_1;
@@ -794,15 +795,69 @@ CAT_TARGET_CLONES int cat_projection_jacobian_batch(double l, double m, size_t n
         return status;
     }
     {
-        double okp[CAT_BATCH_CHUNK]; /* 1: the fast values stand */
-        for (i0 = 0; i0 < n; i0 += CAT_BATCH_CHUNK) {
-            const size_t len = n - i0 < CAT_BATCH_CHUNK ? n - i0 : CAT_BATCH_CHUNK;
-            const size_t p0 = i0;
-            const double *restrict X_c = X + 3 * i0;
-            double *restrict J_X_c = J_X + 6 * i0;
-            double *restrict J_lm_c = J_lm + 4 * i0;
+        double t_10_s[2][CAT_BATCH_CHUNK];
+        double t_2_s[2][CAT_BATCH_CHUNK];
+        double t_4_s[2][CAT_BATCH_CHUNK];
+        double t_5_s[2][CAT_BATCH_CHUNK];
+        double t_6_s[2][CAT_BATCH_CHUNK];
+        double t_9_s[2][CAT_BATCH_CHUNK];
+        size_t last = 0; /* points in the last chunk (0: none) */
+        int bad_last = 0; /* a point of the last chunk fails the guard */
+        for (i0 = 0;; i0 += CAT_BATCH_CHUNK) {
+            const size_t len = i0 < n ? (n - i0 < CAT_BATCH_CHUNK ? n - i0 : CAT_BATCH_CHUNK) : 0;
+            const int b = (int)(i0 / CAT_BATCH_CHUNK % 2); /* buffers: b of this chunk, 1 - b of the last */
+            const size_t p0 = i0 - (last ? CAT_BATCH_CHUNK : 0);
+            long long bad = 0; /* nonzero: a point of this chunk fails the guard (as wide as a double) */
+            double *restrict t_10_b = t_10_s[b];
+            double *restrict t_2_b = t_2_s[b];
+            double *restrict t_4_b = t_4_s[b];
+            double *restrict t_5_b = t_5_s[b];
+            double *restrict t_6_b = t_6_s[b];
+            double *restrict t_9_b = t_9_s[b];
+            const double *restrict t_10_p = t_10_s[1 - b];
+            const double *restrict t_2_p = t_2_s[1 - b];
+            const double *restrict t_4_p = t_4_s[1 - b];
+            const double *restrict t_5_p = t_5_s[1 - b];
+            const double *restrict t_6_p = t_6_s[1 - b];
+            const double *restrict t_9_p = t_9_s[1 - b];
+            const double *restrict X_c = X + 3 * (len ? i0 : 0);
+            const double *restrict X_p = X + 3 * p0;
+            double *restrict J_X_p = J_X + 6 * p0;
+            double *restrict J_lm_p = J_lm + 4 * p0;
+            for (i = 0; i < last; ++i) {
+                { /* outputs of the last chunk */
+                    const double x = X_p[3 * i + 0];
+                    const double y = X_p[3 * i + 1];
+                    const double t_10 = t_10_p[i];
+                    const double t_2 = t_2_p[i];
+                    const double t_4 = t_4_p[i];
+                    const double t_5 = t_5_p[i];
+                    const double t_6 = t_6_p[i];
+                    const double t_9 = t_9_p[i];
+                    const double J_X_0 = t_2*(l*(y*y) + t_4);
+                    const double J_X_1 = t_5;
+                    const double J_X_2 = t_6*x;
+                    const double J_X_3 = t_5;
+                    const double J_X_4 = t_2*(l*(x*x) + t_4);
+                    const double J_X_5 = t_6*y;
+                    const double J_lm_0 = -t_9*x;
+                    const double J_lm_1 = t_10*x;
+                    const double J_lm_2 = -t_9*y;
+                    const double J_lm_3 = t_10*y;
+                    J_X_p[6 * i + 0] = J_X_0;
+                    J_X_p[6 * i + 1] = J_X_1;
+                    J_X_p[6 * i + 2] = J_X_2;
+                    J_X_p[6 * i + 3] = J_X_3;
+                    J_X_p[6 * i + 4] = J_X_4;
+                    J_X_p[6 * i + 5] = J_X_5;
+                    J_lm_p[4 * i + 0] = J_lm_0;
+                    J_lm_p[4 * i + 1] = J_lm_1;
+                    J_lm_p[4 * i + 2] = J_lm_2;
+                    J_lm_p[4 * i + 3] = J_lm_3;
+                }
+            }
             for (i = 0; i < len; ++i) {
-                {
+                { /* factors of this chunk */
                     const double x = X_c[3 * i + 0];
                     const double y = X_c[3 * i + 1];
                     const double z = X_c[3 * i + 2];
@@ -831,62 +886,69 @@ CAT_TARGET_CLONES int cat_projection_jacobian_batch(double l, double m, size_t n
                     const double f_u = r*(m + 1) - w;
                     const double f_d = r*(m - 1) + w;
                     const double f_0 = m*r + z;
-                    const int t_0 = z > 0;
-                    const double t_1 = ((t_0) ? (c_p) : (c_n));
-                    const double t_2 = ((t_0) ? (s_p) : (s_n));
-                    const double t_3 = -t_2*z;
-                    const double t_4 = l*x*y*(-t_1);
-                    const double t_5 = t_1*t_2;
-                    const double t_6 = 2*z;
-                    const int t_7 = r < t_6;
-                    const int t_8 = (t_0) & ((t_0) | (t_7));
-                    const int t_11 = (t_0) & (t_7);
-                    const int t_12 = r < -t_6;
-                    const double t_13 = ((t_11) ? (f_u) : (((t_0) ? (f_0) : (((t_12) ? (f_d) : (f_0))))));
-                    const double t_9 = t_13*((t_8) ? (EE_p) : (EE_n));
-                    const double t_10 = ((t_8) ? (E_p) : (E_n));
-                    const double J_X_0 = t_1*(l*(y*y) + t_3);
-                    const double J_X_1 = t_4;
-                    const double J_X_2 = t_5*x;
-                    const double J_X_3 = t_4;
-                    const double J_X_4 = t_1*(l*(x*x) + t_3);
-                    const double J_X_5 = t_5*y;
-                    const double J_lm_0 = -t_9*x;
-                    const double J_lm_1 = t_10*x;
-                    const double J_lm_2 = -t_9*y;
-                    const double J_lm_3 = t_10*y;
-                    const int t_14 = (x == 0) | (fabs(x) >= 0x1p-400);
-                    const int t_15 = (y == 0) | (fabs(y) >= 0x1p-400);
-                    const int t_16 = (z == 0) | (fabs(z) >= 0x1p-400);
-                    const int t_17 = fabs(N) >= (0x1p-100)*r2;
-                    const int t_18 = r2 >= 0x1p-200;
-                    const int fast_ok = (t_14) & (t_15) & (t_16) & (t_17) & (t_18) & (r2 <= 0x1p200);
-                    J_X_c[6 * i + 0] = J_X_0;
-                    J_X_c[6 * i + 1] = J_X_1;
-                    J_X_c[6 * i + 2] = J_X_2;
-                    J_X_c[6 * i + 3] = J_X_3;
-                    J_X_c[6 * i + 4] = J_X_4;
-                    J_X_c[6 * i + 5] = J_X_5;
-                    J_lm_c[4 * i + 0] = J_lm_0;
-                    J_lm_c[4 * i + 1] = J_lm_1;
-                    J_lm_c[4 * i + 2] = J_lm_2;
-                    J_lm_c[4 * i + 3] = J_lm_3;
-                    okp[i] = fast_ok ? 1.0 : 0.0; /* the guard implies finite outputs (the header) */
+                    const int pos = z > 0;
+                    const int up = 2*z > r;
+                    const int down = 2*z < -r;
+                    const double t_0 = (double)(pos);
+                    const double t_1 = 1 - t_0;
+                    const double t_2 = c_n*t_1 + c_p*t_0;
+                    const double t_3 = s_n*t_1 + s_p*t_0;
+                    const double t_4 = -t_3*z;
+                    const double t_5 = l*x*y*(-t_2);
+                    const double t_6 = t_2*t_3;
+                    const double t_7 = t_0*(double)(up);
+                    const double t_8 = (double)(down);
+                    const double t_11 = f_u*t_7 + (1 - t_7)*(f_0*t_0 + t_1*(f_0*(1 - t_8) + f_d*t_8));
+                    const double t_9 = t_11*(EE_n*t_1 + EE_p*t_0);
+                    const double t_10 = E_n*t_1 + E_p*t_0;
+                    const int t_12 = (x == 0) | (fabs(x) >= 0x1p-400);
+                    const int t_13 = (y == 0) | (fabs(y) >= 0x1p-400);
+                    const int t_14 = (z == 0) | (fabs(z) >= 0x1p-400);
+                    const int t_15 = fabs(N) >= (0x1p-100)*r2;
+                    const int t_16 = r2 >= 0x1p-200;
+                    const int fast_ok = (t_12) & (t_13) & (t_14) & (t_15) & (t_16) & (r2 <= 0x1p200);
+                    t_10_b[i] = t_10;
+                    t_2_b[i] = t_2;
+                    t_4_b[i] = t_4;
+                    t_5_b[i] = t_5;
+                    t_6_b[i] = t_6;
+                    t_9_b[i] = t_9;
+                    bad |= !(fast_ok);
                 }
             }
-            /* every flag 1: all equal to the first (one memcmp), and the first is 1 */
-            if (okp[0] != 0 && memcmp(okp, okp + 1, (len - 1) * sizeof okp[0]) == 0) {
-                memset(valid + p0, 1, len);
-            } else {
-                for (i = 0; i < len; ++i) {
-                    const size_t j = p0 + i;
-                    if (okp[i] != 0) {
-                        valid[j] = 1;
-                    } else {
-                        valid[j] = (unsigned char)(cat_projection_jacobian_point(l, m, &X[3 * j], &J_X[6 * j], &J_lm[4 * j]) == CAT_OK);
+            if (last) { /* the last chunk is written: its flags, and the careful kernel where needed */
+                if (!bad_last) {
+                    memset(valid + p0, 1, last);
+                } else {
+                    for (i = 0; i < last; ++i) {
+                        const size_t j = p0 + i;
+                        {
+                            const double x = X[3 * j + 0];
+                            const double y = X[3 * j + 1];
+                            const double z = X[3 * j + 2];
+                            const double rho2 = (x*x) + (y*y);
+                            const double zz = (z*z);
+                            const double r2 = rho2 + zz;
+                            const double c_l = (l - 1)*(l + 1);
+                            const double N = c_l*zz + (l*l)*rho2;
+                            const int t_12 = (x == 0) | (fabs(x) >= 0x1p-400);
+                            const int t_13 = (y == 0) | (fabs(y) >= 0x1p-400);
+                            const int t_14 = (z == 0) | (fabs(z) >= 0x1p-400);
+                            const int t_15 = fabs(N) >= (0x1p-100)*r2;
+                            const int t_16 = r2 >= 0x1p-200;
+                            const int fast_ok = (t_12) & (t_13) & (t_14) & (t_15) & (t_16) & (r2 <= 0x1p200);
+                            if (fast_ok) {
+                                valid[j] = 1;
+                            } else {
+                                valid[j] = (unsigned char)(cat_projection_jacobian_point(l, m, &X[3 * j], &J_X[6 * j], &J_lm[4 * j]) == CAT_OK);
+                            }
+                        }
                     }
                 }
             }
+            if (!len) break;
+            last = len;
+            bad_last = bad != 0;
         }
     }
     return status;

@@ -269,12 +269,12 @@ int cat_spherical_projection_batch(double l, double m, size_t n, const double *X
  *       y, z) != 0; 0 < l < 1, m real]: holds
  *   batch fast form: J_X, branch 2 (otherwise) = d/dX of the image (X/W, Y/W) of s_{l,m}, at a = -z on [(x,
  *       y, z) != 0; 0 < l < 1, m real]: holds
- *   batch fast form: J_lm, branch 1 (where (z > 0) & (2*z > r)) = d/d(l, m) of the image (X/W, Y/W) of
- *       s_{l,m}, at a = z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
+ *   batch fast form: J_lm, branch 1 (where up & (z > 0)) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at a
+ *       = z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
  *   batch fast form: J_lm, branch 2 (where z > 0) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at a = z on
  *       [(x, y, z) != 0; 0 < l < 1, m real]: holds
- *   batch fast form: J_lm, branch 3 (where 2*z < -r) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at a =
- *       -z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
+ *   batch fast form: J_lm, branch 3 (where down) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at a = -z on
+ *       [(x, y, z) != 0; 0 < l < 1, m real]: holds
  *   batch fast form: J_lm, branch 4 (otherwise) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at a = -z on
  *       [(x, y, z) != 0; 0 < l < 1, m real]: holds
  * Where the guard of the batch fast form holds (see Numerics), this function computes the point by that form
@@ -339,7 +339,7 @@ int cat_projection_jacobian(double l, double m, const double X[3], double J_X[6]
  *
  * Where the guard of the batch fast form holds (see cat_projection_jacobian), points are computed by that
  * vectorised form, as by the scalar function and the numpy module: the three agree bit for bit, values and
- * validity flags. It works in chunks of 256 points and keeps the flags of one chunk on the stack (2 KiB).
+ * validity flags. It works in chunks of 256 points and keeps the factors of two chunks on the stack (24 KiB).
  */
 int cat_projection_jacobian_batch(double l, double m, size_t n, const double *X, double *J_X, double *J_lm, unsigned char *valid);
 

@@ -663,12 +663,12 @@ def projection_jacobian(
       [(x, y, z) != 0; 0 < l < 1, m real]: holds
     * batch fast form: J_X, branch 2 (otherwise) = d/dX of the image (X/W, Y/W) of s_{l,m}, at a = -z on
       [(x, y, z) != 0; 0 < l < 1, m real]: holds
-    * batch fast form: J_lm, branch 1 (where (z > 0) & (2*z > r)) = d/d(l, m) of the image (X/W, Y/W) of
-      s_{l,m}, at a = z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
+    * batch fast form: J_lm, branch 1 (where up & (z > 0)) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m},
+      at a = z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
     * batch fast form: J_lm, branch 2 (where z > 0) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at a =
       z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
-    * batch fast form: J_lm, branch 3 (where 2*z < -r) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at
-      a = -z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
+    * batch fast form: J_lm, branch 3 (where down) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at a =
+      -z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
     * batch fast form: J_lm, branch 4 (otherwise) = d/d(l, m) of the image (X/W, Y/W) of s_{l,m}, at a =
       -z on [(x, y, z) != 0; 0 < l < 1, m real]: holds
 
@@ -806,74 +806,88 @@ def _projection_jacobian_fast(
     f_d = _add(_v13, w, out=_v13)
     _v14 = _multiply(m, r, out=w)
     f_0 = _add(_v14, z, out=_v14)
-    t_0 = _greater(z, _PROJECTION_JACOBIAN_BOUND_2)
-    _putmask(c_n, t_0, c_p)
-    t_1 = c_n
-    t_2 = _where(t_0, s_p, s_n)
-    _v15 = _negative(t_2, out=s_p)
-    t_3 = _multiply(_v15, z, out=_v15)
-    _v16 = _multiply(l, x, out=c_p)
-    _v17 = _multiply(_v16, y, out=_v16)
-    _v18 = _negative(t_1)
-    t_4 = _multiply(_v17, _v18, out=_v17)
-    t_5 = _multiply(t_1, t_2, out=t_2)
-    t_6 = _multiply(_PROJECTION_JACOBIAN_BOUND_3, z, out=_v18)
-    t_7 = _less(r, t_6)
-    _v19 = _logical_or(t_0, t_7)
-    t_8 = _logical_and(t_0, _v19, out=_v19)
-    t_11 = _logical_and(t_0, t_7, out=t_7)
-    _v20 = _negative(t_6, out=t_6)
-    _v21 = _less(r, _v20)
-    _v22 = _where(_v21, f_d, f_0)
-    _putmask(_v22, t_0, f_0)
-    _v23 = _v22
-    _putmask(_v23, t_11, f_u)
-    t_12 = _v23
-    _putmask(EE_n, t_8, EE_p)
-    _v24 = EE_n
-    t_9 = _multiply(t_12, _v24, out=t_12)
-    _putmask(E_n, t_8, E_p)
-    t_10 = E_n
-    _v25 = X_t_squared[1]
-    _v26 = _multiply(l, _v25, out=E_p)
-    _v27 = _add(_v26, t_3, out=_v26)
-    _multiply(t_1, _v27, out=J_X[:, 0])
-    J_X[:, 1] = t_4
-    _multiply(t_5, x, out=J_X[:, 2])
-    J_X[:, 3] = t_4
-    _v28 = X_t_squared[0]
-    _v29 = _multiply(l, _v28, out=_v27)
-    _v30 = _add(_v29, t_3, out=_v29)
-    _multiply(t_1, _v30, out=J_X[:, 4])
-    _multiply(t_5, y, out=J_X[:, 5])
-    _v31 = _negative(t_9, out=t_5)
-    _multiply(_v31, x, out=J_lm[:, 0])
+    pos = _greater(z, _PROJECTION_JACOBIAN_BOUND_2)
+    _v15 = _multiply(_PROJECTION_JACOBIAN_BOUND_3, z)
+    up = _greater(_v15, r)
+    _v16 = _multiply(_PROJECTION_JACOBIAN_BOUND_3, z, out=_v15)
+    _v17 = _negative(r, out=r)
+    down = _less(_v16, _v17)
+    t_0 = numpy.asarray(pos, dtype=float)
+    t_1 = _subtract(_PROJECTION_JACOBIAN_BOUND_0, t_0, out=_v17)
+    _v18 = _multiply(c_n, t_1, out=c_n)
+    _v19 = _multiply(c_p, t_0, out=c_p)
+    t_2 = _add(_v18, _v19, out=_v18)
+    _v20 = _multiply(s_n, t_1, out=_v19)
+    _v21 = _multiply(s_p, t_0, out=s_p)
+    t_3 = _add(_v20, _v21, out=_v20)
+    _v22 = _negative(t_3, out=_v21)
+    t_4 = _multiply(_v22, z, out=_v22)
+    _v23 = _multiply(l, x, out=_v16)
+    _v24 = _multiply(_v23, y, out=_v23)
+    _v25 = _negative(t_2)
+    t_5 = _multiply(_v24, _v25, out=_v24)
+    t_6 = _multiply(t_2, t_3, out=t_3)
+    _v26 = numpy.asarray(up, dtype=float)
+    t_7 = _multiply(t_0, _v26, out=_v25)
+    t_8 = numpy.asarray(down, dtype=float)
+    _v27 = _multiply(EE_n, t_1, out=EE_n)
+    _v28 = _multiply(EE_p, t_0, out=EE_p)
+    _v29 = _add(_v27, _v28, out=_v27)
+    _v30 = _multiply(f_u, t_7, out=f_u)
+    _v31 = _subtract(_PROJECTION_JACOBIAN_BOUND_0, t_7, out=t_7)
+    _v32 = _multiply(f_0, t_0, out=_v28)
+    _v33 = _subtract(_PROJECTION_JACOBIAN_BOUND_0, t_8)
+    _v34 = _multiply(f_0, _v33, out=f_0)
+    _v35 = _multiply(f_d, t_8, out=f_d)
+    _v36 = _add(_v34, _v35, out=_v34)
+    _v37 = _multiply(t_1, _v36, out=_v36)
+    _v38 = _add(_v32, _v37, out=_v32)
+    _v39 = _multiply(_v31, _v38, out=_v31)
+    _v40 = _add(_v30, _v39, out=_v30)
+    t_9 = _multiply(_v29, _v40, out=_v29)
+    _v41 = _multiply(E_n, t_1, out=E_n)
+    _v42 = _multiply(E_p, t_0, out=E_p)
+    t_10 = _add(_v41, _v42, out=_v41)
+    _v43 = X_t_squared[1]
+    _v44 = _multiply(l, _v43, out=_v42)
+    _v45 = _add(_v44, t_4, out=_v44)
+    _multiply(t_2, _v45, out=J_X[:, 0])
+    J_X[:, 1] = t_5
+    _multiply(t_6, x, out=J_X[:, 2])
+    J_X[:, 3] = t_5
+    _v46 = X_t_squared[0]
+    _v47 = _multiply(l, _v46, out=_v45)
+    _v48 = _add(_v47, t_4, out=_v47)
+    _multiply(t_2, _v48, out=J_X[:, 4])
+    _multiply(t_6, y, out=J_X[:, 5])
+    _v49 = _negative(t_9, out=t_6)
+    _multiply(_v49, x, out=J_lm[:, 0])
     _multiply(t_10, x, out=J_lm[:, 1])
-    _v32 = _negative(t_9, out=t_9)
-    _multiply(_v32, y, out=J_lm[:, 2])
+    _v50 = _negative(t_9, out=t_9)
+    _multiply(_v50, y, out=J_lm[:, 2])
     _multiply(t_10, y, out=J_lm[:, 3])
-    _v33 = _equal(x, _PROJECTION_JACOBIAN_BOUND_2, out=t_8)
-    _v34 = _absolute(x, out=t_10)
-    _v35 = _greater_equal(_v34, _PROJECTION_JACOBIAN_BOUND_4, out=t_11)
-    t_13 = _logical_or(_v33, _v35, out=_v33)
-    _v36 = _equal(y, _PROJECTION_JACOBIAN_BOUND_2, out=_v35)
-    _v37 = _absolute(y, out=_v34)
-    _v38 = _greater_equal(_v37, _PROJECTION_JACOBIAN_BOUND_4, out=t_0)
-    t_14 = _logical_or(_v36, _v38, out=_v36)
-    _v39 = _equal(z, _PROJECTION_JACOBIAN_BOUND_2, out=_v38)
-    _v40 = _absolute(z, out=_v37)
-    _v41 = _greater_equal(_v40, _PROJECTION_JACOBIAN_BOUND_4, out=_v21)
-    t_15 = _logical_or(_v39, _v41, out=_v39)
-    _v42 = _absolute(N, out=N)
-    _v43 = _multiply(_PROJECTION_JACOBIAN_BOUND_5, r2, out=_v40)
-    t_16 = _greater_equal(_v42, _v43, out=_v41)
-    t_17 = _greater_equal(r2, _PROJECTION_JACOBIAN_BOUND_6)
-    t_18 = _less_equal(r2, _PROJECTION_JACOBIAN_BOUND_7)
-    _v44 = _logical_and(t_17, t_18, out=t_17)
-    _v45 = _logical_and(t_16, _v44, out=t_16)
-    t_19 = _logical_and(t_15, _v45, out=t_15)
-    t_20 = _logical_and(t_14, t_19, out=t_14)
-    fast_ok = _logical_and(t_13, t_20, out=t_13)
+    _v51 = _equal(x, _PROJECTION_JACOBIAN_BOUND_2)
+    _v52 = _absolute(x, out=t_10)
+    _v53 = _greater_equal(_v52, _PROJECTION_JACOBIAN_BOUND_4)
+    t_11 = _logical_or(_v51, _v53, out=_v51)
+    _v54 = _equal(y, _PROJECTION_JACOBIAN_BOUND_2, out=_v53)
+    _v55 = _absolute(y, out=_v52)
+    _v56 = _greater_equal(_v55, _PROJECTION_JACOBIAN_BOUND_4)
+    t_12 = _logical_or(_v54, _v56, out=_v54)
+    _v57 = _equal(z, _PROJECTION_JACOBIAN_BOUND_2, out=_v56)
+    _v58 = _absolute(z, out=_v55)
+    _v59 = _greater_equal(_v58, _PROJECTION_JACOBIAN_BOUND_4)
+    t_13 = _logical_or(_v57, _v59, out=_v57)
+    _v60 = _absolute(N, out=N)
+    _v61 = _multiply(_PROJECTION_JACOBIAN_BOUND_5, r2, out=_v58)
+    t_14 = _greater_equal(_v60, _v61, out=_v59)
+    t_15 = _greater_equal(r2, _PROJECTION_JACOBIAN_BOUND_6)
+    t_16 = _less_equal(r2, _PROJECTION_JACOBIAN_BOUND_7)
+    _v62 = _logical_and(t_15, t_16, out=t_15)
+    _v63 = _logical_and(t_14, _v62, out=t_14)
+    t_17 = _logical_and(t_13, _v63, out=t_13)
+    t_18 = _logical_and(t_12, t_17, out=t_12)
+    fast_ok = _logical_and(t_11, t_18, out=t_11)
     return fast_ok
 
 
