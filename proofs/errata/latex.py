@@ -597,7 +597,8 @@ def parse(tex: str) -> Any:
 
 
 def _import_sympy_latex() -> Any:
-    """sympy's ``parse_latex``, with its lark grammar tables from the cache when ``check`` turned it on.
+    """sympy's ``parse_latex``, with its lark grammar tables from the cache when ``check`` turned it on,
+    and an Earley predictor that predicts each non-terminal once per set (:mod:`proofs.errata.earley`).
 
     Importing ``sympy.parsing.latex`` compiles the grammar into Earley tables (about 0.2 s, a fifth of a
     ``check``). The tables depend only on the grammar files, lark's options and lark's version, which name
@@ -626,7 +627,11 @@ def _import_sympy_latex() -> Any:
             finally:
                 lark.Lark = build  # type: ignore[misc]
     from sympy.parsing.latex import parse_latex
+    from sympy.parsing.latex.lark import latex_parser
 
+    from .earley import speed_up
+
+    speed_up(latex_parser._lark_latex_parser.parser)  # the same parses, without repeated predictions
     return parse_latex
 
 

@@ -16,6 +16,8 @@ J^T J = sigma^2 (I - X X^T / |X|^2): it is a similarity on the tangent plane of 
 
 from __future__ import annotations
 
+import functools
+
 import sympy as sp
 
 from ..kernel import symbols as S
@@ -158,8 +160,13 @@ def _d2(P: sp.Matrix, Q: sp.Matrix) -> sp.Expr:
     return sp.factor((P - Q).dot(P - Q))
 
 
+@functools.cache
+def _proof_points() -> dict[str, sp.Matrix]:
+    return proof_points()  # built once: the proof's steps read its points 36 times
+
+
 def _pp(name: str) -> sp.Matrix:
-    return proof_points()[name]
+    return _proof_points()[name].copy()  # a copy: no step can change the point another step reads
 
 
 _PROOF_STEPS = [
