@@ -99,6 +99,10 @@ class Budget(Exception):
     """The proof search ran out of time."""
 
 
+class _Refuted(Exception):
+    """A residual is exactly non-zero at an admissible point: no reduction to zero exists."""
+
+
 @contextlib.contextmanager
 def time_budget(seconds: float | None) -> Iterator[None]:
     """Raise :class:`Budget` if the block runs longer than ``seconds`` (main thread only)."""
@@ -1081,9 +1085,57 @@ def scale_factor(domain: Domain, a: Any, b: Any, rng: random.Random) -> tuple[bo
     return False, detail, None
 
 
+def _rational_values(sides: Sequence[Any], point: Point) -> list[Any] | None:
+    """The entries of each side at ``point``, if all are rational numbers (else None)."""
+    out = []
+    try:
+        for side in sides:
+            vals = [sp.sympify(e).xreplace(point) for e in _flat(side)]
+            if not all(v.is_Rational for v in vals):
+                return None
+            out.append(vals)
+    except Exception:  # noqa: BLE001 - not decided here: the reduction decides, as without this test
+        return None
+    return out
+
+
+def _members_refuted(relation: str, a: Any, b: Any, domain: Domain) -> dict[tuple[str, int], bool]:
+    """For each labelling and member of a pair: True if a residual of the member is a non-zero rational
+    number at one exact admissible point (drawn from a generator of its own: the decision's draws are not
+    touched). Then no ideal reduction can prove that member: every side relation vanishes at an
+    admissible point (with the principal roots), so a reduced numerator would too. Only rational values
+    are read (the samplers make the usual roots rational): deciding an algebraic number would cost more
+    than the reduction it saves."""
+    (p1, p2), (q1, q2) = a, b
+    try:
+        point = domain.sample(random.Random(7919))
+    except Exception:  # noqa: BLE001
+        return {}
+    vals = _rational_values([p1, p2, q1, q2], point)
+    if vals is None:
+        return {}
+    P1, P2, Q1, Q2 = vals
+    member = _member(p1)
+    out = {}
+    for label, _, (r1, r2) in pair_orderings(relation, (P1, P2), (Q1, Q2), labelled=False):
+        for k, (x, y) in enumerate(((P1, r1), (P2, r2))):
+            out[(label, k)] = any(sp.sympify(e) != 0 for e in residuals(member, x, y))
+    return out
+
+
 def _decide_plain(
-    relation: str, a: Any, b: Any, domain: Domain, *, budget: float | None, rng: random.Random, tries: int
+    relation: str,
+    a: Any,
+    b: Any,
+    domain: Domain,
+    *,
+    budget: float | None,
+    rng: random.Random,
+    tries: int,
+    refuted: bool = False,
 ) -> Verdict:
+    """``refuted`` (a pair's member known not to reduce, :func:`_members_refuted`): the ideal reduction,
+    which cannot succeed, is skipped; the verdict and the draws from ``rng`` are those of its failure."""
     res = residuals(relation, a, b)
     if relation == Relation.PROPORTIONAL:
         for side, name in ((a, "derived"), (b, "candidate")):
@@ -1096,8 +1148,12 @@ def _decide_plain(
     cert: Certificate | None = None
     note = ""
     try:
+        if refuted and not tries:
+            raise _Refuted
         with time_budget(budget):
             cert = _ideal_reduction(domain, res, a)
+    except _Refuted:
+        pass
     except Budget as exc:
         note = f"ideal reduction stopped: {exc}"
     except Unsupported as exc:
@@ -1149,9 +1205,11 @@ def _decide_pair(
     (p1, p2), (q1, q2) = a, b
     member = _member(p1)
     swapped_only = False
+    refuted = _members_refuted(Relation.SAME_PAIR, a, b, domain)
     for label, _, (r1, r2) in pair_orderings(Relation.SAME_PAIR, a, b, labelled=False):
-        v1 = _decide_plain(member, p1, r1, domain, budget=budget, rng=rng, tries=0)
-        v2 = _decide_plain(member, p2, r2, domain, budget=budget, rng=rng, tries=0)
+        k1, k2 = refuted.get((label, 0), False), refuted.get((label, 1), False)
+        v1 = _decide_plain(member, p1, r1, domain, budget=budget, rng=rng, tries=0, refuted=k1)
+        v2 = _decide_plain(member, p2, r2, domain, budget=budget, rng=rng, tries=0, refuted=k2)
         if v1.verdict in (HOLDS, HOLDS_GENERICALLY) and v2.verdict in (HOLDS, HOLDS_GENERICALLY):
             if labelled and label == "labels swapped":
                 swapped_only = True
