@@ -211,6 +211,8 @@ def main(argv: list[str] | None = None) -> None:
     sizes = (10**3, 10**5) if args.quick else (10**3, 10**6)
     repeats = 5 if args.quick else 15  # rounds
     print(f"machine: {machine()}")
+    print("(time / copy in this table: over a numpy copy of the same bytes, timed from Python; the goal's "
+          "baseline, a C copy timed from C, is bench/batch.py's)")
     print(f"compiler flags: {' '.join(cbuild.FLAGS)}")
     print(
         f"{'mode':<12} {'N':>8} {'entry':<27} {'points/s':>12} {'time / copy':>14} "
