@@ -38,21 +38,12 @@ from codegen.generate import GEN_DIR  # noqa: E402
 HARNESS = Path(__file__).resolve().parent / "harness.c"
 L, M = 0.8, 0.9  # a hyperbolic mirror (Theorem 1, case 3)
 
-CDEF = """
-typedef struct {
-    int function;
-    double l, m;
-    size_t n;
-    const double *in;
-    int in_width;
-    double *out[2];
-    int out_width[2];
-    unsigned char *flag[2];
-} bench_case;
-void bench_rounds(const bench_case *c, int rounds, int reps, uint64_t seed, double *times);
-double bench_call_time(const bench_case *c, int reps);
-void bench_run(const bench_case *c, int entry);
-"""
+
+
+def cdef() -> str:
+    """The harness's declarations for cffi: the part of harness.c between its CDEF markers."""
+    text = HARNESS.read_text()
+    return text[text.index("/* BEGIN CDEF") : text.index("/* END CDEF */")].split("*/", 1)[1]
 
 
 @dataclass(frozen=True)
@@ -107,7 +98,7 @@ def build(out_dir: Path) -> tuple[Any, Any]:
     if done.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{done.stderr}")
     ffi = cffi.FFI()
-    ffi.cdef(CDEF)
+    ffi.cdef(cdef())
     return ffi, ffi.dlopen(str(lib_path))
 
 

@@ -28,6 +28,7 @@ enum bench_function {
 
 enum bench_entry { BENCH_CALL = 0, BENCH_COPY_LOOP = 1, BENCH_COPY_MEMCPY = 2, BENCH_ENTRIES = 3 };
 
+/* BEGIN CDEF (what bench/batch.py declares to cffi) */
 /* one batch call: the function, its parameters and its arrays (out/flag arrays unused by a function are
  * NULL); widths in doubles per point */
 typedef struct {
@@ -40,6 +41,10 @@ typedef struct {
     int out_width[2];
     unsigned char *flag[2];
 } bench_case;
+void bench_rounds(const bench_case *c, int rounds, int reps, uint64_t seed, double *times);
+double bench_call_time(const bench_case *c, int reps);
+void bench_run(const bench_case *c, int entry);
+/* END CDEF */
 
 static double now(void)
 {

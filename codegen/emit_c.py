@@ -539,16 +539,33 @@ def _fused(lw: Lowered) -> bool:
     return all(o.width <= 4 for o in lw.spec.outputs)
 
 
+def _fast_batch_preamble(lw: Lowered, careful: str) -> Code:
+    """The start of a batch entry point with a fast form: the parameter check (every output NaN, every
+    flag 0 on failure), then the careful kernel for every point where the fast form's parameter guard
+    fails."""
+    s, fast = lw.spec, lw.fast
+    assert fast is not None
+    n, params = count_name(lw), [p.name for p in s.params]
+    return [
+        f"const int status = cat_{s.name}_check({', '.join(params)});",
+        "size_t i0, i;",
+        "if (status != CAT_OK) {",
+        [f"for (i0 = 0; i0 < {n}; ++i0) {{", _nan_fill(lw, index="i0", masks=s.masks), "}", "return status;"],
+        "}",
+        f"if (!({FastCPrinter().doprint(fast.param_guard)})) {{ /* the fast form needs these parameters */",
+        [f"for (i0 = 0; i0 < {n}; ++i0) {{", ["const size_t j = i0;", careful], "}", "return status;"],
+        "}",
+    ]
+
+
 def _fast_batch_direct(lw: Lowered) -> list[str]:
     """The batch entry point with a fast form whose outputs stay in place (:func:`_direct`): per chunk, one
     loop computes every point by the fast form, stores its outputs and a flag saying whether they stand;
     the points without the flag are then recomputed by the careful kernel, ``cat_<name>_point``."""
     s, fast = lw.spec, lw.fast
     assert s.point is not None and fast is not None
-    pt, masks = s.point, s.masks
-    params = [p.name for p in s.params]
+    pt = s.point
     d, n, X = len(pt.symbols), count_name(lw), pt.name
-    fp = FastCPrinter()
     body, _, _ = _fast_parts(lw)
     kind = {ln.name: "int" if ln.boolean else "double" for ln in body}
     careful = _kernel_call(lw, "j")
@@ -568,14 +585,7 @@ def _fast_batch_direct(lw: Lowered) -> list[str]:
         *_flags_pass(lw, "len"),
     ]
     code: Code = [
-        f"const int status = cat_{s.name}_check({', '.join(params)});",
-        "size_t i0, i;",
-        "if (status != CAT_OK) {",
-        [f"for (i0 = 0; i0 < {n}; ++i0) {{", _nan_fill(lw, index="i0", masks=masks), "}", "return status;"],
-        "}",
-        f"if (!({fp.doprint(fast.param_guard)})) {{ /* the fast form needs these parameters */",
-        [f"for (i0 = 0; i0 < {n}; ++i0) {{", ["const size_t j = i0;", careful], "}", "return status;"],
-        "}",
+        *_fast_batch_preamble(lw, careful),
         "{",
         [f"double okp[{CHUNK}]; /* 1: the fast values stand */",
          f"for (i0 = 0; i0 < {n}; i0 += {CHUNK}) {{", chunk, "}"],
@@ -602,10 +612,8 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
         return _fast_batch_direct(lw)
     s, fast = lw.spec, lw.fast
     assert s.point is not None and fast is not None
-    pt, masks = s.point, s.masks
-    params = [p.name for p in s.params]
+    pt = s.point
     d, n, X = len(pt.symbols), count_name(lw), pt.name
-    fp = FastCPrinter()
     body, final, carried = _fast_parts(lw)
     comp = {ln.name for ln in final}
     kind = {ln.name: "int" if ln.boolean else "double" for ln in body}
@@ -656,14 +664,7 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
         "bad_last = bad != 0;",
     ]
     code: Code = [
-        f"const int status = cat_{s.name}_check({', '.join(params)});",
-        "size_t i0, i;",
-        "if (status != CAT_OK) {",
-        [f"for (i0 = 0; i0 < {n}; ++i0) {{", _nan_fill(lw, index="i0", masks=masks), "}", "return status;"],
-        "}",
-        f"if (!({fp.doprint(fast.param_guard)})) {{ /* the fast form needs these parameters */",
-        [f"for (i0 = 0; i0 < {n}; ++i0) {{", ["const size_t j = i0;", careful], "}", "return status;"],
-        "}",
+        *_fast_batch_preamble(lw, careful),
         "{",
         [*[f"{kind[c]} {c}_s[2][{CHUNK}];" for c in carried],
          "size_t last = 0; /* points in the last chunk (0: none) */",
