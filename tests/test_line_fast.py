@@ -282,9 +282,9 @@ def test_generator_refuses_wrong_line_fast_forms():
 
 def test_conic_batch_stores_in_place_because_gcc_cannot_interleave_nine(tmp_path, monkeypatch):
     """line_image_conic's batch stores its 9 entries in place in one loop per chunk (emit_c._direct): with
-    the pipelined loop of the other fast forms, gcc does not vectorise the loop (a store group of 9
-    components per point), which then runs scalar and slower. Checked on the pipelined form rendered
-    for the conic: if gcc learns to vectorise it, the choice is to be measured again."""
+    the pipelined loop of the other fast forms, gcc does not vectorise its output loop (a store group of 9
+    components per point), which then runs scalar and slower. Checked on the pipelined form rendered for
+    the conic: if gcc learns to vectorise it, the choice is to be measured again."""
     lowered = generate.lowered([SPECS["line_image_conic"]])
     assert emit_c._direct(lowered[0])
     assert "C_c[9 * i + 8] = C_8;" in (GEN_DIR / "catadioptric.c").read_text()  # the committed one: in place
@@ -293,7 +293,11 @@ def test_conic_batch_stores_in_place_because_gcc_cannot_interleave_nine(tmp_path
     path = tmp_path / "pipelined.c"
     path.write_text(pipelined)
     lines = pipelined.splitlines()
-    loop = next(i for i, ln in enumerate(lines) if "for (i = 0; i < CAT_BATCH_CHUNK; ++i) {" in ln) + 1
+    # the loop that writes a chunk's outputs (for outputs wider than 4 components it is its own loop,
+    # emit_c._fused; the vectorisation report names the line of its `for`)
+    loop = next(i for i, ln in enumerate(lines)
+                if ln.strip().startswith("for (i = 0; i < ") and "outputs of the last chunk" in lines[i + 1])
+    loop += 1
     # the documented flags without the warnings (the pipelined form leaves the point pointer n_p unused here)
     flags = [f for f in cbuild.FLAGS if f not in ("-shared", "-fPIC", "-Werror")]
     done = subprocess.run(["gcc", *flags, "-fopt-info-vec-all", f"-I{GEN_DIR}", "-c", str(path), "-o",
