@@ -156,9 +156,9 @@ def _fit_comment(doc: FunctionDoc) -> list[str]:
     return _comment(paras + _claims(doc) + _proofs(doc))
 
 
-def doc_comment(doc: FunctionDoc, batch: bool = False, stack_kib: int = 0, direct: bool = False) -> list[str]:
-    """The block comment of ``cat_f`` (or ``cat_f_batch``) in the header; ``stack_kib``: what the batch
-    fast form keeps on the stack; ``direct``: it stores its outputs in place (:func:`_direct`)."""
+def doc_comment(doc: FunctionDoc, batch: bool = False, stack: str = "") -> list[str]:
+    """The block comment of ``cat_f`` (or ``cat_f_batch``) in the header; ``stack``: how the batch fast
+    form works through the points and what it keeps on the stack (:func:`_fast_stack`)."""
     if doc.fit is not None:
         return _fit_comment(doc)
     name = f"cat_{doc.name}_batch" if batch else f"cat_{doc.name}"
@@ -205,10 +205,7 @@ def doc_comment(doc: FunctionDoc, batch: bool = False, stack_kib: int = 0, direc
         if doc.fast:
             paras += ["", f"Where the guard of the batch fast form holds (see cat_{doc.name}), points are "
                       "computed by that vectorised form, as by the scalar function and the numpy module: the "
-                      "three agree bit for bit, values and validity flags. It works in chunks of "
-                      f"{CHUNK_POINTS} points and keeps "
-                      + ("the flags of one chunk" if direct else "the factors of two chunks")
-                      + f" on the stack ({stack_kib} KiB)."]
+                      f"three agree bit for bit, values and validity flags. {stack}"]
         return _comment(paras)
     paras += _proofs(doc)
     if doc.fast:
@@ -227,11 +224,18 @@ def short_comment(doc: FunctionDoc, batch: bool = False) -> list[str]:
     return _comment([f"{name} -- {doc.summary}. Documented in catadioptric.h. Claims: {claims}."])
 
 
-def _fast_stack_kib(lw: Lowered) -> int:
-    """The stack the fast batch loop keeps: the carried factors of two chunks."""
+def _fast_stack(lw: Lowered) -> str:
+    """How the batch fast form works through the points, and the stack it keeps (a sentence)."""
     if _direct(lw):  # the flags of one chunk
-        return CHUNK_POINTS * 8 // 1024
-    return len(_fast_parts(lw)[2]) * 2 * CHUNK_POINTS * 8 // 1024
+        return (f"It works in chunks of {CHUNK_POINTS} points and keeps the flags of one chunk on the stack "
+                f"({CHUNK_POINTS * 8 // 1024} KiB).")
+    if _vertical(lw):  # one array per point component and per output component
+        assert lw.spec.point is not None
+        arrays = len(lw.spec.point.symbols) + sum(o.width for o in lw.spec.outputs)
+        return (f"It works in chunks of {SOA_POINTS} points, one array per point and output component on the "
+                f"stack ({arrays * SOA_POINTS * 8} bytes).")
+    return (f"It works in chunks of {CHUNK_POINTS} points and keeps the factors of two chunks on the stack "
+            f"({len(_fast_parts(lw)[2]) * 2 * CHUNK_POINTS * 8 // 1024} KiB).")
 
 
 # -- bodies ------------------------------------------------------------------------------------------
@@ -530,12 +534,14 @@ def _direct(lw: Lowered) -> bool:
     return any(o.width > 4 for o in lw.spec.outputs) and not (fast is not None and fast.blend)
 
 
-def _fused(lw: Lowered) -> bool:
-    """Whether the pipelined batch loop fuses the factors of a chunk and the outputs of the last one in one
-    loop (the full chunks), which gcc vectorises only where every output's store group has 1 to 4
-    components; otherwise the two loops stay apart: the factors loop vectorises (it stores one value per
-    point and factor), the outputs loop is one of products and stores (projection_jacobian, 6 and 4
-    components: the fused loop stays scalar)."""
+def _vertical(lw: Lowered) -> bool:
+    """Whether the batch fast form runs in three passes over arrays of one component each
+    (:func:`_fast_batch_soa`): where every output has 1 to 4 components, store groups that gcc interleaves
+    with vector shuffles. (The pipelined form it replaced, one loop computing the factors of a chunk and
+    writing the outputs of the last one from the interleaved points, was 1.3-1.6 times slower here: gcc
+    spent the loop on the shuffles of the stride-3 points, read twice.) The Jacobian (6 and 4 components)
+    keeps the pipelined form: the six-component interleave stays scalar and the vertical form was slower
+    (measured: 2.4-2.8 times a copy, against 2.1-2.3)."""
     return all(o.width <= 4 for o in lw.spec.outputs)
 
 
@@ -597,19 +603,18 @@ def _fast_batch_direct(lw: Lowered) -> list[str]:
 
 
 def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
-    """The batch entry point with a fast form, over chunks of points. A branch-free loop (which gcc
-    vectorises at -O3) computes the per-point factors of the fast form and whether a point of the chunk
-    fails the guard (an OR reduction); a second loop multiplies the factors into the outputs; in a chunk
-    with a failing point the guard is evaluated again point by point and the points that fail it are
-    recomputed by the careful kernel, ``cat_<name>_point`` (:func:`_guard_pass`).
-
-    The two loops are software-pipelined: one loop computes the factors of chunk c and writes the outputs
-    of chunk c - 1, so that the divisions overlap the stores. (Fused in one pass, gcc packs the output
-    pairs (x, y) into the vector lanes and computes every factor twice: half the speed at AVX-512; in two
-    passes per chunk the stores no longer overlap the arithmetic.)
+    """The batch entry point with a fast form, over chunks of points: in place (:func:`_direct`), in three
+    vertical passes (:func:`_vertical`), or else software-pipelined: a branch-free loop (which gcc
+    vectorises at -O3) computes the per-point factors of chunk c and whether a point of it fails the guard
+    (an OR reduction), a second loop multiplies the factors of chunk c - 1 into its outputs (so that the
+    divisions of one chunk overlap the stores of the other); in a chunk with a failing point the guard is
+    evaluated again point by point and the points that fail it are recomputed by the careful kernel,
+    ``cat_<name>_point`` (:func:`_guard_pass`).
     """
     if _direct(lw):
         return _fast_batch_direct(lw)
+    if _vertical(lw):
+        return _fast_batch_soa(lw)
     s, fast = lw.spec, lw.fast
     assert s.point is not None and fast is not None
     pt = s.point
@@ -648,14 +653,8 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
         f"const double *restrict {X}_c = {X} + {d} * (len ? i0 : 0);",
         f"const double *restrict {X}_p = {X} + {d} * p0;",
         *[f"double *restrict {o.name}_p = {o.name} + {o.width} * p0;" for o in s.outputs],
-        *([f"if (len == {CHUNK} && last == {CHUNK}) {{",
-           [f"for (i = 0; i < {CHUNK}; ++i) {{", factors_part + products_part, "}"],
-           "} else {",
-           ["for (i = 0; i < last; ++i) {", products_part, "}",
-            "for (i = 0; i < len; ++i) {", factors_part, "}"],
-           "}"] if _fused(lw) else
-          ["for (i = 0; i < last; ++i) {", products_part, "}",
-           "for (i = 0; i < len; ++i) {", factors_part, "}"]),
+        "for (i = 0; i < last; ++i) {", products_part, "}",
+        "for (i = 0; i < len; ++i) {", factors_part, "}",
         "if (last) { /* the last chunk is written: its flags, and the careful kernel where needed */",
         _guard_pass(lw, "last"),
         "}",
@@ -675,6 +674,66 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
     ]
     head = [f"{CLONES} {signature(lw, batch=True)}", "{"]
     return short_comment(lw.doc, batch=True) + head + [*_nested(code, 1), "}"]
+
+
+def _fast_batch_soa(lw: Lowered) -> list[str]:
+    """The batch entry point with a fast form, over chunks of ``CAT_SOA_CHUNK`` points in three passes:
+    the chunk's point components are copied apart (one array per component), one loop computes every
+    output component by the fast form from those arrays into one array each (no interleaved access: gcc
+    vectorises it at the full vector width with no shuffle, and the two copies with the shuffles of a plain
+    copy), and the output components are interleaved into the outputs; a chunk with a point failing the
+    guard then evaluates the guard point by point and recomputes those points by the careful kernel
+    (:func:`_guard_pass`). Small chunks keep the three passes in L1 and the memory streams busy (measured
+    here at 10^6 points: 32 points per chunk 1.2-1.3 times a copy of the bytes for the projection, 256
+    points 1.6)."""
+    s, fast = lw.spec, lw.fast
+    assert s.point is not None and fast is not None
+    pt = s.point
+    d, n, X = len(pt.symbols), count_name(lw), pt.name
+    body, _, _ = _fast_parts(lw)
+    kind = {ln.name: "int" if ln.boolean else "double" for ln in body}
+    comps = [(o, j, c) for o in s.outputs for j, c in enumerate(lw.components[o.name])]
+    careful = _kernel_call(lw, "j")
+    buf = {(o.name, j): f"{o.name}_{j}_v" for o, j, _ in comps}
+    chunk = [
+        f"const size_t len = {n} - i0 < {SOA} ? {n} - i0 : {SOA};",
+        "const size_t p0 = i0;",
+        "long long bad = 0; /* nonzero: a point of this chunk fails the guard (as wide as a double) */",
+        "int bad_last;",
+        f"const double *restrict {X}_c = {X} + {d} * i0;",
+        *[f"double *restrict {o.name}_c = {o.name} + {o.width} * i0;" for o in s.outputs],
+        "for (i = 0; i < len; ++i) {",
+        [f"{nm}_v[i] = {X}_c[{d} * i + {j}];" for j, nm in enumerate(pt.names)],
+        "}",
+        "for (i = 0; i < len; ++i) {",
+        [f"const double {nm} = {nm}_v[i];" for nm in pt.names]
+        + [f"const {kind[ln.name]} {ln.name} = {ln.code};" for ln in body]
+        + [f"{buf[(o.name, j)]}[i] = {c};" for o, j, c in comps]
+        + [f"bad |= !({fast.ok});"],
+        "}",
+        *[ln for o in s.outputs for ln in (
+            "for (i = 0; i < len; ++i) {",
+            [f"{o.name}_c[{o.width} * i + {j}] = {buf[(o.name, j)]}[i];" for j in range(o.width)],
+            "}")],
+        "bad_last = bad != 0;",
+        *_guard_pass(lw, "len"),
+    ]
+    code: Code = [
+        *_fast_batch_preamble(lw, careful),
+        "{",
+        [*[f"double {nm}_v[{SOA}];" for nm in pt.names],
+         *[f"double {b}[{SOA}];" for b in buf.values()],
+         f"for (i0 = 0; i0 < {n}; i0 += {SOA}) {{", chunk, "}"],
+        "}",
+        "return status;",
+    ]
+    head = [f"{CLONES} {signature(lw, batch=True)}", "{"]
+    return short_comment(lw.doc, batch=True) + head + [*_nested(code, 1), "}"]
+
+
+#: the chunk of the vertical form (:func:`_fast_batch_soa`), in points
+SOA = "CAT_SOA_CHUNK"
+SOA_POINTS = 32
 
 
 CLONES = "CAT_TARGET_CLONES"
@@ -819,9 +878,8 @@ def header(functions: list[Lowered], first_line: str) -> str:
     for lw in functions:
         lines += doc_comment(lw.doc) + [signature(lw) + ";", ""]
         if lw.spec.point is not None and lw.spec.reduction is None:
-            stack = _fast_stack_kib(lw) if lw.fast is not None else 0
-            direct = lw.fast is not None and _direct(lw)
-            lines += doc_comment(lw.doc, batch=True, stack_kib=stack, direct=direct)
+            stack = _fast_stack(lw) if lw.fast is not None else ""
+            lines += doc_comment(lw.doc, batch=True, stack=stack)
             lines += [signature(lw, batch=True) + ";", ""]
     lines += [END, "", "#ifdef __cplusplus", "}", "#endif", "", "#endif /* CATADIOPTRIC_H */", ""]
     return "\n".join(lines)
@@ -838,9 +896,10 @@ def source(functions: list[Lowered], first_line: str) -> str:
     lines += CONTRACTION_OFF
     helper_at = len(lines)
     if any(lw.fast is not None for lw in functions):
-        lines += ["/* points per chunk of a batch with a fast form: the factors of two chunks live",
-                  " * on the stack (2 x CAT_BATCH_CHUNK doubles each) */",
-                  f"#define {CHUNK} {CHUNK_POINTS}", "", *CLONES_DEFINITION]
+        lines += ["/* points per chunk of a batch with a fast form: in place or pipelined (the factors of",
+                  " * two chunks live on the stack, 2 x CAT_BATCH_CHUNK doubles each), and in three vertical",
+                  " * passes (one array of CAT_SOA_CHUNK doubles per point and output component) */",
+                  f"#define {CHUNK} {CHUNK_POINTS}", f"#define {SOA} {SOA_POINTS}", "", *CLONES_DEFINITION]
     body_start = len(lines)
     for lw in functions:
         if lw.spec.reduction is not None:

@@ -369,15 +369,15 @@ def test_scalar_and_batch_are_identical_within_an_ulp_of_the_cone(clib):
         assert np.array_equal(one["q_antipodal"], qa[i], equal_nan=True), X[i]
 
 
-@pytest.mark.parametrize("n", [0, 1, 255, 256, 257, 511, 512, 513, 1000, 2 * 256 * 3 + 17])
-def test_pipelined_batch_writes_every_point_once(clib, n):
-    """The C batch is software-pipelined (the loop over chunk c writes the outputs of chunk c - 1): for
-    every count around the chunk size, every output of every point equals numpy's (the same operations),
-    with careful points at the first, a boundary and the last position."""
+@pytest.mark.parametrize("n", [0, 1, 31, 32, 33, 65, 255, 256, 257, 511, 512, 513, 1000, 2 * 256 * 3 + 17])
+def test_chunked_batch_writes_every_point_once(clib, n):
+    """The C batch works in chunks (of 32 points: emit_c.SOA_POINTS; the other forms 256): for every count
+    around the chunk sizes, every output of every point equals numpy's (the same operations), with careful
+    points at the first, chunk boundaries and the last position."""
     ffi, lib = clib
     spec = SPECS["spherical_projection"]
     pts = np.random.default_rng(n).normal(size=(n, 3))
-    special = sorted({0, 255, 256, n - 1} & set(range(n)))
+    special = sorted({0, 31, 32, 64, 255, 256, n - 1} & set(range(n)))
     careful = [[0.0, 0.0, 0.0], [1e-300, 0.0, -1.0], [0.0, 0.0, 1.0]]  # no image; two valid off the guard
     for k in special:
         pts[k] = careful[k % 3]
@@ -403,7 +403,7 @@ def test_fast_batch_agrees_with_the_careful_kernel(clib_fresh, l_, m_, pts):
     scalar function and numpy (fast form where its guard holds) give the same bits and flags; they agree
     with the careful form on validity except within a few ulp of the cone l r = z (kappa > 2^50: which side
     of infinity the rounding lands on), and on the value to within 8 + 4 kappa ulp (kappa: the condition
-    number of q); the pipelined loop (more than two chunks) gives the same bits as the loop for a first
+    number of q); the chunked loops (more than two chunks) give the same bits as the loop for a first
     chunk."""
     ffi, lib = clib_fresh
     if l_ + m_ == 0:
@@ -424,7 +424,7 @@ def test_fast_batch_agrees_with_the_careful_kernel(clib_fresh, l_, m_, pts):
             kappa = _projection_kappa(l_, pt)
             assert _ulp_diff(batch["q"][i], q_careful[i]) <= 8 + 4 * kappa
             assert _ulp_diff(q[i], batch["q"][i]) == 0  # numpy and C: the same operations
-    # the same points tiled over more than two chunks go through the pipelined loop: the same results
+    # the same points tiled over more than two chunks (whole chunks and a short one): the same results
     reps = -(-600 // len(P))
     _, tiled = cbuild.call_batch(ffi, lib, spec, (l_, m_), np.tile(P, (reps, 1)))
     for k, val in batch.items():
@@ -510,13 +510,13 @@ def test_lift_fast_form_guard_edges(clib):
 
 def test_lift_fast_batch_chunks_mix_fast_and_careful_points(clib):
     """Chunks of the lift where some points fail the guard (|q|^2 > 2^400, non-finite): a single point, a
-    chunk boundary, an all-careful chunk, counts around the chunk size (the pipelined loop); batch, scalar
-    and numpy agree point by point, bit for bit."""
+    chunk boundary, an all-careful chunk, counts around the chunk size (32 points); batch, scalar and numpy
+    agree point by point, bit for bit."""
     ffi, lib = clib
     rng = np.random.default_rng(19)
     careful = np.array([[1e250, 1.0], [np.nan, 0.0], [1e201, -1e201], [0.0, np.inf], [-3e200, 0.5]])
-    for n in (1, 255, 256, 257, 511, 512, 513, 1000, 2 * 256 * 3 + 17):
-        for where in sorted({0, n - 1, n // 2, 255 % n, 256 % n}):
+    for n in (1, 31, 32, 33, 64, 65, 255, 256, 257, 513, 1000, 2 * 256 * 3 + 17):
+        for where in sorted({0, n - 1, n // 2, 31 % n, 32 % n, 255 % n, 256 % n}):
             Q = rng.normal(size=(n, 2)) * 3
             Q[where] = careful[(n + where) % len(careful)]
             _lift_check(lib, ffi, 0.8, 0.9, Q)
@@ -616,8 +616,8 @@ def test_jacobian_fast_batch_chunks_mix_fast_and_careful_points(clib):
 def test_lift_fast_batch_agrees_with_the_careful_kernel(clib_fresh, l_, m_, pts):
     """Property: for any finite image points (hypothesis draws across the whole double range), the lift's
     batch, scalar function and numpy give the same bits and flags, every point is valid (every finite q has
-    a lift), the fast form is within 8 eps of the careful one; tiled over more than two chunks (the
-    pipelined loop) the same bits."""
+    a lift), the fast form is within 8 eps of the careful one; tiled over more than two chunks the same
+    bits."""
     ffi, lib = clib_fresh
     if l_ + m_ == 0:
         return
@@ -733,39 +733,58 @@ def test_build_flags_are_strict():
     assert Path(cbuild.__file__).parent / "gen" == GEN_DIR
 
 
-#: the batch functions whose fast form runs in the software-pipelined chunk loop
-PIPELINED = ("spherical_projection", "lift", "line_image_axes", "line_image_foci", "projection_jacobian")
+#: the batch functions whose fast form runs in three vertical passes per chunk (emit_c._vertical: the point
+#: components apart, the fast form, the outputs interleaved)
+VERTICAL = ("spherical_projection", "lift", "line_image_axes", "line_image_foci")
+#: the batch function whose fast form runs in the software-pipelined chunk loop (factors of a chunk, outputs
+#: of the last: store groups of 6 and 4)
+PIPELINED = ("projection_jacobian",)
 #: the batch functions whose fast form stores its outputs in place, one loop per chunk (emit_c._direct; see
 #: tests/test_line_fast.py for why)
 DIRECT = ("line_image_conic",)
 
 
-@pytest.mark.parametrize("name", PIPELINED)
+def _batch_lines(name: str) -> tuple[list[str], int, int]:
+    """The generated source, and the first and last line index of cat_<name>_batch."""
+    src = (GEN_DIR / "catadioptric.c").read_text().splitlines()
+    start = next(i for i, ln in enumerate(src) if ln.startswith(f"CAT_TARGET_CLONES int cat_{name}_batch("))
+    return src, start, next(i for i in range(start + 1, len(src)) if src[i] == "}")
+
+
+def _vectorised_lines(tmp_path: Path, *flags: str) -> set[int]:
+    """The lines of catadioptric.c whose loops gcc reports vectorised with ``flags``."""
+    cmd = ["gcc", "-std=c99", *flags, "-fopt-info-vec-optimized", f"-I{GEN_DIR}", "-c",
+           str(GEN_DIR / "catadioptric.c"), "-o", str(tmp_path / "c.o")]
+    done = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    return {int(m) for m in re.findall(r"catadioptric\.c:(\d+):\d+: optimized: loop vectorized", done.stderr)}
+
+
+@pytest.mark.parametrize("name", VERTICAL + PIPELINED)
 def test_fast_batch_loop_vectorises(tmp_path, name):
     """The speed of the batch functions with a fast form rests on gcc vectorising their fast loops with the
     documented flags (-O3 -fno-math-errno); without -fno-math-errno the sqrt stays a libm call and the
-    loop is scalar."""
-    src = (GEN_DIR / "catadioptric.c").read_text().splitlines()
-    start = next(i for i, ln in enumerate(src) if ln.startswith(f"CAT_TARGET_CLONES int cat_{name}_batch("))
-    # the pipelined loop (factors of a chunk, outputs of the last) and the loop for a first or short chunk;
-    # where the two stay apart (the Jacobian: store groups of 6 and 4), the loop of the factors alone
-    end = next(i for i in range(start + 1, len(src)) if src[i] == "}")
-    fused = any("for (i = 0; i < CAT_BATCH_CHUNK; ++i) {" in ln for ln in src[start:end])
-    heads = ("for (i = 0; i < CAT_BATCH_CHUNK; ++i) {", "for (i = 0; i < len; ++i) {") if fused else (
-        "for (i = 0; i < len; ++i) {",)
-    loops = [next(i for i in range(start, end) if head in src[i]) + 1 for head in heads]
+    loop of the fast form is scalar. The vertical form: each of its passes (the point components apart,
+    the fast form, every output interleaved) vectorises; the pipelined form: the loop of the factors."""
+    src, start, end = _batch_lines(name)
+    fast_loop_end = next(i for i in range(start, end) if "if (!bad_last) {" in src[i])
+    heads = [i for i in range(start, fast_loop_end) if src[i].strip() == "for (i = 0; i < len; ++i) {"]
+    if name in VERTICAL:
+        # the two copies (apart, interleaved: one per output) and the loop of the fast form between them
+        assert len(heads) == 2 + len(SPECS[name].outputs), [src[i] for i in heads]
+    else:
+        assert len(heads) == 1 and "factors of this chunk" in src[heads[0] + 1]
+    def body(i: int) -> str:  # the loop's lines, to its closing brace at the same indentation
+        close = src[i][: len(src[i]) - len(src[i].lstrip())] + "}"
+        return "\n".join(src[i:next(j for j in range(i + 1, end) if src[j] == close)])
 
-    def vectorised(loop: int, *flags: str) -> bool:
-        cmd = ["gcc", "-std=c99", *flags, "-fopt-info-vec-optimized", f"-I{GEN_DIR}", "-c",
-               str(GEN_DIR / "catadioptric.c"), "-o", str(tmp_path / "c.o")]
-        done = subprocess.run(cmd, capture_output=True, text=True, check=True)
-        return f"catadioptric.c:{loop}:" in done.stderr and "loop vectorized" in done.stderr.split(
-            f"catadioptric.c:{loop}:", 1)[1].split("\n", 1)[0]
-
+    with_sqrt = [i for i in heads if "sqrt(" in body(i)]
+    assert len(with_sqrt) == 1, [src[i] for i in with_sqrt]  # the fast form
     flags = [f for f in cbuild.FLAGS if f not in ("-shared", "-fPIC")]
-    for loop in loops:
-        assert vectorised(loop, *flags), src[loop - 1]
-        assert not vectorised(loop, *[f for f in flags if f != "-fno-math-errno"]), src[loop - 1]
+    on = _vectorised_lines(tmp_path, *flags)
+    off = _vectorised_lines(tmp_path, *[f for f in flags if f != "-fno-math-errno"])
+    for i in heads:
+        assert i + 1 in on, (i + 1, src[i])
+    assert with_sqrt[0] + 1 not in off, src[with_sqrt[0]]
 
 
 def test_batches_stay_in_bounds_under_sanitizers(tmp_path):
@@ -836,7 +855,7 @@ def test_host_vector_width_changes_no_result(clib, tmp_path):
     for name in names:
         spec = SPECS[name]
         for l, m in ((0.0, 1.5), (0.37, -2.0), (0.8, 0.9), (1.0, -1.7)):
-            P = _points(rng, 1100, len(spec.point.symbols))  # pipelined chunks and a short one
+            P = _points(rng, 1100, len(spec.point.symbols))  # whole chunks and a short one
             _, default_out = cbuild.call_batch(*clib, spec, (l, m), P)
             for build, lib in other.items():
                 _, out = cbuild.call_batch(*lib, spec, (l, m), P)
@@ -844,7 +863,7 @@ def test_host_vector_width_changes_no_result(clib, tmp_path):
                     assert np.array_equal(v, out[k], equal_nan=True), (build, name, l, m, k)
 
 
-@pytest.mark.parametrize("name", PIPELINED + DIRECT)
+@pytest.mark.parametrize("name", VERTICAL + PIPELINED + DIRECT)
 def test_fast_batch_has_one_clone_per_vector_width(tmp_path, name):
     """The default build of a batch function with a fast form carries AVX-512, AVX2 and baseline clones
     behind one ifunc symbol (GCC on x86-64 glibc); -DCAT_NO_TARGET_CLONES builds a single version."""

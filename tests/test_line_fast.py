@@ -175,15 +175,15 @@ CAREFUL = np.array([[0.0, 0.0, 0.0], [1e250, 1.0, 1.0], [1e-300, 2.0, 1e-300], [
 
 @pytest.mark.parametrize("name", NAMES)
 def test_line_fast_batch_chunks_mix_fast_and_careful_points(clib, name):
-    """Chunks (256 points in C) where some points fail the guard: at the first, a middle and the last
-    position, counts around the chunk size; the batch agrees with the scalar function point by point, bit
+    """Chunks (in C 32 points for the axes and foci, 256 for the conic) where some points fail the guard:
+    at the first, a middle and the last position, counts around the chunk sizes; the batch agrees with the scalar function point by point, bit
     for bit (NaN where invalid), and with numpy."""
     ffi, lib = clib
     spec = SPECS[name]
     lm = (1.0, 0.5)
     assert not _fast_flags(name, *lm, CAREFUL[1:]).any()  # none of them takes the fast form
     rng = np.random.default_rng(15)
-    for n in (1, 2, 255, 256, 257, 600):
+    for n in (1, 2, 31, 32, 33, 65, 255, 256, 257, 600):
         for where in sorted({0, n // 2, n - 1}):
             pts = rng.normal(size=(n, 3))
             pts[where] = CAREFUL[(n + where) % len(CAREFUL)]
@@ -294,7 +294,7 @@ def test_conic_batch_stores_in_place_because_gcc_cannot_interleave_nine(tmp_path
     path.write_text(pipelined)
     lines = pipelined.splitlines()
     # the loop that writes a chunk's outputs (for outputs wider than 4 components it is its own loop,
-    # emit_c._fused; the vectorisation report names the line of its `for`)
+    # emit_c._vertical; the vectorisation report names the line of its `for`)
     loop = next(i for i, ln in enumerate(lines)
                 if ln.strip().startswith("for (i = 0; i < ") and "outputs of the last chunk" in lines[i + 1])
     loop += 1

@@ -95,9 +95,11 @@ static inline cat_wide cat_w_hypot(cat_wide a, cat_wide b)
     return cat_w_norm(hypot(ldexp(a.m, a.e - e), ldexp(b.m, b.e - e)), e);
 }
 
-/* points per chunk of a batch with a fast form: the factors of two chunks live
- * on the stack (2 x CAT_BATCH_CHUNK doubles each) */
+/* points per chunk of a batch with a fast form: in place or pipelined (the factors of
+ * two chunks live on the stack, 2 x CAT_BATCH_CHUNK doubles each), and in three vertical
+ * passes (one array of CAT_SOA_CHUNK doubles per point and output component) */
 #define CAT_BATCH_CHUNK 256
+#define CAT_SOA_CHUNK 32
 
 /* The vectorised batch loops are built once per vector width (GCC function multiversioning on x86-64
  * with glibc: the loader picks the AVX-512, AVX2 or baseline clone for the host, so the default flags
@@ -343,138 +345,90 @@ CAT_TARGET_CLONES int cat_spherical_projection_batch(double l, double m, size_t 
         return status;
     }
     {
-        double t_1_s[2][CAT_BATCH_CHUNK];
-        double t_2_s[2][CAT_BATCH_CHUNK];
-        size_t last = 0; /* points in the last chunk (0: none) */
-        int bad_last = 0; /* a point of the last chunk fails the guard */
-        for (i0 = 0;; i0 += CAT_BATCH_CHUNK) {
-            const size_t len = i0 < n ? (n - i0 < CAT_BATCH_CHUNK ? n - i0 : CAT_BATCH_CHUNK) : 0;
-            const int b = (int)(i0 / CAT_BATCH_CHUNK % 2); /* buffers: b of this chunk, 1 - b of the last */
-            const size_t p0 = i0 - (last ? CAT_BATCH_CHUNK : 0);
+        double x_v[CAT_SOA_CHUNK];
+        double y_v[CAT_SOA_CHUNK];
+        double z_v[CAT_SOA_CHUNK];
+        double q_0_v[CAT_SOA_CHUNK];
+        double q_1_v[CAT_SOA_CHUNK];
+        double q_antipodal_0_v[CAT_SOA_CHUNK];
+        double q_antipodal_1_v[CAT_SOA_CHUNK];
+        for (i0 = 0; i0 < n; i0 += CAT_SOA_CHUNK) {
+            const size_t len = n - i0 < CAT_SOA_CHUNK ? n - i0 : CAT_SOA_CHUNK;
+            const size_t p0 = i0;
             long long bad = 0; /* nonzero: a point of this chunk fails the guard (as wide as a double) */
-            double *restrict t_1_b = t_1_s[b];
-            double *restrict t_2_b = t_2_s[b];
-            const double *restrict t_1_p = t_1_s[1 - b];
-            const double *restrict t_2_p = t_2_s[1 - b];
-            const double *restrict X_c = X + 3 * (len ? i0 : 0);
-            const double *restrict X_p = X + 3 * p0;
-            double *restrict q_p = q + 2 * p0;
-            double *restrict q_antipodal_p = q_antipodal + 2 * p0;
-            if (len == CAT_BATCH_CHUNK && last == CAT_BATCH_CHUNK) {
-                for (i = 0; i < CAT_BATCH_CHUNK; ++i) {
-                    { /* factors of this chunk */
-                        const double x = X_c[3 * i + 0];
-                        const double y = X_c[3 * i + 1];
-                        const double z = X_c[3 * i + 2];
-                        const double rho2 = (x*x) + (y*y);
-                        const double zz = (z*z);
-                        const double r2 = rho2 + zz;
-                        const double r = sqrt(r2);
-                        const double a = fabs(z);
-                        const double P = a + l*r;
-                        const double c_l = (l - 1)*(l + 1);
-                        const double N = c_l*zz + (l*l)*rho2;
-                        const double k = l + m;
-                        const double G = k/(N*P);
-                        const double g_P = G*N;
-                        const double g_N = G*(P*P);
-                        const int t_0 = z > 0;
-                        const double t_1 = ((t_0) ? (g_N) : (g_P));
-                        const double t_2 = -((t_0) ? (g_P) : (g_N));
-                        const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
-                        t_1_b[i] = t_1;
-                        t_2_b[i] = t_2;
-                        bad |= !(fast_ok);
-                    }
-                    { /* outputs of the last chunk */
-                        const double x = X_p[3 * i + 0];
-                        const double y = X_p[3 * i + 1];
-                        const double t_1 = t_1_p[i];
-                        const double t_2 = t_2_p[i];
-                        const double q_0 = t_1*x;
-                        const double q_1 = t_1*y;
-                        const double q_antipodal_0 = t_2*x;
-                        const double q_antipodal_1 = t_2*y;
-                        q_p[2 * i + 0] = q_0;
-                        q_p[2 * i + 1] = q_1;
-                        q_antipodal_p[2 * i + 0] = q_antipodal_0;
-                        q_antipodal_p[2 * i + 1] = q_antipodal_1;
-                    }
-                }
-            } else {
-                for (i = 0; i < last; ++i) {
-                    { /* outputs of the last chunk */
-                        const double x = X_p[3 * i + 0];
-                        const double y = X_p[3 * i + 1];
-                        const double t_1 = t_1_p[i];
-                        const double t_2 = t_2_p[i];
-                        const double q_0 = t_1*x;
-                        const double q_1 = t_1*y;
-                        const double q_antipodal_0 = t_2*x;
-                        const double q_antipodal_1 = t_2*y;
-                        q_p[2 * i + 0] = q_0;
-                        q_p[2 * i + 1] = q_1;
-                        q_antipodal_p[2 * i + 0] = q_antipodal_0;
-                        q_antipodal_p[2 * i + 1] = q_antipodal_1;
-                    }
-                }
-                for (i = 0; i < len; ++i) {
-                    { /* factors of this chunk */
-                        const double x = X_c[3 * i + 0];
-                        const double y = X_c[3 * i + 1];
-                        const double z = X_c[3 * i + 2];
-                        const double rho2 = (x*x) + (y*y);
-                        const double zz = (z*z);
-                        const double r2 = rho2 + zz;
-                        const double r = sqrt(r2);
-                        const double a = fabs(z);
-                        const double P = a + l*r;
-                        const double c_l = (l - 1)*(l + 1);
-                        const double N = c_l*zz + (l*l)*rho2;
-                        const double k = l + m;
-                        const double G = k/(N*P);
-                        const double g_P = G*N;
-                        const double g_N = G*(P*P);
-                        const int t_0 = z > 0;
-                        const double t_1 = ((t_0) ? (g_N) : (g_P));
-                        const double t_2 = -((t_0) ? (g_P) : (g_N));
-                        const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
-                        t_1_b[i] = t_1;
-                        t_2_b[i] = t_2;
-                        bad |= !(fast_ok);
-                    }
-                }
+            int bad_last;
+            const double *restrict X_c = X + 3 * i0;
+            double *restrict q_c = q + 2 * i0;
+            double *restrict q_antipodal_c = q_antipodal + 2 * i0;
+            for (i = 0; i < len; ++i) {
+                x_v[i] = X_c[3 * i + 0];
+                y_v[i] = X_c[3 * i + 1];
+                z_v[i] = X_c[3 * i + 2];
             }
-            if (last) { /* the last chunk is written: its flags, and the careful kernel where needed */
-                if (!bad_last) {
-                    memset(valid + p0, 1, last);
-                    memset(valid_antipodal + p0, 1, last);
-                } else {
-                    for (i = 0; i < last; ++i) {
-                        const size_t j = p0 + i;
-                        {
-                            const double x = X[3 * j + 0];
-                            const double y = X[3 * j + 1];
-                            const double z = X[3 * j + 2];
-                            const double rho2 = (x*x) + (y*y);
-                            const double zz = (z*z);
-                            const double r2 = rho2 + zz;
-                            const double c_l = (l - 1)*(l + 1);
-                            const double N = c_l*zz + (l*l)*rho2;
-                            const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
-                            if (fast_ok) {
-                                valid[j] = 1;
-                                valid_antipodal[j] = 1;
-                            } else {
-                                valid[j] = (unsigned char)(cat_spherical_projection_point(l, m, &X[3 * j], &q[2 * j], &q_antipodal[2 * j], &valid_antipodal[j]) == CAT_OK);
-                            }
+            for (i = 0; i < len; ++i) {
+                const double x = x_v[i];
+                const double y = y_v[i];
+                const double z = z_v[i];
+                const double rho2 = (x*x) + (y*y);
+                const double zz = (z*z);
+                const double r2 = rho2 + zz;
+                const double r = sqrt(r2);
+                const double a = fabs(z);
+                const double P = a + l*r;
+                const double c_l = (l - 1)*(l + 1);
+                const double N = c_l*zz + (l*l)*rho2;
+                const double k = l + m;
+                const double G = k/(N*P);
+                const double g_P = G*N;
+                const double g_N = G*(P*P);
+                const int t_0 = z > 0;
+                const double t_1 = ((t_0) ? (g_N) : (g_P));
+                const double t_2 = -((t_0) ? (g_P) : (g_N));
+                const double q_0 = t_1*x;
+                const double q_1 = t_1*y;
+                const double q_antipodal_0 = t_2*x;
+                const double q_antipodal_1 = t_2*y;
+                const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
+                q_0_v[i] = q_0;
+                q_1_v[i] = q_1;
+                q_antipodal_0_v[i] = q_antipodal_0;
+                q_antipodal_1_v[i] = q_antipodal_1;
+                bad |= !(fast_ok);
+            }
+            for (i = 0; i < len; ++i) {
+                q_c[2 * i + 0] = q_0_v[i];
+                q_c[2 * i + 1] = q_1_v[i];
+            }
+            for (i = 0; i < len; ++i) {
+                q_antipodal_c[2 * i + 0] = q_antipodal_0_v[i];
+                q_antipodal_c[2 * i + 1] = q_antipodal_1_v[i];
+            }
+            bad_last = bad != 0;
+            if (!bad_last) {
+                memset(valid + p0, 1, len);
+                memset(valid_antipodal + p0, 1, len);
+            } else {
+                for (i = 0; i < len; ++i) {
+                    const size_t j = p0 + i;
+                    {
+                        const double x = X[3 * j + 0];
+                        const double y = X[3 * j + 1];
+                        const double z = X[3 * j + 2];
+                        const double rho2 = (x*x) + (y*y);
+                        const double zz = (z*z);
+                        const double r2 = rho2 + zz;
+                        const double c_l = (l - 1)*(l + 1);
+                        const double N = c_l*zz + (l*l)*rho2;
+                        const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
+                        if (fast_ok) {
+                            valid[j] = 1;
+                            valid_antipodal[j] = 1;
+                        } else {
+                            valid[j] = (unsigned char)(cat_spherical_projection_point(l, m, &X[3 * j], &q[2 * j], &q_antipodal[2 * j], &valid_antipodal[j]) == CAT_OK);
                         }
                     }
                 }
             }
-            if (!len) break;
-            last = len;
-            bad_last = bad != 0;
         }
     }
     return status;
@@ -1088,130 +1042,76 @@ CAT_TARGET_CLONES int cat_lift_batch(double l, double m, size_t n, const double 
         return status;
     }
     {
-        double S_z_s[2][CAT_BATCH_CHUNK];
-        double t_0_s[2][CAT_BATCH_CHUNK];
-        size_t last = 0; /* points in the last chunk (0: none) */
-        int bad_last = 0; /* a point of the last chunk fails the guard */
-        for (i0 = 0;; i0 += CAT_BATCH_CHUNK) {
-            const size_t len = i0 < n ? (n - i0 < CAT_BATCH_CHUNK ? n - i0 : CAT_BATCH_CHUNK) : 0;
-            const int b = (int)(i0 / CAT_BATCH_CHUNK % 2); /* buffers: b of this chunk, 1 - b of the last */
-            const size_t p0 = i0 - (last ? CAT_BATCH_CHUNK : 0);
+        double q_x_v[CAT_SOA_CHUNK];
+        double q_y_v[CAT_SOA_CHUNK];
+        double S_0_v[CAT_SOA_CHUNK];
+        double S_1_v[CAT_SOA_CHUNK];
+        double S_2_v[CAT_SOA_CHUNK];
+        for (i0 = 0; i0 < n; i0 += CAT_SOA_CHUNK) {
+            const size_t len = n - i0 < CAT_SOA_CHUNK ? n - i0 : CAT_SOA_CHUNK;
+            const size_t p0 = i0;
             long long bad = 0; /* nonzero: a point of this chunk fails the guard (as wide as a double) */
-            double *restrict S_z_b = S_z_s[b];
-            double *restrict t_0_b = t_0_s[b];
-            const double *restrict S_z_p = S_z_s[1 - b];
-            const double *restrict t_0_p = t_0_s[1 - b];
-            const double *restrict q_c = q + 2 * (len ? i0 : 0);
-            const double *restrict q_p = q + 2 * p0;
-            double *restrict S_p = S + 3 * p0;
-            if (len == CAT_BATCH_CHUNK && last == CAT_BATCH_CHUNK) {
-                for (i = 0; i < CAT_BATCH_CHUNK; ++i) {
-                    { /* factors of this chunk */
-                        const double q_x = q_c[2 * i + 0];
-                        const double q_y = q_c[2 * i + 1];
-                        const double k = l + m;
-                        const double K = fabs(k);
-                        const double KK = (K*K);
-                        const double c_l = (1 - l)*(l + 1);
-                        const double rho2 = (q_x*q_x) + (q_y*q_y);
-                        const double den = KK + rho2;
-                        const double D = KK + c_l*rho2;
-                        const double sqrt_D = sqrt(D);
-                        const double A = K*l + sqrt_D;
-                        const double M = K*sqrt_D + l*rho2;
-                        const double N_z = -KK + (l*l)*rho2;
-                        const double R = 1/(M*den);
-                        const double AM = A*M;
-                        const double T = AM*R;
-                        const double T_neg = -T;
-                        const double g_z = R*den;
-                        const double S_z = N_z*g_z;
-                        const double t_0 = ((k > 0) ? (T) : (T_neg));
-                        const int fast_ok = rho2 <= 0x1p400;
-                        S_z_b[i] = S_z;
-                        t_0_b[i] = t_0;
-                        bad |= !(fast_ok);
-                    }
-                    { /* outputs of the last chunk */
-                        const double q_x = q_p[2 * i + 0];
-                        const double q_y = q_p[2 * i + 1];
-                        const double S_z = S_z_p[i];
-                        const double t_0 = t_0_p[i];
-                        const double S_0 = q_x*t_0;
-                        const double S_1 = q_y*t_0;
-                        const double S_2 = S_z;
-                        S_p[3 * i + 0] = S_0;
-                        S_p[3 * i + 1] = S_1;
-                        S_p[3 * i + 2] = S_2;
-                    }
-                }
-            } else {
-                for (i = 0; i < last; ++i) {
-                    { /* outputs of the last chunk */
-                        const double q_x = q_p[2 * i + 0];
-                        const double q_y = q_p[2 * i + 1];
-                        const double S_z = S_z_p[i];
-                        const double t_0 = t_0_p[i];
-                        const double S_0 = q_x*t_0;
-                        const double S_1 = q_y*t_0;
-                        const double S_2 = S_z;
-                        S_p[3 * i + 0] = S_0;
-                        S_p[3 * i + 1] = S_1;
-                        S_p[3 * i + 2] = S_2;
-                    }
-                }
-                for (i = 0; i < len; ++i) {
-                    { /* factors of this chunk */
-                        const double q_x = q_c[2 * i + 0];
-                        const double q_y = q_c[2 * i + 1];
-                        const double k = l + m;
-                        const double K = fabs(k);
-                        const double KK = (K*K);
-                        const double c_l = (1 - l)*(l + 1);
-                        const double rho2 = (q_x*q_x) + (q_y*q_y);
-                        const double den = KK + rho2;
-                        const double D = KK + c_l*rho2;
-                        const double sqrt_D = sqrt(D);
-                        const double A = K*l + sqrt_D;
-                        const double M = K*sqrt_D + l*rho2;
-                        const double N_z = -KK + (l*l)*rho2;
-                        const double R = 1/(M*den);
-                        const double AM = A*M;
-                        const double T = AM*R;
-                        const double T_neg = -T;
-                        const double g_z = R*den;
-                        const double S_z = N_z*g_z;
-                        const double t_0 = ((k > 0) ? (T) : (T_neg));
-                        const int fast_ok = rho2 <= 0x1p400;
-                        S_z_b[i] = S_z;
-                        t_0_b[i] = t_0;
-                        bad |= !(fast_ok);
-                    }
-                }
+            int bad_last;
+            const double *restrict q_c = q + 2 * i0;
+            double *restrict S_c = S + 3 * i0;
+            for (i = 0; i < len; ++i) {
+                q_x_v[i] = q_c[2 * i + 0];
+                q_y_v[i] = q_c[2 * i + 1];
             }
-            if (last) { /* the last chunk is written: its flags, and the careful kernel where needed */
-                if (!bad_last) {
-                    memset(valid + p0, 1, last);
-                } else {
-                    for (i = 0; i < last; ++i) {
-                        const size_t j = p0 + i;
-                        {
-                            const double q_x = q[2 * j + 0];
-                            const double q_y = q[2 * j + 1];
-                            const double rho2 = (q_x*q_x) + (q_y*q_y);
-                            const int fast_ok = rho2 <= 0x1p400;
-                            if (fast_ok) {
-                                valid[j] = 1;
-                            } else {
-                                valid[j] = (unsigned char)(cat_lift_point(l, m, &q[2 * j], &S[3 * j]) == CAT_OK);
-                            }
+            for (i = 0; i < len; ++i) {
+                const double q_x = q_x_v[i];
+                const double q_y = q_y_v[i];
+                const double k = l + m;
+                const double K = fabs(k);
+                const double KK = (K*K);
+                const double c_l = (1 - l)*(l + 1);
+                const double rho2 = (q_x*q_x) + (q_y*q_y);
+                const double den = KK + rho2;
+                const double D = KK + c_l*rho2;
+                const double sqrt_D = sqrt(D);
+                const double A = K*l + sqrt_D;
+                const double M = K*sqrt_D + l*rho2;
+                const double N_z = -KK + (l*l)*rho2;
+                const double R = 1/(M*den);
+                const double AM = A*M;
+                const double T = AM*R;
+                const double T_neg = -T;
+                const double g_z = R*den;
+                const double S_z = N_z*g_z;
+                const double t_0 = ((k > 0) ? (T) : (T_neg));
+                const double S_0 = q_x*t_0;
+                const double S_1 = q_y*t_0;
+                const double S_2 = S_z;
+                const int fast_ok = rho2 <= 0x1p400;
+                S_0_v[i] = S_0;
+                S_1_v[i] = S_1;
+                S_2_v[i] = S_2;
+                bad |= !(fast_ok);
+            }
+            for (i = 0; i < len; ++i) {
+                S_c[3 * i + 0] = S_0_v[i];
+                S_c[3 * i + 1] = S_1_v[i];
+                S_c[3 * i + 2] = S_2_v[i];
+            }
+            bad_last = bad != 0;
+            if (!bad_last) {
+                memset(valid + p0, 1, len);
+            } else {
+                for (i = 0; i < len; ++i) {
+                    const size_t j = p0 + i;
+                    {
+                        const double q_x = q[2 * j + 0];
+                        const double q_y = q[2 * j + 1];
+                        const double rho2 = (q_x*q_x) + (q_y*q_y);
+                        const int fast_ok = rho2 <= 0x1p400;
+                        if (fast_ok) {
+                            valid[j] = 1;
+                        } else {
+                            valid[j] = (unsigned char)(cat_lift_point(l, m, &q[2 * j], &S[3 * j]) == CAT_OK);
                         }
                     }
                 }
             }
-            if (!len) break;
-            last = len;
-            bad_last = bad != 0;
         }
     }
     return status;
@@ -1620,152 +1520,94 @@ CAT_TARGET_CLONES int cat_line_image_axes_batch(double l, double m, size_t count
         return status;
     }
     {
-        double a_n_s[2][CAT_BATCH_CHUNK];
-        double b_n_s[2][CAT_BATCH_CHUNK];
-        double c_s[2][CAT_BATCH_CHUNK];
-        size_t last = 0; /* points in the last chunk (0: none) */
-        int bad_last = 0; /* a point of the last chunk fails the guard */
-        for (i0 = 0;; i0 += CAT_BATCH_CHUNK) {
-            const size_t len = i0 < count ? (count - i0 < CAT_BATCH_CHUNK ? count - i0 : CAT_BATCH_CHUNK) : 0;
-            const int b = (int)(i0 / CAT_BATCH_CHUNK % 2); /* buffers: b of this chunk, 1 - b of the last */
-            const size_t p0 = i0 - (last ? CAT_BATCH_CHUNK : 0);
+        double n_x_v[CAT_SOA_CHUNK];
+        double n_y_v[CAT_SOA_CHUNK];
+        double n_z_v[CAT_SOA_CHUNK];
+        double centre_0_v[CAT_SOA_CHUNK];
+        double centre_1_v[CAT_SOA_CHUNK];
+        double semi_axes_0_v[CAT_SOA_CHUNK];
+        double semi_axes_1_v[CAT_SOA_CHUNK];
+        for (i0 = 0; i0 < count; i0 += CAT_SOA_CHUNK) {
+            const size_t len = count - i0 < CAT_SOA_CHUNK ? count - i0 : CAT_SOA_CHUNK;
+            const size_t p0 = i0;
             long long bad = 0; /* nonzero: a point of this chunk fails the guard (as wide as a double) */
-            double *restrict a_n_b = a_n_s[b];
-            double *restrict b_n_b = b_n_s[b];
-            double *restrict c_b = c_s[b];
-            const double *restrict a_n_p = a_n_s[1 - b];
-            const double *restrict b_n_p = b_n_s[1 - b];
-            const double *restrict c_p = c_s[1 - b];
-            const double *restrict n_c = n + 3 * (len ? i0 : 0);
-            const double *restrict n_p = n + 3 * p0;
-            double *restrict centre_p = centre + 2 * p0;
-            double *restrict semi_axes_p = semi_axes + 2 * p0;
-            if (len == CAT_BATCH_CHUNK && last == CAT_BATCH_CHUNK) {
-                for (i = 0; i < CAT_BATCH_CHUNK; ++i) {
-                    { /* factors of this chunk */
-                        const double n_x = n_c[3 * i + 0];
-                        const double n_y = n_c[3 * i + 1];
-                        const double n_z = n_c[3 * i + 2];
-                        const double rho2 = (n_x*n_x) + (n_y*n_y);
-                        const double zz = (n_z*n_z);
-                        const double r2 = rho2 + zz;
-                        const double r = sqrt(r2);
-                        const double k = l + m;
-                        const double l2 = (l*l);
-                        const double lp2 = (1 - l)*(l + 1);
-                        const double D = l2*zz - lp2*rho2;
-                        const double G = k/D;
-                        const double c = -G*n_z;
-                        const double l_c = l*fabs(c);
-                        const double a_n = l_c*r;
-                        const double abs_D = fabs(D);
-                        const double r2_D = abs_D*r2;
-                        const double sqrt_r2_D = sqrt(r2_D);
-                        const double b_n = sqrt_r2_D*fabs(G);
-                        const int t_0 = (n_z == 0) | (fabs(n_z) >= 0x1p-400);
-                        const int t_1 = fabs(D) >= 0x1p-400;
-                        const int fast_ok = (t_0) & (t_1) & (r2 >= 0x1p-400) & (r2 <= 0x1p400) & (D != 0);
-                        a_n_b[i] = a_n;
-                        b_n_b[i] = b_n;
-                        c_b[i] = c;
-                        bad |= !(fast_ok);
-                    }
-                    { /* outputs of the last chunk */
-                        const double n_x = n_p[3 * i + 0];
-                        const double n_y = n_p[3 * i + 1];
-                        const double a_n = a_n_p[i];
-                        const double b_n = b_n_p[i];
-                        const double c = c_p[i];
-                        const double centre_0 = c*n_x;
-                        const double centre_1 = c*n_y;
-                        const double semi_axes_0 = a_n;
-                        const double semi_axes_1 = b_n;
-                        centre_p[2 * i + 0] = centre_0;
-                        centre_p[2 * i + 1] = centre_1;
-                        semi_axes_p[2 * i + 0] = semi_axes_0;
-                        semi_axes_p[2 * i + 1] = semi_axes_1;
-                    }
-                }
-            } else {
-                for (i = 0; i < last; ++i) {
-                    { /* outputs of the last chunk */
-                        const double n_x = n_p[3 * i + 0];
-                        const double n_y = n_p[3 * i + 1];
-                        const double a_n = a_n_p[i];
-                        const double b_n = b_n_p[i];
-                        const double c = c_p[i];
-                        const double centre_0 = c*n_x;
-                        const double centre_1 = c*n_y;
-                        const double semi_axes_0 = a_n;
-                        const double semi_axes_1 = b_n;
-                        centre_p[2 * i + 0] = centre_0;
-                        centre_p[2 * i + 1] = centre_1;
-                        semi_axes_p[2 * i + 0] = semi_axes_0;
-                        semi_axes_p[2 * i + 1] = semi_axes_1;
-                    }
-                }
-                for (i = 0; i < len; ++i) {
-                    { /* factors of this chunk */
-                        const double n_x = n_c[3 * i + 0];
-                        const double n_y = n_c[3 * i + 1];
-                        const double n_z = n_c[3 * i + 2];
-                        const double rho2 = (n_x*n_x) + (n_y*n_y);
-                        const double zz = (n_z*n_z);
-                        const double r2 = rho2 + zz;
-                        const double r = sqrt(r2);
-                        const double k = l + m;
-                        const double l2 = (l*l);
-                        const double lp2 = (1 - l)*(l + 1);
-                        const double D = l2*zz - lp2*rho2;
-                        const double G = k/D;
-                        const double c = -G*n_z;
-                        const double l_c = l*fabs(c);
-                        const double a_n = l_c*r;
-                        const double abs_D = fabs(D);
-                        const double r2_D = abs_D*r2;
-                        const double sqrt_r2_D = sqrt(r2_D);
-                        const double b_n = sqrt_r2_D*fabs(G);
-                        const int t_0 = (n_z == 0) | (fabs(n_z) >= 0x1p-400);
-                        const int t_1 = fabs(D) >= 0x1p-400;
-                        const int fast_ok = (t_0) & (t_1) & (r2 >= 0x1p-400) & (r2 <= 0x1p400) & (D != 0);
-                        a_n_b[i] = a_n;
-                        b_n_b[i] = b_n;
-                        c_b[i] = c;
-                        bad |= !(fast_ok);
-                    }
-                }
+            int bad_last;
+            const double *restrict n_c = n + 3 * i0;
+            double *restrict centre_c = centre + 2 * i0;
+            double *restrict semi_axes_c = semi_axes + 2 * i0;
+            for (i = 0; i < len; ++i) {
+                n_x_v[i] = n_c[3 * i + 0];
+                n_y_v[i] = n_c[3 * i + 1];
+                n_z_v[i] = n_c[3 * i + 2];
             }
-            if (last) { /* the last chunk is written: its flags, and the careful kernel where needed */
-                if (!bad_last) {
-                    memset(valid + p0, 1, last);
-                } else {
-                    for (i = 0; i < last; ++i) {
-                        const size_t j = p0 + i;
-                        {
-                            const double n_x = n[3 * j + 0];
-                            const double n_y = n[3 * j + 1];
-                            const double n_z = n[3 * j + 2];
-                            const double rho2 = (n_x*n_x) + (n_y*n_y);
-                            const double zz = (n_z*n_z);
-                            const double r2 = rho2 + zz;
-                            const double l2 = (l*l);
-                            const double lp2 = (1 - l)*(l + 1);
-                            const double D = l2*zz - lp2*rho2;
-                            const int t_0 = (n_z == 0) | (fabs(n_z) >= 0x1p-400);
-                            const int t_1 = fabs(D) >= 0x1p-400;
-                            const int fast_ok = (t_0) & (t_1) & (r2 >= 0x1p-400) & (r2 <= 0x1p400) & (D != 0);
-                            if (fast_ok) {
-                                valid[j] = 1;
-                            } else {
-                                valid[j] = (unsigned char)(cat_line_image_axes_point(l, m, &n[3 * j], &centre[2 * j], &semi_axes[2 * j]) == CAT_OK);
-                            }
+            for (i = 0; i < len; ++i) {
+                const double n_x = n_x_v[i];
+                const double n_y = n_y_v[i];
+                const double n_z = n_z_v[i];
+                const double rho2 = (n_x*n_x) + (n_y*n_y);
+                const double zz = (n_z*n_z);
+                const double r2 = rho2 + zz;
+                const double r = sqrt(r2);
+                const double k = l + m;
+                const double l2 = (l*l);
+                const double lp2 = (1 - l)*(l + 1);
+                const double D = l2*zz - lp2*rho2;
+                const double G = k/D;
+                const double c = -G*n_z;
+                const double l_c = l*fabs(c);
+                const double a_n = l_c*r;
+                const double abs_D = fabs(D);
+                const double r2_D = abs_D*r2;
+                const double sqrt_r2_D = sqrt(r2_D);
+                const double b_n = sqrt_r2_D*fabs(G);
+                const double centre_0 = c*n_x;
+                const double centre_1 = c*n_y;
+                const double semi_axes_0 = a_n;
+                const double semi_axes_1 = b_n;
+                const int t_0 = (n_z == 0) | (fabs(n_z) >= 0x1p-400);
+                const int t_1 = fabs(D) >= 0x1p-400;
+                const int fast_ok = (t_0) & (t_1) & (r2 >= 0x1p-400) & (r2 <= 0x1p400) & (D != 0);
+                centre_0_v[i] = centre_0;
+                centre_1_v[i] = centre_1;
+                semi_axes_0_v[i] = semi_axes_0;
+                semi_axes_1_v[i] = semi_axes_1;
+                bad |= !(fast_ok);
+            }
+            for (i = 0; i < len; ++i) {
+                centre_c[2 * i + 0] = centre_0_v[i];
+                centre_c[2 * i + 1] = centre_1_v[i];
+            }
+            for (i = 0; i < len; ++i) {
+                semi_axes_c[2 * i + 0] = semi_axes_0_v[i];
+                semi_axes_c[2 * i + 1] = semi_axes_1_v[i];
+            }
+            bad_last = bad != 0;
+            if (!bad_last) {
+                memset(valid + p0, 1, len);
+            } else {
+                for (i = 0; i < len; ++i) {
+                    const size_t j = p0 + i;
+                    {
+                        const double n_x = n[3 * j + 0];
+                        const double n_y = n[3 * j + 1];
+                        const double n_z = n[3 * j + 2];
+                        const double rho2 = (n_x*n_x) + (n_y*n_y);
+                        const double zz = (n_z*n_z);
+                        const double r2 = rho2 + zz;
+                        const double l2 = (l*l);
+                        const double lp2 = (1 - l)*(l + 1);
+                        const double D = l2*zz - lp2*rho2;
+                        const int t_0 = (n_z == 0) | (fabs(n_z) >= 0x1p-400);
+                        const int t_1 = fabs(D) >= 0x1p-400;
+                        const int fast_ok = (t_0) & (t_1) & (r2 >= 0x1p-400) & (r2 <= 0x1p400) & (D != 0);
+                        if (fast_ok) {
+                            valid[j] = 1;
+                        } else {
+                            valid[j] = (unsigned char)(cat_line_image_axes_point(l, m, &n[3 * j], &centre[2 * j], &semi_axes[2 * j]) == CAT_OK);
                         }
                     }
                 }
             }
-            if (!len) break;
-            last = len;
-            bad_last = bad != 0;
         }
     }
     return status;
@@ -1923,140 +1765,88 @@ CAT_TARGET_CLONES int cat_line_image_foci_batch(double l, double m, size_t count
         return status;
     }
     {
-        double t_1_s[2][CAT_BATCH_CHUNK];
-        double t_2_s[2][CAT_BATCH_CHUNK];
-        size_t last = 0; /* points in the last chunk (0: none) */
-        int bad_last = 0; /* a point of the last chunk fails the guard */
-        for (i0 = 0;; i0 += CAT_BATCH_CHUNK) {
-            const size_t len = i0 < count ? (count - i0 < CAT_BATCH_CHUNK ? count - i0 : CAT_BATCH_CHUNK) : 0;
-            const int b = (int)(i0 / CAT_BATCH_CHUNK % 2); /* buffers: b of this chunk, 1 - b of the last */
-            const size_t p0 = i0 - (last ? CAT_BATCH_CHUNK : 0);
+        double n_x_v[CAT_SOA_CHUNK];
+        double n_y_v[CAT_SOA_CHUNK];
+        double n_z_v[CAT_SOA_CHUNK];
+        double F_0_v[CAT_SOA_CHUNK];
+        double F_1_v[CAT_SOA_CHUNK];
+        double F_2_v[CAT_SOA_CHUNK];
+        double F_3_v[CAT_SOA_CHUNK];
+        for (i0 = 0; i0 < count; i0 += CAT_SOA_CHUNK) {
+            const size_t len = count - i0 < CAT_SOA_CHUNK ? count - i0 : CAT_SOA_CHUNK;
+            const size_t p0 = i0;
             long long bad = 0; /* nonzero: a point of this chunk fails the guard (as wide as a double) */
-            double *restrict t_1_b = t_1_s[b];
-            double *restrict t_2_b = t_2_s[b];
-            const double *restrict t_1_p = t_1_s[1 - b];
-            const double *restrict t_2_p = t_2_s[1 - b];
-            const double *restrict n_c = n + 3 * (len ? i0 : 0);
-            const double *restrict n_p = n + 3 * p0;
-            double *restrict F_p = F + 4 * p0;
-            if (len == CAT_BATCH_CHUNK && last == CAT_BATCH_CHUNK) {
-                for (i = 0; i < CAT_BATCH_CHUNK; ++i) {
-                    { /* factors of this chunk */
-                        const double n_x = n_c[3 * i + 0];
-                        const double n_y = n_c[3 * i + 1];
-                        const double n_z = n_c[3 * i + 2];
-                        const double rho2 = (n_x*n_x) + (n_y*n_y);
-                        const double zz = (n_z*n_z);
-                        const double r2 = rho2 + zz;
-                        const double r = sqrt(r2);
-                        const double a = fabs(n_z);
-                        const double lp2 = (1 - l)*(l + 1);
-                        const double l_dual = sqrt(lp2);
-                        const double l2 = (l*l);
-                        const double P = a + l_dual*r;
-                        const double N = -l2*zz + lp2*rho2;
-                        const double k = l + m;
-                        const double G = k/(N*P);
-                        const double g_P = G*N;
-                        const double g_N = G*(P*P);
-                        const int t_0 = n_z > 0;
-                        const double t_1 = ((t_0) ? (g_N) : (g_P));
-                        const double t_2 = -((t_0) ? (g_P) : (g_N));
-                        const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
-                        t_1_b[i] = t_1;
-                        t_2_b[i] = t_2;
-                        bad |= !(fast_ok);
-                    }
-                    { /* outputs of the last chunk */
-                        const double n_x = n_p[3 * i + 0];
-                        const double n_y = n_p[3 * i + 1];
-                        const double t_1 = t_1_p[i];
-                        const double t_2 = t_2_p[i];
-                        const double F_0 = n_x*t_1;
-                        const double F_1 = n_y*t_1;
-                        const double F_2 = n_x*t_2;
-                        const double F_3 = n_y*t_2;
-                        F_p[4 * i + 0] = F_0;
-                        F_p[4 * i + 1] = F_1;
-                        F_p[4 * i + 2] = F_2;
-                        F_p[4 * i + 3] = F_3;
-                    }
-                }
-            } else {
-                for (i = 0; i < last; ++i) {
-                    { /* outputs of the last chunk */
-                        const double n_x = n_p[3 * i + 0];
-                        const double n_y = n_p[3 * i + 1];
-                        const double t_1 = t_1_p[i];
-                        const double t_2 = t_2_p[i];
-                        const double F_0 = n_x*t_1;
-                        const double F_1 = n_y*t_1;
-                        const double F_2 = n_x*t_2;
-                        const double F_3 = n_y*t_2;
-                        F_p[4 * i + 0] = F_0;
-                        F_p[4 * i + 1] = F_1;
-                        F_p[4 * i + 2] = F_2;
-                        F_p[4 * i + 3] = F_3;
-                    }
-                }
-                for (i = 0; i < len; ++i) {
-                    { /* factors of this chunk */
-                        const double n_x = n_c[3 * i + 0];
-                        const double n_y = n_c[3 * i + 1];
-                        const double n_z = n_c[3 * i + 2];
-                        const double rho2 = (n_x*n_x) + (n_y*n_y);
-                        const double zz = (n_z*n_z);
-                        const double r2 = rho2 + zz;
-                        const double r = sqrt(r2);
-                        const double a = fabs(n_z);
-                        const double lp2 = (1 - l)*(l + 1);
-                        const double l_dual = sqrt(lp2);
-                        const double l2 = (l*l);
-                        const double P = a + l_dual*r;
-                        const double N = -l2*zz + lp2*rho2;
-                        const double k = l + m;
-                        const double G = k/(N*P);
-                        const double g_P = G*N;
-                        const double g_N = G*(P*P);
-                        const int t_0 = n_z > 0;
-                        const double t_1 = ((t_0) ? (g_N) : (g_P));
-                        const double t_2 = -((t_0) ? (g_P) : (g_N));
-                        const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
-                        t_1_b[i] = t_1;
-                        t_2_b[i] = t_2;
-                        bad |= !(fast_ok);
-                    }
-                }
+            int bad_last;
+            const double *restrict n_c = n + 3 * i0;
+            double *restrict F_c = F + 4 * i0;
+            for (i = 0; i < len; ++i) {
+                n_x_v[i] = n_c[3 * i + 0];
+                n_y_v[i] = n_c[3 * i + 1];
+                n_z_v[i] = n_c[3 * i + 2];
             }
-            if (last) { /* the last chunk is written: its flags, and the careful kernel where needed */
-                if (!bad_last) {
-                    memset(valid + p0, 1, last);
-                } else {
-                    for (i = 0; i < last; ++i) {
-                        const size_t j = p0 + i;
-                        {
-                            const double n_x = n[3 * j + 0];
-                            const double n_y = n[3 * j + 1];
-                            const double n_z = n[3 * j + 2];
-                            const double rho2 = (n_x*n_x) + (n_y*n_y);
-                            const double zz = (n_z*n_z);
-                            const double r2 = rho2 + zz;
-                            const double lp2 = (1 - l)*(l + 1);
-                            const double l2 = (l*l);
-                            const double N = -l2*zz + lp2*rho2;
-                            const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
-                            if (fast_ok) {
-                                valid[j] = 1;
-                            } else {
-                                valid[j] = (unsigned char)(cat_line_image_foci_point(l, m, &n[3 * j], &F[4 * j]) == CAT_OK);
-                            }
+            for (i = 0; i < len; ++i) {
+                const double n_x = n_x_v[i];
+                const double n_y = n_y_v[i];
+                const double n_z = n_z_v[i];
+                const double rho2 = (n_x*n_x) + (n_y*n_y);
+                const double zz = (n_z*n_z);
+                const double r2 = rho2 + zz;
+                const double r = sqrt(r2);
+                const double a = fabs(n_z);
+                const double lp2 = (1 - l)*(l + 1);
+                const double l_dual = sqrt(lp2);
+                const double l2 = (l*l);
+                const double P = a + l_dual*r;
+                const double N = -l2*zz + lp2*rho2;
+                const double k = l + m;
+                const double G = k/(N*P);
+                const double g_P = G*N;
+                const double g_N = G*(P*P);
+                const int t_0 = n_z > 0;
+                const double t_1 = ((t_0) ? (g_N) : (g_P));
+                const double t_2 = -((t_0) ? (g_P) : (g_N));
+                const double F_0 = n_x*t_1;
+                const double F_1 = n_y*t_1;
+                const double F_2 = n_x*t_2;
+                const double F_3 = n_y*t_2;
+                const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
+                F_0_v[i] = F_0;
+                F_1_v[i] = F_1;
+                F_2_v[i] = F_2;
+                F_3_v[i] = F_3;
+                bad |= !(fast_ok);
+            }
+            for (i = 0; i < len; ++i) {
+                F_c[4 * i + 0] = F_0_v[i];
+                F_c[4 * i + 1] = F_1_v[i];
+                F_c[4 * i + 2] = F_2_v[i];
+                F_c[4 * i + 3] = F_3_v[i];
+            }
+            bad_last = bad != 0;
+            if (!bad_last) {
+                memset(valid + p0, 1, len);
+            } else {
+                for (i = 0; i < len; ++i) {
+                    const size_t j = p0 + i;
+                    {
+                        const double n_x = n[3 * j + 0];
+                        const double n_y = n[3 * j + 1];
+                        const double n_z = n[3 * j + 2];
+                        const double rho2 = (n_x*n_x) + (n_y*n_y);
+                        const double zz = (n_z*n_z);
+                        const double r2 = rho2 + zz;
+                        const double lp2 = (1 - l)*(l + 1);
+                        const double l2 = (l*l);
+                        const double N = -l2*zz + lp2*rho2;
+                        const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
+                        if (fast_ok) {
+                            valid[j] = 1;
+                        } else {
+                            valid[j] = (unsigned char)(cat_line_image_foci_point(l, m, &n[3 * j], &F[4 * j]) == CAT_OK);
                         }
                     }
                 }
             }
-            if (!len) break;
-            last = len;
-            bad_last = bad != 0;
         }
     }
     return status;
