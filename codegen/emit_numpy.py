@@ -705,14 +705,47 @@ def _flat_ops(
     return ops
 
 
+def _private_rows(
+    ops: list[tuple[str, str, list[str], str]], private: dict[str, dict[int, str]], keep: Sequence[str]
+) -> dict[str, str]:
+    """The names bound to rows of the arrays in ``private`` (arrays the fast form made itself: its copy of
+    the points, their squares; ``private[array]``: its rows bound to names before the block, index ->
+    name), by ``name = array[i]`` in ``ops`` or before the block, that may be written once they are dead:
+    the array is not read whole by the block and each of those rows is bound to that one name and read
+    through it only. Name -> "f"."""
+    if not private:
+        return {}
+    uses: dict[str, list[str]] = {}  # a private array -> how each read of it in ops reads it
+    for dest, _, args, kind in ops:
+        for a in args:
+            node = ast.parse(a, mode="eval").body
+            for n in _names(node) & set(private):
+                row = (kind == "=" and isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name)
+                       and isinstance(node.slice, ast.Constant) and type(node.slice.value) is int)
+                uses.setdefault(n, []).append(f"{node.slice.value}:{dest}" if row else "whole")  # type: ignore
+    out: dict[str, str] = {}
+    for array, bound in private.items():
+        reads = uses.get(array, [])
+        if "whole" in reads:
+            continue
+        rows = [*(f"{i}:{name}" for i, name in bound.items()), *reads]
+        index = [r.split(":")[0] for r in rows]
+        for r in rows:
+            i, name = r.split(":")
+            if index.count(i) == 1 and name not in keep:
+                out[name] = "f"
+    return out
+
+
 def _flat_block(
     pairs: list[tuple[str, str]], arrays: set[str], columns: dict[str, str], keep: Sequence[str],
-    constants: dict[str, str], prefix: str,
+    constants: dict[str, str], prefix: str, private: dict[str, dict[int, str]] | None = None,
 ) -> list[str]:
     """The assignments ``pairs`` as one numpy call per operation, each result written into a buffer that
     is no longer needed (``out=``; a select by ``numpy.putmask`` into its dead "else" operand) and every
     output component straight into its column ``columns[name]``. Only the storage changes: the same
-    operations on the same operands, in the same order for each value."""
+    operations on the same operands, in the same order for each value. ``private``: arrays the caller
+    made for this block alone (see :func:`_private_rows`): their rows are buffers too once dead."""
     ops = _flat_ops(pairs, arrays, constants, prefix)
     reads = [n for _, _, args, _ in ops for a in args for n in _names(ast.parse(a, mode="eval"))]
     made = {dest: i for i, (dest, _, _, kind) in enumerate(ops) if kind in "fb"}
@@ -729,7 +762,10 @@ def _flat_block(
         for a in args:
             for n in _names(ast.parse(a, mode="eval")):
                 last[n] = i
-    owned: dict[str, str] = {}  # name -> kind, for arrays this block allocated and nothing aliases
+    rows = _private_rows(ops, private or {}, keep)
+    # name -> kind, for arrays this block allocated (or private rows) and nothing aliases
+    bound = {n for p in (private or {}).values() for n in p.values()}
+    owned: dict[str, str] = {n: k for n, k in rows.items() if n in bound}
     free: dict[str, list[str]] = {"f": [], "b": []}
     kinds = {a: "f" for a in arrays}  # the inputs are points (or their squares)
     for dest, _, args, kind in ops:
@@ -745,6 +781,8 @@ def _flat_block(
             lines.append(f"{column} = {args[0]}" if column else f"{dest} = {args[0]}")
             if column and needed:
                 lines.append(f"{dest} = {column}")
+            elif not column and dest in rows:
+                owned[dest] = rows[dest]  # a private row: a buffer once dead
             continue
         if kind == "w":
             c, a, b = args
@@ -974,8 +1012,10 @@ def _fast_functions(lw: Lowered, printer: NumpyPrinter) -> list[str]:
 
     def finish(pairs: list[tuple[str, str]], scalar: set[str]) -> list[str]:
         arrays = {*pt.names, f"{pt.name}_t", f"{pt.name}_t_squared"}
+        # the copy of the points and their squares are this form's own: their rows are buffers once dead
+        private = {f"{pt.name}_t": dict(enumerate(pt.names)), f"{pt.name}_t_squared": {}}
         lines = _flat_block(pairs, arrays, column, [n for n, _ in fast.targets], constants,
-                            f"_{s.name.upper()}_BOUND")
+                            f"_{s.name.upper()}_BOUND", private)
         flag_is_array.append(any(ln.startswith(f"{fast.ok} = _") for ln in lines))
         return lines
 

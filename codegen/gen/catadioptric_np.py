@@ -447,15 +447,15 @@ def _spherical_projection_fast(
     k = l + m
     _v0 = X_t_squared[0]
     _v1 = X_t_squared[1]
-    rho2 = _add(_v0, _v1)
+    rho2 = _add(_v0, _v1, out=_v0)
     zz = X_t_squared[2]
-    r2 = _add(rho2, zz)
+    r2 = _add(rho2, zz, out=_v1)
     r = _sqrt(r2)
     a = _absolute(z)
     _v2 = _multiply(l, r, out=r)
     P = _add(a, _v2, out=a)
-    _v3 = _multiply(c_l, zz, out=_v2)
-    _v4 = _multiply((l*l), rho2)
+    _v3 = _multiply(c_l, zz, out=zz)
+    _v4 = _multiply((l*l), rho2, out=_v2)
     N = _add(_v3, _v4, out=_v3)
     _v5 = _multiply(N, P, out=_v4)
     G = _divide(k, _v5, out=_v5)
@@ -789,7 +789,7 @@ def _projection_jacobian_fast(
     EE_n = _square(E_n)
     _v7 = _multiply(a, l)
     U = _add(_v7, r, out=_v7)
-    _v8 = _multiply((-c_l), zz)
+    _v8 = _multiply((-c_l), zz, out=zz)
     V = _add(_v8, rho2, out=_v8)
     s_p = _divide(V, U, out=V)
     s_n = U
@@ -867,15 +867,15 @@ def _projection_jacobian_fast(
     _multiply(_v50, y, out=J_lm[:, 2])
     _multiply(t_10, y, out=J_lm[:, 3])
     _v51 = _equal(x, _PROJECTION_JACOBIAN_BOUND_2)
-    _v52 = _absolute(x, out=t_10)
+    _v52 = _absolute(x, out=x)
     _v53 = _greater_equal(_v52, _PROJECTION_JACOBIAN_BOUND_4)
     t_11 = _logical_or(_v51, _v53, out=_v51)
     _v54 = _equal(y, _PROJECTION_JACOBIAN_BOUND_2, out=_v53)
-    _v55 = _absolute(y, out=_v52)
+    _v55 = _absolute(y, out=y)
     _v56 = _greater_equal(_v55, _PROJECTION_JACOBIAN_BOUND_4)
     t_12 = _logical_or(_v54, _v56, out=_v54)
     _v57 = _equal(z, _PROJECTION_JACOBIAN_BOUND_2, out=_v56)
-    _v58 = _absolute(z, out=_v55)
+    _v58 = _absolute(z, out=z)
     _v59 = _greater_equal(_v58, _PROJECTION_JACOBIAN_BOUND_4)
     t_13 = _logical_or(_v57, _v59, out=_v57)
     _v60 = _absolute(N, out=N)
@@ -1198,8 +1198,8 @@ def _lift_fast(
     if k > 0:
         _v0 = q_t_squared[0]
         _v1 = q_t_squared[1]
-        rho2 = _add(_v0, _v1)
-        den = _add(KK, rho2)
+        rho2 = _add(_v0, _v1, out=_v0)
+        den = _add(KK, rho2, out=_v1)
         _v2 = _multiply(c_l, rho2)
         D = _add(KK, _v2, out=_v2)
         sqrt_D = _sqrt(D, out=D)
@@ -1222,8 +1222,8 @@ def _lift_fast(
     else:
         _v0 = q_t_squared[0]
         _v1 = q_t_squared[1]
-        rho2 = _add(_v0, _v1)
-        den = _add(KK, rho2)
+        rho2 = _add(_v0, _v1, out=_v0)
+        den = _add(KK, rho2, out=_v1)
         _v2 = _multiply(c_l, rho2)
         D = _add(KK, _v2, out=_v2)
         sqrt_D = _sqrt(D, out=D)
@@ -1501,10 +1501,10 @@ def _line_image_conic_fast(
     p_xz = _multiply(n_x, n_z)
     p_yz = _multiply(n_y, n_z)
     _v0 = _multiply(l2, zz)
-    _v1 = _multiply(lp2, xx)
+    _v1 = _multiply(lp2, xx, out=xx)
     d_0 = _subtract(_v0, _v1, out=_v0)
-    _v2 = _multiply(l2, zz, out=_v1)
-    _v3 = _multiply(lp2, yy)
+    _v2 = _multiply(l2, zz, out=zz)
+    _v3 = _multiply(lp2, yy, out=yy)
     d_1 = _subtract(_v2, _v3, out=_v2)
     w_01 = _multiply(lp2, p_xy, out=p_xy)
     w_02 = _multiply(k, p_xz, out=p_xz)
@@ -1526,14 +1526,14 @@ def _line_image_conic_fast(
     C[:, 6] = c_02
     C[:, 7] = c_12
     _v6 = _equal(n_x, _LINE_IMAGE_CONIC_BOUND_1)
-    _v7 = _absolute(n_x, out=w_22)
+    _v7 = _absolute(n_x, out=n_x)
     _v8 = _greater_equal(_v7, _LINE_IMAGE_CONIC_BOUND_2)
     t_0 = _logical_or(_v6, _v8, out=_v6)
     _v9 = _equal(n_y, _LINE_IMAGE_CONIC_BOUND_1, out=_v8)
-    _v10 = _absolute(n_y, out=_v7)
+    _v10 = _absolute(n_y, out=n_y)
     _v11 = _greater_equal(_v10, _LINE_IMAGE_CONIC_BOUND_2)
     t_1 = _logical_or(_v9, _v11, out=_v9)
-    _v12 = _absolute(n_z, out=_v10)
+    _v12 = _absolute(n_z, out=n_z)
     t_2 = _greater_equal(_v12, _LINE_IMAGE_CONIC_BOUND_2, out=_v11)
     t_3 = _less_equal(s2, _LINE_IMAGE_CONIC_BOUND_3)
     _v13 = _logical_and(t_2, t_3, out=t_2)
@@ -1788,11 +1788,11 @@ def _line_image_axes_fast(
     lp2 = (1 - l)*(l + 1)
     _v0 = n_t_squared[0]
     _v1 = n_t_squared[1]
-    rho2 = _add(_v0, _v1)
+    rho2 = _add(_v0, _v1, out=_v0)
     zz = n_t_squared[2]
-    r2 = _add(rho2, zz)
+    r2 = _add(rho2, zz, out=_v1)
     r = _sqrt(r2)
-    _v2 = _multiply(l2, zz)
+    _v2 = _multiply(l2, zz, out=zz)
     _v3 = _multiply(lp2, rho2, out=rho2)
     D = _subtract(_v2, _v3, out=_v2)
     G = _divide(k, D, out=_v3)
@@ -1808,12 +1808,12 @@ def _line_image_axes_fast(
     _multiply(sqrt_r2_D, _v6, out=semi_axes[:, 1])
     _multiply(c, n_x, out=centre[:, 0])
     _multiply(c, n_y, out=centre[:, 1])
-    _v7 = _absolute(D, out=c)
+    _v7 = _absolute(D, out=n_y)
     _v8 = _minimum(_v7, r2, out=_v7)
     fast_ok_0 = _greater_equal(_v8, _LINE_IMAGE_AXES_BOUND_0)
     fast_ok_1 = _less_equal(r2, _LINE_IMAGE_AXES_BOUND_1)
     _v9 = _equal(n_z, _LINE_IMAGE_AXES_BOUND_2)
-    _v10 = _absolute(n_z, out=r2)
+    _v10 = _absolute(n_z, out=n_z)
     _v11 = _greater_equal(_v10, _LINE_IMAGE_AXES_BOUND_0)
     fast_ok_2 = _logical_or(_v9, _v11, out=_v9)
     _v12 = _not_equal(D, _LINE_IMAGE_AXES_BOUND_2, out=_v11)
@@ -2036,15 +2036,15 @@ def _line_image_foci_fast(
     k = l + m
     _v0 = n_t_squared[0]
     _v1 = n_t_squared[1]
-    rho2 = _add(_v0, _v1)
+    rho2 = _add(_v0, _v1, out=_v0)
     zz = n_t_squared[2]
-    r2 = _add(rho2, zz)
+    r2 = _add(rho2, zz, out=_v1)
     r = _sqrt(r2)
     a = _absolute(n_z)
     _v2 = _multiply(l_dual, r, out=r)
     P = _add(a, _v2, out=a)
-    _v3 = _multiply((-l2), zz, out=_v2)
-    _v4 = _multiply(lp2, rho2)
+    _v3 = _multiply((-l2), zz, out=zz)
+    _v4 = _multiply(lp2, rho2, out=_v2)
     N = _add(_v3, _v4, out=_v3)
     _v5 = _multiply(N, P, out=_v4)
     G = _divide(k, _v5, out=_v5)
