@@ -33,7 +33,12 @@ _minimum, _maximum, _hypot = numpy.minimum, numpy.maximum, numpy.hypot
 _greater, _greater_equal, _equal = numpy.greater, numpy.greater_equal, numpy.equal
 _less, _less_equal, _not_equal = numpy.less, numpy.less_equal, numpy.not_equal
 _logical_and, _logical_or, _logical_not = numpy.logical_and, numpy.logical_or, numpy.logical_not
-_where, _putmask = numpy.where, numpy.putmask
+#: numpy.where, numpy.putmask and numpy.count_nonzero without the __array_function__ dispatch (the
+#: implementation each dispatches to, for ndarrays the same call; a fast form and its driver pass only
+#: arrays they made): half a microsecond less per call. The public function if numpy has no such attribute
+_where = getattr(numpy.where, "_implementation", numpy.where)
+_putmask = getattr(numpy.putmask, "_implementation", numpy.putmask)
+_count_nonzero = getattr(numpy.count_nonzero, "_implementation", numpy.count_nonzero)
 #: what a function with ``return_masks`` returns: outputs (float) and masks (bool)
 _Arrays = tuple[NDArray[numpy.float64] | NDArray[numpy.bool_], ...]
 
@@ -956,7 +961,7 @@ def _fast_driver(lw: Lowered, printer: NumpyPrinter) -> list[str]:
         out += [f"{ind}if return_masks:", *[f"{ind}    {c}" for c, mk in zip(copies, others, strict=True)
                                             if mk in asked]]
     # count_nonzero: a third of the cost of .all() on a thousand flags
-    out += [f"{ind}if numpy.count_nonzero({s.masks[0]}) != count:",
+    out += [f"{ind}if _count_nonzero({s.masks[0]}) != count:",
             f"{ind}    rest = numpy.flatnonzero(~{s.masks[0]})"]
     got = [f"{o.name}[rest]" for o in s.outputs] + [f"{mk}_rest" if mk in asked else f"{mk}[rest]"
                                                     for mk in s.masks]

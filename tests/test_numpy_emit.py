@@ -62,3 +62,20 @@ def test_a_row_that_is_a_result_is_kept():
     pairs = [("u", "P_t_squared[0]"), ("w", "u + x")]
     lines = _flat_block(pairs, set(ARRAYS), {}, ["u", "w"], {}, "_B", PRIVATE)
     assert not any("out=u" in ln for ln in lines), lines
+
+
+def test_select_helpers_are_numpy_s_own_calls():
+    """The fast forms' where, putmask and count_nonzero: the implementations numpy's public functions
+    dispatch to for ndarrays (no __array_function__ step), or the public functions themselves."""
+    from codegen.gen import catadioptric_np as gen
+
+    helpers = {"_where": np.where, "_putmask": np.putmask, "_count_nonzero": np.count_nonzero}
+    for helper, public in helpers.items():
+        assert getattr(gen, helper) is getattr(public, "_implementation", public)
+    c = np.array([True, False, True])
+    a, b = np.array([1.0, -0.0, np.nan]), np.array([-0.0, 2.0, 3.0])
+    assert np.array_equal(gen._where(c, a, b).view(np.int64), np.where(c, a, b).view(np.int64))
+    out = b.copy()
+    gen._putmask(out, c, a)
+    assert np.array_equal(out.view(np.int64), np.where(c, a, b).view(np.int64))
+    assert gen._count_nonzero(c) == 2

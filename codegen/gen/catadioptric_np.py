@@ -43,7 +43,12 @@ _minimum, _maximum, _hypot = numpy.minimum, numpy.maximum, numpy.hypot
 _greater, _greater_equal, _equal = numpy.greater, numpy.greater_equal, numpy.equal
 _less, _less_equal, _not_equal = numpy.less, numpy.less_equal, numpy.not_equal
 _logical_and, _logical_or, _logical_not = numpy.logical_and, numpy.logical_or, numpy.logical_not
-_where, _putmask = numpy.where, numpy.putmask
+#: numpy.where, numpy.putmask and numpy.count_nonzero without the __array_function__ dispatch (the
+#: implementation each dispatches to, for ndarrays the same call; a fast form and its driver pass only
+#: arrays they made): half a microsecond less per call. The public function if numpy has no such attribute
+_where = getattr(numpy.where, "_implementation", numpy.where)
+_putmask = getattr(numpy.putmask, "_implementation", numpy.putmask)
+_count_nonzero = getattr(numpy.count_nonzero, "_implementation", numpy.count_nonzero)
 #: what a function with ``return_masks`` returns: outputs (float) and masks (bool)
 _Arrays = tuple[NDArray[numpy.float64] | NDArray[numpy.bool_], ...]
 
@@ -404,7 +409,7 @@ def spherical_projection(
             valid[part] = _spherical_projection_fast(l, m, flat[part], q[part], q_antipodal[part])
     if return_masks:
         valid_antipodal = valid.copy()  # the fast form: every output where it stands
-    if numpy.count_nonzero(valid) != count:
+    if _count_nonzero(valid) != count:
         rest = numpy.flatnonzero(~valid)
         (q[rest], q_antipodal[rest], valid[rest], valid_antipodal_rest) = (
             _spherical_projection_careful(l, m, flat[rest])
@@ -729,7 +734,7 @@ def projection_jacobian(
         for start in range(0, count, _CHUNK):
             part = slice(start, start + _CHUNK)
             valid[part] = _projection_jacobian_fast(l, m, flat[part], J_X[part], J_lm[part])
-    if numpy.count_nonzero(valid) != count:
+    if _count_nonzero(valid) != count:
         rest = numpy.flatnonzero(~valid)
         (J_X[rest], J_lm[rest], valid[rest]) = (
             _projection_jacobian_careful(l, m, flat[rest])
@@ -1162,7 +1167,7 @@ def lift(
         for start in range(0, count, _CHUNK):
             part = slice(start, start + _CHUNK)
             valid[part] = _lift_fast(l, m, flat[part], S[part])
-    if numpy.count_nonzero(valid) != count:
+    if _count_nonzero(valid) != count:
         rest = numpy.flatnonzero(~valid)
         (S[rest], valid[rest]) = (
             _lift_careful(l, m, flat[rest])
@@ -1455,7 +1460,7 @@ def line_image_conic(
         for start in range(0, count, _CHUNK):
             part = slice(start, start + _CHUNK)
             valid[part] = _line_image_conic_fast(l, m, flat[part], C[part])
-    if numpy.count_nonzero(valid) != count:
+    if _count_nonzero(valid) != count:
         rest = numpy.flatnonzero(~valid)
         (C[rest], valid[rest]) = (
             _line_image_conic_careful(l, m, flat[rest])
@@ -1748,7 +1753,7 @@ def line_image_axes(
         for start in range(0, count, _CHUNK):
             part = slice(start, start + _CHUNK)
             valid[part] = _line_image_axes_fast(l, m, flat[part], centre[part], semi_axes[part])
-    if numpy.count_nonzero(valid) != count:
+    if _count_nonzero(valid) != count:
         rest = numpy.flatnonzero(~valid)
         (centre[rest], semi_axes[rest], valid[rest]) = (
             _line_image_axes_careful(l, m, flat[rest])
@@ -1998,7 +2003,7 @@ def line_image_foci(
         for start in range(0, count, _CHUNK):
             part = slice(start, start + _CHUNK)
             valid[part] = _line_image_foci_fast(l, m, flat[part], F[part])
-    if numpy.count_nonzero(valid) != count:
+    if _count_nonzero(valid) != count:
         rest = numpy.flatnonzero(~valid)
         (F[rest], valid[rest]) = (
             _line_image_foci_careful(l, m, flat[rest])
