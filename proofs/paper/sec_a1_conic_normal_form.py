@@ -92,7 +92,10 @@ def foci_of_diagonal(alpha: sp.Expr, beta: sp.Expr) -> tuple[sp.Matrix, sp.Matri
     C = sp.diag(alpha, beta, -1)
     u = sp.Symbol("u")
     A = C.adjugate()
-    eq = sp.expand(A[2, 2] * u**2 - 2 * A[0, 2] * u + A[0, 0] - A[1, 1])
+    # One fraction p/q over common factors (q free of u, so the roots are those of p): sp.solve then
+    # returns the same roots as on the expanded sum of fractions, without that sum's huge denominators
+    # (for C' of Appendix 1, 0.5 s instead of 6-9 s; tests/test_appendix1_foci.py compares the two).
+    eq = sp.cancel(A[2, 2] * u**2 - 2 * A[0, 2] * u + A[0, 0] - A[1, 1])
     roots = sp.solve(eq, u)
     return sp.Matrix([roots[0], 0, 1]), sp.Matrix([roots[1], 0, 1])
 
