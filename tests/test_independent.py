@@ -259,3 +259,21 @@ def test_time_bounds_nest():
             busy(2)
         busy(2)  # the outer bound is in force again after the inner one
     assert time.monotonic() - t0 < 1.0
+
+
+def test_factor_keys_kept_per_domain():
+    """The roots' factors are kept per process by (expression, relations, order): the radicand 1 - n_z^2
+    on a domain without the relation n_x^2 + n_y^2 + n_z^2 = 1 has only its own factors, where on the unit
+    normals its normal form n_x^2 + n_y^2 adds one; neither answer may be served for the other."""
+    import dataclasses
+
+    e = 1 - S.nz**2
+    I._FACTOR_KEYS.clear()
+    sphere = domain("unit normal", UNIT_N)
+    free = dataclasses.replace(sphere, relations=())
+    on_sphere = I._Roots([sp.sqrt(e)], sphere).factors
+    off_sphere = I._Roots([sp.sqrt(e)], free).factors
+    assert off_sphere < on_sphere and S.nx**2 + S.ny**2 in on_sphere
+    I._FACTOR_KEYS.clear()
+    assert I._Roots([sp.sqrt(e)], free).factors == off_sphere
+    assert I._Roots([sp.sqrt(e)], sphere).factors == on_sphere

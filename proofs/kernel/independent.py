@@ -347,6 +347,10 @@ def _canon(f: sp.Expr, gens: list[sp.Symbol]) -> sp.Expr | None:
     return prim.as_expr()
 
 
+#: :meth:`_Roots._factor_keys` by (expression, domain relations, domain order)
+_FACTOR_KEYS: dict[tuple[Any, ...], frozenset[sp.Expr]] = {}
+
+
 class _Roots:
     """The radicands of the square roots and the arguments of the |.| occurring in some expressions."""
 
@@ -362,7 +366,7 @@ class _Roots:
                     arg = n.args[0]
                     self.bases.append(sp.cancel(arg / sp.I) if arg.has(sp.I) else arg)
         self.factors: set[sp.Expr] = set()
-        for b in self.bases:
+        for b in dict.fromkeys(self.bases):  # a radicand occurs in the residual and in the sides: once
             if _has_radical(b):
                 continue
             self.factors |= self._factor_keys(b)
@@ -375,7 +379,15 @@ class _Roots:
         gens = _gens(e, *rels, first=self.order)
         return sp.expand(sp.reduced(e, rels, *gens, order="lex")[1])
 
-    def _factor_keys(self, e: sp.Expr) -> set[sp.Expr]:
+    def _factor_keys(self, e: sp.Expr) -> frozenset[sp.Expr]:
+        """The canonical irreducible factors of ``e``'s numerator and denominator, as they are and modulo
+        the domain's relations. A function of ``e``, the domain's relations and its order alone, so it is
+        kept per process (:data:`_FACTOR_KEYS`): a pair's two members, and the certificates of one
+        quantity, share their roots."""
+        key = (e, tuple(self.domain.relations), tuple(self.order))
+        hit = _FACTOR_KEYS.get(key)
+        if hit is not None:
+            return hit
         keys: set[sp.Expr] = set()
         num, den = sp.fraction(sp.together(e))
         for poly in (num, den, self._nf(num), self._nf(den)):
@@ -383,7 +395,10 @@ class _Roots:
                 k = _canon(fac, self.order)
                 if k is not None:
                     keys.add(k)
-        return keys
+        if len(_FACTOR_KEYS) >= 4096:
+            _FACTOR_KEYS.clear()
+        out = _FACTOR_KEYS[key] = frozenset(keys)
+        return out
 
     def explains(self, radicand: sp.Expr) -> str | None:
         """None if every non-constant factor of ``radicand`` is a factor of a root's radicand (see module)."""
