@@ -1,6 +1,7 @@
-"""Appendix 1's focus condition: :func:`foci_of_diagonal` solves one cancelled fraction instead of the
-expanded sum of fractions it once solved (issue 14: 6-9 s of ``make verify`` for C'). The roots must be
-the very same expressions (``srepr``), so that no verdict, certificate or generated code can change."""
+"""Appendix 1's focus condition: :func:`foci_of_diagonal` takes adj(C) from the generic diagonal matrix and
+solves one cancelled fraction, instead of the adjugate of C itself and the expanded sum of fractions it
+once solved (issue 14: 6-9 s of ``make verify`` for C'). The roots must be the very same expressions
+(``srepr``), so that no verdict, certificate or generated code can change."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ from proofs.paper.sec_a1_conic_normal_form import A_AX, B_AX, foci_of_diagonal
 
 
 def _expanded_roots(alpha: sp.Expr, beta: sp.Expr) -> tuple[sp.Matrix, sp.Matrix]:
-    """The former route: sp.solve on the expanded condition l^T adj(C) l = 0."""
+    """The former route: sp.solve on the expanded condition l^T adj(C) l = 0, adj(C) of C itself."""
     C = sp.diag(alpha, beta, -1)
     u = sp.Symbol("u")
     A = C.adjugate()

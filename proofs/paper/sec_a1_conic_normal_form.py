@@ -89,12 +89,14 @@ claim(
 def foci_of_diagonal(alpha: sp.Expr, beta: sp.Expr) -> tuple[sp.Matrix, sp.Matrix]:
     """Foci (u, 0, 1) of diag(alpha, beta, -1) from the focus condition l^T adj(C) l = 0,
     l = F x (1, i, 0)."""
-    C = sp.diag(alpha, beta, -1)
     u = sp.Symbol("u")
-    A = C.adjugate()
+    # adj(C) of the generic diag(a, b, -1), then a = alpha, b = beta: the same matrix as the adjugate of
+    # diag(alpha, beta, -1), without the cofactor expansion on C''s large rational entries
+    a_, b_ = sp.Dummy("alpha"), sp.Dummy("beta")
+    A = sp.diag(a_, b_, -1).adjugate().xreplace({a_: alpha, b_: beta})
     # One fraction p/q over common factors (q free of u, so the roots are those of p): sp.solve then
     # returns the same roots as on the expanded sum of fractions, without that sum's huge denominators
-    # (for C' of Appendix 1, 0.5 s instead of 6-9 s; tests/test_appendix1_foci.py compares the two).
+    # (for C' of Appendix 1, about 1 s instead of 6-9 s; tests/test_appendix1_foci.py compares the two).
     eq = sp.cancel(A[2, 2] * u**2 - 2 * A[0, 2] * u + A[0, 0] - A[1, 1])
     roots = sp.solve(eq, u)
     return sp.Matrix([roots[0], 0, 1]), sp.Matrix([roots[1], 0, 1])
