@@ -8,7 +8,15 @@ import time
 
 from proofs.errata.catalog import SETTLED, claims_read, load
 from proofs.errata.pool import run_parallel, settled
-from proofs.errata.report import ROOT, _Items, independent_recheck, public, run_claim, run_entry
+from proofs.errata.report import (
+    ROOT,
+    SLOW_FIRST,
+    _Items,
+    independent_recheck,
+    public,
+    run_claim,
+    run_entry,
+)
 from proofs.kernel.registry import CLAIMS
 
 
@@ -41,9 +49,14 @@ def test_parallel_run_equals_a_single_process_run():
 class _Fake:
     """Items that finish in reverse order; item 2 reads claim "c0"; item 3 kills its worker."""
 
-    def __init__(self, die: bool = False):
+    def __init__(self, die: bool = False, first: tuple[int, ...] = ()):
         self.die = die
+        self.first = first
         self.seen: dict[str, object] = {}
+        self.ran: list[int] = []  # in the worker: the items it decided before this one
+
+    def slow_first(self) -> list[int]:
+        return list(self.first)
 
     def __len__(self) -> int:
         return 4
@@ -52,7 +65,9 @@ class _Fake:
         if i == 3 and self.die:
             os._exit(3)
         time.sleep(0.05 * (4 - i))
-        return {"id": f"item{i}", "verdict": "holds", "read": sorted(self.seen)}
+        before = list(self.ran)
+        self.ran.append(i)
+        return {"id": f"item{i}", "verdict": "holds", "read": sorted(self.seen), "before": before}
 
     def needs(self, i: int) -> list[str]:
         return ["c0"] if i == 2 else []
@@ -87,3 +102,20 @@ def test_settled_verdict_keeps_what_the_catalog_reads():
         v.certificate.as_json(),
     )
     assert s.inputs is None and "cofactors" not in s.certificate.data
+
+
+def test_slow_items_are_handed_out_first_and_still_wait_for_their_claims():
+    """One worker: the items named slow come first (3), except one that reads a claim not yet decided (2
+    reads c0, item 0), which waits for it; the results are still in item order."""
+    out = run_parallel(_Fake(first=(2, 3)), jobs=1)
+    assert [r["id"] for r in out] == ["item0", "item1", "item2", "item3"]
+    order = max((r["before"] + [int(r["id"][4:])] for r in out), key=len)
+    assert order == [3, 0, 2, 1]
+
+
+def test_the_slow_items_named_exist():
+    """A renamed item would silently drop out of the hint: every id of SLOW_FIRST is a claim or an entry."""
+    ids = set(CLAIMS) | {f"paper.{e.id}" for e in load()}
+    assert set(SLOW_FIRST) <= ids
+    items = _Items(list(CLAIMS.values()), load())
+    assert [items.item_id(i) for i in items.slow_first()] == list(SLOW_FIRST)

@@ -114,6 +114,8 @@ class Items(Protocol):
         """The result of item ``i`` when its worker raised or died."""
         ...
 
+    # optional: ``slow_first() -> list[int]``, items to hand out before the others (a scheduling hint)
+
 
 def run_parallel(
     items: Items, jobs: int, on_result: Callable[[dict[str, Any]], None] | None = None
@@ -133,7 +135,11 @@ def run_parallel(
     results: list[dict[str, Any] | None] = [None] * n
     verdicts: dict[str, Verdict] = {}  # claim id -> settled verdict, as the claims finish
     pending = {c for i in range(n) if (c := items.claim_of(i)) is not None}  # claims not decided yet
-    waiting = list(range(n))  # in item order
+    # in item order, except the items the run names as slow (Items.slow_first, optional), handed out first
+    # so that no worker is left with one of them at the end while the others idle; the order changes
+    # nothing but which worker decides what (the results go back to their places)
+    first = [i for i in getattr(items, "slow_first", lambda: [])() if 0 <= i < n]
+    waiting = list(dict.fromkeys([*first, *range(n)]))
     busy: dict[Any, int] = {}  # connection -> the item its worker decides
     idle: list[Any] = []
     procs = []

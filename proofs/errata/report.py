@@ -107,6 +107,18 @@ def run_catalog(prefix: str = "", echo: bool = False) -> list[dict[str, Any]]:
     return out
 
 
+#: the items that ``make verify`` measured slowest (its "slowest:" line), each deriving what no other item
+#: derives first: the workers take them before the others, so that none is left deciding one of them at
+#: the end while the others idle (paper.appendix1.foci_normal_form came last but four, for 5-7 s). A hint
+#: for the order of the work only: the results do not depend on it (tests/test_pool.py).
+SLOW_FIRST = (
+    "paper.appendix1.foci_normal_form",
+    "note1.catadioptric.3d",
+    "theorem1.corollary1.conformal",
+    "note1.catadioptric.2d",
+)
+
+
 class _Items:
     """The claims, then the catalog entries, as :func:`proofs.errata.pool.run_parallel` sees them."""
 
@@ -115,6 +127,15 @@ class _Items:
 
     def __len__(self) -> int:
         return len(self.claims) + len(self.entries)
+
+    def item_id(self, i: int) -> str:
+        k = len(self.claims)
+        return self.claims[i].id if i < k else f"paper.{self.entries[i - k].id}"
+
+    def slow_first(self) -> list[int]:
+        """The items of :data:`SLOW_FIRST` in this run, in that order (handed out first)."""
+        where = {self.item_id(i): i for i in range(len(self))}
+        return [where[x] for x in SLOW_FIRST if x in where]
 
     def run(self, i: int) -> dict[str, Any]:
         k = len(self.claims)
