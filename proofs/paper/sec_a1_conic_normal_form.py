@@ -91,7 +91,7 @@ def foci_of_diagonal(alpha: sp.Expr, beta: sp.Expr) -> tuple[sp.Matrix, sp.Matri
     l = F x (1, i, 0)."""
     u = sp.Symbol("u")
     # adj(C) of the generic diag(a, b, -1), then a = alpha, b = beta: the same matrix as the adjugate of
-    # diag(alpha, beta, -1), without the cofactor expansion on C''s large rational entries
+    # diag(alpha, beta, -1), without the cofactor expansion on C's large rational entries
     a_, b_ = sp.Dummy("alpha"), sp.Dummy("beta")
     A = sp.diag(a_, b_, -1).adjugate().xreplace({a_: alpha, b_: beta})
     # One fraction p/q over common factors (q free of u, so the roots are those of p): sp.solve then
