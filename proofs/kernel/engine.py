@@ -257,7 +257,9 @@ def radicands(side: Any) -> list[sp.Expr]:
 def in_real_domain(rads: Sequence[sp.Expr], point: Point) -> bool:
     """True if every radicand is defined and >= 0 at ``point`` (decided exactly; undecided: False)."""
     for r in rads:
-        v = sp.radsimp(sp.sympify(r).xreplace(point))
+        v = sp.sympify(r).xreplace(point)
+        if not v.is_Rational:  # radsimp of a rational number is that number
+            v = sp.radsimp(v)
         if v.has(sp.zoo, sp.nan, sp.oo, -sp.oo) or v.is_extended_real is not True:
             return False
         if v.is_Rational:
@@ -778,7 +780,8 @@ def exact_zero(value: sp.Expr) -> bool | None:
 
 def evaluate(e: sp.Expr, point: Point) -> sp.Expr:
     """Exact value of ``e`` at a rational point (square roots stay exact algebraic numbers)."""
-    return sp.radsimp(sp.sympify(e).xreplace(point))
+    v = sp.sympify(e).xreplace(point)
+    return v if v.is_Rational else sp.radsimp(v)  # radsimp of a rational number is that number
 
 
 def _counterexample(

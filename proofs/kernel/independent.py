@@ -206,7 +206,8 @@ def exact_zero(value: Any) -> bool | None:
 
 
 def _value(e: Any, point: Point) -> sp.Expr:
-    return sp.radsimp(sp.sympify(e).xreplace(point))
+    v = sp.sympify(e).xreplace(point)
+    return v if v.is_Rational else sp.radsimp(v)  # a rational number is its own radsimp
 
 
 def _finite(v: sp.Expr) -> bool:
