@@ -79,3 +79,27 @@ def test_samplers_satisfy_relations():
 def test_shape_mismatch_is_an_error(relation):
     with pytest.raises(ValueError):
         decide(relation, [x, y], [x, y, 1], PLANE_POINT)
+
+
+def test_normal_forms_and_hypothesis_signs_kept_per_domain():
+    """Algebraiser._nf and ._sign are kept per process by (expression, the domain's relations or
+    hypotheses, generators): the same polynomial on a domain without the relation n_x^2 + n_y^2 + n_z^2 = 1
+    is its own normal form, and a factor is positive only on a domain that states it; no answer may be
+    served for another domain."""
+    import dataclasses
+
+    from proofs.kernel import engine as E
+
+    sphere = domain("unit normal", UNIT_N)
+    free = dataclasses.replace(sphere, relations=(), positive=())
+    stated = dataclasses.replace(sphere, positive=(1 - S.nz,))
+    e = S.nx**2 + S.ny**2 + S.nz**2
+    for first, second in ((sphere, free), (free, sphere)):
+        E._NORMAL_FORMS.clear()
+        E._HYPOTHESIS_SIGNS.clear()
+        out = {d.name + str(d.relations): E.Algebraiser(d)._nf(e) for d in (first, second)}
+        assert out == {sphere.name + str(sphere.relations): 1, free.name + "()": e}
+    for first, second in ((stated, free), (free, stated)):
+        E._HYPOTHESIS_SIGNS.clear()
+        signs = [E.Algebraiser(d)._sign(2 - 2 * S.nz) for d in (first, second)]
+        assert signs == ([1, 0] if first is stated else [0, 1])

@@ -348,6 +348,12 @@ def _has_radical(e: sp.Expr) -> bool:
     )
 
 
+#: :meth:`Algebraiser._nf` by (polynomial, domain relations, generators)
+_NORMAL_FORMS: dict[tuple[Any, ...], sp.Expr] = {}
+#: the sign that :meth:`Algebraiser._sign` reads from the positivity hypotheses, by (factor, hypotheses)
+_HYPOTHESIS_SIGNS: dict[tuple[Any, ...], int] = {}
+
+
 class Algebraiser:
     """Rewrite expressions with radicals into rational functions of base and auxiliary symbols."""
 
@@ -363,12 +369,21 @@ class Algebraiser:
 
     # normal form of a polynomial modulo the domain's own relations
     def _nf(self, e: sp.Expr) -> sp.Expr:
+        """The remainder of ``e`` modulo the domain's relations (lex, :meth:`_gens`). A function of ``e``,
+        the relations and the generators alone: kept per process (:data:`_NORMAL_FORMS`), so the
+        algebraisers of a pair's members and of the catalog's edits share their radicands' forms."""
         e = sp.expand(e)
         if not self.domain.relations or e == 0:
             return e
         gens = self._gens(e)
-        _, r = sp.reduced(e, list(self.domain.relations), *gens, order="lex")
-        return sp.expand(r)
+        key = (e, tuple(self.domain.relations), tuple(gens))
+        hit = _NORMAL_FORMS.get(key)
+        if hit is None:
+            _, r = sp.reduced(e, list(self.domain.relations), *gens, order="lex")
+            if len(_NORMAL_FORMS) >= 8192:
+                _NORMAL_FORMS.clear()
+            hit = _NORMAL_FORMS[key] = sp.expand(r)
+        return hit
 
     def _gens(self, *es: sp.Expr) -> list[sp.Symbol]:
         syms: set[sp.Symbol] = set()
@@ -445,11 +460,20 @@ class Algebraiser:
             return 1
         if f.is_negative or f.is_nonpositive:
             return -1
+        key = (f, tuple(self.domain.positive))
+        hit = _HYPOTHESIS_SIGNS.get(key)
+        if hit is not None:
+            return hit
+        out = 0
         for g in self.domain.positive:
             ratio = sp.cancel(f / g)
             if ratio.is_number and ratio != 0:
-                return 1 if ratio > 0 else -1
-        return 0
+                out = 1 if ratio > 0 else -1
+                break
+        if len(_HYPOTHESIS_SIGNS) >= 8192:
+            _HYPOTHESIS_SIGNS.clear()
+        _HYPOTHESIS_SIGNS[key] = out
+        return out
 
     def _abs_poly(self, f: sp.Expr) -> sp.Expr:
         """|f| for a polynomial factor f: +-f when the sign is known, else an auxiliary symbol."""
