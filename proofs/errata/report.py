@@ -116,6 +116,7 @@ SLOW_FIRST = (
     "note1.catadioptric.3d",
     "theorem1.corollary1.conformal",
     "note1.catadioptric.2d",
+    "paper.appendix1.TRCRTT",  # after foci_normal_form, which derives (and shares) its chain of matrices
 )
 
 
