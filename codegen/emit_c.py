@@ -231,9 +231,9 @@ def _fast_stack(lw: Lowered) -> str:
                 f"({CHUNK_POINTS * 8 // 1024} KiB).")
     if _vertical(lw):  # one array per point component and per output component
         assert lw.spec.point is not None
-        arrays = len(lw.spec.point.symbols) + sum(o.width for o in lw.spec.outputs)
-        return (f"It works in chunks of {SOA_POINTS} points, one array per point and output component on the "
-                f"stack ({arrays * SOA_POINTS * 8} bytes).")
+        arrays = len(lw.spec.point.symbols)
+        return (f"It works in chunks of {SOA_POINTS} points, one array per point component on the stack "
+                f"({arrays * SOA_POINTS * 8} bytes).")
     return (f"It works in chunks of {CHUNK_POINTS} points and keeps the factors of two chunks on the stack "
             f"({len(_fast_parts(lw)[2]) * 2 * CHUNK_POINTS * 8 // 1024} KiB).")
 
@@ -535,13 +535,12 @@ def _direct(lw: Lowered) -> bool:
 
 
 def _vertical(lw: Lowered) -> bool:
-    """Whether the batch fast form runs in three passes over arrays of one component each
+    """Whether the batch fast form computes from arrays of one point component each
     (:func:`_fast_batch_soa`): where every output has 1 to 4 components, store groups that gcc interleaves
-    with vector shuffles. (The pipelined form it replaced, one loop computing the factors of a chunk and
-    writing the outputs of the last one from the interleaved points, was 1.3-1.6 times slower here: gcc
-    spent the loop on the shuffles of the stride-3 points, read twice.) The Jacobian (6 and 4 components)
-    keeps the pipelined form: the six-component interleave stays scalar and the vertical form was slower
-    (measured: 2.4-2.8 times a copy, against 2.1-2.3)."""
+    with vector shuffles in the loop. (The pipelined form, one loop computing the factors of a chunk and
+    writing the outputs of the last one from the interleaved points, reads the stride-3 points twice.) The
+    Jacobian (6 and 4 components) keeps the pipelined form: a loop with a store group of 6 stays scalar,
+    and the vertical form was slower (measured: 2.4-2.8 times a copy, against 2.1-2.3)."""
     return all(o.width <= 4 for o in lw.spec.outputs)
 
 
@@ -603,8 +602,8 @@ def _fast_batch_direct(lw: Lowered) -> list[str]:
 
 
 def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
-    """The batch entry point with a fast form, over chunks of points: in place (:func:`_direct`), in three
-    vertical passes (:func:`_vertical`), or else software-pipelined: a branch-free loop (which gcc
+    """The batch entry point with a fast form, over chunks of points: in place (:func:`_direct`), from the
+    point components apart (:func:`_vertical`), or else software-pipelined: a branch-free loop (which gcc
     vectorises at -O3) computes the per-point factors of chunk c and whether a point of it fails the guard
     (an OR reduction), a second loop multiplies the factors of chunk c - 1 into its outputs (so that the
     divisions of one chunk overlap the stores of the other); in a chunk with a failing point the guard is
@@ -677,15 +676,15 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
 
 
 def _fast_batch_soa(lw: Lowered) -> list[str]:
-    """The batch entry point with a fast form, over chunks of ``CAT_SOA_CHUNK`` points in three passes:
-    the chunk's point components are copied apart (one array per component), one loop computes every
-    output component by the fast form from those arrays into one array each (no interleaved access: gcc
-    vectorises it at the full vector width with no shuffle, and the two copies with the shuffles of a plain
-    copy), and the output components are interleaved into the outputs; a chunk with a point failing the
-    guard then evaluates the guard point by point and recomputes those points by the careful kernel
-    (:func:`_guard_pass`). Small chunks keep the three passes in L1 and the memory streams busy (measured
-    here at 10^6 points: 32 points per chunk 1.2-1.3 times a copy of the bytes for the projection, 256
-    points 1.6)."""
+    """The batch entry point with a fast form, over chunks of ``CAT_SOA_CHUNK`` points in two passes: the
+    chunk's point components are copied apart (one array per component: the shuffles of a plain copy),
+    then one loop computes every point by the fast form from those arrays (no interleaved load: gcc
+    vectorises it at the full vector width) and stores its outputs in place; a chunk with a point failing
+    the guard then evaluates the guard point by point and recomputes those points by the careful kernel
+    (:func:`_guard_pass`). Measured here at 10^6 points against a copy of the bytes (bench/batch.py, the
+    variants interleaved): projection 1.30, lift 1.32, axes 1.25, foci 1.35, against 1.33, 1.44, 1.45,
+    1.53 for the software-pipelined loop it replaced and 1.36, 1.31, 1.37, 1.54 for three passes (the
+    outputs too computed into arrays, then interleaved)."""
     s, fast = lw.spec, lw.fast
     assert s.point is not None and fast is not None
     pt = s.point
@@ -694,7 +693,6 @@ def _fast_batch_soa(lw: Lowered) -> list[str]:
     kind = {ln.name: "int" if ln.boolean else "double" for ln in body}
     comps = [(o, j, c) for o in s.outputs for j, c in enumerate(lw.components[o.name])]
     careful = _kernel_call(lw, "j")
-    buf = {(o.name, j): f"{o.name}_{j}_v" for o, j, _ in comps}
     chunk = [
         f"const size_t len = {n} - i0 < {SOA} ? {n} - i0 : {SOA};",
         "const size_t p0 = i0;",
@@ -708,13 +706,9 @@ def _fast_batch_soa(lw: Lowered) -> list[str]:
         "for (i = 0; i < len; ++i) {",
         [f"const double {nm} = {nm}_v[i];" for nm in pt.names]
         + [f"const {kind[ln.name]} {ln.name} = {ln.code};" for ln in body]
-        + [f"{buf[(o.name, j)]}[i] = {c};" for o, j, c in comps]
+        + [f"{o.name}_c[{o.width} * i + {j}] = {c};" for o, j, c in comps]
         + [f"bad |= !({fast.ok});"],
         "}",
-        *[ln for o in s.outputs for ln in (
-            "for (i = 0; i < len; ++i) {",
-            [f"{o.name}_c[{o.width} * i + {j}] = {buf[(o.name, j)]}[i];" for j in range(o.width)],
-            "}")],
         "bad_last = bad != 0;",
         *_guard_pass(lw, "len"),
     ]
@@ -722,7 +716,6 @@ def _fast_batch_soa(lw: Lowered) -> list[str]:
         *_fast_batch_preamble(lw, careful),
         "{",
         [*[f"double {nm}_v[{SOA}];" for nm in pt.names],
-         *[f"double {b}[{SOA}];" for b in buf.values()],
          f"for (i0 = 0; i0 < {n}; i0 += {SOA}) {{", chunk, "}"],
         "}",
         "return status;",
@@ -731,7 +724,8 @@ def _fast_batch_soa(lw: Lowered) -> list[str]:
     return short_comment(lw.doc, batch=True) + head + [*_nested(code, 1), "}"]
 
 
-#: the chunk of the vertical form (:func:`_fast_batch_soa`), in points
+#: the chunk of the vertical form (:func:`_fast_batch_soa`), in points: small, so that the copy apart stays
+#: in L1 and the memory streams stay busy (measured: 32 and 16 alike, 64 and more slower at 10^6)
 SOA = "CAT_SOA_CHUNK"
 SOA_POINTS = 32
 
@@ -897,8 +891,8 @@ def source(functions: list[Lowered], first_line: str) -> str:
     helper_at = len(lines)
     if any(lw.fast is not None for lw in functions):
         lines += ["/* points per chunk of a batch with a fast form: in place or pipelined (the factors of",
-                  " * two chunks live on the stack, 2 x CAT_BATCH_CHUNK doubles each), and in three vertical",
-                  " * passes (one array of CAT_SOA_CHUNK doubles per point and output component) */",
+                  " * two chunks live on the stack, 2 x CAT_BATCH_CHUNK doubles each), and from the point",
+                  " * components apart (one array of CAT_SOA_CHUNK doubles each) */",
                   f"#define {CHUNK} {CHUNK_POINTS}", f"#define {SOA} {SOA_POINTS}", "", *CLONES_DEFINITION]
     body_start = len(lines)
     for lw in functions:

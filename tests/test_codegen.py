@@ -733,8 +733,8 @@ def test_build_flags_are_strict():
     assert Path(cbuild.__file__).parent / "gen" == GEN_DIR
 
 
-#: the batch functions whose fast form runs in three vertical passes per chunk (emit_c._vertical: the point
-#: components apart, the fast form, the outputs interleaved)
+#: the batch functions whose fast form runs in two passes per chunk (emit_c._vertical: the point components
+#: apart, then the fast form from them, storing the outputs in place)
 VERTICAL = ("spherical_projection", "lift", "line_image_axes", "line_image_foci")
 #: the batch function whose fast form runs in the software-pipelined chunk loop (factors of a chunk, outputs
 #: of the last: store groups of 6 and 4)
@@ -763,14 +763,14 @@ def _vectorised_lines(tmp_path: Path, *flags: str) -> set[int]:
 def test_fast_batch_loop_vectorises(tmp_path, name):
     """The speed of the batch functions with a fast form rests on gcc vectorising their fast loops with the
     documented flags (-O3 -fno-math-errno); without -fno-math-errno the sqrt stays a libm call and the
-    loop of the fast form is scalar. The vertical form: each of its passes (the point components apart,
-    the fast form, every output interleaved) vectorises; the pipelined form: the loop of the factors."""
+    loop of the fast form is scalar. The vertical form: both its passes (the point components apart, the
+    fast form) vectorise; the pipelined form: the loop of the factors."""
     src, start, end = _batch_lines(name)
     fast_loop_end = next(i for i in range(start, end) if "if (!bad_last) {" in src[i])
     heads = [i for i in range(start, fast_loop_end) if src[i].strip() == "for (i = 0; i < len; ++i) {"]
     if name in VERTICAL:
-        # the two copies (apart, interleaved: one per output) and the loop of the fast form between them
-        assert len(heads) == 2 + len(SPECS[name].outputs), [src[i] for i in heads]
+        # the copy apart and the loop of the fast form
+        assert len(heads) == 2, [src[i] for i in heads]
     else:
         assert len(heads) == 1 and "factors of this chunk" in src[heads[0] + 1]
     def body(i: int) -> str:  # the loop's lines, to its closing brace at the same indentation

@@ -96,8 +96,8 @@ static inline cat_wide cat_w_hypot(cat_wide a, cat_wide b)
 }
 
 /* points per chunk of a batch with a fast form: in place or pipelined (the factors of
- * two chunks live on the stack, 2 x CAT_BATCH_CHUNK doubles each), and in three vertical
- * passes (one array of CAT_SOA_CHUNK doubles per point and output component) */
+ * two chunks live on the stack, 2 x CAT_BATCH_CHUNK doubles each), and from the point
+ * components apart (one array of CAT_SOA_CHUNK doubles each) */
 #define CAT_BATCH_CHUNK 256
 #define CAT_SOA_CHUNK 32
 
@@ -348,10 +348,6 @@ CAT_TARGET_CLONES int cat_spherical_projection_batch(double l, double m, size_t 
         double x_v[CAT_SOA_CHUNK];
         double y_v[CAT_SOA_CHUNK];
         double z_v[CAT_SOA_CHUNK];
-        double q_0_v[CAT_SOA_CHUNK];
-        double q_1_v[CAT_SOA_CHUNK];
-        double q_antipodal_0_v[CAT_SOA_CHUNK];
-        double q_antipodal_1_v[CAT_SOA_CHUNK];
         for (i0 = 0; i0 < n; i0 += CAT_SOA_CHUNK) {
             const size_t len = n - i0 < CAT_SOA_CHUNK ? n - i0 : CAT_SOA_CHUNK;
             const size_t p0 = i0;
@@ -389,19 +385,11 @@ CAT_TARGET_CLONES int cat_spherical_projection_batch(double l, double m, size_t 
                 const double q_antipodal_0 = t_2*x;
                 const double q_antipodal_1 = t_2*y;
                 const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
-                q_0_v[i] = q_0;
-                q_1_v[i] = q_1;
-                q_antipodal_0_v[i] = q_antipodal_0;
-                q_antipodal_1_v[i] = q_antipodal_1;
+                q_c[2 * i + 0] = q_0;
+                q_c[2 * i + 1] = q_1;
+                q_antipodal_c[2 * i + 0] = q_antipodal_0;
+                q_antipodal_c[2 * i + 1] = q_antipodal_1;
                 bad |= !(fast_ok);
-            }
-            for (i = 0; i < len; ++i) {
-                q_c[2 * i + 0] = q_0_v[i];
-                q_c[2 * i + 1] = q_1_v[i];
-            }
-            for (i = 0; i < len; ++i) {
-                q_antipodal_c[2 * i + 0] = q_antipodal_0_v[i];
-                q_antipodal_c[2 * i + 1] = q_antipodal_1_v[i];
             }
             bad_last = bad != 0;
             if (!bad_last) {
@@ -1044,9 +1032,6 @@ CAT_TARGET_CLONES int cat_lift_batch(double l, double m, size_t n, const double 
     {
         double q_x_v[CAT_SOA_CHUNK];
         double q_y_v[CAT_SOA_CHUNK];
-        double S_0_v[CAT_SOA_CHUNK];
-        double S_1_v[CAT_SOA_CHUNK];
-        double S_2_v[CAT_SOA_CHUNK];
         for (i0 = 0; i0 < n; i0 += CAT_SOA_CHUNK) {
             const size_t len = n - i0 < CAT_SOA_CHUNK ? n - i0 : CAT_SOA_CHUNK;
             const size_t p0 = i0;
@@ -1083,15 +1068,10 @@ CAT_TARGET_CLONES int cat_lift_batch(double l, double m, size_t n, const double 
                 const double S_1 = q_y*t_0;
                 const double S_2 = S_z;
                 const int fast_ok = rho2 <= 0x1p400;
-                S_0_v[i] = S_0;
-                S_1_v[i] = S_1;
-                S_2_v[i] = S_2;
+                S_c[3 * i + 0] = S_0;
+                S_c[3 * i + 1] = S_1;
+                S_c[3 * i + 2] = S_2;
                 bad |= !(fast_ok);
-            }
-            for (i = 0; i < len; ++i) {
-                S_c[3 * i + 0] = S_0_v[i];
-                S_c[3 * i + 1] = S_1_v[i];
-                S_c[3 * i + 2] = S_2_v[i];
             }
             bad_last = bad != 0;
             if (!bad_last) {
@@ -1523,10 +1503,6 @@ CAT_TARGET_CLONES int cat_line_image_axes_batch(double l, double m, size_t count
         double n_x_v[CAT_SOA_CHUNK];
         double n_y_v[CAT_SOA_CHUNK];
         double n_z_v[CAT_SOA_CHUNK];
-        double centre_0_v[CAT_SOA_CHUNK];
-        double centre_1_v[CAT_SOA_CHUNK];
-        double semi_axes_0_v[CAT_SOA_CHUNK];
-        double semi_axes_1_v[CAT_SOA_CHUNK];
         for (i0 = 0; i0 < count; i0 += CAT_SOA_CHUNK) {
             const size_t len = count - i0 < CAT_SOA_CHUNK ? count - i0 : CAT_SOA_CHUNK;
             const size_t p0 = i0;
@@ -1567,19 +1543,11 @@ CAT_TARGET_CLONES int cat_line_image_axes_batch(double l, double m, size_t count
                 const int t_0 = (n_z == 0) | (fabs(n_z) >= 0x1p-400);
                 const int t_1 = fabs(D) >= 0x1p-400;
                 const int fast_ok = (t_0) & (t_1) & (r2 >= 0x1p-400) & (r2 <= 0x1p400) & (D != 0);
-                centre_0_v[i] = centre_0;
-                centre_1_v[i] = centre_1;
-                semi_axes_0_v[i] = semi_axes_0;
-                semi_axes_1_v[i] = semi_axes_1;
+                centre_c[2 * i + 0] = centre_0;
+                centre_c[2 * i + 1] = centre_1;
+                semi_axes_c[2 * i + 0] = semi_axes_0;
+                semi_axes_c[2 * i + 1] = semi_axes_1;
                 bad |= !(fast_ok);
-            }
-            for (i = 0; i < len; ++i) {
-                centre_c[2 * i + 0] = centre_0_v[i];
-                centre_c[2 * i + 1] = centre_1_v[i];
-            }
-            for (i = 0; i < len; ++i) {
-                semi_axes_c[2 * i + 0] = semi_axes_0_v[i];
-                semi_axes_c[2 * i + 1] = semi_axes_1_v[i];
             }
             bad_last = bad != 0;
             if (!bad_last) {
@@ -1768,10 +1736,6 @@ CAT_TARGET_CLONES int cat_line_image_foci_batch(double l, double m, size_t count
         double n_x_v[CAT_SOA_CHUNK];
         double n_y_v[CAT_SOA_CHUNK];
         double n_z_v[CAT_SOA_CHUNK];
-        double F_0_v[CAT_SOA_CHUNK];
-        double F_1_v[CAT_SOA_CHUNK];
-        double F_2_v[CAT_SOA_CHUNK];
-        double F_3_v[CAT_SOA_CHUNK];
         for (i0 = 0; i0 < count; i0 += CAT_SOA_CHUNK) {
             const size_t len = count - i0 < CAT_SOA_CHUNK ? count - i0 : CAT_SOA_CHUNK;
             const size_t p0 = i0;
@@ -1810,17 +1774,11 @@ CAT_TARGET_CLONES int cat_line_image_foci_batch(double l, double m, size_t count
                 const double F_2 = n_x*t_2;
                 const double F_3 = n_y*t_2;
                 const int fast_ok = (rho2 >= 0x1p-400) & (r2 <= 0x1p400) & (fabs(N) >= 0x1p-400);
-                F_0_v[i] = F_0;
-                F_1_v[i] = F_1;
-                F_2_v[i] = F_2;
-                F_3_v[i] = F_3;
+                F_c[4 * i + 0] = F_0;
+                F_c[4 * i + 1] = F_1;
+                F_c[4 * i + 2] = F_2;
+                F_c[4 * i + 3] = F_3;
                 bad |= !(fast_ok);
-            }
-            for (i = 0; i < len; ++i) {
-                F_c[4 * i + 0] = F_0_v[i];
-                F_c[4 * i + 1] = F_1_v[i];
-                F_c[4 * i + 2] = F_2_v[i];
-                F_c[4 * i + 3] = F_3_v[i];
             }
             bad_last = bad != 0;
             if (!bad_last) {

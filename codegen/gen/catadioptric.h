@@ -210,8 +210,7 @@ int cat_spherical_projection(double l, double m, const double X[3], double q[2],
  *
  * Where the guard of the batch fast form holds (see cat_spherical_projection), points are computed by that
  * vectorised form, as by the scalar function and the numpy module: the three agree bit for bit, values and
- * validity flags. It works in chunks of 32 points, one array per point and output component on the stack
- * (1792 bytes).
+ * validity flags. It works in chunks of 32 points, one array per point component on the stack (768 bytes).
  */
 int cat_spherical_projection_batch(double l, double m, size_t n, const double *X, double *q, double *q_antipodal, unsigned char *valid, unsigned char *valid_antipodal);
 
@@ -429,7 +428,7 @@ int cat_lift(double l, double m, const double q[2], double S[3]);
  *
  * Where the guard of the batch fast form holds (see cat_lift), points are computed by that vectorised form,
  * as by the scalar function and the numpy module: the three agree bit for bit, values and validity flags. It
- * works in chunks of 32 points, one array per point and output component on the stack (1280 bytes).
+ * works in chunks of 32 points, one array per point component on the stack (512 bytes).
  */
 int cat_lift_batch(double l, double m, size_t n, const double *q, double *S, unsigned char *valid);
 
@@ -658,8 +657,7 @@ int cat_line_image_axes(double l, double m, const double n[3], double centre[2],
  *
  * Where the guard of the batch fast form holds (see cat_line_image_axes), points are computed by that
  * vectorised form, as by the scalar function and the numpy module: the three agree bit for bit, values and
- * validity flags. It works in chunks of 32 points, one array per point and output component on the stack
- * (1792 bytes).
+ * validity flags. It works in chunks of 32 points, one array per point component on the stack (768 bytes).
  */
 int cat_line_image_axes_batch(double l, double m, size_t count, const double *n, double *centre, double *semi_axes, unsigned char *valid);
 
@@ -753,8 +751,7 @@ int cat_line_image_foci(double l, double m, const double n[3], double F[4]);
  *
  * Where the guard of the batch fast form holds (see cat_line_image_foci), points are computed by that
  * vectorised form, as by the scalar function and the numpy module: the three agree bit for bit, values and
- * validity flags. It works in chunks of 32 points, one array per point and output component on the stack
- * (1792 bytes).
+ * validity flags. It works in chunks of 32 points, one array per point component on the stack (768 bytes).
  */
 int cat_line_image_foci_batch(double l, double m, size_t count, const double *n, double *F, unsigned char *valid);
 
