@@ -9,6 +9,11 @@ STAMP  := $(VENV)/.installed
 # uses a build from other sources (it warns and takes the numpy functions), so a stale build cannot pass
 EXT    := $(VENV)/.ext-built
 EXT_SOURCES := setup.py codegen/gen/catadioptric.h codegen/gen/catadioptric.c codegen/gen/catadioptric_py.c
+# the repository's modules byte-compiled (Python writes no .pyc where PYTHONDONTWRITEBYTECODE is set, and
+# then compiles every module again in each new process: 0.15-0.2 s of a 1 s `check`). Not a cache of
+# results: Python takes a .pyc only while it matches its source's size and time, else compiles the source.
+PYC    := $(VENV)/.bytecode
+PY_SOURCES := $(shell find proofs codegen -name '*.py' -not -path '*/__pycache__/*')
 
 .PHONY: verify test lint notebooks lab codegen bench clean ext
 
@@ -26,13 +31,17 @@ $(EXT): $(EXT_SOURCES) $(STAMP)
 
 ext: $(EXT)
 
+$(PYC): $(PY_SOURCES) $(STAMP)
+	$(PY) -m compileall -q proofs codegen
+	touch $(PYC)
+
 # Runs every claim and every catalog entry, prints the table with timings, rewrites report.json and REPORT.md.
-verify: $(STAMP)
+verify: $(STAMP) $(PYC)
 	$(PY) -m proofs --json report.json --report REPORT.md
 
 # The whole suite: doctests, claims and certificates, catalog and mutation test, report drift, generated code
 # (drift, compile with -Werror, ULP accuracy), calibration, optics, notebooks.
-test: $(STAMP) $(EXT)
+test: $(STAMP) $(EXT) $(PYC)
 	$(PY) -m pytest -q --doctest-modules proofs tests
 
 lint: $(STAMP)
@@ -54,7 +63,7 @@ lab: $(STAMP)
 codegen: $(STAMP)
 	$(PY) -m codegen --update
 
-bench: $(STAMP) $(EXT)
+bench: $(STAMP) $(EXT) $(PYC)
 	$(PY) bench/run.py
 
 clean:

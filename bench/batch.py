@@ -188,7 +188,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     rng = np.random.default_rng(1)
     ffi, lib = build(Path(tempfile.mkdtemp()))
     n_big = 10**5 if args.quick else 10**6
-    rounds = 5 if args.quick else 15
+    rounds = 5 if args.quick else 31
     results: dict[str, Any] = {"n": n_big, "copy": {}, "python": {}, "overhead": {}}
     print(f"compiler flags: {' '.join(cbuild.FLAGS)}")
     print(f"C batch at N = {n_big} against a copy of its own bytes (median of {rounds} interleaved rounds)")
