@@ -8,6 +8,9 @@
   time is printed too.
 * ``verify`` (skipped with --quick): ``python -m proofs`` on every claim and catalog entry, writing its
   reports into a temporary directory, with an empty cache directory: nothing cached between runs.
+* A reference for these absolute times: ``import sympy`` in a new process (median of 5), most of a
+  check's start-up. On this shared machine it took 0.45 s at one hour and 0.8 s a few hours later, so
+  absolute times of different runs compare only with this line beside them.
 """
 
 from __future__ import annotations
@@ -55,6 +58,16 @@ def check_times(runs: int) -> list[dict[str, Any]]:
     return rows
 
 
+def sympy_import_time(runs: int = 5) -> float:
+    """Median wall seconds of ``python -c "import sympy"`` in a new process (the machine's speed now)."""
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import sympy"], check=True, timeout=120)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
 def verify_time() -> float:
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, "CATADIOPTRIC_CACHE": str(Path(tmp) / "cache"), "PYTHONPATH": str(ROOT)}
@@ -74,7 +87,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     for r in rows:
         print(f"{r['quantity']:<24} {r['formula']:<48} {r['median']:>7.2f} {r['best']:>6.2f} "
               f"{r['cold']:>12.2f}")
-    result: dict[str, Any] = {"check": rows, "verify": None}
+    result: dict[str, Any] = {"check": rows, "verify": None, "import_sympy": sympy_import_time()}
+    print(f"reference: import sympy in a new process {result['import_sympy']:.2f} s (median of 5)")
     if not args.quick:
         result["verify"] = verify_time()
         cores = os.cpu_count()

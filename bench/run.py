@@ -85,6 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{goal:<{width}} {value:>12} {met:>4}")
     met = sum(m == "yes" for _, _, m in rows)
     print(f"goals met: {met} of {len(rows)}")
+    print(f"(the machine's speed in this run: import sympy in a new process {ch['import_sympy']:.2f} s)")
     return 0
 
 

@@ -81,6 +81,9 @@ def test_summary_has_every_goal(quick_run):
     assert sum(g.startswith("check ") for g in goals) == 3
     met = sum(m == "yes" for _, _, m in rows)
     assert f"goals met: {met} of {len(rows)}" in quick_run
+    # the machine's speed printed beside the absolute times (a positive number of seconds)
+    speed = re.search(r"import sympy in a new process (\d+\.\d+) s\)", quick_run)
+    assert speed is not None and float(speed.group(1)) > 0
 
 
 def test_every_batch_function_of_the_library_is_benchmarked():
