@@ -563,6 +563,16 @@ def _fast_batch_preamble(lw: Lowered, careful: str) -> Code:
     ]
 
 
+def _fast_loop(lw: Lowered) -> tuple[int, str, str, list[Line], dict[str, str]]:
+    """What every batch loop of a fast form starts from: the point's dimension, the names of the count and
+    of the points, the fast form's statements and the C type of each (``int`` for a truth value)."""
+    assert lw.spec.point is not None and lw.fast is not None
+    pt = lw.spec.point
+    body, _, _ = _fast_parts(lw)
+    kind = {ln.name: "int" if ln.boolean else "double" for ln in body}
+    return len(pt.symbols), count_name(lw), pt.name, body, kind
+
+
 def _fast_batch_direct(lw: Lowered) -> list[str]:
     """The batch entry point with a fast form whose outputs stay in place (:func:`_direct`): per chunk, one
     loop computes every point by the fast form, stores its outputs and a flag saying whether they stand;
@@ -570,9 +580,7 @@ def _fast_batch_direct(lw: Lowered) -> list[str]:
     s, fast = lw.spec, lw.fast
     assert s.point is not None and fast is not None
     pt = s.point
-    d, n, X = len(pt.symbols), count_name(lw), pt.name
-    body, _, _ = _fast_parts(lw)
-    kind = {ln.name: "int" if ln.boolean else "double" for ln in body}
+    d, n, X, body, kind = _fast_loop(lw)
     careful = _kernel_call(lw, "j")
     point_part = ["{",
                   [f"const double {nm} = {X}_c[{d} * i + {j}];" for j, nm in enumerate(pt.names)]
@@ -617,10 +625,9 @@ def _fast_batch(lw: Lowered, printer: CPrinter) -> list[str]:
     s, fast = lw.spec, lw.fast
     assert s.point is not None and fast is not None
     pt = s.point
-    d, n, X = len(pt.symbols), count_name(lw), pt.name
-    body, final, carried = _fast_parts(lw)
+    d, n, X, body, kind = _fast_loop(lw)
+    _, final, carried = _fast_parts(lw)
     comp = {ln.name for ln in final}
-    kind = {ln.name: "int" if ln.boolean else "double" for ln in body}
     used = set().union(*[ln.uses for ln in final])
 
     # the guard implies finite outputs (see the header); an OR reduction, no flag per point: the loop stores
@@ -688,9 +695,7 @@ def _fast_batch_soa(lw: Lowered) -> list[str]:
     s, fast = lw.spec, lw.fast
     assert s.point is not None and fast is not None
     pt = s.point
-    d, n, X = len(pt.symbols), count_name(lw), pt.name
-    body, _, _ = _fast_parts(lw)
-    kind = {ln.name: "int" if ln.boolean else "double" for ln in body}
+    d, n, X, body, kind = _fast_loop(lw)
     comps = [(o, j, c) for o in s.outputs for j, c in enumerate(lw.components[o.name])]
     careful = _kernel_call(lw, "j")
     chunk = [
