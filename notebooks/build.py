@@ -28,6 +28,7 @@ import shutil
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
@@ -64,13 +65,20 @@ def to_notebook(path: Path):  # -> nbformat.NotebookNode
 
 
 def execute(
-    nb, cwd: Path, timeout: int = CELL_TIMEOUT, backend: str = INLINE, kernel_stderr: IO[str] | None = None
+    nb,
+    cwd: Path,
+    timeout: int = CELL_TIMEOUT,
+    backend: str = INLINE,
+    kernel_stderr: IO[str] | None = None,
+    on_cell_executed: Callable[..., None] | None = None,
 ):  # -> NotebookNode
     """Execute ``nb`` in place from a fresh kernel (started for this notebook and shut down after).
 
     ``backend`` is the matplotlib backend of the kernel (``MPLBACKEND``); ``"Agg"`` draws figures without
     showing them (the tests), the inline backend (the default) embeds them as PNG in the outputs.
     ``kernel_stderr``: a file for what the kernel process writes to stderr (default: this process').
+    ``on_cell_executed``: nbclient's hook, called with ``cell``, ``cell_index`` and ``execute_reply`` after
+    each cell, while the kernel still runs (the tests mark where the lecture ends and the shutdown begins).
     The kernel listens on IPC sockets (TCP without encryption would make ipykernel warn).
     """
     from nbclient import NotebookClient
@@ -94,6 +102,7 @@ def execute(
             kernel_name=KERNEL,
             resources={"metadata": {"path": str(cwd)}},
             config=config,
+            **({} if on_cell_executed is None else {"on_cell_executed": on_cell_executed}),
         )
         client.execute(**({} if kernel_stderr is None else {"stderr": kernel_stderr}))
     finally:

@@ -16,6 +16,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import re
 import socket
 import subprocess
 import sys
@@ -161,6 +162,48 @@ _plt.show = _checked_show
 FIGURE_REPORT = 'print("FIGURES" + _json.dumps([_FIGURE_COUNT[0], _FIGURE_PROBLEMS]))'
 
 
+#: ipykernel 7.4 (and earlier) races with its own shutdown: a control reply's ``sys.stderr.flush()`` can reach
+#: the IOPub thread's event pipe after the pipe was closed, and tornado logs the ZMQError (ENOTSOCK) to the
+#: kernel's stderr. ipykernel#1518 catches this in ``_really_send``, not yet in ``IOPubThread.schedule``.
+#: It is tolerated after the last cell only, and only as exactly this log record.
+KNOWN_SHUTDOWN_RACE = re.compile(
+    r"ERROR:tornado\.general:Uncaught exception in ZMQStream callback\n"
+    r"Traceback \(most recent call last\):\n"
+    r"(?:  .*\n)+"
+    r"zmq\.error\.ZMQError: Socket operation on non-socket\n"
+)
+
+
+def shutdown_noise_is_known_race(text: str) -> bool:
+    """True if ``text``, what the kernel wrote to stderr after the last cell, is only the known race."""
+    rest = KNOWN_SHUTDOWN_RACE.sub("", text if text.endswith("\n") or not text else text + "\n")
+    return not rest.strip()
+
+
+#: what ipykernel 7.4 wrote in CI (2026-12-17), shortened to its frames' first and last lines
+RACE_SAMPLE = """ERROR:tornado.general:Uncaught exception in ZMQStream callback
+Traceback (most recent call last):
+  File "/venv/lib/python3.11/site-packages/zmq/eventloop/zmqstream.py", line 585, in _log_error
+    f.result()
+  File "/venv/lib/python3.11/site-packages/ipykernel/kernelbase.py", line 408, in process_control
+    sys.stderr.flush()
+  File "zmq/backend/cython/_zmq.py", line 190, in zmq.backend.cython._zmq._check_rc
+zmq.error.ZMQError: Socket operation on non-socket
+"""
+
+
+def test_only_the_known_shutdown_race_is_tolerated():
+    assert shutdown_noise_is_known_race("")
+    assert shutdown_noise_is_known_race(RACE_SAMPLE)
+    assert shutdown_noise_is_known_race(RACE_SAMPLE + RACE_SAMPLE.rstrip("\n"))
+    # anything else after the last cell still fails the lecture
+    assert not shutdown_noise_is_known_race("UserWarning: something\n")
+    assert not shutdown_noise_is_known_race(RACE_SAMPLE + "RuntimeWarning: overflow\n")
+    other_error = RACE_SAMPLE.replace("Socket operation on non-socket", "Operation cannot be accomplished")
+    assert not shutdown_noise_is_known_race(other_error)
+    assert not shutdown_noise_is_known_race(RACE_SAMPLE.replace("Traceback (most recent call last):\n", ""))
+
+
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_executes(path, tmp_path):
     nb = build.to_notebook(path)
@@ -169,10 +212,19 @@ def test_notebook_executes(path, tmp_path):
     nb.cells.append(nbformat.v4.new_code_cell(FIGURE_REPORT))
     t0 = time.perf_counter()
     with open(tmp_path / "kernel.stderr", "w+") as kernel_stderr:
-        build.execute(nb, NOTEBOOK_DIR, timeout=CELL_TIMEOUT, backend="Agg", kernel_stderr=kernel_stderr)
+        lecture_end = []  # the size of the kernel's stderr when the last cell has run, before the shutdown
+
+        def mark(cell, cell_index, execute_reply):
+            if cell_index == len(nb.cells) - 1:
+                lecture_end.append(os.fstat(kernel_stderr.fileno()).st_size)
+
+        options = {"timeout": CELL_TIMEOUT, "backend": "Agg", "kernel_stderr": kernel_stderr}
+        build.execute(nb, NOTEBOOK_DIR, on_cell_executed=mark, **options)
         kernel_stderr.seek(0)
-        noise = kernel_stderr.read()
+        written = kernel_stderr.read()
     seconds = time.perf_counter() - t0
+    assert len(lecture_end) == 1, "the last cell ran once"
+    noise, shutdown = written[: lecture_end[0]], written[lecture_end[0] :]
     code = [c for c in nb.cells if c.cell_type == "code"]
     errors = [o for c in code for o in c.get("outputs", []) if o.get("output_type") == "error"]
     assert not errors, errors
@@ -181,6 +233,7 @@ def test_notebook_executes(path, tmp_path):
     print(f"{path.stem}: {seconds:.1f} s")
     assert seconds < TIME_LIMIT, f"{path.stem} took {seconds:.0f} s (limit {TIME_LIMIT:.0f} s)"
     assert not noise.strip(), f"the kernel wrote to stderr:\n{noise}"
+    assert shutdown_noise_is_known_race(shutdown), f"the kernel wrote to stderr at shutdown:\n{shutdown}"
     warnings = [o["text"] for c in code for o in c.get("outputs", []) if o.get("name") == "stderr"]
     assert not warnings, f"a cell wrote to stderr (a warning?): {warnings}"
     report = "".join(o.get("text", "") for o in nb.cells[-1].outputs)
