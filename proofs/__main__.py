@@ -17,7 +17,7 @@ import os  # noqa: E402
 import resource  # noqa: E402
 import sys  # noqa: E402
 
-from .errata.checker import CheckError, check, counterexample_words, exit_code  # noqa: E402
+from .errata.checker import CheckError, check, counterexample_words, exit_code, verdict_word  # noqa: E402
 from .errata.latex import LatexError  # noqa: E402
 from .kernel.engine import Verdict, WitnessDisagreement  # noqa: E402
 from .kernel.registry import QUANTITIES, load_all  # noqa: E402
@@ -29,7 +29,7 @@ def _verdict_line(v) -> str:  # type: ignore[no-untyped-def]
     cert = (
         f"counterexample: {words}" if words else f"certificate ({v.certificate.kind}): {v.certificate.detail}"
     )
-    lines = [f"verdict: {v.verdict}", cert]
+    lines = [f"verdict: {verdict_word(v)}", cert]
     if v.labelling:
         lines.append(f"labelling: {v.labelling}")
     if v.convention:
@@ -45,7 +45,9 @@ CHECK_EPILOG = r"""example:
   (a formula starting with '-' is read as the formula, with or without '--')
 
 exit codes:
-  0  holds (its certificate re-checked by the independent checker)
+  0  holds (its certificate re-checked by the independent checker); "holds-with-convention" when it holds
+     only with a square root of a radicand negative on the whole domain (the convention line says how
+     it was read: the formula is not real there)
   1  fails, with an exact counterexample that was re-checked; or holds only generically, with an
      exact admissible point where the formula degenerates to the zero vector
   2  unproven, bad input (unreadable or unsupported LaTeX, unknown quantity or symbol, wrong

@@ -17,7 +17,17 @@ def run(*args: str) -> subprocess.CompletedProcess[str]:
 def test_check_holds_exit_0():
     r = run("check", "theorem1.hyperbolic.l", r"\frac{2\epsilon}{1+\epsilon^2}")
     assert r.returncode == 0, r.stderr
-    assert "verdict: holds" in r.stdout and "ideal-reduction" in r.stdout
+    assert r.stdout.splitlines()[0] == "verdict: holds" and "ideal-reduction" in r.stdout
+    assert "convention:" not in r.stdout
+
+
+def test_check_imaginary_root_holds_with_convention_exit_0():
+    """sqrt(1 - eps^2)^2 is 1 - eps^2 in complex arithmetic, but the root is imaginary for every eps > 1."""
+    r = run("check", "theorem1.hyperbolic.l", r"\frac{2\epsilon}{\sqrt{1-\epsilon^2}^2+2\epsilon^2}")
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert lines[0] == "verdict: holds-with-convention"
+    assert any(x.startswith("convention: ") and "not a real formula" in x for x in lines), r.stdout
 
 
 def test_check_fails_exit_1_with_counterexample():

@@ -11,13 +11,15 @@ import random
 import pytest
 import sympy as sp
 
-from proofs.errata.checker import CheckError, check
+from proofs.errata.checker import CheckError, check, verdict_word
 from proofs.kernel import symbols as S
 from proofs.kernel.domains import PLANE_POINT, UNIT_N, domain
 from proofs.kernel.engine import (
     FAILS,
     HOLDS,
     HOLDS_GENERICALLY,
+    IMAGINARY_CONVENTION,
+    IMAGINARY_NOTE,
     Undefined,
     WitnessDisagreement,
     decide,
@@ -76,6 +78,63 @@ def test_equal_formulas_get_equal_verdicts():
 def test_root_of_a_radicand_proven_positive_is_rewritten():
     # on 0 < l < 1, 1 - l^2 > 0: |sqrt(1 - l^2)| = sqrt(1 - l^2)
     assert check("line_image.foci", r"((l+m)n_x, (l+m)n_y, (-1)^i|\sqrt{1-l^2}|-n_z)").verdict == HOLDS
+
+
+@pytest.mark.parametrize(
+    "tex",
+    [
+        # sqrt(1 - eps^2) is imaginary on the whole domain (eps > 1); sympy cancels it while parsing
+        r"\frac{2\epsilon}{\sqrt{1-\epsilon^2}^2+2\epsilon^2}",
+        r"\frac{2\epsilon\sqrt{1-\epsilon^2}}{\sqrt{1-\epsilon^2}(1+\epsilon^2)}",
+        # not cancelled: the proof itself takes the imaginary roots
+        r"\frac{2\epsilon}{1+\epsilon^2}\cdot\frac{\sqrt{1-\epsilon^2}}{\sqrt{1-\epsilon}\sqrt{1+\epsilon}}",
+    ],
+)
+def test_a_formula_with_an_imaginary_root_holds_only_with_the_convention(tex):
+    """Not a real formula anywhere on the domain: it holds in complex arithmetic, and says so."""
+    v = check("theorem1.hyperbolic.l", tex)
+    assert v.verdict == HOLDS and v.imaginary, v.certificate.detail
+    assert IMAGINARY_CONVENTION in v.convention and IMAGINARY_NOTE in v.certificate.detail
+    assert verdict_word(v) == "holds-with-convention"
+
+
+def test_the_kernel_names_the_imaginary_roots_its_proof_takes():
+    """Without the parser's record of the written roots: the proof's own imaginary root marks the verdict."""
+    hyp = q("theorem1.hyperbolic.l")
+    cand = hyp.value * sp.sqrt(1 - eps**2) / (sp.sqrt(1 - eps) * sp.sqrt(1 + eps))
+    v = decide("equal", hyp.value, cand, hyp.domain)
+    assert v.verdict == HOLDS and v.imaginary and IMAGINARY_CONVENTION in v.convention
+    real = decide("equal", hyp.value, hyp.value * sp.sqrt(1 + eps**2) / sp.sqrt(1 + eps**2), hyp.domain)
+    assert real.verdict == HOLDS and not real.imaginary and real.convention is None
+
+
+@pytest.mark.parametrize(
+    "tex",
+    [
+        r"\frac{2\epsilon}{1+\epsilon^2}",
+        # real where eps >= 5, imaginary for 1 < eps < 5: defined on part of the domain, a real formula there
+        r"\frac{2\epsilon\sqrt{\epsilon-5}}{\sqrt{\epsilon-5}(1+\epsilon^2)}",
+        # 1 + eps^2 > 0: a real root
+        r"\frac{2\epsilon}{\sqrt{1+\epsilon^2}^2}",
+    ],
+)
+def test_a_real_formula_holds_without_the_convention(tex):
+    v = check("theorem1.hyperbolic.l", tex)
+    assert v.verdict == HOLDS and not v.imaginary and not v.convention
+    assert verdict_word(v) == "holds"
+
+
+def test_a_wrong_formula_with_an_imaginary_root_still_fails():
+    v = check("theorem1.hyperbolic.l", r"\frac{2\epsilon}{\sqrt{1-\epsilon^2}^2+3\epsilon^2}")
+    assert v.verdict == FAILS and not v.imaginary
+
+
+def test_an_imaginary_root_in_one_member_of_a_pair_is_named():
+    """sqrt(l - 1)^2 - l + 1 is 0, with l - 1 < 0 on the whole domain (the hypothesis 1 - l > 0)."""
+    v = check("line_image.foci", r"((l+m)n_x, (l+m)n_y, (-1)^i\sqrt{1-l^2}-n_z+\sqrt{l-1}^2-l+1)")
+    assert v.verdict == HOLDS and v.imaginary and verdict_word(v) == "holds-with-convention"
+    plain = check("line_image.foci", r"((l+m)n_x, (l+m)n_y, (-1)^i\sqrt{1-l^2}-n_z)")
+    assert plain.verdict == HOLDS and not plain.imaginary
 
 
 # -- 2. exact numbers ------------------------------------------------------------------------------------
@@ -157,8 +216,9 @@ def test_lemma2_pairs_carry_the_papers_label():
 def test_witness_that_disagrees_is_an_error():
     with pytest.raises(WitnessDisagreement):
         spot_check(PLANE_POINT, [S.x**2 + 1], random.Random(1))
-    assert "max |residual|" in spot_check(PLANE_POINT, [(S.x + S.y) ** 2 - S.x**2 - 2 * S.x * S.y - S.y**2],
-                                          random.Random(1))
+    assert "max |residual|" in spot_check(
+        PLANE_POINT, [(S.x + S.y) ** 2 - S.x**2 - 2 * S.x * S.y - S.y**2], random.Random(1)
+    )
 
 
 @pytest.mark.parametrize(

@@ -29,7 +29,6 @@ import sympy as sp
 from ..kernel.engine import (
     FAILS,
     HOLDS_GENERICALLY,
-    IMAGINARY_NOTE,
     Relation,
     Undefined,
     Verdict,
@@ -292,7 +291,7 @@ def _judge_formula(entry: Entry, base: dict[str, Any], q: Any) -> dict[str, Any]
     if primary != entry.compare:
         how = entry.raw.get("substituted_note") or "printed formula with the paper's definitions substituted"
         note = f" ({how})"
-    if v.holds and IMAGINARY_NOTE in v.certificate.detail:
+    if v.holds and v.imaginary:
         out["convention"] = v.convention = "|.| is the complex modulus (the printed square root is imaginary)"
     if v.holds:
         out.update(

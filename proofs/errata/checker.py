@@ -18,7 +18,7 @@ import sympy as sp
 from ..kernel.engine import FAILS, HOLDS, HOLDS_GENERICALLY, Relation, Undefined, Verdict, decide
 from ..kernel.registry import QUANTITIES, Quantity
 from ..kernel.symbols import LATEX
-from .latex import INDEX, LatexError, UnknownSymbol, expand_pair, has_index, parse_with_denominators
+from .latex import INDEX, LatexError, UnknownSymbol, expand_pair, has_index, parse_written
 
 
 class CheckError(ValueError):
@@ -81,25 +81,25 @@ def candidate_for(q: Quantity, tex: str) -> Any:
     return parsed_candidate(q, tex)[0]
 
 
-def parsed_candidate(q: Quantity, tex: str) -> tuple[Any, list[sp.Expr]]:
-    """:func:`candidate_for`, and the denominators of the formula as written (it is undefined where one
-    vanishes, even when evaluation cancelled it)."""
+def parsed_candidate(q: Quantity, tex: str) -> tuple[Any, list[sp.Expr], list[sp.Expr]]:
+    """:func:`candidate_for`, and the denominators and square roots' radicands of the formula as written
+    (it is undefined where a denominator vanishes, imaginary where a radicand is negative, even when
+    evaluation cancelled them)."""
     try:
-        c, dens = parse_with_denominators(tex)
+        written = parse_written(tex)
     except UnknownSymbol as exc:  # name only the quantity's own symbols
         raise CheckError(
             f"unknown symbol {exc.name!r}{exc.hint}: {q.name} accepts {accepted_symbols(q)}"
         ) from None
     except LatexError as exc:
         raise CheckError(str(exc), exc.column) from None
-    # a pair's denominators written with the index i: one for each member (i = 1, 2)
-    dens = [
-        d.xreplace({INDEX: k})
-        for d in dens
-        for k in ((1, 2) if INDEX in d.free_symbols else (None,))
-        if k is not None
-    ] + [d for d in dens if INDEX not in d.free_symbols]
-    return as_candidate(q, c), dens
+    # a pair's pieces written with the index i: one for each member (i = 1, 2)
+    dens, rads = (
+        [d.xreplace({INDEX: k}) for d in pieces if INDEX in d.free_symbols for k in (1, 2)]
+        + [d for d in pieces if INDEX not in d.free_symbols]
+        for pieces in (written.denominators, written.radicands)
+    )
+    return as_candidate(q, written.value), dens, rads
 
 
 def as_candidate(q: Quantity, c: Any) -> Any:
@@ -137,7 +137,7 @@ def check(name: str, tex: str, *, budget: float = 30.0) -> Verdict:
 def check_quantity(q: Quantity, tex: str, *, budget: float = 30.0) -> Verdict:
     """:func:`check` against a :class:`Quantity` object (also one entry of a matrix quantity, as the
     catalog builds them): the one place that turns printed LaTeX into a decision."""
-    cand, dens = parsed_candidate(q, tex)
+    cand, dens, rads = parsed_candidate(q, tex)
     try:
         return decide(
             q.relation,
@@ -148,9 +148,16 @@ def check_quantity(q: Quantity, tex: str, *, budget: float = 30.0) -> Verdict:
             budget=budget,
             labelled=q.labelled,
             denominators=dens,
+            radicands=rads,
         )
     except Undefined as exc:
         raise CheckError(f"the formula is undefined on {q.name}'s domain: {exc}") from None
+
+
+def verdict_word(v: Verdict) -> str:
+    """The verdict as ``check`` prints it: ``holds-with-convention`` (the catalog's word) for a formula that
+    holds only with an imaginary square root, else the engine's verdict."""
+    return "holds-with-convention" if v.imaginary and v.verdict == HOLDS else str(v.verdict)
 
 
 def exit_code(v: Verdict) -> int:

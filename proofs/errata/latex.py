@@ -468,26 +468,54 @@ def _build_pow(base: Any, exp: Any) -> Any:
     return sp.Pow(base, exp)
 
 
-#: while :func:`parse_with_denominators` runs: every denominator of the formula as written
+@dataclass(frozen=True)
+class Written:
+    """A parsed formula, and what its text contains that sympy's evaluation may have cancelled.
+
+    ``value``: the formula, evaluated (what :func:`parse` returns). ``denominators``: every denominator as
+    written; the formula is undefined where one vanishes (``\\frac{a}{a}`` evaluates to 1). ``radicands``:
+    the radicand of every square root as written; the formula takes an imaginary root where one is negative
+    (``\\sqrt{1-\\epsilon^2}^2`` evaluates to ``1 - epsilon**2``, also where the root is imaginary).
+    """
+
+    value: Any
+    denominators: list[Any]
+    radicands: list[Any]
+
+
+#: while :func:`parse_written` runs: every denominator and every even root's radicand as written
 _DENOMINATORS: list[Any] | None = None
+_RADICANDS: list[Any] | None = None
+
+
+def parse_written(tex: str) -> Written:
+    """:func:`parse`, and the denominators and square roots' radicands of the formula as written.
+
+    >>> w = parse_written(r"\\frac{\\epsilon - 1}{\\epsilon - 1} + \\sqrt{1 - \\epsilon}^2")
+    >>> w.value, w.denominators, w.radicands
+    (2 - epsilon, [epsilon - 1], [1 - epsilon])
+    """
+    global _DENOMINATORS, _RADICANDS
+    outer, _DENOMINATORS, _RADICANDS = (_DENOMINATORS, _RADICANDS), [], []
+    try:
+        e = parse(tex)
+        return Written(
+            e,
+            list(dict.fromkeys(_map_symbols(d) for d in _DENOMINATORS)),
+            list(dict.fromkeys(_map_symbols(r) for r in _RADICANDS)),
+        )
+    finally:
+        _DENOMINATORS, _RADICANDS = outer
 
 
 def parse_with_denominators(tex: str) -> tuple[Any, list[Any]]:
     """:func:`parse`, and every denominator of the formula as written, before anything cancels.
 
-    The formula is undefined where one of them vanishes, although sympy's evaluation may have cancelled it
-    (``\\frac{a}{a}`` evaluates to 1).
-
     >>> parse_with_denominators(r"\\frac{\\epsilon - 1}{\\epsilon - 1}")
     (1, [epsilon - 1])
     """
-    global _DENOMINATORS
-    outer, _DENOMINATORS = _DENOMINATORS, []
-    try:
-        e = parse(tex)
-        return e, list(dict.fromkeys(_map_symbols(d) for d in _DENOMINATORS))
-    finally:
-        _DENOMINATORS = outer
+    w = parse_written(tex)
+    return w.value, w.denominators
 
 
 def _build(e: Any) -> Any:
@@ -515,6 +543,8 @@ def _build_node(e: Any) -> Any:
     if isinstance(e, sp.Pow):
         if _DENOMINATORS is not None and isinstance(args[1], sp.Rational) and args[1] < 0:
             _DENOMINATORS.append(args[0])  # before evaluation can cancel it: x/x is 1, undefined at x = 0
+        if _RADICANDS is not None and isinstance(args[1], sp.Rational) and args[1].q % 2 == 0:
+            _RADICANDS.append(args[0])  # likewise: sqrt(x)^2 is x, also where x < 0 and the root is imaginary
         out = _build_pow(*args)
     else:
         out = e.func(*args)

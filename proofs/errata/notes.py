@@ -339,7 +339,7 @@ def check_formula(f: Formula, deadline: float) -> dict[str, Any]:
     ``fix`` (and ``code``: 0 holds, 1 fails, 2 bad input or undecided). Never raises."""
     from ..kernel.engine import FAILS, WitnessDisagreement
     from ..kernel.registry import QUANTITIES
-    from .checker import CheckError, check, exit_code, unknown_quantity
+    from .checker import CheckError, check, exit_code, unknown_quantity, verdict_word
     from .latex import LatexError
 
     out: dict[str, Any] = {"line": f.line, "quantity": f.quantity, "latex": f.latex, "fix": None}
@@ -357,7 +357,7 @@ def check_formula(f: Formula, deadline: float) -> dict[str, Any]:
             if not r.ok:
                 why = f"internal error: the certificate of {f.quantity} does not re-check: {r.reason}"
                 return {**out, "verdict": "error", "certificate": why, "code": 2}
-        out.update(verdict=str(v.verdict), certificate=_one_line(_certificate(v)), code=code)
+        out.update(verdict=verdict_word(v), certificate=_one_line(_certificate(v)), code=code)
         if v.verdict == FAILS:
             from .catalog import smallest_correction
 

@@ -51,6 +51,13 @@ Point = dict[sp.Symbol, sp.Rational]
 
 #: Said in a certificate when |.| was read as the complex modulus of an imaginary square root.
 IMAGINARY_NOTE = "; a square root of a negative radicand was read as i*sqrt(-R), |.| as the complex modulus"
+#: The convention of a verdict that holds only with an imaginary square root (a radicand negative on the
+#: whole domain, in the proof or in the formula as written): it holds in complex arithmetic, not as a
+#: real formula, which is not defined anywhere on the domain.
+IMAGINARY_CONVENTION = (
+    "a square root of a radicand negative on the whole domain is read as i*sqrt(-R), |.| as the complex "
+    "modulus: not a real formula there"
+)
 
 
 class Relation(StrEnum):
@@ -651,6 +658,8 @@ class Verdict:
     seconds: float = 0.0
     #: what was decided: (relation, derived, candidate, domain); the independent checker recomputes from it
     inputs: tuple[Any, ...] | None = field(default=None, repr=False)
+    #: it holds only with an imaginary square root (see :data:`IMAGINARY_CONVENTION`, then in ``convention``)
+    imaginary: bool = False
 
     @property
     def holds(self) -> bool:
@@ -773,6 +782,7 @@ def _ideal_reduction(domain: Domain, exprs: Sequence[sp.Expr], derived: Any = No
         "ideal-reduction",
         detail,
         {
+            "imaginary": alg.imaginary,
             "residuals": list(exprs),
             "rewritten": rewritten,
             "numerators": nums,
@@ -947,6 +957,7 @@ def decide(
     tries: int = 12,
     labelled: bool = False,
     denominators: Sequence[sp.Expr] = (),
+    radicands: Sequence[sp.Expr] = (),
 ) -> Verdict:
     """Decide ``relation`` between ``derived`` and ``candidate`` on ``domain``.
 
@@ -956,6 +967,9 @@ def decide(
     Raises :class:`Undefined` when the candidate (or the derived side) is undefined at every admissible
     point tried: such a formula is bad input, never a verdict. ``denominators`` are the candidate's
     denominators as written (before evaluation cancelled any): it is undefined where one vanishes.
+    ``radicands``: those of the candidate's square roots as written. A verdict that holds only with a
+    square root of a radicand negative on the whole domain (taken by the proof, or written and cancelled
+    by evaluation, as in ``sqrt(1 - e**2)**2``) is marked ``imaginary``, with :data:`IMAGINARY_CONVENTION`.
 
     >>> from proofs.kernel.domains import PLANE_POINT
     >>> from proofs.kernel.symbols import x, y
@@ -981,9 +995,40 @@ def decide(
         _defined_point(domain, candidate, rng, "candidate", denominators)
         verdict = _decide_plain(relation, derived, candidate, domain, budget=budget, rng=rng, tries=tries)
     verdict.convention = convention
+    if verdict.verdict in (HOLDS, HOLDS_GENERICALLY) and (
+        _took_imaginary_root(verdict.certificate) or _imaginary_as_written(domain, radicands)
+    ):
+        verdict.imaginary = True
+        verdict.convention = "; ".join(c for c in (convention, IMAGINARY_CONVENTION) if c)
+        if IMAGINARY_NOTE not in verdict.certificate.detail:
+            verdict.certificate.detail += IMAGINARY_NOTE
     verdict.seconds = time.perf_counter() - t0
     verdict.inputs = (relation, derived, candidate, domain)
     return verdict
+
+
+def _took_imaginary_root(cert: Certificate) -> bool:
+    """True if the proof (or a part of a pair's proof) took a square root of a negative radicand."""
+    parts = cert.data.get("parts", ())
+    return bool(cert.data.get("imaginary")) or any(_took_imaginary_root(c) for c in parts)
+
+
+def _imaginary_as_written(domain: Domain, radicands: Sequence[sp.Expr]) -> bool:
+    """True if one of the written radicands is proven negative on the whole domain (its root imaginary).
+
+    Decided as the proofs decide it (:meth:`Algebraiser.sqrt`: every factor's sign known, their product
+    negative); a radicand of unknown sign is not imaginary everywhere, and one the algebraiser cannot
+    rewrite is left to the proof.
+    """
+    for r in radicands:
+        alg = Algebraiser(domain)
+        try:
+            alg.rewrite(sp.sqrt(r))
+        except Unsupported:
+            continue
+        if alg.imaginary:
+            return True
+    return False
 
 
 def _finite(values: Sequence[sp.Expr]) -> bool:
