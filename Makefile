@@ -42,6 +42,7 @@ verify: $(STAMP) $(PYC)
 # The whole suite: doctests, claims and certificates, catalog and mutation test, report drift, generated code
 # (drift, compile with -Werror, ULP accuracy), calibration, optics, notebooks.
 test: $(STAMP) $(EXT) $(PYC)
+	$(PY) -m ruff check proofs codegen tests bench notebooks tools
 	$(PY) -m pytest -q --doctest-modules proofs tests
 
 lint: $(STAMP)

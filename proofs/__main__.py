@@ -34,6 +34,11 @@ def _verdict_line(v) -> str:  # type: ignore[no-untyped-def]
         lines.append(f"labelling: {v.labelling}")
     if v.convention:
         lines.append(f"convention: {v.convention}")
+    if v.undefined_where:
+        zeros = ", ".join(f"{d} = 0" for d in v.undefined_where)
+        lines.append(
+            f"undefined where: {zeros} (a denominator as written, not proven non-zero on the domain)"
+        )
     if v.witness:
         lines.append(v.witness)
     lines.append(f"time: {v.seconds:.2f} s")

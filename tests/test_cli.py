@@ -18,7 +18,21 @@ def test_check_holds_exit_0():
     r = run("check", "theorem1.hyperbolic.l", r"\frac{2\epsilon}{1+\epsilon^2}")
     assert r.returncode == 0, r.stderr
     assert r.stdout.splitlines()[0] == "verdict: holds" and "ideal-reduction" in r.stdout
-    assert "convention:" not in r.stdout
+    assert "convention:" not in r.stdout and "undefined where" not in r.stdout
+
+
+def test_check_names_a_cancelled_denominator_that_vanishes_on_the_domain():
+    """2 eps (eps - 2)/((1 + eps^2)(eps - 2)) agrees with l, except at eps = 2 where it is undefined."""
+    r = run("check", "theorem1.hyperbolic.l", r"\frac{2\epsilon(\epsilon-2)}{(1+\epsilon^2)(\epsilon-2)}")
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert lines[0] == "verdict: holds"
+    assert [x for x in lines if x.startswith("undefined where: ")] == [
+        "undefined where: epsilon - 2 = 0 (a denominator as written, not proven non-zero on the domain)"
+    ]
+    # eps - 1 > 0 on the whole domain (eps > 1): nothing to name
+    r = run("check", "theorem1.hyperbolic.l", r"\frac{2\epsilon(\epsilon-1)}{(1+\epsilon^2)(\epsilon-1)}")
+    assert r.returncode == 0 and "undefined where" not in r.stdout, r.stdout
 
 
 def test_check_imaginary_root_holds_with_convention_exit_0():

@@ -176,8 +176,8 @@ CAREFUL = np.array([[0.0, 0.0, 0.0], [1e250, 1.0, 1.0], [1e-300, 2.0, 1e-300], [
 @pytest.mark.parametrize("name", NAMES)
 def test_line_fast_batch_chunks_mix_fast_and_careful_points(clib, name):
     """Chunks (in C 32 points for the axes and foci, 256 for the conic) where some points fail the guard:
-    at the first, a middle and the last position, counts around the chunk sizes; the batch agrees with the scalar function point by point, bit
-    for bit (NaN where invalid), and with numpy."""
+    at the first, a middle and the last position, counts around the chunk sizes; the batch agrees with the
+    scalar function point by point, bit for bit (NaN where invalid), and with numpy."""
     ffi, lib = clib
     spec = SPECS[name]
     lm = (1.0, 0.5)

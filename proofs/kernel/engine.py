@@ -660,6 +660,9 @@ class Verdict:
     inputs: tuple[Any, ...] | None = field(default=None, repr=False)
     #: it holds only with an imaginary square root (see :data:`IMAGINARY_CONVENTION`, then in ``convention``)
     imaginary: bool = False
+    #: of a formula that holds: the factors of its denominators as written that are not proven non-zero on
+    #: the domain (it is undefined where one vanishes, e.g. a factor that evaluation cancelled)
+    undefined_where: list[sp.Expr] = field(default_factory=list)
 
     @property
     def holds(self) -> bool:
@@ -1002,6 +1005,8 @@ def decide(
         verdict.convention = "; ".join(c for c in (convention, IMAGINARY_CONVENTION) if c)
         if IMAGINARY_NOTE not in verdict.certificate.detail:
             verdict.certificate.detail += IMAGINARY_NOTE
+    if verdict.verdict in (HOLDS, HOLDS_GENERICALLY):
+        verdict.undefined_where = _not_proven_nonzero(domain, denominators)
     verdict.seconds = time.perf_counter() - t0
     verdict.inputs = (relation, derived, candidate, domain)
     return verdict
@@ -1029,6 +1034,20 @@ def _imaginary_as_written(domain: Domain, radicands: Sequence[sp.Expr]) -> bool:
         if alg.imaginary:
             return True
     return False
+
+
+def _not_proven_nonzero(domain: Domain, denominators: Sequence[sp.Expr]) -> list[sp.Expr]:
+    """The factors of the denominators that :meth:`Algebraiser.nonzero` does not prove non-zero."""
+    alg = Algebraiser(domain)
+    out: list[sp.Expr] = []
+    for d in denominators:
+        num = sp.fraction(sp.together(sp.sympify(d)))[0]  # its own denominators are written ones too
+        try:
+            factors = [f for f, _ in sp.factor_list(num)[1]]
+        except (sp.PolynomialError, sp.polys.polyerrors.PolificationFailed):
+            factors = [num]
+        out += [f for f in factors if f not in out and not alg.nonzero(f)]
+    return out
 
 
 def _finite(values: Sequence[sp.Expr]) -> bool:
