@@ -162,21 +162,28 @@ _plt.show = _checked_show
 FIGURE_REPORT = 'print("FIGURES" + _json.dumps([_FIGURE_COUNT[0], _FIGURE_PROBLEMS]))'
 
 
-#: ipykernel 7.4 (and earlier) races with its own shutdown: a control reply's ``sys.stderr.flush()`` can reach
-#: the IOPub thread's event pipe after the pipe was closed, and tornado logs the ZMQError (ENOTSOCK) to the
-#: kernel's stderr. ipykernel#1518 catches this in ``_really_send``, not yet in ``IOPubThread.schedule``.
-#: It is tolerated after the last cell only, and only as exactly this log record.
-KNOWN_SHUTDOWN_RACE = re.compile(
-    r"ERROR:tornado\.general:Uncaught exception in ZMQStream callback\n"
-    r"Traceback \(most recent call last\):\n"
-    r"(?:  .*\n)+"
-    r"zmq\.error\.ZMQError: Socket operation on non-socket\n"
+#: Races of ipykernel 7.4 and libzmq with their own shutdown, seen in CI after the last cell had run:
+#: * a control reply's ``sys.stderr.flush()`` reaches the IOPub thread's event pipe after the pipe was
+#:   closed, and tornado logs the ZMQError (ENOTSOCK) (ipykernel#1518 catches this in ``_really_send``,
+#:   not yet in ``IOPubThread.schedule``);
+#: * libzmq's signaler asserts on a socket that another thread is closing (the process is exiting).
+#: They are tolerated after the last cell only, and only as exactly these records.
+KNOWN_SHUTDOWN_RACES = (
+    re.compile(
+        r"ERROR:tornado\.general:Uncaught exception in ZMQStream callback\n"
+        r"Traceback \(most recent call last\):\n"
+        r"(?:  .*\n)+"
+        r"zmq\.error\.ZMQError: Socket operation on non-socket\n"
+    ),
+    re.compile(r"Assertion failed: [^\n]+ \(src/signaler\.cpp:[0-9]+\)\n"),
 )
 
 
 def shutdown_noise_is_known_race(text: str) -> bool:
-    """True if ``text``, what the kernel wrote to stderr after the last cell, is only the known race."""
-    rest = KNOWN_SHUTDOWN_RACE.sub("", text if text.endswith("\n") or not text else text + "\n")
+    """True if ``text``, what the kernel wrote to stderr after the last cell, is only the known races."""
+    rest = text if text.endswith("\n") or not text else text + "\n"
+    for race in KNOWN_SHUTDOWN_RACES:
+        rest = race.sub("", rest)
     return not rest.strip()
 
 
@@ -192,9 +199,17 @@ zmq.error.ZMQError: Socket operation on non-socket
 """
 
 
-def test_only_the_known_shutdown_race_is_tolerated():
+#: what libzmq wrote in CI (2026-12-17)
+SIGNALER_SAMPLE = "Assertion failed: pfd.revents & POLLIN (src/signaler.cpp:238)\n"
+
+
+def test_only_the_known_shutdown_races_are_tolerated():
     assert shutdown_noise_is_known_race("")
     assert shutdown_noise_is_known_race(RACE_SAMPLE)
+    assert shutdown_noise_is_known_race(SIGNALER_SAMPLE)
+    assert shutdown_noise_is_known_race(RACE_SAMPLE + SIGNALER_SAMPLE.rstrip("\n"))
+    assert not shutdown_noise_is_known_race("Assertion failed: x > 0 (lecture.c:12)\n")
+    assert not shutdown_noise_is_known_race(SIGNALER_SAMPLE + "UserWarning: something\n")
     assert shutdown_noise_is_known_race(RACE_SAMPLE + RACE_SAMPLE.rstrip("\n"))
     # anything else after the last cell still fails the lecture
     assert not shutdown_noise_is_known_race("UserWarning: something\n")
