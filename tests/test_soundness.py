@@ -86,6 +86,8 @@ def test_root_of_a_radicand_proven_positive_is_rewritten():
         # sqrt(1 - eps^2) is imaginary on the whole domain (eps > 1); sympy cancels it while parsing
         r"\frac{2\epsilon}{\sqrt{1-\epsilon^2}^2+2\epsilon^2}",
         r"\frac{2\epsilon\sqrt{1-\epsilon^2}}{\sqrt{1-\epsilon^2}(1+\epsilon^2)}",
+        # sqrt(-eps) of eps > 0: sympy's I*sqrt(eps) must not hide the negative radicand
+        r"\frac{2\epsilon}{1+\epsilon^2}+\sqrt{\sqrt{2}-\epsilon-\sqrt{2}}^2+\epsilon",
         # not cancelled: the proof itself takes the imaginary roots
         r"\frac{2\epsilon}{1+\epsilon^2}\cdot\frac{\sqrt{1-\epsilon^2}}{\sqrt{1-\epsilon}\sqrt{1+\epsilon}}",
     ],

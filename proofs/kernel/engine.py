@@ -1028,8 +1028,9 @@ def _imaginary_as_written(domain: Domain, radicands: Sequence[sp.Expr]) -> bool:
     for r in radicands:
         alg = Algebraiser(domain)
         try:
-            alg.rewrite(sp.sqrt(r))
-        except Unsupported:
+            # unevaluated: sympy would turn sqrt(-e) of a positive e into I*sqrt(e) before the sign is read
+            alg.rewrite(sp.Pow(r, sp.S.Half, evaluate=False))
+        except (Unsupported, sp.PolynomialError, ValueError, TypeError):
             continue
         if alg.imaginary:
             return True
