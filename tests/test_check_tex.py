@@ -56,7 +56,16 @@ def test_example_json_one_entry_per_mark(example):
     assert len(rows) == len(marks) == len(EXPECTED)
     assert {r["line"]: (r["quantity"], r["verdict"]) for r in rows} == EXPECTED
     for r in rows:
-        assert set(r) == {"line", "quantity", "latex", "verdict", "certificate", "fix"}
+        assert set(r) == {
+            "line",
+            "quantity",
+            "latex",
+            "verdict",
+            "certificate",
+            "convention",
+            "undefined_where",
+            "fix",
+        }
     by_line = {r["line"]: r for r in rows}
     # the wrong formula with a one-edit correction gets it; the counterexample is in words
     assert "sign" in by_line[15]["fix"] and r"- 4 \epsilon p" in by_line[15]["fix"]
@@ -80,6 +89,25 @@ def test_all_hold_exits_0_and_markdown_marks(tmp_path):
     assert "notes.md:4: theorem1.parabolic.m: holds" in r.stdout
     assert "notes.md:11: theorem1.hyperbolic.l: holds" in r.stdout
     assert "2 marked formulas: holds 2" in r.stdout  # the fenced code block is not read
+
+
+def test_imaginary_roots_and_cancelled_denominators_are_named(tmp_path):
+    """As ``check`` prints them: the convention of an imaginary root, the zeros of a cancelled denominator."""
+    notes = tmp_path / "notes.tex"
+    notes.write_text(
+        "% check: theorem1.hyperbolic.l\n\\[ \\frac{2\\epsilon}{\\sqrt{1-\\epsilon^2}^2+2\\epsilon^2} \\]\n"
+        "% check: theorem1.hyperbolic.l\n"
+        "\\[ \\frac{2\\epsilon(\\epsilon-2)}{(1+\\epsilon^2)(\\epsilon-2)} \\]\n"
+    )
+    out = tmp_path / "v.json"
+    r = run("check-tex", str(notes), "--json", str(out))
+    assert r.returncode == 0, (r.stdout, r.stderr)
+    assert "notes.tex:2: theorem1.hyperbolic.l: holds-with-convention\n" in r.stdout
+    assert "notes.tex:4: theorem1.hyperbolic.l: holds\n" in r.stdout
+    assert "    undefined where: epsilon - 2 = 0 (a denominator as written)" in r.stdout
+    imaginary, removable = json.loads(out.read_text())
+    assert "not a real formula" in imaginary["convention"] and imaginary["undefined_where"] == []
+    assert removable["convention"] is None and removable["undefined_where"] == ["epsilon - 2 = 0"]
 
 
 def test_bad_input_reported_with_its_line_and_the_rest_checked(tmp_path):

@@ -336,7 +336,8 @@ def _at_file(f: Formula, column: int | None) -> str:
 
 def check_formula(f: Formula, deadline: float) -> dict[str, Any]:
     """The result of one marked formula: ``line``, ``quantity``, ``latex``, ``verdict``, ``certificate``,
-    ``fix`` (and ``code``: 0 holds, 1 fails, 2 bad input or undecided). Never raises."""
+    ``fix``, for a decided formula ``convention`` and ``undefined_where`` (the zeros of its denominators as
+    written not proven non-zero), and ``code``: 0 holds, 1 fails, 2 bad input or undecided. Never raises."""
     from ..kernel.engine import FAILS, WitnessDisagreement
     from ..kernel.registry import QUANTITIES
     from .checker import CheckError, check, exit_code, unknown_quantity, verdict_word
@@ -358,6 +359,7 @@ def check_formula(f: Formula, deadline: float) -> dict[str, Any]:
                 why = f"internal error: the certificate of {f.quantity} does not re-check: {r.reason}"
                 return {**out, "verdict": "error", "certificate": why, "code": 2}
         out.update(verdict=verdict_word(v), certificate=_one_line(_certificate(v)), code=code)
+        out.update(convention=v.convention, undefined_where=[f"{d} = 0" for d in v.undefined_where])
         if v.verdict == FAILS:
             from .catalog import smallest_correction
 
@@ -447,6 +449,10 @@ def exit_status(rs: list[dict[str, Any]]) -> int:
 
 def report_line(path: str, r: dict[str, Any]) -> str:
     lines = [f"{path}:{r['line']}: {r['quantity']}: {r['verdict']}", f"    {r['certificate']}"]
+    if r.get("convention"):
+        lines.append(f"    convention: {r['convention']}")
+    if r.get("undefined_where"):
+        lines.append(f"    undefined where: {', '.join(r['undefined_where'])} (a denominator as written)")
     if r.get("fix"):
         lines.append(f"    fix: {r['fix']}")
     return "\n".join(lines)
@@ -485,6 +491,7 @@ def check_file(path: str, timeout: float = 300.0, json_path: str | None = None) 
         print(report_line(path, r), flush=True)
     print(summary(out), flush=True)
     if json_path:
-        keys = ("line", "quantity", "latex", "verdict", "certificate", "fix")
-        Path(json_path).write_text(json.dumps([{k: r[k] for k in keys} for r in out], indent=1) + "\n")
+        keys = ("line", "quantity", "latex", "verdict", "certificate", "convention", "undefined_where", "fix")
+        rows = [{k: r.get(k, [] if k == "undefined_where" else None) for k in keys} for r in out]
+        Path(json_path).write_text(json.dumps(rows, indent=1) + "\n")
     return exit_status(out)
