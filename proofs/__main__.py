@@ -51,8 +51,8 @@ CHECK_EPILOG = r"""example:
 
 exit codes:
   0  holds (its certificate re-checked by the independent checker); "holds-with-convention" when it holds
-     only with a square root of a radicand negative on the whole domain (the convention line says how
-     it was read: the formula is not real there)
+     only with a square root of a radicand negative on the whole domain, or its square roots are real at
+     none of the admissible points tried (the convention line says how it was read)
   1  fails, with an exact counterexample that was re-checked; or holds only generically, with an
      exact admissible point where the formula degenerates to the zero vector
   2  unproven, bad input (unreadable or unsupported LaTeX, unknown quantity or symbol, wrong

@@ -20,6 +20,8 @@ from proofs.kernel.engine import (
     HOLDS_GENERICALLY,
     IMAGINARY_CONVENTION,
     IMAGINARY_NOTE,
+    NOT_SHOWN_REAL_CONVENTION,
+    REAL_POINT_TRIES,
     Undefined,
     WitnessDisagreement,
     decide,
@@ -124,6 +126,15 @@ def test_a_real_formula_holds_without_the_convention(tex):
     v = check("theorem1.hyperbolic.l", tex)
     assert v.verdict == HOLDS and not v.imaginary and not v.convention
     assert verdict_word(v) == "holds"
+
+
+def test_a_formula_not_shown_real_anywhere_holds_only_with_the_convention():
+    """l - 2 < 0 on 0 <= l <= 1, which the sign rules do not prove (no hypothesis says it): sqrt(l - 2) is
+    imaginary at every admissible point tried, so the formula is not shown to be real anywhere."""
+    v = check("line_image.foci", r"((l+m)n_x, (l+m)n_y, (-1)^i\sqrt{1-l^2}-n_z+\sqrt{l-2}^2-l+2)")
+    assert v.verdict == HOLDS and v.imaginary and verdict_word(v) == "holds-with-convention"
+    assert v.convention == NOT_SHOWN_REAL_CONVENTION.format(tries=REAL_POINT_TRIES)
+    assert IMAGINARY_NOTE not in v.certificate.detail  # nothing imaginary was proven
 
 
 def test_a_wrong_formula_with_an_imaginary_root_still_fails():

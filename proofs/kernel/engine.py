@@ -58,6 +58,15 @@ IMAGINARY_CONVENTION = (
     "a square root of a radicand negative on the whole domain is read as i*sqrt(-R), |.| as the complex "
     "modulus: not a real formula there"
 )
+#: The convention of a verdict whose formula was not found real anywhere: at none of the admissible points
+#: tried are all of its written square roots real (and its denominators non-zero). It holds read in complex
+#: arithmetic; a real formula would need such a point.
+NOT_SHOWN_REAL_CONVENTION = (
+    "read in complex arithmetic: at none of {tries} admissible points tried are all of the formula's square "
+    "roots real (radicands >= 0) with its denominators non-zero"
+)
+#: the admissible points tried for :data:`NOT_SHOWN_REAL_CONVENTION`
+REAL_POINT_TRIES = 40
 
 
 class Relation(StrEnum):
@@ -998,14 +1007,17 @@ def decide(
         _defined_point(domain, candidate, rng, "candidate", denominators)
         verdict = _decide_plain(relation, derived, candidate, domain, budget=budget, rng=rng, tries=tries)
     verdict.convention = convention
-    if verdict.verdict in (HOLDS, HOLDS_GENERICALLY) and (
-        _took_imaginary_root(verdict.certificate) or _imaginary_as_written(domain, radicands)
-    ):
-        verdict.imaginary = True
-        verdict.convention = "; ".join(c for c in (convention, IMAGINARY_CONVENTION) if c)
-        if IMAGINARY_NOTE not in verdict.certificate.detail:
-            verdict.certificate.detail += IMAGINARY_NOTE
     if verdict.verdict in (HOLDS, HOLDS_GENERICALLY):
+        how = None
+        if _took_imaginary_root(verdict.certificate) or _imaginary_as_written(domain, radicands):
+            how = IMAGINARY_CONVENTION
+        elif not _real_somewhere(domain, radicands, denominators, random.Random(seed + 1)):
+            how = NOT_SHOWN_REAL_CONVENTION.format(tries=REAL_POINT_TRIES)
+        if how is not None:
+            verdict.imaginary = True
+            verdict.convention = "; ".join(c for c in (convention, how) if c)
+            if IMAGINARY_NOTE not in verdict.certificate.detail and how == IMAGINARY_CONVENTION:
+                verdict.certificate.detail += IMAGINARY_NOTE
         verdict.undefined_where = _not_proven_nonzero(domain, denominators)
     verdict.seconds = time.perf_counter() - t0
     verdict.inputs = (relation, derived, candidate, domain)
@@ -1034,6 +1046,25 @@ def _imaginary_as_written(domain: Domain, radicands: Sequence[sp.Expr]) -> bool:
             continue
         if alg.imaginary:
             return True
+    return False
+
+
+def _real_somewhere(
+    domain: Domain, radicands: Sequence[sp.Expr], denominators: Sequence[sp.Expr], rng: random.Random
+) -> bool:
+    """True if at one of :data:`REAL_POINT_TRIES` admissible points every written radicand is >= 0 and no
+    written denominator vanishes (decided exactly): there the formula is a real number."""
+    if not radicands:
+        return True
+    for _ in range(REAL_POINT_TRIES):
+        point = domain.sample(rng)
+        if not in_real_domain(radicands, point):
+            continue
+        try:
+            if all(exact_zero(evaluate(d, point)) is False for d in denominators):
+                return True
+        except (ZeroDivisionError, ValueError, TypeError):
+            continue
     return False
 
 
