@@ -10,6 +10,8 @@ import random
 
 import pytest
 import sympy as sp
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from proofs.errata.checker import CheckError, check, verdict_word
 from proofs.kernel import symbols as S
@@ -245,3 +247,27 @@ def test_witness_that_disagrees_is_an_error():
 def test_check_maps_undefined_to_bad_input(tex):
     with pytest.raises(CheckError, match="undefined"):
         check("theorem1.hyperbolic.l", tex)
+
+
+# -- roots as written, as a hostile user writes them ----------------------------------------------------
+
+
+@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    p=st.integers(-40, 4),
+    q=st.integers(1, 4),
+    cancel=st.sampled_from(
+        [r"\sqrt{{{r}}}^2", r"\sqrt{{{r}}}\sqrt{{{r}}}", r"\frac{{\sqrt{{{r}}}^4}}{{{r}}}"]
+    ),
+)
+def test_a_cancelled_root_of_a_radicand_negative_on_the_domain_is_never_plain_holds(p, q, cancel):
+    """c - eps < 0 for every eps > 1 when c = p/q <= 1: the formula l + (root of c - eps)^2 - (c - eps),
+    which sympy cancels to l while parsing, is not real anywhere on the hyperbola's domain."""
+    c = sp.Rational(p, q)
+    if c > 1:
+        return
+    r = f"\\frac{{{p}}}{{{q}}}-\\epsilon"
+    tex = r"\frac{2\epsilon}{1+\epsilon^2}+" + cancel.format(r=r) + f"-({r})"
+    v = check("theorem1.hyperbolic.l", tex)
+    assert v.verdict == HOLDS, (tex, v.certificate.detail)
+    assert v.imaginary and verdict_word(v) == "holds-with-convention", tex
