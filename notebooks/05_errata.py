@@ -43,7 +43,7 @@ import sympy as sp
 from IPython.display import Markdown, Math, display
 
 from proofs.errata import catalog
-from proofs.errata.checker import CheckError, check
+from proofs.errata.checker import CheckError, check, verdict_word
 from proofs.kernel.engine import recheck
 from proofs.kernel.registry import QUANTITIES, load_all
 
@@ -369,6 +369,20 @@ display(
         rf"{sp.latex(2 * eps_val / (1 - eps_val**2))}"
     )
 )
+
+# %% [markdown]
+# **Right in complex arithmetic, but not a real formula.** For the hyperbola $\epsilon > 1$, so
+# $\sqrt{1-\epsilon^2}$ is imaginary everywhere. Writing $\sqrt{1-\epsilon^2}^2$ for $1-\epsilon^2$ gives
+# the right number, yet no real point of the domain makes sense of it; sympy even cancels the root while
+# reading the LaTeX. The checker records every root as written, so the verdict says how it was read.
+# A cancelled denominator is named too: the formula is undefined where it vanishes.
+
+# %%
+v = check("theorem1.hyperbolic.l", r"\frac{2\epsilon}{\sqrt{1-\epsilon^2}^2+2\epsilon^2}")
+print("verdict:   ", verdict_word(v))
+print("convention:", v.convention)
+v = check("theorem1.hyperbolic.l", r"\frac{2\epsilon(\epsilon-2)}{(1+\epsilon^2)(\epsilon-2)}")
+print("verdict:   ", verdict_word(v), "- undefined where", ", ".join(f"{d} = 0" for d in v.undefined_where))
 
 # %% [markdown]
 # **Bad input is an error, not a verdict**: an unknown quantity, LaTeX that does not parse, or a symbol
