@@ -86,9 +86,11 @@ def test_all_hold_exits_0_and_markdown_marks(tmp_path):
     )
     r = run("check-tex", str(md))
     assert r.returncode == 0, (r.stdout, r.stderr)
-    assert "notes.md:4: theorem1.parabolic.m: holds" in r.stdout
-    assert "notes.md:11: theorem1.hyperbolic.l: holds" in r.stdout
-    assert "2 marked formulas: holds 2" in r.stdout  # the fenced code block is not read
+    # m of s_{l,m} is minus Lemma 2's m: the report's word, and the convention
+    assert "notes.md:4: theorem1.parabolic.m: holds-with-convention\n" in r.stdout
+    assert "    convention: s_{l,m} uses the image plane" in r.stdout
+    assert "notes.md:11: theorem1.hyperbolic.l: holds\n" in r.stdout
+    assert "2 marked formulas: holds 1, holds-with-convention 1" in r.stdout  # the fenced block is not read
 
 
 def test_imaginary_roots_and_cancelled_denominators_are_named(tmp_path):

@@ -35,6 +35,15 @@ def test_check_names_a_cancelled_denominator_that_vanishes_on_the_domain():
     assert r.returncode == 0 and "undefined where" not in r.stdout, r.stdout
 
 
+def test_check_a_quantity_with_a_convention_says_so():
+    """The report's word for Theorem 1's m (s_{l,m}'s m is minus Lemma 2's): holds-with-convention, exit 0."""
+    r = run("check", "theorem1.parabolic.m", "2p-1")
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert lines[0] == "verdict: holds-with-convention"
+    assert any(x.startswith("convention: s_{l,m} uses the image plane") for x in lines), r.stdout
+
+
 def test_check_imaginary_root_holds_with_convention_exit_0():
     """sqrt(1 - eps^2)^2 is 1 - eps^2 in complex arithmetic, but the root is imaginary for every eps > 1."""
     r = run("check", "theorem1.hyperbolic.l", r"\frac{2\epsilon}{\sqrt{1-\epsilon^2}^2+2\epsilon^2}")

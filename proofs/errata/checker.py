@@ -155,9 +155,10 @@ def check_quantity(q: Quantity, tex: str, *, budget: float = 30.0) -> Verdict:
 
 
 def verdict_word(v: Verdict) -> str:
-    """The verdict as ``check`` prints it: ``holds-with-convention`` (the catalog's word) for a formula that
-    holds only with an imaginary square root, else the engine's verdict."""
-    return "holds-with-convention" if v.imaginary and v.verdict == HOLDS else str(v.verdict)
+    """The verdict as ``check`` prints it, in the report's words: ``holds-with-convention`` for a formula
+    that holds under a stated convention (the quantity's, e.g. the sign of m, or an imaginary square
+    root's: :attr:`Verdict.imaginary`), else the engine's verdict."""
+    return "holds-with-convention" if v.verdict == HOLDS and v.convention else str(v.verdict)
 
 
 def exit_code(v: Verdict) -> int:
