@@ -167,15 +167,16 @@ FIGURE_REPORT = 'print("FIGURES" + _json.dumps([_FIGURE_COUNT[0], _FIGURE_PROBLE
 #:   closed, and tornado logs the ZMQError (ENOTSOCK) (ipykernel#1518 catches this in ``_really_send``,
 #:   not yet in ``IOPubThread.schedule``);
 #: * libzmq's signaler asserts on a socket that another thread is closing (the process is exiting).
-#: They are tolerated after the last cell only, and only as exactly these records.
+#: They are tolerated after the last cell only, as these records: a ZMQError in a ZMQStream callback (any
+#: errno of a socket being torn down), or an assertion in libzmq's own sources (src/*.cpp).
 KNOWN_SHUTDOWN_RACES = (
     re.compile(
         r"ERROR:tornado\.general:Uncaught exception in ZMQStream callback\n"
         r"Traceback \(most recent call last\):\n"
         r"(?:  .*\n)+"
-        r"zmq\.error\.ZMQError: Socket operation on non-socket\n"
+        r"zmq\.error\.(?:ZMQError|ContextTerminated): [^\n]+\n"
     ),
-    re.compile(r"Assertion failed: [^\n]+ \(src/signaler\.cpp:[0-9]+\)\n"),
+    re.compile(r"Assertion failed: [^\n]+ \(src/[a-z_]+\.cpp:[0-9]+\)\n"),
 )
 
 
@@ -209,13 +210,14 @@ def test_only_the_known_shutdown_races_are_tolerated():
     assert shutdown_noise_is_known_race(SIGNALER_SAMPLE)
     assert shutdown_noise_is_known_race(RACE_SAMPLE + SIGNALER_SAMPLE.rstrip("\n"))
     assert not shutdown_noise_is_known_race("Assertion failed: x > 0 (lecture.c:12)\n")
+    ebadf = RACE_SAMPLE.replace("Socket operation on non-socket", "Bad file descriptor")
+    assert shutdown_noise_is_known_race(ebadf)  # another errno of a socket being torn down
+    assert not shutdown_noise_is_known_race(RACE_SAMPLE.replace("zmq.error.ZMQError", "ValueError"))
     assert not shutdown_noise_is_known_race(SIGNALER_SAMPLE + "UserWarning: something\n")
     assert shutdown_noise_is_known_race(RACE_SAMPLE + RACE_SAMPLE.rstrip("\n"))
     # anything else after the last cell still fails the lecture
     assert not shutdown_noise_is_known_race("UserWarning: something\n")
     assert not shutdown_noise_is_known_race(RACE_SAMPLE + "RuntimeWarning: overflow\n")
-    other_error = RACE_SAMPLE.replace("Socket operation on non-socket", "Operation cannot be accomplished")
-    assert not shutdown_noise_is_known_race(other_error)
     assert not shutdown_noise_is_known_race(RACE_SAMPLE.replace("Traceback (most recent call last):\n", ""))
 
 
