@@ -43,7 +43,7 @@ import sympy as sp
 from IPython.display import Markdown, Math, display
 
 from proofs.errata import catalog
-from proofs.errata.checker import CheckError, check, verdict_word
+from proofs.errata.checker import CheckError, check, undefined_where, verdict_word
 from proofs.kernel.engine import recheck
 from proofs.kernel.registry import QUANTITIES, load_all
 
@@ -382,7 +382,7 @@ v = check("theorem1.hyperbolic.l", r"\frac{2\epsilon}{\sqrt{1-\epsilon^2}^2+2\ep
 print("verdict:   ", verdict_word(v))
 print("convention:", v.convention)
 v = check("theorem1.hyperbolic.l", r"\frac{2\epsilon(\epsilon-2)}{(1+\epsilon^2)(\epsilon-2)}")
-print("verdict:   ", verdict_word(v), "- undefined where", ", ".join(f"{d} = 0" for d in v.undefined_where))
+print("verdict:   ", verdict_word(v), "- undefined where", ", ".join(undefined_where(v)))
 
 # %% [markdown]
 # **Bad input is an error, not a verdict**: an unknown quantity, LaTeX that does not parse, or a symbol

@@ -17,7 +17,14 @@ import os  # noqa: E402
 import resource  # noqa: E402
 import sys  # noqa: E402
 
-from .errata.checker import CheckError, check, counterexample_words, exit_code, verdict_word  # noqa: E402
+from .errata.checker import (  # noqa: E402
+    CheckError,
+    check,
+    counterexample_words,
+    exit_code,
+    undefined_where,
+    verdict_word,
+)
 from .errata.latex import LatexError  # noqa: E402
 from .kernel.engine import Verdict, WitnessDisagreement  # noqa: E402
 from .kernel.registry import QUANTITIES, load_all  # noqa: E402
@@ -35,7 +42,7 @@ def _verdict_line(v) -> str:  # type: ignore[no-untyped-def]
     if v.convention:
         lines.append(f"convention: {v.convention}")
     if v.undefined_where:
-        zeros = ", ".join(f"{d} = 0" for d in v.undefined_where)
+        zeros = ", ".join(undefined_where(v))
         lines.append(
             f"undefined where: {zeros} (a denominator as written, not proven non-zero on the domain)"
         )

@@ -24,6 +24,7 @@ from proofs.kernel.engine import (
     IMAGINARY_NOTE,
     NOT_SHOWN_REAL_CONVENTION,
     REAL_POINT_TRIES,
+    ComplexReading,
     Undefined,
     WitnessDisagreement,
     decide,
@@ -99,7 +100,7 @@ def test_root_of_a_radicand_proven_positive_is_rewritten():
 def test_a_formula_with_an_imaginary_root_holds_only_with_the_convention(tex):
     """Not a real formula anywhere on the domain: it holds in complex arithmetic, and says so."""
     v = check("theorem1.hyperbolic.l", tex)
-    assert v.verdict == HOLDS and v.imaginary, v.certificate.detail
+    assert v.verdict == HOLDS and v.complex_reading is ComplexReading.IMAGINARY_ROOT, v.certificate.detail
     assert IMAGINARY_CONVENTION in v.convention and IMAGINARY_NOTE in v.certificate.detail
     assert verdict_word(v) == "holds-with-convention"
 
@@ -136,6 +137,7 @@ def test_a_formula_not_shown_real_anywhere_holds_only_with_the_convention():
     v = check("line_image.foci", r"((l+m)n_x, (l+m)n_y, (-1)^i\sqrt{1-l^2}-n_z+\sqrt{l-2}^2-l+2)")
     assert v.verdict == HOLDS and v.imaginary and verdict_word(v) == "holds-with-convention"
     assert v.convention == NOT_SHOWN_REAL_CONVENTION.format(tries=REAL_POINT_TRIES)
+    assert v.complex_reading is ComplexReading.NOT_SHOWN_REAL
     assert IMAGINARY_NOTE not in v.certificate.detail  # nothing imaginary was proven
 
 

@@ -29,7 +29,7 @@ import sympy as sp
 from ..kernel.engine import (
     FAILS,
     HOLDS_GENERICALLY,
-    IMAGINARY_CONVENTION,
+    ComplexReading,
     Relation,
     Undefined,
     Verdict,
@@ -292,7 +292,7 @@ def _judge_formula(entry: Entry, base: dict[str, Any], q: Any) -> dict[str, Any]
     if primary != entry.compare:
         how = entry.raw.get("substituted_note") or "printed formula with the paper's definitions substituted"
         note = f" ({how})"
-    if v.holds and v.imaginary and IMAGINARY_CONVENTION in (v.convention or ""):
+    if v.holds and v.complex_reading is ComplexReading.IMAGINARY_ROOT:
         # the report's own words (an entry's convention is one short phrase); a formula only not shown
         # real keeps the kernel's (NOT_SHOWN_REAL_CONVENTION)
         out["convention"] = v.convention = "|.| is the complex modulus (the printed square root is imaginary)"

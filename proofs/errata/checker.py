@@ -93,13 +93,14 @@ def parsed_candidate(q: Quantity, tex: str) -> tuple[Any, list[sp.Expr], list[sp
         ) from None
     except LatexError as exc:
         raise CheckError(str(exc), exc.column) from None
-    # a pair's pieces written with the index i: one for each member (i = 1, 2)
-    dens, rads = (
-        [d.xreplace({INDEX: k}) for d in pieces if INDEX in d.free_symbols for k in (1, 2)]
-        + [d for d in pieces if INDEX not in d.free_symbols]
-        for pieces in (written.denominators, written.radicands)
-    )
-    return as_candidate(q, written.value), dens, rads
+    return as_candidate(q, written.value), _per_member(written.denominators), _per_member(written.radicands)
+
+
+def _per_member(pieces: list[sp.Expr]) -> list[sp.Expr]:
+    """Pieces of a formula; one written with a pair's index i becomes one for each member (i = 1, 2)."""
+    return [p.xreplace({INDEX: k}) for p in pieces if INDEX in p.free_symbols for k in (1, 2)] + [
+        p for p in pieces if INDEX not in p.free_symbols
+    ]
 
 
 def as_candidate(q: Quantity, c: Any) -> Any:
@@ -157,8 +158,14 @@ def check_quantity(q: Quantity, tex: str, *, budget: float = 30.0) -> Verdict:
 def verdict_word(v: Verdict) -> str:
     """The verdict as ``check`` prints it, in the report's words: ``holds-with-convention`` for a formula
     that holds under a stated convention (the quantity's, e.g. the sign of m, or an imaginary square
-    root's: :attr:`Verdict.imaginary`), else the engine's verdict."""
+    root's: :attr:`Verdict.complex_reading`), else the engine's verdict."""
     return "holds-with-convention" if v.verdict == HOLDS and v.convention else str(v.verdict)
+
+
+def undefined_where(v: Verdict) -> list[str]:
+    """Where a formula that holds is undefined, in words: ``["epsilon - 2 = 0"]``
+    (:attr:`Verdict.undefined_where`)."""
+    return [f"{d} = 0" for d in v.undefined_where]
 
 
 def exit_code(v: Verdict) -> int:

@@ -508,16 +508,6 @@ def parse_written(tex: str) -> Written:
         _DENOMINATORS, _RADICANDS = outer
 
 
-def parse_with_denominators(tex: str) -> tuple[Any, list[Any]]:
-    """:func:`parse`, and every denominator of the formula as written, before anything cancels.
-
-    >>> parse_with_denominators(r"\\frac{\\epsilon - 1}{\\epsilon - 1}")
-    (1, [epsilon - 1])
-    """
-    w = parse_written(tex)
-    return w.value, w.denominators
-
-
 def _build(e: Any) -> Any:
     """Vet the unevaluated tree ``e`` and evaluate it bottom-up: the result is what sympy builds from
     the same formula with evaluation on, but nothing forbidden or huge is ever evaluated."""

@@ -340,7 +340,7 @@ def check_formula(f: Formula, deadline: float) -> dict[str, Any]:
     written not proven non-zero), and ``code``: 0 holds, 1 fails, 2 bad input or undecided. Never raises."""
     from ..kernel.engine import FAILS, WitnessDisagreement
     from ..kernel.registry import QUANTITIES
-    from .checker import CheckError, check, exit_code, unknown_quantity, verdict_word
+    from .checker import CheckError, check, exit_code, undefined_where, unknown_quantity, verdict_word
     from .latex import LatexError
 
     out: dict[str, Any] = {"line": f.line, "quantity": f.quantity, "latex": f.latex, "fix": None}
@@ -359,7 +359,7 @@ def check_formula(f: Formula, deadline: float) -> dict[str, Any]:
                 why = f"internal error: the certificate of {f.quantity} does not re-check: {r.reason}"
                 return {**out, "verdict": "error", "certificate": why, "code": 2}
         out.update(verdict=verdict_word(v), certificate=_one_line(_certificate(v)), code=code)
-        out.update(convention=v.convention, undefined_where=[f"{d} = 0" for d in v.undefined_where])
+        out.update(convention=v.convention, undefined_where=undefined_where(v))
         if v.verdict == FAILS:
             from .catalog import smallest_correction
 

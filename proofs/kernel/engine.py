@@ -69,6 +69,15 @@ NOT_SHOWN_REAL_CONVENTION = (
 REAL_POINT_TRIES = 40
 
 
+class ComplexReading(StrEnum):
+    """Why a verdict that holds is read in complex arithmetic (its ``convention`` says how)."""
+
+    #: a square root of a radicand negative on the whole domain (:data:`IMAGINARY_CONVENTION`)
+    IMAGINARY_ROOT = "imaginary-root"
+    #: no admissible point tried where every written root is real (:data:`NOT_SHOWN_REAL_CONVENTION`)
+    NOT_SHOWN_REAL = "not-shown-real"
+
+
 class Relation(StrEnum):
     """How a candidate is compared with a derived object."""
 
@@ -667,8 +676,9 @@ class Verdict:
     seconds: float = 0.0
     #: what was decided: (relation, derived, candidate, domain); the independent checker recomputes from it
     inputs: tuple[Any, ...] | None = field(default=None, repr=False)
-    #: it holds only with an imaginary square root (see :data:`IMAGINARY_CONVENTION`, then in ``convention``)
-    imaginary: bool = False
+    #: of a formula that holds: why it holds only read in complex arithmetic, if it does (then named in
+    #: ``convention``)
+    complex_reading: ComplexReading | None = None
     #: of a formula that holds: the factors of its denominators as written that are not proven non-zero on
     #: the domain (it is undefined where one vanishes, e.g. a factor that evaluation cancelled)
     undefined_where: list[sp.Expr] = field(default_factory=list)
@@ -676,6 +686,11 @@ class Verdict:
     @property
     def holds(self) -> bool:
         return self.verdict == HOLDS
+
+    @property
+    def imaginary(self) -> bool:
+        """It holds only read in complex arithmetic (:attr:`complex_reading`)."""
+        return self.complex_reading is not None
 
 
 def _fmt_point(point: Point) -> str:
@@ -981,7 +996,8 @@ def decide(
     denominators as written (before evaluation cancelled any): it is undefined where one vanishes.
     ``radicands``: those of the candidate's square roots as written. A verdict that holds only with a
     square root of a radicand negative on the whole domain (taken by the proof, or written and cancelled
-    by evaluation, as in ``sqrt(1 - e**2)**2``) is marked ``imaginary``, with :data:`IMAGINARY_CONVENTION`.
+    by evaluation, as in ``sqrt(1 - e**2)**2``), or whose written roots are real at none of the admissible
+    points tried, gets its :class:`ComplexReading` and the matching convention.
 
     >>> from proofs.kernel.domains import PLANE_POINT
     >>> from proofs.kernel.symbols import x, y
@@ -1008,16 +1024,15 @@ def decide(
         verdict = _decide_plain(relation, derived, candidate, domain, budget=budget, rng=rng, tries=tries)
     verdict.convention = convention
     if verdict.verdict in (HOLDS, HOLDS_GENERICALLY):
-        how = None
         if _took_imaginary_root(verdict.certificate) or _imaginary_as_written(domain, radicands):
-            how = IMAGINARY_CONVENTION
-        elif not _real_somewhere(domain, radicands, denominators, random.Random(seed + 1)):
-            how = NOT_SHOWN_REAL_CONVENTION.format(tries=REAL_POINT_TRIES)
-        if how is not None:
-            verdict.imaginary = True
-            verdict.convention = "; ".join(c for c in (convention, how) if c)
-            if IMAGINARY_NOTE not in verdict.certificate.detail and how == IMAGINARY_CONVENTION:
+            verdict.complex_reading, how = ComplexReading.IMAGINARY_ROOT, IMAGINARY_CONVENTION
+            if IMAGINARY_NOTE not in verdict.certificate.detail:
                 verdict.certificate.detail += IMAGINARY_NOTE
+        elif not _real_somewhere(domain, radicands, denominators, random.Random(seed + 1)):
+            verdict.complex_reading = ComplexReading.NOT_SHOWN_REAL
+            how = NOT_SHOWN_REAL_CONVENTION.format(tries=REAL_POINT_TRIES)
+        if verdict.complex_reading is not None:
+            verdict.convention = "; ".join(c for c in (convention, how) if c)
         verdict.undefined_where = _not_proven_nonzero(domain, denominators)
     verdict.seconds = time.perf_counter() - t0
     verdict.inputs = (relation, derived, candidate, domain)
@@ -1037,8 +1052,8 @@ def _imaginary_as_written(domain: Domain, radicands: Sequence[sp.Expr]) -> bool:
     negative); a radicand of unknown sign is not imaginary everywhere, and one the algebraiser cannot
     rewrite is left to the proof.
     """
+    alg = Algebraiser(domain)  # its flag, once set, stays set: one for all the radicands
     for r in radicands:
-        alg = Algebraiser(domain)
         try:
             # unevaluated: sympy would turn sqrt(-e) of a positive e into I*sqrt(e) before the sign is read
             alg.rewrite(sp.Pow(r, sp.S.Half, evaluate=False))
@@ -1076,7 +1091,7 @@ def _not_proven_nonzero(domain: Domain, denominators: Sequence[sp.Expr]) -> list
         num = sp.fraction(sp.together(sp.sympify(d)))[0]  # its own denominators are written ones too
         try:
             factors = [f for f, _ in sp.factor_list(num)[1]]
-        except (sp.PolynomialError, sp.polys.polyerrors.PolificationFailed):
+        except sp.PolynomialError:  # PolificationFailed included
             factors = [num]
         out += [f for f in factors if f not in out and not alg.nonzero(f)]
     return out
